@@ -1,0 +1,81 @@
+"""Millard2012 default curves as ArtiSynth builds them: cubic Hermite splines.
+
+These are ArtiSynth's cubic approximations of the quintic Bezier curves of
+OpenSim's ``Millard2012EquilibriumMuscle``; knot tables as printed by
+ArtiSynth's ``Millard2012AxialMuscle.getDefault*Curve()``.  They differ from
+OpenSim's curves by up to about 0.06 (force-velocity), and the active curve
+reaches 0 at its ends where OpenSim's has a floor of 0.1.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..evaluation import law
+from .hermite import CubicHermiteSpline1d
+
+#: Active force-length knots (normalized fibre length, force, slope).
+ACTIVE_FORCE_LENGTH_KNOTS = (
+    (0.4441, 0.0, 0.0),
+    (0.73, 0.7673679999999999, 0.8616),
+    (1.0, 1.0, 0.0),
+    (1.8123, 0.0, 0.0),
+)
+
+#: Passive force-length knots; 0 below 1, linear (slope 2.857) above 1.7.
+PASSIVE_FORCE_LENGTH_KNOTS = (
+    (1.0, 0.0, 0.0),
+    (1.0181511604389806, 6.684166233890829e-4, 0.10534249211050925),
+    (1.035, 0.00349999999999997, 0.2),
+    (1.3848040888589446, 0.2383687475707826, 1.5695245928119066),
+    (1.7, 1.0, 2.857142857142857),
+)
+
+#: Force-velocity knots (normalized fibre velocity, force multiplier, slope).
+FORCE_VELOCITY_KNOTS = (
+    (-1.0, 0.0, 0.01),
+    (-0.9, 0.012999999999999998, 0.25),
+    (-0.3208421052631579, 0.2629717727300709, 0.7948374269005851),
+    (0.0, 1.0, 5.0),
+    (0.10597938144329894, 1.2062177027423617, 0.4019299987272502),
+    (0.9, 1.392, 0.15),
+    (1.0, 1.4, 0.01),
+)
+
+#: Tendon force-length knots (normalized tendon length); linear (slope 1.375/0.049) above 1.049.
+TENDON_FORCE_LENGTH_KNOTS = (
+    (1.0, 0.0, 0.0),
+    (1.0144772727272726, 0.16666666666666666, 15.48205489092198),
+    (1.037121212121212, 0.6666666666666666, 28.06122448979592),
+    (1.049, 1.0, 28.06122448979592),
+)
+
+active_force_length_curve = CubicHermiteSpline1d(ACTIVE_FORCE_LENGTH_KNOTS, "millard_fl")
+passive_force_length_curve = CubicHermiteSpline1d(PASSIVE_FORCE_LENGTH_KNOTS, "millard_fp")
+force_velocity_curve = CubicHermiteSpline1d(FORCE_VELOCITY_KNOTS, "millard_fv")
+tendon_force_length_curve = CubicHermiteSpline1d(TENDON_FORCE_LENGTH_KNOTS, "millard_ft")
+
+
+@law
+def active_force_length(ln):
+    """fL(ln): active force-length multiplier at normalized fibre length ``ln``."""
+    return active_force_length_curve(ln)
+
+
+@law
+def passive_force_length(ln):
+    """fP(ln): normalized passive fibre force at normalized fibre length ``ln``."""
+    return passive_force_length_curve(ln)
+
+
+@law
+def force_velocity(vn):
+    """fV(vn): force-velocity multiplier; 0 for ``vn < -1`` (faster shortening
+    than the maximum contraction velocity), 1.4 + 0.01 (vn - 1) above 1."""
+    return ca.if_else(vn < -1, 0, force_velocity_curve(vn))
+
+
+@law
+def tendon_force_length(ltn):
+    """fT(ltn): normalized tendon force at normalized tendon length ``ltn``."""
+    return tendon_force_length_curve(ltn)
