@@ -56,14 +56,15 @@ def _symbolic_shape(args):
     return shapes.pop() if shapes else (1, 1)
 
 
-def evaluate_symbolic(build, args, names):
+def evaluate_symbolic(build, args, names, parameters=()):
     """Evaluate ``build`` on symbolic arguments.
 
     ``build(*symbols)`` returns a list of expressions; the arguments are
     substituted into them.  Arguments of mixed kinds (floats with SX, say) are
-    promoted to the symbolic type.
+    promoted to the symbolic type, which is MX if any argument or any of the
+    ``parameters`` (symbolic properties used inside ``build``) is MX, else SX.
     """
-    kind = symbol_type(args)
+    kind = symbol_type(list(args) + list(parameters)) or ca.SX
     shape = _symbolic_shape(args)
     symbols = [kind.sym(name, *shape) for name in names]
     outputs = build(*symbols)

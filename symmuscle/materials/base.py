@@ -83,7 +83,8 @@ class AxialMaterial:
         args = (l, ldot, l0, excitation)
         self.check_properties()
         if self.has_symbolic_properties() or any(is_symbolic(a) for a in args):
-            return evaluate_symbolic(self._outputs, args, ARGUMENT_NAMES)
+            return evaluate_symbolic(self._outputs, args, ARGUMENT_NAMES,
+                                     self.properties().values())
         return evaluate_numeric(self.function(), args)
 
     def compute_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
