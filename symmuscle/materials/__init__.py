@@ -2,6 +2,7 @@
 
 from .base import AxialMaterial, ScaledMuscleMaterial
 from .blemker import BlemkerAxialMuscle
+from .degroote2016 import DeGrooteFregly2016AxialMuscle
 from .equilibrium import EquilibriumAxialMuscle
 from .ligament import Blankevoort1991AxialLigament
 from .linear import LinearAxialMaterial, SimpleAxialMuscle
@@ -18,4 +19,5 @@ __all__ = [
     "TendonMaterial", "Millard2012AxialTendon", "Thelen2003AxialTendon",
     "Blankevoort1991AxialLigament",
     "EquilibriumAxialMuscle", "Millard2012AxialMuscle", "Thelen2003AxialMuscle",
+    "DeGrooteFregly2016AxialMuscle",
 ]

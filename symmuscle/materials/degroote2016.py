@@ -1,0 +1,96 @@
+"""DeGrooteFregly2016AxialMuscle: the muscle of OpenSim's DeGrooteFregly2016Muscle
+(used by Moco) as an equilibrium muscle material.
+
+Besides the muscle-length formulation shared with the other equilibrium
+muscles, it offers De Groote's *implicit tendon-force* formulation: the
+normalized tendon force ``ft`` is the state and its rate ``dft`` a free
+variable, and
+
+    lT = T fT^-1(ft),  lm = l - lT,  vm = ldot - T dft / fT'(lT / T),
+    residual = ff(lm, vm, a) cos(phi) - ft = 0,
+
+which is smooth everywhere and well suited to collocation.  Its first-order
+activation dynamics has per-muscle time constants.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..curves import degroote2016
+from .equilibrium import EquilibriumAxialMuscle
+from .properties import Property, Range
+
+
+class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
+    """De Groote et al. (2016) muscle with OpenSim's curve constants.
+
+    ``DeGrooteFregly2016AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0)``
+    (ArtiSynth's equilibrium-muscle defaults; OpenSim's property names map to
+    ``tendon_strain_at_one_norm_force``, ``passive_fibre_strain_at_one_norm_force``,
+    ``active_force_width_scale``, ``activation_time_constant``,
+    ``deactivation_time_constant`` and ``activation_dynamics_smoothing``).
+    """
+
+    tendon_strain_at_one_norm_force = Property(
+        0.049, "tendon strain at the maximum isometric force eT", Range(0.0, low_open=True))
+    passive_fibre_strain_at_one_norm_force = Property(
+        0.6, "fibre strain where the passive force equals Fo", Range(0.0, low_open=True))
+    active_force_width_scale = Property(
+        1.0, "widens the active force-length curve", Range(1.0))
+    ignore_passive_fibre_force = Property(False, "drop the passive fibre force", kind=bool)
+    activation_time_constant = Property(0.015, "activation time constant tau_a (s)",
+                                        Range(0.0, low_open=True))
+    deactivation_time_constant = Property(0.060, "deactivation time constant tau_d (s)",
+                                          Range(0.0, low_open=True))
+    activation_dynamics_smoothing = Property(
+        0.1, "smoothing b of the switch between activation and deactivation",
+        Range(0.0, low_open=True))
+
+    # -- curves ---------------------------------------------------------------
+    def active_force_length(self, ln):
+        return degroote2016.active_force_length(ln, self.active_force_width_scale)
+
+    def passive_force_length(self, ln):
+        if self.ignore_passive_fibre_force:
+            return 0 * ln
+        return degroote2016.passive_force_length(ln, self.passive_fibre_strain_at_one_norm_force)
+
+    def force_velocity(self, vn, activation):
+        return degroote2016.force_velocity(vn)
+
+    def tendon_force_length(self, ltn):
+        return degroote2016.tendon_force_length(ltn, self.tendon_strain_at_one_norm_force)
+
+    # -- activation dynamics --------------------------------------------------
+    def activation_derivative(self, excitation, activation):
+        """adot = ((f + 1/2)/(tau_a z) + (1/2 - f) z / tau_d)(e - a), with
+        f = tanh(b (e - a))/2 and z = 1/2 + 3a/2."""
+        e, a = excitation, activation
+        f = 0.5 * ca.tanh(self.activation_dynamics_smoothing * (e - a))
+        z = 0.5 + 1.5 * a
+        return ((f + 0.5) / (self.activation_time_constant * z)
+                + (0.5 - f) * z / self.deactivation_time_constant) * (e - a)
+
+    # -- implicit tendon-force formulation -------------------------------------
+    def tendon_length_from_force(self, ft):
+        """lT = T fT^-1(ft)."""
+        return self.tendon_slack_length * degroote2016.tendon_force_length_inverse(
+            ft, self.tendon_strain_at_one_norm_force)
+
+    def muscle_length_from_tendon_force(self, l, ft):
+        """lm = l - lT(ft)."""
+        return l - self.tendon_length_from_force(ft)
+
+    def muscle_velocity_from_tendon_force_rate(self, l, ldot, ft, dft):
+        """vm = ldot - dlT/dt, with dlT/dt = T dft / fT'(lT/T); for this
+        exponential curve fT' = kT (ft + c3)."""
+        c3 = degroote2016.TENDON_C[2]
+        slope = degroote2016.tendon_shape(self.tendon_strain_at_one_norm_force) * (ft + c3)
+        return ldot - self.tendon_slack_length * dft / slope
+
+    def implicit_tendon_force_residual(self, l, ldot, ft, dft, excitation):
+        """ff(lm, vm, a) cos(phi) - ft with lm, vm from (ft, dft): zero at equilibrium."""
+        lm = self.muscle_length_from_tendon_force(l, ft)
+        vm = self.muscle_velocity_from_tendon_force_rate(l, ldot, ft, dft)
+        return self.normalized_fibre_force(lm, vm, excitation) * self.cos_pennation(lm) - ft
