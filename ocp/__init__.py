@@ -1,0 +1,20 @@
+"""Optimal control on a model's implicit DAE: trajectory optimization and
+excitation tracking with Ipopt.
+
+    problem = OptimalControlProblem(model, t_final=FreeTime(0.05, 1.0), intervals=25)
+    problem.set_bounds("height", 0.14, 0.16)
+    problem.set_initial("height", 0.15); problem.set_final("height", 0.14)
+    problem.minimize_final_time()
+    solution = problem.solve()
+"""
+
+from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
+from .problem import FreeTime, OptimalControlProblem
+from .solution import Solution, SolveError
+from .transcriptions import HermiteSimpson, Radau, Transcription, Trapezoidal
+
+__all__ = [
+    "OptimalControlProblem", "FreeTime", "Solution", "SolveError",
+    "Goal", "FinalTime", "Integral", "Effort", "Tracking", "Endpoint",
+    "Transcription", "Trapezoidal", "HermiteSimpson", "Radau",
+]

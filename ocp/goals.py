@@ -1,0 +1,127 @@
+"""Goals: the terms of the objective.
+
+A goal turns a transcribed trajectory into a scalar cost.  Integral goals
+use the transcription's own quadrature weights, so that ``integral(f dt)``
+is computed with the same accuracy as the dynamics.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+class Goal:
+    """Base class. ``weight`` multiplies the goal's value in the objective."""
+
+    name = "goal"
+
+    def __init__(self, weight=1.0, name=None):
+        if not np.isfinite(weight) or weight < 0:
+            raise ValueError(f"goal weight must be in [0, inf), got {weight!r}")
+        self.weight = float(weight)
+        if name is not None:
+            self.name = name
+
+    def value(self, trajectory) -> ca.SX:
+        """The goal's unweighted value as an expression of the decision variables."""
+        raise NotImplementedError
+
+
+class FinalTime(Goal):
+    """The duration of the motion, ``t_f - t_0``."""
+
+    name = "final_time"
+
+    def value(self, trajectory):
+        return trajectory.duration
+
+
+class Integral(Goal):
+    """``integral of integrand(point) dt`` over the horizon, divided by the
+    duration when ``average`` (a mean instead of a sum)."""
+
+    name = "integral"
+
+    def __init__(self, integrand, weight=1.0, name=None, average=False):
+        super().__init__(weight, name)
+        self.integrand = integrand
+        self.average = average
+
+    def value(self, trajectory):
+        total = 0
+        for point in trajectory.quadrature_points():
+            total = total + point.weight * self.integrand(trajectory.at(point))
+        return total / trajectory.duration if self.average else total
+
+
+class Effort(Integral):
+    """Sum over controls of the integral of u^2 (Moco's MocoControlGoal)."""
+
+    name = "effort"
+
+    def __init__(self, controls=None, weight=1.0, name=None):
+        self.controls = controls
+        super().__init__(self._integrand, weight, name)
+
+    def _integrand(self, values):
+        names = self.controls if self.controls is not None else values.dae.control_names
+        return sum(values[name] ** 2 for name in names)
+
+
+class Tracking(Integral):
+    """Integral of ``(y(t) - y_ref(t))^2`` for a state, control or output ``y``
+    against reference samples (linear interpolation between samples; the
+    reference is held constant outside them).  With ``average`` (default),
+    divided by the duration: a mean squared error."""
+
+    name = "tracking"
+
+    def __init__(self, variable, times, values, weight=1.0, name=None, average=True):
+        times = np.asarray(times, dtype=float).reshape(-1)
+        values = np.asarray(values, dtype=float).reshape(-1)
+        if times.size != values.size or times.size < 2:
+            raise ValueError("tracking needs matching times and values, at least 2 samples")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError("tracking times must be strictly increasing")
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"tracking values for {variable!r} must be finite")
+        self.variable, self.times, self.values = variable, times, values
+        super().__init__(self._integrand, weight, name or f"track_{variable}", average)
+
+    def reference(self, t):
+        """The interpolated reference at time ``t`` (number or SX)."""
+        if isinstance(t, (ca.SX, ca.MX)):
+            return _interpolate_symbolic(t, self.times, self.values)
+        return float(np.interp(t, self.times, self.values))
+
+    def _integrand(self, values):
+        return (values[self.variable] - self.reference(values.t)) ** 2
+
+
+def _interpolate_symbolic(t, times, values):
+    """Piecewise-linear interpolation of samples at a symbolic time (constant
+    outside the samples); reduces to a number when ``t`` is constant."""
+    if isinstance(t, ca.SX) and t.is_constant():
+        return float(np.interp(float(ca.DM(t)), times, values))
+    result = values[0] + 0 * t
+    for k in range(len(times) - 1):
+        slope = (values[k + 1] - values[k]) / (times[k + 1] - times[k])
+        segment = values[k] + slope * (t - times[k])
+        result = ca.if_else(t >= times[k], segment, result)
+    return ca.if_else(t >= times[-1], values[-1], result)
+
+
+class Endpoint(Goal):
+    """``function(values)`` at the initial (``at='initial'``) or final point."""
+
+    name = "endpoint"
+
+    def __init__(self, function, at="initial", weight=1.0, name=None):
+        if at not in ("initial", "final"):
+            raise ValueError(f"at must be 'initial' or 'final', got {at!r}")
+        super().__init__(weight, name)
+        self.function, self.at = function, at
+
+    def value(self, trajectory):
+        return self.function(trajectory.initial() if self.at == "initial" else trajectory.final())

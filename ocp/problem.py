@@ -1,0 +1,387 @@
+"""The optimal control problem: a model's DAE, a horizon, bounds, goals, and a
+transcription solved by Ipopt."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
+from .solution import Solution, SolveError
+from .transcriptions import make_transcription
+
+
+class FreeTime:
+    """A free final time ``t_f`` in ``[lower, upper]`` with an initial ``guess``."""
+
+    def __init__(self, lower, upper, guess=None):
+        if not (0 <= lower < upper < math.inf):
+            raise ValueError(f"FreeTime needs 0 <= lower < upper < inf, got [{lower}, {upper}]")
+        self.lower, self.upper = float(lower), float(upper)
+        self.guess = float(guess) if guess is not None else 0.5 * (lower + upper)
+        if not lower <= self.guess <= upper:
+            raise ValueError(f"FreeTime guess {self.guess} is outside [{lower}, {upper}]")
+
+
+class PointValues:
+    """Named access to the variables and outputs of a model at one point:
+    ``values['height']``, ``values['excitation']``, ``values.t``."""
+
+    def __init__(self, dae, point, p, outputs):
+        self.dae, self.point, self.p, self._outputs = dae, point, p, outputs
+        self.t = point.t
+
+    def __getitem__(self, name):
+        kind, i = self.dae.index(name)
+        if kind == "x":
+            return self.point.x[i]
+        if kind == "output":
+            return self._outputs(self.point)[name]
+        part = self.point.z if kind == "z" else self.point.u
+        if part is None:
+            raise ValueError(f"{name!r} is not defined at t = {float(ca.DM(self.t)) if ca.SX(self.t).is_constant() else 't0'} "
+                             "in this transcription")
+        return part[i]
+
+    def derivative(self, name):
+        """d/dt of a state at this point."""
+        kind, i = self.dae.index(name)
+        if kind != "x" or self.point.xdot is None:
+            raise ValueError(f"no derivative of {name!r} at this point")
+        return self.point.xdot[i]
+
+
+class Trajectory:
+    """The transcribed trajectory, as goals and constraints see it."""
+
+    def __init__(self, dae, disc, duration, p):
+        self.dae, self.disc, self.duration, self.p = dae, disc, duration, p
+        self._output_function = dae.output_function() if dae.outputs else None
+
+    def _outputs(self, point):
+        if point.xdot is None or point.u is None:
+            follower = self.disc.points[self.disc.points.index(point) + 1]
+            point = type(point)(point.t, point.x, follower.xdot, follower.z, follower.u,
+                                point.weight, point.is_node, point.tau)
+        values = self._output_function(point.xdot, point.x, point.z, point.u, self.p, point.t)
+        values = values if isinstance(values, (list, tuple)) else [values]
+        return dict(zip(self.dae.outputs, values))
+
+    def at(self, point):
+        return PointValues(self.dae, point, self.p, self._outputs)
+
+    def quadrature_points(self):
+        return [pt for pt in self.disc.points if not _is_zero(pt.weight)]
+
+    def initial(self):
+        """Values at t0; controls and algebraics from the first point that has them."""
+        first = self.disc.points[0]
+        if first.u is None:
+            follower = next(pt for pt in self.disc.points if pt.u is not None)
+            first = type(first)(first.t, first.x, None, follower.z, follower.u, 0.0, True, 0.0)
+        return self.at(first)
+
+    def final(self):
+        return self.at(self.disc.points[-1])
+
+
+def _is_zero(value):
+    return isinstance(value, (int, float)) and value == 0
+
+
+class OptimalControlProblem:
+    """An optimal control problem on a model's implicit DAE.
+
+    Parameters
+    ----------
+    model : ImplicitDAE or an object with a ``dae()`` method (a MechModel)
+    t_final : float or FreeTime
+        Fixed final time, or a free one with bounds.
+    intervals : int
+        Number of mesh intervals.
+    transcription : str or Transcription
+        'hermite_simpson' (default), 'trapezoidal', 'radau' (degree 3).
+    t_initial : float
+        Start time.
+    """
+
+    def __init__(self, model, t_final=1.0, intervals=50, transcription="hermite_simpson",
+                 t_initial=0.0):
+        self.dae = model.dae() if hasattr(model, "dae") and callable(model.dae) else model
+        if int(intervals) != intervals or intervals < 1:
+            raise ValueError(f"intervals must be an integer >= 1, got {intervals!r}")
+        self.intervals = int(intervals)
+        self.transcription = make_transcription(transcription)
+        self.t_initial = float(t_initial)
+        if isinstance(t_final, FreeTime):
+            if t_final.lower <= self.t_initial:
+                raise ValueError("FreeTime lower bound must exceed t_initial")
+            self.t_final = t_final
+        else:
+            if not float(t_final) > self.t_initial:
+                raise ValueError(f"t_final must be greater than t_initial ({self.t_initial}), "
+                                 f"got {t_final!r}")
+            self.t_final = float(t_final)
+        self.bounds = {}
+        self.initial_bounds = {}
+        self.final_bounds = {}
+        self.guesses = {}
+        self.goals = []
+        self.constraints = []     # (where, function, lower, upper)
+        for name, (lo, hi) in getattr(self.dae, "control_bounds", {}).items():
+            self.set_bounds(name, lo, hi)
+
+    # -- bounds and guesses -------------------------------------------------------
+    def _check_variable(self, name):
+        kind, _ = self.dae.index(name)
+        if kind == "output":
+            raise ValueError(f"{name!r} is an output; bound it with add_path_constraint")
+        return kind
+
+    @staticmethod
+    def _interval(value, what):
+        lo, hi = (value, value) if np.isscalar(value) else value
+        lo = -math.inf if lo is None else float(lo)
+        hi = math.inf if hi is None else float(hi)
+        if math.isnan(lo) or math.isnan(hi) or lo > hi:
+            raise ValueError(f"{what}: lower bound {lo} exceeds upper bound {hi}")
+        return lo, hi
+
+    def set_bounds(self, name, lower=None, upper=None):
+        """Bounds on a state, algebraic or control over the whole horizon."""
+        self._check_variable(name)
+        self.bounds[name] = self._interval((lower, upper), f"bounds of {name!r}")
+        return self
+
+    def set_initial(self, name, value):
+        """Initial value (a number) or bounds ``(lower, upper)`` of a variable."""
+        self._check_variable(name)
+        self.initial_bounds[name] = self._interval(value, f"initial value of {name!r}")
+        return self
+
+    def set_final(self, name, value):
+        """Final value (a number) or bounds ``(lower, upper)`` of a variable."""
+        self._check_variable(name)
+        self.final_bounds[name] = self._interval(value, f"final value of {name!r}")
+        return self
+
+    def set_guess(self, name, value, times=None):
+        """Initial guess of a variable: a constant, or samples at ``times``."""
+        self._check_variable(name)
+        values = np.asarray(value, dtype=float).reshape(-1)
+        if times is None:
+            if values.size != 1:
+                raise ValueError("give times with a guess of several values")
+            times = np.array([self.t_initial, self._final_time_guess()])
+            values = np.repeat(values, 2)
+        self.guesses[name] = (np.asarray(times, dtype=float).reshape(-1), values)
+        return self
+
+    # -- goals and constraints --------------------------------------------------
+    def add_goal(self, goal: Goal):
+        self.goals.append(goal)
+        return goal
+
+    def minimize_final_time(self, weight=1.0):
+        if not isinstance(self.t_final, FreeTime):
+            raise ValueError("minimize_final_time needs a free final time (t_final=FreeTime(...))")
+        return self.add_goal(FinalTime(weight))
+
+    def minimize_effort(self, weight=1.0, controls=None):
+        return self.add_goal(Effort(controls, weight))
+
+    def track(self, name, times, values, weight=1.0):
+        """Track a state, control (e.g. an excitation from EMG) or output."""
+        self.dae.index(name)
+        return self.add_goal(Tracking(name, times, values, weight))
+
+    def add_integral_cost(self, integrand, weight=1.0, name="integral"):
+        """``integrand(values)`` integrated over the horizon."""
+        return self.add_goal(Integral(integrand, weight, name))
+
+    def add_endpoint_cost(self, function, at="initial", weight=1.0, name="endpoint"):
+        return self.add_goal(Endpoint(function, at, weight, name))
+
+    def add_path_constraint(self, function, lower=0.0, upper=0.0):
+        """``lower <= function(values) <= upper`` at every point."""
+        self.constraints.append(("path", function, lower, upper))
+
+    def add_initial_constraint(self, function, lower=0.0, upper=0.0):
+        self.constraints.append(("initial", function, lower, upper))
+
+    def add_final_constraint(self, function, lower=0.0, upper=0.0):
+        self.constraints.append(("final", function, lower, upper))
+
+    # -- building ---------------------------------------------------------------
+    def _final_time_guess(self):
+        return self.t_final.guess if isinstance(self.t_final, FreeTime) else self.t_final
+
+    def _transcribe(self):
+        p = ca.SX(ca.DM(self.dae.parameter_values))
+        if isinstance(self.t_final, FreeTime):
+            tf = ca.SX.sym("t_final")
+            duration = tf - self.t_initial
+        else:
+            tf = None
+            duration = self.t_final - self.t_initial
+        disc = self.transcription.discretize(self.dae, self.intervals, self.t_initial, duration, p)
+        return disc, tf, Trajectory(self.dae, disc, duration, p)
+
+    def _variable_bounds(self, kind, tau, n):
+        names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
+                 "u": self.dae.control_names}.get(kind)
+        lower, upper = np.full(n, -math.inf), np.full(n, math.inf)
+        if names is None:
+            return lower, upper
+        for i, name in enumerate(names):
+            for table, applies in ((self.bounds, True), (self.initial_bounds, tau == 0.0),
+                                   (self.final_bounds, tau == 1.0)):
+                if applies and name in table:
+                    lower[i] = max(lower[i], table[name][0])
+                    upper[i] = min(upper[i], table[name][1])
+            if lower[i] > upper[i]:
+                raise ValueError(f"bounds of {name!r} at tau = {tau} are empty: "
+                                 f"[{lower[i]}, {upper[i]}]")
+        return lower, upper
+
+    def _default_guess(self, kind, tau, n):
+        names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
+                 "u": self.dae.control_names}.get(kind)
+        if names is None:
+            return np.zeros(n)
+        defaults = {"x": self.dae.initial_state, "z": self.dae.initial_algebraic,
+                    "u": np.zeros(self.dae.nu)}[kind]
+        t = self.t_initial + tau * (self._final_time_guess() - self.t_initial)
+        guess = np.array(defaults, dtype=float)
+        for i, name in enumerate(names):
+            if name in self.guesses:
+                times, values = self.guesses[name]
+                guess[i] = np.interp(t, times, values)
+                continue
+            start = self.initial_bounds.get(name)
+            end = self.final_bounds.get(name)
+            if start and end and start[0] == start[1] and end[0] == end[1]:
+                guess[i] = start[0] + tau * (end[0] - start[0])
+            elif start and start[0] == start[1]:
+                guess[i] = start[0]
+            lo, hi = self._variable_bounds(kind, tau, n)[0][i], self._variable_bounds(
+                kind, tau, n)[1][i]
+            guess[i] = min(max(guess[i], lo), hi)
+        return guess
+
+    def build(self):
+        """Transcribe the problem into an NLP; returns the pieces solve() uses."""
+        disc, tf, trajectory = self._transcribe()
+        blocks = list(disc.variables)
+        w = [b[1] for b in blocks]
+        lbw, ubw, w0 = [], [], []
+        for kind, symbol, tau in blocks:
+            lo, hi = self._variable_bounds(kind, tau, symbol.numel())
+            lbw.append(lo), ubw.append(hi), w0.append(self._default_guess(kind, tau,
+                                                                          symbol.numel()))
+        if tf is not None:
+            w.append(tf)
+            lbw.append([self.t_final.lower]), ubw.append([self.t_final.upper])
+            w0.append([self.t_final.guess])
+        g = list(disc.constraints)
+        lbg = [np.zeros(c.numel()) for c in g]
+        ubg = [np.zeros(c.numel()) for c in g]
+        for where, function, lower, upper in self.constraints:
+            points = {"path": disc.points, "initial": [None], "final": [None]}[where]
+            for point in points:
+                values = trajectory.initial() if where == "initial" else \
+                    trajectory.final() if where == "final" else trajectory.at(point)
+                try:
+                    expr = ca.SX(function(values))
+                except ValueError:
+                    if where == "path":
+                        continue    # a point without controls (Radau's start)
+                    raise
+                g.append(expr)
+                lbg.append(np.full(expr.numel(), lower, dtype=float))
+                ubg.append(np.full(expr.numel(), upper, dtype=float))
+        goal_values = [ca.SX(goal.value(trajectory)) for goal in self.goals]
+        objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
+                        ca.SX(0))
+        return dict(disc=disc, trajectory=trajectory, tf=tf, w=ca.vertcat(*w), g=ca.vertcat(*g),
+                    lbw=np.concatenate(lbw), ubw=np.concatenate(ubw), w0=np.concatenate(w0),
+                    lbg=np.concatenate(lbg) if lbg else np.zeros(0),
+                    ubg=np.concatenate(ubg) if ubg else np.zeros(0), f=objective,
+                    goal_values=goal_values, blocks=blocks)
+
+    # -- solving ---------------------------------------------------------------
+    def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
+              constraint_tolerance=None, max_iterations=3000, solver="ipopt", options=None,
+              raise_on_failure=True) -> Solution:
+        """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
+
+        ``initial_guess`` may be an earlier solution, also on another mesh or
+        with another transcription: its trajectories are interpolated onto this
+        mesh in normalized time.  Unless ``quiet``, Ipopt prints each iteration.
+        A solve that does not converge raises :class:`SolveError` carrying
+        Ipopt's status and the last iterate (``raise_on_failure=False`` returns
+        it instead).
+        """
+        start = time.perf_counter()
+        nlp = self.build()
+        w0 = nlp["w0"]
+        if initial_guess is not None:
+            w0 = self._guess_from(initial_guess, nlp)
+        opts = self._solver_options(solver, quiet, tolerance, constraint_tolerance,
+                                    max_iterations, options)
+        solver_fn = ca.nlpsol("ocp", solver, {"x": nlp["w"], "f": nlp["f"], "g": nlp["g"]}, opts)
+        build_time = time.perf_counter() - start
+        result = solver_fn(x0=w0, lbx=nlp["lbw"], ubx=nlp["ubw"], lbg=nlp["lbg"], ubg=nlp["ubg"])
+        stats = dict(solver_fn.stats())
+        stats["build_time"] = build_time
+        stats["wall_time"] = time.perf_counter() - start
+        solution = Solution.from_nlp(self, nlp, np.asarray(result["x"]).ravel(),
+                                     float(result["f"]), stats)
+        if not stats.get("success", False) and raise_on_failure:
+            raise SolveError(stats.get("return_status", "unknown"), solution)
+        return solution
+
+    @staticmethod
+    def _solver_options(solver, quiet, tolerance, constraint_tolerance, max_iterations, options):
+        """Ipopt options: ``tolerance`` bounds the overall, dual and
+        complementarity errors and ``constraint_tolerance`` the constraint
+        violation (the acceptable-level tolerances equal them, as in Moco);
+        adaptive barrier updates, which end close to the true optimum."""
+        opts = {}
+        if solver == "ipopt":
+            constraint_tolerance = tolerance if constraint_tolerance is None else \
+                constraint_tolerance
+            ipopt = {"max_iter": max_iterations, "print_level": 0 if quiet else 5,
+                     "mu_strategy": "adaptive", "constr_viol_tol": constraint_tolerance,
+                     "acceptable_constr_viol_tol": constraint_tolerance}
+            for name in ("tol", "dual_inf_tol", "compl_inf_tol", "acceptable_tol",
+                         "acceptable_dual_inf_tol", "acceptable_compl_inf_tol"):
+                ipopt[name] = tolerance
+            opts = {"ipopt": ipopt, "print_time": not quiet}
+        elif quiet:
+            opts = {"print_time": False}
+        for key, value in (options or {}).items():
+            if isinstance(value, dict) and isinstance(opts.get(key), dict):
+                opts[key].update(value)
+            else:
+                opts[key] = value
+        return opts
+
+    def _guess_from(self, solution, nlp):
+        """Interpolate an earlier solution onto this problem's variables."""
+        tf_guess = solution.t_final
+        guess = []
+        for kind, symbol, tau in nlp["blocks"]:
+            series = solution.series(kind)
+            taus = solution.normalized_time(kind)
+            if series is None or len(taus) == 0:
+                guess.append(np.zeros(symbol.numel()))
+                continue
+            guess.append(np.array([np.interp(tau, taus, series[:, i])
+                                   for i in range(series.shape[1])]))
+        if nlp["tf"] is not None:
+            guess.append([min(max(tf_guess, self.t_final.lower), self.t_final.upper)])
+        return np.concatenate(guess)

@@ -1,0 +1,193 @@
+"""The result of an optimal control solve: time grids, every variable, goal
+values, solver statistics, plots and CSV export."""
+
+from __future__ import annotations
+
+import csv
+
+import casadi as ca
+import numpy as np
+
+
+class SolveError(RuntimeError):
+    """The solver did not converge.  ``status`` is Ipopt's return status and
+    ``solution`` the last iterate (a :class:`Solution`)."""
+
+    def __init__(self, status, solution):
+        self.status = status
+        self.solution = solution
+        stats = solution.stats
+        super().__init__(
+            f"the optimal control solve did not converge: {status} after "
+            f"{stats.get('iter_count', '?')} iterations (objective {solution.objective:.6g}); "
+            "the last iterate is in .solution")
+
+
+class Solution:
+    """Trajectories at every transcription point.
+
+    ``time`` holds the times of all points; ``states``, ``algebraics``,
+    ``controls`` and ``outputs`` map names to arrays on the points where the
+    variable exists (``time_of(name)`` gives the matching times).  ``nodes``
+    marks the mesh nodes.
+    """
+
+    def __init__(self, problem, time, tau, is_node, series, goals, objective, stats):
+        self.problem = problem
+        self.dae = problem.dae
+        self.time = time
+        self.tau = tau
+        self.is_node = is_node
+        self._series = series            # kind -> (mask, array)
+        self.goals = goals
+        self.objective = objective
+        self.stats = stats
+        self.t_final = float(time[-1])
+        self.t_initial = float(time[0])
+
+    # -- construction --------------------------------------------------------------
+    @classmethod
+    def from_nlp(cls, problem, nlp, w_opt, objective, stats):
+        disc, traj = nlp["disc"], nlp["trajectory"]
+        points = disc.points
+        pending = []          # (key, expression) evaluated in one function call
+
+        def request(key, expr):
+            pending.append((key, ca.SX(expr)))
+
+        for k, pt in enumerate(points):
+            request(("t", k), pt.t)
+            for kind in ("x", "xdot", "z", "u"):
+                if getattr(pt, kind) is not None:
+                    request((kind, k), getattr(pt, kind))
+        output_points = [k for k, pt in enumerate(points)
+                         if pt.u is not None and pt.xdot is not None]
+        if problem.dae.outputs:
+            out_fn = problem.dae.output_function()
+            for k in output_points:
+                pt = points[k]
+                vals = out_fn(pt.xdot, pt.x, pt.z, pt.u, traj.p, pt.t)
+                vals = vals if isinstance(vals, (list, tuple)) else [vals]
+                request(("output", k), ca.vertcat(*vals))
+        for goal, value in zip(problem.goals, nlp["goal_values"]):
+            request(("goal", goal.name), value)
+        values = np.asarray(ca.Function("evaluate", [nlp["w"]],
+                                        [ca.vertcat(*[e for _, e in pending])])(w_opt)).ravel()
+        results, offset = {}, 0
+        for key, expr in pending:
+            results[key] = values[offset:offset + expr.numel()]
+            offset += expr.numel()
+        time = np.array([results[("t", k)][0] for k in range(len(points))])
+        tau = np.array([pt.tau for pt in points])
+        is_node = np.array([pt.is_node for pt in points])
+        series = {}
+        for kind in ("x", "xdot", "z", "u", "output"):
+            mask = np.array([(kind, k) in results for k in range(len(points))])
+            rows = [results[(kind, k)] for k in range(len(points)) if (kind, k) in results]
+            series[kind] = (mask, np.array(rows).reshape(len(rows), -1) if rows
+                            else np.zeros((0, 0)))
+        goals = {goal.name: float(results[("goal", goal.name)][0]) for goal in problem.goals}
+        return cls(problem, time, tau, is_node, series, goals, objective, stats)
+
+    # -- access ----------------------------------------------------------------------
+    def series(self, kind):
+        """The array of a kind ('x', 'xdot', 'z', 'u', 'output'), one row a point."""
+        if kind not in self._series or self._series[kind][1].size == 0:
+            return None
+        return self._series[kind][1]
+
+    def normalized_time(self, kind):
+        if kind not in self._series:
+            return np.zeros(0)
+        return self.tau[self._series[kind][0]]
+
+    def _lookup(self, name):
+        kind, i = self.dae.index(name)
+        if kind == "output":
+            kind, i = "output", list(self.dae.outputs).index(name)
+        return kind, i
+
+    def __getitem__(self, name):
+        """Values of a state, algebraic, control or output at its points."""
+        kind, i = self._lookup(name)
+        return self._series[kind][1][:, i]
+
+    def time_of(self, name):
+        kind, _ = self._lookup(name)
+        return self.time[self._series[kind][0]]
+
+    def derivative(self, name):
+        """Time derivative of a state at the points that have one."""
+        kind, i = self.dae.index(name)
+        if kind != "x":
+            raise ValueError(f"{name!r} is not a state")
+        return self._series["xdot"][1][:, i]
+
+    @property
+    def success(self):
+        return bool(self.stats.get("success", False))
+
+    @property
+    def iterations(self):
+        return self.stats.get("iter_count")
+
+    def summary(self) -> str:
+        lines = [f"status: {self.stats.get('return_status')} after {self.iterations} iterations",
+                 f"objective: {self.objective:.10g}", f"final time: {self.t_final:.10g}"]
+        lines += [f"goal {name}: {value:.10g}" for name, value in self.goals.items()]
+        lines.append(f"wall time: {self.stats.get('wall_time', float('nan')):.3f} s")
+        return "\n".join(lines)
+
+    # -- export ----------------------------------------------------------------------
+    def names(self):
+        return (self.dae.state_names + self.dae.algebraic_names + self.dae.control_names
+                + list(self.dae.outputs))
+
+    def to_csv(self, path):
+        """All variables at every point (empty where a variable is undefined)."""
+        names = self.names()
+        with open(path, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["time", "is_node"] + names)
+            columns = {}
+            for name in names:
+                kind, _ = self._lookup(name)
+                mask = self._series[kind][0]
+                column = np.full(len(self.time), np.nan)
+                column[mask] = self[name]
+                columns[name] = column
+            for k, t in enumerate(self.time):
+                row = [repr(float(t)), int(self.is_node[k])]
+                row += ["" if np.isnan(columns[n][k]) else repr(float(columns[n][k])) for n in names]
+                writer.writerow(row)
+        return path
+
+    def plot(self, path=None, names=None, references=None):
+        """Plot variables against time, one panel each; ``references`` maps a
+        name to (times, values) drawn as markers.  Saves to ``path`` if given."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        names = list(names) if names is not None else self.names()
+        references = references or {}
+        fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.2 * len(names)), sharex=True,
+                                 squeeze=False)
+        for ax, name in zip(axes[:, 0], names):
+            ax.plot(self.time_of(name), self[name], "-", label="solution", linewidth=1.8)
+            if name in references:
+                times, values = references[name]
+                ax.plot(times, values, "o", markersize=3, alpha=0.6, label="reference")
+                ax.legend(loc="best", fontsize=8)
+            ax.set_ylabel(name, fontsize=8)
+            ax.grid(True, alpha=0.3)
+        axes[-1, 0].set_xlabel("time (s)")
+        fig.suptitle(f"optimal control solution ({self.stats.get('return_status')}, "
+                     f"t_f = {self.t_final:.6g} s)")
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+        return fig

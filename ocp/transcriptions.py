@@ -1,0 +1,220 @@
+"""Direct transcriptions of an implicit DAE ``F(xdot, x, z, u, p, t) = 0``.
+
+Each transcription turns the continuous problem on a mesh of N equal intervals
+into decision variables, equality constraints and a list of
+:class:`Point`s: the times at which the trajectory is represented, each with
+expressions for ``x``, ``xdot``, ``z``, ``u`` and a quadrature weight, so
+that goals can integrate any expression the same way the dynamics are
+integrated.
+
+* :class:`Trapezoidal`: variables at the mesh nodes, trapezoidal defects.
+* :class:`HermiteSimpson`: nodes and interval midpoints (separated form, as
+  Moco), Simpson defects and Hermite interpolation of the midpoint state;
+  midpoint controls are the mean of their neighbours unless
+  ``interpolate_control_midpoints=False``.
+* :class:`Radau`: Radau IIA collocation of a given degree (3 by default).
+
+The residual ``F = 0`` holds at every point that has ``xdot``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass
+class Point:
+    """One time point of a transcribed trajectory."""
+
+    t: ca.SX
+    x: ca.SX
+    xdot: ca.SX | None
+    z: ca.SX | None
+    u: ca.SX | None
+    weight: ca.SX                 # quadrature weight of the point (0 if none)
+    is_node: bool                 # a mesh node (as opposed to an interior point)
+    tau: float                    # normalized time in [0, 1] over the horizon
+
+
+@dataclass
+class Discretization:
+    """Decision variables (blocks with a kind for bounds and guesses),
+    constraints and points."""
+
+    variables: list = field(default_factory=list)   # [(kind, SX, tau)]
+    constraints: list = field(default_factory=list)  # [SX] equalities
+    points: list = field(default_factory=list)
+
+    def variable(self, kind, n, tau, name):
+        symbol = ca.SX.sym(name, n)
+        self.variables.append((kind, symbol, tau))
+        return symbol
+
+    def equal(self, expr):
+        self.constraints.append(expr)
+
+
+class Transcription:
+    """Base class: ``discretize(dae, intervals, t0, duration)``."""
+
+    name = "transcription"
+
+    def discretize(self, dae, intervals, t0, duration) -> Discretization:
+        raise NotImplementedError
+
+    @staticmethod
+    def _point_variables(disc, dae, tau, label):
+        x = disc.variable("x", dae.nx, tau, f"x_{label}")
+        xdot = disc.variable("xdot", dae.nx, tau, f"xdot_{label}")
+        z = disc.variable("z", dae.nz, tau, f"z_{label}")
+        u = disc.variable("u", dae.nu, tau, f"u_{label}")
+        return x, xdot, z, u
+
+    @staticmethod
+    def _residual(disc, dae, point, p):
+        disc.equal(dae.residual_function()(point.xdot, point.x, point.z, point.u, p, point.t))
+
+    def __repr__(self):
+        return f"{type(self).__name__}()"
+
+
+class Trapezoidal(Transcription):
+    """Trapezoidal collocation: x_{k+1} = x_k + h/2 (xdot_k + xdot_{k+1})."""
+
+    name = "trapezoidal"
+
+    def discretize(self, dae, intervals, t0, duration, p):
+        disc = Discretization()
+        h = duration / intervals
+        for k in range(intervals + 1):
+            tau = k / intervals
+            x, xdot, z, u = self._point_variables(disc, dae, tau, str(k))
+            weight = h / 2 if k in (0, intervals) else h
+            point = Point(t0 + tau * duration, x, xdot, z, u, weight, True, tau)
+            self._residual(disc, dae, point, p)
+            if k > 0:
+                prev = disc.points[-1]
+                disc.equal(x - prev.x - h / 2 * (prev.xdot + xdot))
+            disc.points.append(point)
+        return disc
+
+
+class HermiteSimpson(Transcription):
+    """Hermite-Simpson collocation in separated form (midpoint states are
+    variables): Simpson defects, Hermite midpoint interpolation, and the
+    residual at nodes and midpoints."""
+
+    name = "hermite_simpson"
+
+    def __init__(self, interpolate_control_midpoints=True):
+        self.interpolate_control_midpoints = interpolate_control_midpoints
+
+    def discretize(self, dae, intervals, t0, duration, p):
+        disc = Discretization()
+        h = duration / intervals
+        x, xdot, z, u = self._point_variables(disc, dae, 0.0, "0")
+        node = Point(t0, x, xdot, z, u, h / 6, True, 0.0)
+        self._residual(disc, dae, node, p)
+        disc.points.append(node)
+        for k in range(intervals):
+            tau_m, tau_e = (k + 0.5) / intervals, (k + 1) / intervals
+            mid = Point(t0 + tau_m * duration, *self._point_variables(disc, dae, tau_m, f"{k}m"),
+                        4 * h / 6, False, tau_m)
+            end_weight = h / 6 if k == intervals - 1 else 2 * h / 6
+            end = Point(t0 + tau_e * duration, *self._point_variables(disc, dae, tau_e, str(k + 1)),
+                        end_weight, True, tau_e)
+            for point in (mid, end):
+                self._residual(disc, dae, point, p)
+            disc.equal(end.x - node.x - h / 6 * (node.xdot + 4 * mid.xdot + end.xdot))
+            disc.equal(mid.x - (node.x + end.x) / 2 - h / 8 * (node.xdot - end.xdot))
+            if self.interpolate_control_midpoints and dae.nu:
+                disc.equal(mid.u - (node.u + end.u) / 2)
+            disc.points += [mid, end]
+            node = end
+        return disc
+
+    def __repr__(self):
+        return f"HermiteSimpson(interpolate_control_midpoints={self.interpolate_control_midpoints})"
+
+
+class Radau(Transcription):
+    """Radau IIA collocation of degree ``degree`` (order 2 degree - 1).
+
+    Each interval has collocation points at the Radau roots tau_1 < ... <
+    tau_d = 1; the state polynomial passes through the interval's start and
+    the collocation states, and F = 0 holds at the collocation points.  The
+    initial point carries only a state.
+    """
+
+    name = "radau"
+
+    def __init__(self, degree=3):
+        if int(degree) != degree or degree < 1:
+            raise ValueError(f"Radau degree must be an integer >= 1, got {degree!r}")
+        self.degree = int(degree)
+        self.tau = np.append(0.0, ca.collocation_points(self.degree, "radau"))
+        self.derivative, self.weights = self._coefficients(self.tau)
+
+    @staticmethod
+    def _coefficients(tau):
+        """D[i, j] = d l_i/d tau at tau_j (Lagrange basis l_i); quadrature weights."""
+        n = len(tau)
+        derivative = np.zeros((n, n))
+        weights = np.zeros(n)
+        for i in range(n):
+            basis = np.poly1d([1.0])
+            for j in range(n):
+                if j != i:
+                    basis *= np.poly1d([1.0, -tau[j]]) / (tau[i] - tau[j])
+            slope = np.polyder(basis)
+            derivative[i] = slope(tau)
+            weights[i] = np.polyint(basis)(1.0)
+        return derivative, weights
+
+    def discretize(self, dae, intervals, t0, duration, p):
+        disc = Discretization()
+        h = duration / intervals
+        x0 = disc.variable("x", dae.nx, 0.0, "x_0")
+        start = Point(t0, x0, None, None, None, 0.0, True, 0.0)
+        disc.points.append(start)
+        for k in range(intervals):
+            states = [start.x]
+            points = []
+            for j in range(1, self.degree + 1):
+                tau = (k + self.tau[j]) / intervals
+                label = f"{k}_{j}"
+                point = Point(t0 + tau * duration, *self._point_variables(disc, dae, tau, label),
+                              h * self.weights[j], j == self.degree, tau)
+                states.append(point.x)
+                points.append(point)
+            for j, point in enumerate(points, start=1):
+                slope = sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
+                disc.equal(h * point.xdot - slope)
+                self._residual(disc, dae, point, p)
+            disc.points += points
+            start = points[-1]
+        return disc
+
+    def __repr__(self):
+        return f"Radau(degree={self.degree})"
+
+
+TRANSCRIPTIONS = {
+    "trapezoidal": Trapezoidal,
+    "hermite_simpson": HermiteSimpson,
+    "radau": Radau,
+}
+
+
+def make_transcription(spec) -> Transcription:
+    """A transcription from a name ('trapezoidal', 'hermite_simpson', 'radau')
+    or an instance."""
+    if isinstance(spec, Transcription):
+        return spec
+    if spec not in TRANSCRIPTIONS:
+        raise ValueError(f"unknown transcription {spec!r}; choose one of "
+                         f"{sorted(TRANSCRIPTIONS)} or pass a Transcription")
+    return TRANSCRIPTIONS[spec]()
