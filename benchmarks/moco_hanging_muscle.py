@@ -10,6 +10,9 @@ its own CasADi and must not share a process with the ``casadi`` package)::
     /work/opensim-venv/bin/python benchmarks/moco_hanging_muscle.py
     # N solves, each in a fresh process; median wall time:
     /work/opensim-venv/bin/python benchmarks/moco_hanging_muscle.py --repeat 5
+    # the converged optimum of the same discretization, for tests:
+    /work/opensim-venv/bin/python benchmarks/moco_hanging_muscle.py \
+        --tolerance 1e-8 --output tests/data/moco_hanging_muscle_tol1e-8.json
 
 The problem (as in opensim-core's exampleHangingMuscle, +x is downward):
 a 0.5 kg body on a slider joint (coordinate "height") hangs under gravity
@@ -159,12 +162,19 @@ def run_child(result_path):
         json.dump(result, f)
 
 
+def set_tolerance(tolerance):
+    """Moco's convergence and constraint tolerances (both)."""
+    SOLVER["optim_convergence_tolerance"] = tolerance
+    SOLVER["optim_constraint_tolerance"] = tolerance
+
+
 def run_in_subprocess(quiet):
     """One solve in a fresh Python process; returns its result and wall time."""
     with tempfile.TemporaryDirectory() as scratch:
         result_path = os.path.join(scratch, "run.json")
         command = [sys.executable, os.path.abspath(__file__),
-                   "--child", result_path]
+                   "--child", result_path,
+                   "--tolerance", repr(SOLVER["optim_convergence_tolerance"])]
         start = time.perf_counter()
         subprocess.run(command, check=True,
                        stdout=subprocess.DEVNULL if quiet else None)
@@ -234,12 +244,16 @@ def parse_args():
                         help="result JSON path (default %(default)s)")
     parser.add_argument("--verbose", action="store_true",
                         help="with --repeat, show the subprocesses' Ipopt logs")
+    parser.add_argument("--tolerance", type=float, default=1e-4,
+                        help="convergence and constraint tolerance "
+                             "(default %(default)s, as the example)")
     parser.add_argument("--child", metavar="PATH", help=argparse.SUPPRESS)
     return parser.parse_args()
 
 
 def main():
     args = parse_args()
+    set_tolerance(args.tolerance)
     osim.Logger.removeFileSink()          # write no opensim.log here
     if args.child:
         run_child(args.child)

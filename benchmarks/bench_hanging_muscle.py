@@ -1,0 +1,131 @@
+"""The race against OpenSim Moco on its exampleHangingMuscle.
+
+Solves ``ocp.reference_problems.hanging_muscle_problem()`` (the same model,
+bounds and goals as Moco's example, Hermite-Simpson, 25 mesh intervals,
+tolerances 1e-4) once per fresh process, N times, and reports the median wall
+time of building + solving, the final time and the iterations.  With
+``--moco-python`` (the interpreter of a separate virtual environment with
+``opensim``, see ``benchmarks/moco_hanging_muscle.py``) it runs Moco's solves
+in the same session, alternating with ours, so that the ratio is measured
+under the same machine load.
+
+Usage::
+
+    python benchmarks/bench_hanging_muscle.py --repeat 5 \\
+        --moco-python /work/opensim-venv/bin/python
+
+Writes ``benchmarks/results/hanging_muscle.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def solve_once(tolerance):
+    """One build + solve in this process; the numbers of the run."""
+    start = time.perf_counter()
+    from ocp.reference_problems import hanging_muscle_problem
+
+    problem = hanging_muscle_problem(intervals=25, transcription="hermite_simpson")
+    solution = problem.solve(quiet=True, tolerance=tolerance, constraint_tolerance=tolerance)
+    total = time.perf_counter() - start
+    return {"final_time": solution.t_final, "iterations": solution.iterations,
+            "status": solution.stats["return_status"], "success": solution.success,
+            "build_s": solution.stats["build_time"],
+            "solve_s": solution.stats["wall_time"] - solution.stats["build_time"],
+            "build_and_solve_s": solution.stats["wall_time"], "in_process_s": total}
+
+
+def run_ours(tolerance):
+    with tempfile.TemporaryDirectory() as scratch:
+        path = os.path.join(scratch, "run.json")
+        start = time.perf_counter()
+        subprocess.run([sys.executable, os.path.abspath(__file__), "--child", path,
+                        "--tolerance", repr(tolerance)], check=True, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - start
+        with open(path) as fh:
+            result = json.load(fh)
+    result["process_wall_s"] = wall
+    return result
+
+
+def run_moco(python, tolerance):
+    with tempfile.TemporaryDirectory() as scratch:
+        path = os.path.join(scratch, "moco.json")
+        subprocess.run([python, os.path.join(HERE, "moco_hanging_muscle.py"), "--repeat", "1",
+                        "--tolerance", repr(tolerance), "--output", path], check=True,
+                       stdout=subprocess.DEVNULL)
+        with open(path) as fh:
+            summary = json.load(fh)
+    run = summary["runs"][0]
+    run["opensim_version"] = summary["opensim_version"]
+    return run
+
+
+def median(runs, key):
+    return statistics.median(run[key] for run in runs)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--tolerance", type=float, default=1e-4)
+    parser.add_argument("--moco-python", help="python of a virtual environment with opensim")
+    parser.add_argument("--out", default=os.path.join(HERE, "results", "hanging_muscle.json"))
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        with open(args.child, "w") as fh:
+            json.dump(solve_once(args.tolerance), fh)
+        return
+    ours, moco = [], []
+    for k in range(args.repeat):
+        ours.append(run_ours(args.tolerance))
+        print(f"run {k + 1}/{args.repeat}: symmuscle {ours[-1]['build_and_solve_s']:.3f} s",
+              end="", flush=True)
+        if args.moco_python:
+            moco.append(run_moco(args.moco_python, args.tolerance))
+            print(f", Moco {moco[-1]['solve_wall_s']:.3f} s", end="")
+        print()
+    result = {"tolerance": args.tolerance, "repeats": args.repeat, "symmuscle": {
+        "final_time": ours[0]["final_time"], "iterations": ours[0]["iterations"],
+        "status": ours[0]["status"], "median_build_and_solve_s": median(ours, "build_and_solve_s"),
+        "median_build_s": median(ours, "build_s"), "median_solve_s": median(ours, "solve_s"),
+        "median_process_wall_s": median(ours, "process_wall_s"), "runs": ours}}
+    print(f"symmuscle: t_f = {ours[0]['final_time']:.7f} s, {ours[0]['iterations']} iterations, "
+          f"median build + solve {result['symmuscle']['median_build_and_solve_s']:.3f} s "
+          f"(build {result['symmuscle']['median_build_s']:.3f} s), whole process "
+          f"{result['symmuscle']['median_process_wall_s']:.3f} s")
+    if moco:
+        result["moco"] = {"final_time": moco[0]["final_time"], "iterations": moco[0]["iterations"],
+                          "status": moco[0]["status"], "opensim_version": moco[0]["opensim_version"],
+                          "median_solve_s": median(moco, "solve_wall_s"),
+                          "median_setup_and_solve_s": statistics.median(
+                              r["solve_wall_s"] + r["setup_wall_s"] for r in moco),
+                          "runs": moco}
+        speedup = result["moco"]["median_solve_s"] / result["symmuscle"]["median_build_and_solve_s"]
+        result["speedup_moco_solve_over_symmuscle_build_and_solve"] = speedup
+        result["final_time_relative_difference"] = \
+            ours[0]["final_time"] / moco[0]["final_time"] - 1
+        print(f"Moco:      t_f = {moco[0]['final_time']:.7f} s, {moco[0]['iterations']} iterations, "
+              f"median solve {result['moco']['median_solve_s']:.3f} s")
+        print(f"speed-up {speedup:.1f}x; final times differ by "
+              f"{result['final_time_relative_difference']:.2e} (relative)")
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as fh:
+        json.dump(result, fh, indent=1)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
