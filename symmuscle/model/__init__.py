@@ -1,5 +1,20 @@
-"""Mechanical components."""
+"""Mechanical components and the model residual.
+
+``MechModel`` holds particles, rigid bodies, frame markers, axial springs and
+muscles, and controllers; ``MechModel.dae()`` turns it into one implicit DAE
+residual (:mod:`symmuscle.model.residual`).
+"""
 
 from .axial_spring import AxialSpring, Muscle
+from .controllers import Controller, ExcitationController
+from .mech_model import MechModel
+from .points import FrameMarker, Particle, Point
+from .residual import ModelDAE, build_dae, equilibrium_muscle_length, static_muscle_length
+from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
 
-__all__ = ["AxialSpring", "Muscle"]
+__all__ = [
+    "AxialSpring", "Muscle", "MechModel", "Point", "Particle", "FrameMarker", "RigidBody",
+    "Controller", "ExcitationController", "ModelDAE", "build_dae",
+    "equilibrium_muscle_length", "static_muscle_length",
+    "rotation_matrix", "quaternion_from_rotation",
+]

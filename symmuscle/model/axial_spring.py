@@ -3,6 +3,15 @@
 A component holds a material and a rest length ``l0``; its tension at length
 ``l`` and length rate ``ldot`` is ``material.compute_f(l, ldot, l0, excitation)``.
 Positive tension pulls the two end points together.
+
+In a :class:`~symmuscle.model.MechModel` a spring joins two points
+(:meth:`AxialSpring.set_points`).  With ``u = (p1 - p0)/|p1 - p0|`` point 0
+gets ``+F u`` and point 1 gets ``-F u``; ``ldot = u . (v1 - v0)``; zero length
+gives zero force.  A compliant-tendon equilibrium material (Millard2012,
+Thelen2003 with ``rigid_tendon`` off) gives the spring a state, its muscle
+length ``lm``, governed by the implicit equation
+``material.equilibrium_residual(l, lm, lm_dot, a) = 0``; the tension is then
+``material.tendon_force(l, lm)``.
 """
 
 from __future__ import annotations
@@ -10,7 +19,8 @@ from __future__ import annotations
 import casadi as ca
 
 from ..evaluation import is_symbolic
-from ..materials import AxialMaterial, LinearAxialMaterial, SimpleAxialMuscle
+from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMaterial,
+                         SimpleAxialMuscle)
 
 
 class AxialSpring:
@@ -24,7 +34,51 @@ class AxialSpring:
         self.name = name
         self.rest_length = float(rest_length)
         self._material = None
+        self._points = (None, None)
+        self._muscle_length = None
         self.set_material(material if material is not None else self.default_material())
+
+    # -- end points ------------------------------------------------------------
+    def set_points(self, p0, p1):
+        """Attach the spring between points ``p0`` and ``p1`` (Particle or FrameMarker)."""
+        if p0 is None or p1 is None or p0 is p1:
+            raise ValueError("set_points needs two distinct points")
+        self._points = (p0, p1)
+
+    def get_first_point(self):
+        return self._points[0]
+
+    def get_second_point(self):
+        return self._points[1]
+
+    # -- muscle-length state (compliant equilibrium materials) -----------------
+    def has_muscle_length_state(self) -> bool:
+        """True when the material is an equilibrium muscle with a compliant tendon."""
+        return isinstance(self._material, EquilibriumAxialMuscle) and \
+            not self._material.rigid_tendon
+
+    def set_muscle_length(self, lm):
+        """Initial muscle length lm of a compliant equilibrium material (as
+        ArtiSynth's ``material.setMuscleLength``); ``None`` means "the
+        zero-velocity equilibrium at the initial length"."""
+        if lm is not None:
+            lm = float(lm)
+            if not lm >= 0:
+                raise ValueError(f"muscle_length must be in [0, inf), got {lm!r}")
+        self._muscle_length = lm
+
+    def get_muscle_length(self):
+        return self._muscle_length
+
+    def tension(self, l, ldot, excitation, lm=None, lm_dot=None):
+        """Tension as a CasADi expression, and the implicit muscle-length
+        equation (``None`` without a muscle-length state)."""
+        material = self._material
+        material.check_properties()
+        if self.has_muscle_length_state():
+            return (material.tendon_force(l, lm),
+                    material.equilibrium_residual(l, lm, lm_dot, excitation))
+        return material.force(l, ldot, self.rest_length, excitation), None
 
     @staticmethod
     def default_material() -> AxialMaterial:

@@ -1,0 +1,150 @@
+"""MechModel: the container of particles, rigid bodies, frame markers, axial
+springs and controllers, and the source of the model's DAE residual."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .axial_spring import AxialSpring
+from .points import FrameMarker, Particle, as_vector3
+from .rigid_body import RigidBody
+
+
+class MechModel:
+    """A mechanical model: ``MechModel(name="mech")``.
+
+    ``gravity`` defaults to (0, 0, -9.8).  Components are added with the
+    ``add_*`` methods and looked up by name with :meth:`get` (or the typed
+    lookups).  Unnamed components are given a name (``particle0``,
+    ``body0``, ``marker0``, ``spring0``, ...) when added, so every output has
+    one.  :meth:`dae` turns the model into one implicit DAE residual.
+    """
+
+    def __init__(self, name="mech"):
+        self.name = name
+        self.gravity = np.array([0.0, 0.0, -9.8])
+        self._components = {"particle": [], "body": [], "marker": [], "spring": []}
+        self._controllers = []
+        self._output_probes = []
+
+    # -- gravity ---------------------------------------------------------------
+    def set_gravity(self, gx, gy=None, gz=None):
+        """``set_gravity(gx, gy, gz)`` or ``set_gravity((gx, gy, gz))``."""
+        value = gx if gy is None and gz is None else (gx, gy, gz)
+        self.gravity = as_vector3(value, "gravity")
+
+    def get_gravity(self) -> np.ndarray:
+        return np.array(self.gravity, dtype=float)
+
+    # -- adding components -----------------------------------------------------
+    def _add(self, kind, component, expected):
+        if not isinstance(component, expected):
+            raise ValueError(f"expected a {expected.__name__}, got {type(component).__name__}")
+        if any(component is c for c in self._components[kind]):
+            raise ValueError(f"{component!r} is already in model {self.name!r}")
+        if component.name is None:
+            component.name = f"{kind}{len(self._components[kind])}"
+        if self.find(component.name) is not None:
+            raise ValueError(f"model {self.name!r} already has a component named "
+                             f"{component.name!r}; names must be unique")
+        self._components[kind].append(component)
+        return component
+
+    def add_particle(self, particle: Particle) -> Particle:
+        return self._add("particle", particle, Particle)
+
+    def add_rigid_body(self, body: RigidBody) -> RigidBody:
+        return self._add("body", body, RigidBody)
+
+    def add_frame_marker(self, marker: FrameMarker, frame=None, loc=None) -> FrameMarker:
+        """Add ``marker``; optionally attach it to ``frame`` at body-frame location ``loc``."""
+        if frame is not None:
+            marker.set_frame(frame)
+        if loc is not None:
+            marker.set_location(loc)
+        return self._add("marker", marker, FrameMarker)
+
+    def add_axial_spring(self, spring: AxialSpring) -> AxialSpring:
+        """Add a spring (or Muscle) whose points were set with ``set_points``."""
+        return self._add("spring", spring, AxialSpring)
+
+    def attach_axial_spring(self, p0, p1, spring: AxialSpring) -> AxialSpring:
+        """Set the spring's points to ``p0`` and ``p1`` and add it."""
+        spring.set_points(p0, p1)
+        return self.add_axial_spring(spring)
+
+    def add_controller(self, controller):
+        """Add an object with ``apply(t0, t1)``, called at the start of each step."""
+        if not callable(getattr(controller, "apply", None)):
+            raise ValueError("a controller needs an apply(t0, t1) method")
+        self._controllers.append(controller)
+        return controller
+
+    def add_output_probe(self, probe):
+        """Add an output probe; :func:`symmuscle.simulation.simulate` fills it."""
+        self._output_probes.append(probe)
+        return probe
+
+    # -- lookups ---------------------------------------------------------------
+    def particles(self) -> list:
+        return list(self._components["particle"])
+
+    def rigid_bodies(self) -> list:
+        return list(self._components["body"])
+
+    def frame_markers(self) -> list:
+        return list(self._components["marker"])
+
+    def axial_springs(self) -> list:
+        return list(self._components["spring"])
+
+    def controllers(self) -> list:
+        return list(self._controllers)
+
+    def output_probes(self) -> list:
+        return list(self._output_probes)
+
+    def find(self, name):
+        """The component called ``name``, or ``None``."""
+        for components in self._components.values():
+            for component in components:
+                if component.name == name:
+                    return component
+        return None
+
+    def get(self, name):
+        """The component called ``name`` (``KeyError`` if there is none)."""
+        component = self.find(name)
+        if component is None:
+            raise KeyError(f"model {self.name!r} has no component {name!r}")
+        return component
+
+    def _typed(self, kind, name):
+        for component in self._components[kind]:
+            if component.name == name:
+                return component
+        raise KeyError(f"model {self.name!r} has no {kind} {name!r}")
+
+    def particle(self, name) -> Particle:
+        return self._typed("particle", name)
+
+    def rigid_body(self, name) -> RigidBody:
+        return self._typed("body", name)
+
+    def frame_marker(self, name) -> FrameMarker:
+        return self._typed("marker", name)
+
+    def axial_spring(self, name) -> AxialSpring:
+        return self._typed("spring", name)
+
+    # -- the residual ----------------------------------------------------------
+    def dae(self):
+        """The model as one implicit DAE (:class:`symmuscle.model.residual.ModelDAE`),
+        built from the components' current values."""
+        from .residual import build_dae
+
+        return build_dae(self)
+
+    def __repr__(self):
+        counts = ", ".join(f"{len(v)} {k}s" for k, v in self._components.items())
+        return f"MechModel({self.name!r}: {counts})"

@@ -1,0 +1,523 @@
+"""A MechModel as ONE continuous implicit DAE residual ``F(xdot, x, z, u, p, t) = 0``.
+
+Vectors (all CasADi SX columns):
+
+* ``x`` states, in component order: each dynamic particle's ``position`` and
+  ``velocity``; each dynamic rigid body's ``position``, ``orientation``
+  (quaternion), ``velocity`` and ``angular_velocity`` (body frame); each
+  compliant equilibrium muscle's ``muscle_length``.  ``xdot`` their rates.
+* ``z`` algebraic variables: none so far (the muscle length enters as a
+  differential state of an implicit equation, which covers the case where
+  its rate does not appear).
+* ``u`` inputs: every Muscle's ``excitation``.
+* ``p`` parameters: position and velocity of every non-dynamic point that is
+  not driven symbolically (fixed, or moved by a Python controller), and the
+  pose and velocities (world frame) of non-dynamic bodies.
+* ``t`` time: symbolic prescribed motions are functions of it.
+
+The residual has one block of rows per state block (same order, same size):
+``pdot - v`` and ``m vdot - f`` for particles, the Newton-Euler rows for
+bodies (:mod:`symmuscle.model.rigid_body`), and
+``equilibrium_residual(l, lm, lm_dot, a)`` for each muscle length.
+
+Named outputs (functions of ``x, u, p, t``): ``NAME.position`` and
+``NAME.velocity`` of every particle, marker and body (bodies also
+``orientation`` and world-frame ``angular_velocity``); ``length``,
+``length_rate``, ``force`` (tension) and ``force_norm`` of every spring;
+``excitation`` of muscles; ``muscle_length`` of compliant equilibrium muscles;
+and ``MODEL.kinetic_energy``, ``MODEL.potential_energy`` (gravity plus the
+elastic energy of springs without a muscle-length state, by 5-point
+Gauss-Legendre quadrature of F(s, 0) from the rest length: exact for linear
+springs) and ``MODEL.energy``.
+
+:func:`build_dae` returns a :class:`ModelDAE` holding the residual function,
+the layouts, the initial state, named outputs and the quaternion projection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .axial_spring import Muscle
+from .points import Particle
+from .rigid_body import rotation_matrix
+
+VECTOR_LABELS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
+
+#: 5-point Gauss-Legendre nodes and weights on [0, 1] (elastic potential by quadrature).
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
+_GL_NODES, _GL_WEIGHTS = (_GL_NODES + 1) / 2, _GL_WEIGHTS / 2
+
+
+class Layout:
+    """Named blocks ``(owner, field)`` of a flat vector."""
+
+    def __init__(self):
+        self._blocks = {}
+        self.names = []
+
+    def add(self, owner: str, field: str, size: int) -> slice:
+        start = len(self.names)
+        labels = VECTOR_LABELS.get(size) if size > 1 else None
+        for i in range(size):
+            suffix = f".{labels[i]}" if labels else (f"[{i}]" if size > 1 else "")
+            self.names.append(f"{owner}.{field}{suffix}")
+        block = slice(start, start + size)
+        self._blocks[(owner, field)] = block
+        return block
+
+    def slice(self, owner: str, field: str) -> slice:
+        return self._blocks[(owner, field)]
+
+    def blocks(self):
+        """``((owner, field), slice)`` pairs in vector order."""
+        return list(self._blocks.items())
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    def __contains__(self, key):
+        return key in self._blocks
+
+
+@dataclass
+class ModelDAE:
+    """The implicit DAE of a model and everything needed to use it.
+
+    Functions (``casadi.Function``, SX):
+
+    * ``residual(xdot, x, z, u, p, t) -> F``;
+    * ``outputs(x, u, p, t) -> y``, the named outputs stacked
+      (``output_slices[name]`` locates each, e.g. ``"mus1.force_norm"``);
+    * ``project(x) -> x`` with each quaternion normalized.
+
+    ``x0`` is the initial state (muscle lengths at their zero-velocity
+    equilibrium unless set), ``u0`` / ``p0`` the current inputs and
+    parameters.  :meth:`read_inputs` and :meth:`read_parameters` read the
+    current values from the components (after controllers ran);
+    :meth:`write_state` stores a state back into them.
+    """
+
+    name: str
+    residual: ca.Function
+    outputs: ca.Function
+    project: ca.Function
+    states: Layout
+    inputs: Layout
+    parameters: Layout
+    output_slices: dict
+    x0: np.ndarray
+    symbols: dict = field(repr=False)
+    expressions: dict = field(repr=False)
+    _readers: list = field(repr=False)
+    _writers: list = field(repr=False)
+
+    @property
+    def state_names(self):
+        return list(self.states.names)
+
+    @property
+    def input_names(self):
+        return list(self.inputs.names)
+
+    @property
+    def parameter_names(self):
+        return list(self.parameters.names)
+
+    @property
+    def output_names(self):
+        return list(self.output_slices)
+
+    @property
+    def u0(self) -> np.ndarray:
+        return self.read_inputs()
+
+    @property
+    def p0(self) -> np.ndarray:
+        return self.read_parameters()
+
+    def read_inputs(self) -> np.ndarray:
+        u = np.zeros(self.inputs.size)
+        for target, block, read in self._readers:
+            if target == "u":
+                u[block] = read()
+        return u
+
+    def read_parameters(self) -> np.ndarray:
+        p = np.zeros(self.parameters.size)
+        for target, block, read in self._readers:
+            if target == "p":
+                p[block] = read()
+        return p
+
+    def write_state(self, x):
+        """Store state ``x`` into the components (positions, velocities, muscle lengths)."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        for block, write in self._writers:
+            write(x[block])
+
+    def evaluate_outputs(self, x, u=None, p=None, t=0.0) -> dict:
+        """All named outputs at one point, as floats or NumPy vectors."""
+        u = self.read_inputs() if u is None else u
+        p = self.read_parameters() if p is None else p
+        y = np.asarray(self.outputs(x, u, p, t)).reshape(-1)
+        return {name: (float(y[s][0]) if s.stop - s.start == 1 else y[s].copy())
+                for name, s in self.output_slices.items()}
+
+    def state(self, x, owner: str, field: str) -> np.ndarray:
+        """The block ``owner.field`` of a state vector (or of rows of states)."""
+        return np.asarray(x)[..., self.states.slice(owner, field)]
+
+    def to_implicit_dae(self):
+        """The same residual as a :class:`symmuscle.dae.ImplicitDAE` (the
+        optimal-control layer's container); excitations are bounded to [0, 1]."""
+        from ..dae import ImplicitDAE
+
+        s = self.symbols
+        return ImplicitDAE(
+            x=s["x"], xdot=s["xdot"], residual=self.expressions["residual"], z=s["z"],
+            u=s["u"], p=s["p"], t=s["t"], state_names=self.state_names,
+            control_names=self.input_names, parameter_names=self.parameter_names,
+            outputs=dict(self.expressions["outputs"]), initial_state=self.x0,
+            parameter_values=self.read_parameters(),
+            control_bounds={name: (0.0, 1.0) for name in self.input_names})
+
+
+class _Builder:
+    """Assembles a :class:`ModelDAE` from a MechModel (used by :func:`build_dae`)."""
+
+    def __init__(self, model):
+        self.model = model
+        self.particles = model.particles()
+        self.bodies = model.rigid_bodies()
+        self.markers = model.frame_markers()
+        self.springs = model.axial_springs()
+        self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
+        self.readers, self.writers = [], []
+        self.outputs = {}
+
+    # -- layout ----------------------------------------------------------------
+    def check(self):
+        points = {id(p) for p in self.particles} | {id(m) for m in self.markers}
+        bodies = {id(b) for b in self.bodies}
+        for marker in self.markers:
+            frame = marker.get_frame()
+            if frame is None or id(frame) not in bodies:
+                raise ValueError(f"frame marker {marker.name!r} must be attached to a rigid body "
+                                 f"of model {self.model.name!r}")
+        for spring in self.springs:
+            ends = (spring.get_first_point(), spring.get_second_point())
+            if any(p is None or id(p) not in points for p in ends):
+                raise ValueError(f"spring {spring.name!r}: both end points must be particles or "
+                                 f"frame markers added to model {self.model.name!r}")
+            if spring.material.has_symbolic_properties():
+                raise ValueError(f"spring {spring.name!r}: a model needs numeric material "
+                                 "properties")
+        for particle in self.particles:
+            if particle.is_dynamic() and particle.mass <= 0:
+                raise ValueError(f"dynamic particle {particle.name!r} needs mass in (0, inf), "
+                                 f"got {particle.mass!r}")
+
+    def allocate(self):
+        for particle in self.particles:
+            if particle.is_dynamic():
+                self._state_block(particle, "position", 3, particle.get_position,
+                                  particle.set_position)
+                self._state_block(particle, "velocity", 3, particle.get_velocity,
+                                  particle.set_velocity)
+            elif not particle.has_prescribed_motion():
+                self._parameter_block(particle, "position", 3, particle.get_position)
+                self._parameter_block(particle, "velocity", 3, particle.get_velocity)
+        for body in self.bodies:
+            if body.is_dynamic():
+                self._state_block(body, "position", 3, body.get_position, body.set_position)
+                self._state_block(body, "orientation", 4, body.get_orientation,
+                                  body.set_orientation)
+                self._state_block(body, "velocity", 3, body.get_velocity, body.set_velocity)
+                self._state_block(
+                    body, "angular_velocity", 3,
+                    lambda b=body: b.get_rotation().T @ b.get_angular_velocity(),
+                    lambda w, b=body: b.set_angular_velocity(b.get_rotation() @ w))
+            else:
+                for name, getter in (("position", body.get_position),
+                                     ("orientation", body.get_orientation),
+                                     ("velocity", body.get_velocity),
+                                     ("angular_velocity", body.get_angular_velocity)):
+                    self._parameter_block(body, name, 4 if name == "orientation" else 3, getter)
+        for spring in self.springs:
+            if spring.has_muscle_length_state():
+                self._state_block(spring, "muscle_length", 1, lambda: 0.0,
+                                  lambda v, s=spring: s.set_muscle_length(float(v[0])))
+            if isinstance(spring, Muscle):
+                block = self.inputs.add(spring.name, "excitation", 1)
+                self.readers.append(("u", block, lambda s=spring: float(s.get_excitation())))
+
+    def _state_block(self, owner, field, size, read, write):
+        block = self.states.add(owner.name, field, size)
+        self.readers.append(("x", block, read))
+        self.writers.append((block, write))
+
+    def _parameter_block(self, owner, field, size, read):
+        block = self.parameters.add(owner.name, field, size)
+        self.readers.append(("p", block, read))
+
+    # -- symbols -----------------------------------------------------------------
+    def symbols(self):
+        self.x = ca.SX.sym("x", self.states.size)
+        self.xdot = ca.SX.sym("xdot", self.states.size)
+        self.z = ca.SX.sym("z", 0)
+        self.u = ca.SX.sym("u", self.inputs.size)
+        self.p = ca.SX.sym("p", self.parameters.size)
+        self.t = ca.SX.sym("t")
+
+    def state(self, owner, field, rate=False):
+        return (self.xdot if rate else self.x)[self.states.slice(owner.name, field)]
+
+    def parameter(self, owner, field):
+        return self.p[self.parameters.slice(owner.name, field)]
+
+    # -- kinematics --------------------------------------------------------------
+    def kinematics(self):
+        """Symbolic position and velocity of every point, pose of every body."""
+        self.pose = {}
+        for body in self.bodies:
+            source = self.state if body.is_dynamic() else self.parameter
+            p, q, v = (source(body, f) for f in ("position", "orientation", "velocity"))
+            R = rotation_matrix(q)
+            w = source(body, "angular_velocity")  # body frame in a state, world in a parameter
+            w_world = ca.mtimes(R, w) if body.is_dynamic() else w
+            self.pose[id(body)] = (p, R, v, w_world)
+            self._add_outputs(body, position=p, orientation=q, velocity=v,
+                              angular_velocity=w_world)
+        self.point = {}
+        for particle in self.particles:
+            if particle.is_dynamic():
+                kin = (self.state(particle, "position"), self.state(particle, "velocity"))
+            elif particle.has_prescribed_motion():
+                kin = particle.prescribed_motion(self.t)
+            else:
+                kin = (self.parameter(particle, "position"), self.parameter(particle, "velocity"))
+            self.point[id(particle)] = kin
+        for marker in self.markers:
+            p, R, v, w_world = self.pose[id(marker.get_frame())]
+            arm = ca.mtimes(R, ca.DM(marker.get_location()))
+            self.point[id(marker)] = (p + arm, v + ca.cross(w_world, arm))
+        for point in self.particles + self.markers:
+            position, velocity = self.point[id(point)]
+            self._add_outputs(point, position=position, velocity=velocity)
+
+    def _add_outputs(self, owner, **values):
+        for name, value in values.items():
+            self.outputs[f"{owner.name}.{name}"] = value
+
+    # -- forces ------------------------------------------------------------------
+    def forces(self):
+        self.force = {id(c): ca.SX.zeros(3) for c in self.particles + self.bodies}
+        self.torque = {id(b): ca.SX.zeros(3) for b in self.bodies}
+        self.muscle_rows = {}
+        self.elastic_energy = 0
+        for spring in self.springs:
+            self.spring_forces(spring)
+        g = ca.DM(self.model.get_gravity())
+        for component in self.particles + self.bodies:
+            self.force[id(component)] += component.mass * g
+
+    def spring_forces(self, spring):
+        p0, p1 = spring.get_first_point(), spring.get_second_point()
+        (x0, v0), (x1, v1) = self.point[id(p0)], self.point[id(p1)]
+        d = x1 - x0
+        l = ca.norm_2(d)
+        positive = l > 0
+        direction = ca.if_else(positive, d / ca.if_else(positive, l, 1), ca.SX.zeros(3))
+        ldot = ca.dot(direction, v1 - v0)
+        excitation = self.u[self.inputs.slice(spring.name, "excitation")] \
+            if isinstance(spring, Muscle) else 0
+        if spring.has_muscle_length_state():
+            lm = self.state(spring, "muscle_length")
+            lm_dot = self.state(spring, "muscle_length", rate=True)
+            tension, row = spring.tension(l, ldot, excitation, lm, lm_dot)
+            self.muscle_rows[spring.name] = row
+            self.outputs[f"{spring.name}.muscle_length"] = lm
+        else:
+            tension, _ = spring.tension(l, ldot, excitation)
+            self.elastic_energy += self._elastic_potential(spring, l, excitation)
+        tension = ca.if_else(positive, tension, 0)
+        self.apply_force(p0, tension * direction)
+        self.apply_force(p1, -tension * direction)
+        scaling = spring.force_scaling()
+        self._add_outputs(spring, length=l, length_rate=ldot, force=tension,
+                          force_norm=ca.fabs(tension) / scaling)
+        if isinstance(spring, Muscle):
+            self.outputs[f"{spring.name}.excitation"] = excitation
+
+    @staticmethod
+    def _elastic_potential(spring, l, excitation):
+        """Integral of F(s, 0) ds from the rest length to l (5-point
+        Gauss-Legendre: exact for polynomial laws up to degree 9)."""
+        l0 = spring.rest_length
+        s, a = ca.SX.sym("s"), ca.SX.sym("a")
+        law = ca.Function("elastic", [s, a], [spring.material.force(s, 0, l0, a)])
+        total = 0
+        for node, weight in zip(_GL_NODES, _GL_WEIGHTS):
+            total += float(weight) * law(l0 + float(node) * (l - l0), excitation)
+        return total * (l - l0)
+
+    def apply_force(self, point, f):
+        if isinstance(point, Particle):
+            self.force[id(point)] += f
+            return
+        body = point.get_frame()
+        _, R, _, _ = self.pose[id(body)]
+        self.force[id(body)] += f
+        self.torque[id(body)] += ca.cross(ca.mtimes(R, ca.DM(point.get_location())), f)
+
+    # -- residual ------------------------------------------------------------------
+    def residual_rows(self):
+        rows = []
+        for particle in (p for p in self.particles if p.is_dynamic()):
+            v = self.state(particle, "velocity")
+            rows += [self.state(particle, "position", True) - v,
+                     particle.mass * self.state(particle, "velocity", True)
+                     - self.force[id(particle)]]
+        for body in (b for b in self.bodies if b.is_dynamic()):
+            fields = ("position", "orientation", "velocity", "angular_velocity")
+            rows.append(body.newton_euler_residual(
+                tuple(self.state(body, f, True) for f in fields),
+                tuple(self.state(body, f) for f in fields),
+                self.force[id(body)], self.torque[id(body)]))
+        for spring in self.springs:
+            if spring.has_muscle_length_state():
+                rows.append(self.muscle_rows[spring.name])
+        return ca.vertcat(*rows) if rows else ca.SX.zeros(0)
+
+    def energy_outputs(self):
+        kinetic, potential = 0, self.elastic_energy
+        g = ca.DM(self.model.get_gravity())
+        for particle in (p for p in self.particles if p.is_dynamic()):
+            v = self.state(particle, "velocity")
+            kinetic += 0.5 * particle.mass * ca.dot(v, v)
+            potential -= particle.mass * ca.dot(g, self.state(particle, "position"))
+        for body in (b for b in self.bodies if b.is_dynamic()):
+            kinetic += body.kinetic_energy(self.state(body, "velocity"),
+                                           self.state(body, "angular_velocity"))
+            potential -= body.mass * ca.dot(g, self.state(body, "position"))
+        name = self.model.name
+        self.outputs[f"{name}.kinetic_energy"] = kinetic
+        self.outputs[f"{name}.potential_energy"] = potential
+        self.outputs[f"{name}.energy"] = kinetic + potential
+
+    # -- assembly ------------------------------------------------------------------
+    def build(self) -> ModelDAE:
+        self.check()
+        self.allocate()
+        self.symbols()
+        self.kinematics()
+        self.forces()
+        residual = self.residual_rows()
+        self.energy_outputs()
+        x, xdot, z, u, p, t = self.x, self.xdot, self.z, self.u, self.p, self.t
+        residual_fn = ca.Function(f"{self.model.name}_residual", [xdot, x, z, u, p, t],
+                                  [residual], ["xdot", "x", "z", "u", "p", "t"], ["F"])
+        slices, columns, start = {}, [], 0
+        for name, value in self.outputs.items():
+            value = ca.SX(value)
+            columns.append(ca.reshape(value, value.numel(), 1))
+            slices[name] = slice(start, start + value.numel())
+            start += value.numel()
+        outputs_fn = ca.Function(f"{self.model.name}_outputs", [x, u, p, t],
+                                 [ca.vertcat(*columns)], ["x", "u", "p", "t"], ["y"])
+        symbols = {"xdot": xdot, "x": x, "z": z, "u": u, "p": p, "t": t}
+        expressions = {"residual": residual,
+                       "outputs": {name: ca.SX(v) for name, v in self.outputs.items()}}
+        dae = ModelDAE(self.model.name, residual_fn, outputs_fn, self.projection(), self.states,
+                       self.inputs, self.parameters, slices, np.zeros(self.states.size),
+                       symbols, expressions, self.readers, self.writers)
+        dae.x0 = self.initial_state(dae)
+        return dae
+
+    def projection(self) -> ca.Function:
+        x = self.x
+        projected = ca.SX(x)
+        for (owner, field_name), block in self.states.blocks():
+            if field_name == "orientation":
+                projected[block] = x[block] / ca.norm_2(x[block])
+        return ca.Function(f"{self.model.name}_project", [x], [projected], ["x"], ["x_projected"])
+
+    def initial_state(self, dae) -> np.ndarray:
+        x0 = np.zeros(self.states.size)
+        for target, block, read in self.readers:
+            if target == "x":
+                x0[block] = read()
+        springs = [s for s in self.springs if s.has_muscle_length_state()]
+        if springs:
+            u0, p0 = dae.read_inputs(), dae.read_parameters()
+            values = dae.evaluate_outputs(x0, u0, p0, 0.0)
+            for spring in springs:
+                excitation = float(spring.get_excitation())
+                lm = initial_muscle_length(spring, values[f"{spring.name}.length"], excitation)
+                x0[self.states.slice(spring.name, "muscle_length")] = lm
+        return x0
+
+
+def build_dae(model) -> ModelDAE:
+    """Turn ``model`` into its :class:`ModelDAE` (see the module docstring)."""
+    return _Builder(model).build()
+
+
+# -- muscle-length initialization ----------------------------------------------------
+def initial_muscle_length(spring, l, excitation) -> float:
+    """The spring's set muscle length, else :func:`equilibrium_muscle_length` at ``l``."""
+    if spring.get_muscle_length() is not None:
+        return spring.get_muscle_length()
+    return equilibrium_muscle_length(spring.material, l, excitation)
+
+
+def equilibrium_muscle_length(material, l, excitation) -> float:
+    """The zero-velocity equilibrium muscle length at total length ``l``: the
+    material's ``compute_lm_with_constant_vm(l, 0, a)`` when it has one, else
+    :func:`static_muscle_length`."""
+    if hasattr(material, "compute_lm_with_constant_vm"):
+        return float(material.compute_lm_with_constant_vm(l, 0.0, excitation))
+    return static_muscle_length(material, l, excitation)
+
+
+def static_muscle_length(material, l, excitation, tol=1e-13, max_iter=200) -> float:
+    """Root of ``G(lm) = equilibrium_residual(l, lm, 0, a)`` in [0, l - T].
+
+    As ArtiSynth's ``findLm``: 0 if G(0) >= 0 or the tendon is slack
+    (l <= T); l - T if G(l - T) < 0; otherwise a safeguarded Newton iteration
+    (bisection when Newton leaves the bracket) on the bracketing interval.
+    """
+    lm_sym = ca.SX.sym("lm")
+    g = material.equilibrium_residual(l, lm_sym, 0, excitation)
+    g_and_slope = ca.Function("g", [lm_sym], [g, ca.jacobian(g, lm_sym)])
+
+    def evaluate(lm):
+        value, slope = g_and_slope(lm)
+        return float(value), float(slope)
+
+    T = float(material.tendon_slack_length)
+    g0 = evaluate(0.0)[0]
+    if g0 >= 0 or l <= T:
+        return 0.0
+    low, high = 0.0, l - T
+    if evaluate(high)[0] < 0:
+        return high
+    lm = 0.5 * (low + high)
+    for _ in range(max_iter):
+        value, slope = evaluate(lm)
+        if value < 0:
+            low = lm
+        else:
+            high = lm
+        step = lm - value / slope if slope != 0 else None
+        lm_next = step if step is not None and low < step < high else 0.5 * (low + high)
+        if abs(lm_next - lm) <= tol * max(1.0, abs(lm)) or value == 0:
+            return lm_next
+        lm = lm_next
+    raise RuntimeError(f"static muscle length did not converge for l = {l!r}, "
+                       f"excitation = {excitation!r}; last bracket [{low!r}, {high!r}]")

@@ -1,0 +1,116 @@
+"""Fixed-step implicit discretizations of a :class:`~symmuscle.model.ModelDAE`.
+
+Both integrators are Radau IIA collocation methods on the implicit residual
+``F(xdot, x, z, u, p, t) = 0``:
+
+* ``"backward_euler"``: 1 stage (order 1), ``F((x1 - x0)/h, x1, u, p1, t1) = 0``,
+  ArtiSynth's default.  For an equilibrium muscle this is exactly ArtiSynth's
+  update of the muscle length, ``lm_dot = (lm - lm_prev)/h``.
+* ``"radau_iia"``: ``s`` stages (default 3, order ``2s - 1``), L-stable and
+  stiffly accurate, so stiff parts (a 1e-5 kg junction particle, a muscle
+  length whose rate drops out of its equation) are damped exactly as by
+  backward Euler while smooth motion is integrated to high order (energy
+  drift of an undamped oscillator ~ (omega h)^(2s)).
+
+Stage ``i`` (time ``t0 + c_i h``) has unknown state ``X_i`` and rate
+``Xdot_i = sum_j D_ij (X_j - x0) / h`` with ``D = A^-1``; the step ends at
+``x1 = X_s``.  Inputs ``u`` are held at their ``t1`` values over the step;
+parameters (points moved by Python controllers) are interpolated linearly
+between their ``t0`` and ``t1`` values; symbolic prescribed motions are exact.
+
+Each step is one Newton solve (``casadi.rootfinder("newton")``) of the stacked
+stage residuals, compiled into a single ``casadi.Function``
+``step(x0, t0, h, u, p0, p1) -> (x1, residual_norm)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+INTEGRATORS = {"backward_euler": 1, "radau_iia": 3}
+MAX_STAGES = 9
+
+
+def radau_iia_tableau(stages: int):
+    """Nodes ``c`` and Butcher matrix ``A`` of the ``stages``-stage Radau IIA method."""
+    c = np.array(ca.collocation_points(stages, "radau"), dtype=float)
+    A = np.zeros((stages, stages))
+    for j in range(stages):
+        others = np.delete(c, j)
+        basis = np.poly1d(np.poly(others) / np.prod(c[j] - others))
+        integral = np.polyint(basis)
+        A[:, j] = integral(c) - integral(0.0)
+    return c, A
+
+
+def check_integrator(integrator: str, stages=None) -> int:
+    """The stage count for ``integrator`` (``ValueError`` for unknown names or counts)."""
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {sorted(INTEGRATORS)}, got {integrator!r}")
+    if stages is None:
+        return INTEGRATORS[integrator]
+    if integrator == "backward_euler" and stages != 1:
+        raise ValueError(f"stages must be 1 for backward_euler, got {stages!r}")
+    if not isinstance(stages, int) or not 1 <= stages <= MAX_STAGES:
+        raise ValueError(f"stages must be an integer in [1, {MAX_STAGES}], got {stages!r}")
+    return stages
+
+
+class Stepper:
+    """One implicit step of ``dae`` as a compiled CasADi function.
+
+    ``Stepper(dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50)``;
+    ``tol`` bounds the infinity norm of the stacked stage residuals (force rows
+    in model force units, kinematic rows in velocity units, muscle rows
+    normalized by the maximum isometric force).
+    """
+
+    def __init__(self, dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50):
+        self.integrator = integrator
+        self.stages = check_integrator(integrator, stages)
+        if not (isinstance(tol, (int, float)) and tol > 0 and math.isfinite(tol)):
+            raise ValueError(f"tol must be in (0, inf), got {tol!r}")
+        if not (isinstance(max_iter, int) and max_iter >= 1):
+            raise ValueError(f"max_iter must be an integer in [1, inf), got {max_iter!r}")
+        self.tol, self.max_iter = float(tol), max_iter
+        self.dae = dae
+        self.function = self._build()
+
+    def _build(self) -> ca.Function:
+        dae, s = self.dae, self.stages
+        n, nu, npar = dae.states.size, dae.inputs.size, dae.parameters.size
+        c, A = radau_iia_tableau(s)
+        D = np.linalg.inv(A)
+        x0, t0, h = ca.SX.sym("x0", n), ca.SX.sym("t0"), ca.SX.sym("h")
+        u, p0, p1 = ca.SX.sym("u", nu), ca.SX.sym("p0", npar), ca.SX.sym("p1", npar)
+        K = ca.SX.sym("K", n * s)
+        X = [K[i * n:(i + 1) * n] for i in range(s)]
+        z = ca.SX.zeros(0)
+        rows = []
+        for i in range(s):
+            rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(s)) / h
+            p = p0 + float(c[i]) * (p1 - p0)
+            rows.append(dae.residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
+        residual = ca.vertcat(*rows)
+        parameters = ca.vertcat(x0, t0, h, u, p0, p1)
+        equations = ca.Function("stage_residual", [K, parameters], [residual])
+        solver = ca.rootfinder("newton_step", "newton", equations, {
+            "abstol": self.tol, "abstolStep": 1e-14,
+            "max_iter": self.max_iter, "error_on_fail": False})
+        # numeric call: an MX graph around the rootfinder
+        names = ["x0", "t0", "h", "u", "p0", "p1"]
+        mx = [ca.MX.sym(name, v.shape) for name, v in zip(names, (x0, t0, h, u, p0, p1))]
+        mx_parameters = ca.vertcat(*mx)
+        guess = ca.repmat(mx[0], s, 1)
+        solution = solver(guess, mx_parameters)
+        norm = ca.norm_inf(equations(solution, mx_parameters))
+        x1 = dae.project(solution[(s - 1) * n:])
+        return ca.Function(f"{dae.name}_{self.integrator}{s}_step", mx, [x1, norm], names,
+                           ["x1", "residual_norm"])
+
+    def __call__(self, x0, t0, h, u, p0, p1):
+        x1, norm = self.function(x0, t0, h, u, p0, p1)
+        return np.asarray(x1).reshape(-1), float(norm)

@@ -1,0 +1,191 @@
+"""The simulation loop: fixed steps of an implicit integrator on a model's DAE.
+
+Per step, as in ArtiSynth: the model's controllers ``apply(t0, t1)`` (moving
+driven points to their ``t1`` values, setting excitations), then the state
+advances by one Newton solve, with forces evaluated at ``t1``.  Models without
+Python controllers run in batches of steps entirely inside CasADi
+(``Function.mapaccum``).  Outputs are evaluated once at the end, for all
+samples, by the model's output function.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from .integrators import Stepper
+from .results import SimulationResult
+
+
+class SimulationError(RuntimeError):
+    """A step whose Newton solve did not converge.
+
+    ``time`` is the start of the failed step, ``state`` the model state there
+    (``name -> value``), ``residual_norm`` the residual left by Newton.
+    """
+
+    def __init__(self, message, time, state, residual_norm):
+        super().__init__(message)
+        self.time = time
+        self.state = state
+        self.residual_norm = residual_norm
+
+
+def _step_times(t_final, h):
+    if not (isinstance(t_final, (int, float)) and math.isfinite(t_final) and t_final > 0):
+        raise ValueError(f"t_final must be in (0, inf), got {t_final!r}")
+    if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+        raise ValueError(f"h must be in (0, inf), got {h!r}")
+    n = max(1, math.ceil(t_final / h - 1e-9))
+    times = np.arange(n + 1) * float(h)
+    times[-1] = t_final
+    return times
+
+
+class Simulator:
+    """A model's DAE and integrator, built once and run any number of times.
+
+    ``Simulator(model, h=0.01, integrator="backward_euler", stages=None,
+    tol=1e-10, max_iter=50)``.  The initial state is the model's state when the
+    simulator is built (:attr:`x0`); :meth:`run` writes the final state back
+    into the model's components and fills its output probes.
+    """
+
+    #: steps per CasADi call when the model has no Python controllers
+    BATCH = 100
+
+    def __init__(self, model, h=0.01, integrator="backward_euler", stages=None, tol=1e-10,
+                 max_iter=50):
+        _step_times(1.0, h)
+        self.model, self.h = model, float(h)
+        start = time.perf_counter()
+        self.dae = model.dae()
+        self.stepper = Stepper(self.dae, integrator, stages, tol, max_iter)
+        self._batches = {}
+        if not model.controllers():
+            self._batch(self.BATCH)
+        self.build_time = time.perf_counter() - start
+        self.x0 = self.dae.x0.copy()
+
+    def run(self, t_final, progress=False) -> SimulationResult:
+        times = _step_times(t_final, self.h)
+        n = len(times) - 1
+        dae, controllers = self.dae, self.model.controllers()
+        states = np.zeros((n + 1, dae.states.size))
+        inputs = np.zeros((n + 1, dae.inputs.size))
+        parameters = np.zeros((n + 1, dae.parameters.size))
+        states[0], inputs[0], parameters[0] = self.x0, dae.read_inputs(), dae.read_parameters()
+        report = _Progress(n, times[-1]) if progress else None
+        start = time.perf_counter()
+        if controllers:
+            self._run_with_controllers(times, states, inputs, parameters, controllers, report)
+        else:
+            self._run_batched(times, states, inputs, parameters, report)
+        step_time = time.perf_counter() - start
+        dae.write_state(states[-1])
+        outputs = self._outputs(times, states, inputs, parameters)
+        self._write_driven_points(outputs)
+        stats = {"integrator": self.stepper.integrator, "stages": self.stepper.stages,
+                 "h": self.h, "n_steps": n, "build_time": self.build_time,
+                 "step_time": step_time,
+                 "output_time": time.perf_counter() - start - step_time}
+        result = SimulationResult(times, states, inputs, outputs, dae.state_names,
+                                  dae.input_names, stats)
+        for probe in self.model.output_probes():
+            probe.record(result)
+        return result
+
+    # -- the two loops -----------------------------------------------------------
+    def _run_with_controllers(self, times, states, inputs, parameters, controllers, report):
+        dae = self.dae
+        for k in range(len(times) - 1):
+            t0, t1 = times[k], times[k + 1]
+            dae.write_state(states[k])
+            for controller in controllers:
+                controller.apply(t0, t1)
+            inputs[k + 1], parameters[k + 1] = dae.read_inputs(), dae.read_parameters()
+            x1, norm = self.stepper(states[k], t0, t1 - t0, inputs[k + 1], parameters[k],
+                                    parameters[k + 1])
+            self._check(norm, x1, k, times, states)
+            states[k + 1] = x1
+            if report:
+                report(k + 1, t1)
+
+    def _run_batched(self, times, states, inputs, parameters, report):
+        n = len(times) - 1
+        inputs[1:], parameters[1:] = inputs[0], parameters[0]
+        k = 0
+        while k < n:
+            count = min(self.BATCH, n - k)
+            batch = self._batch(count)
+            t0 = times[k:k + count]
+            h = times[k + 1:k + count + 1] - t0
+            p = parameters[k:k + count].T
+            x, norms = batch(states[k], t0[None, :], h[None, :], inputs[k + 1:k + count + 1].T,
+                             p, p)
+            x, norms = np.asarray(x).T, np.asarray(norms).reshape(-1)
+            for j in range(count):
+                self._check(norms[j], x[j], k + j, times, states)
+                states[k + j + 1] = x[j]
+            k += count
+            if report:
+                report(k, times[k])
+
+    def _batch(self, count):
+        if count not in self._batches:
+            self._batches[count] = self.stepper.function.mapaccum(count)
+        return self._batches[count]
+
+    def _check(self, norm, x1, k, times, states):
+        if not (np.isfinite(norm) and norm <= self.stepper.tol and np.all(np.isfinite(x1))):
+            state = dict(zip(self.dae.state_names, states[k].tolist()))
+            raise SimulationError(
+                f"{self.stepper.integrator} step from t = {times[k]:.6g} to {times[k + 1]:.6g} "
+                f"did not converge (residual norm {norm:.3g} > tol {self.stepper.tol:.3g} after "
+                f"at most {self.stepper.max_iter} Newton iterations); state at t = "
+                f"{times[k]:.6g}: {state}", times[k], state, norm)
+
+    def _write_driven_points(self, outputs):
+        """Leave symbolically driven particles at their final position and velocity."""
+        for particle in self.model.particles():
+            if particle.has_prescribed_motion():
+                particle.set_position(outputs[f"{particle.name}.position"][-1])
+                particle.set_velocity(outputs[f"{particle.name}.velocity"][-1])
+
+    def _outputs(self, times, states, inputs, parameters) -> dict:
+        dae = self.dae
+        y = dae.outputs.map(len(times))(states.T, inputs.T, parameters.T, times[None, :])
+        y = np.asarray(y).T
+        return {name: (y[:, s][:, 0] if s.stop - s.start == 1 else y[:, s])
+                for name, s in dae.output_slices.items()}
+
+
+class _Progress:
+    """Prints progress to stderr about every 10 % of the steps."""
+
+    def __init__(self, n, t_final):
+        self.n, self.t_final, self.start = n, t_final, time.perf_counter()
+        self.every, self.next = max(1, n // 10), max(1, n // 10)
+
+    def __call__(self, k, t):
+        if k >= self.next or k == self.n:
+            elapsed = time.perf_counter() - self.start
+            print(f"  t = {t:.4g} / {self.t_final:.4g} s ({100 * k / self.n:.0f} %, "
+                  f"{elapsed:.2f} s)", file=sys.stderr)
+            self.next = k + self.every
+
+
+def simulate(model, t_final, h=0.01, integrator="backward_euler", *, stages=None, tol=1e-10,
+             max_iter=50, progress=False) -> SimulationResult:
+    """Simulate ``model`` from its current state to ``t_final`` with fixed steps ``h``.
+
+    ``integrator`` is ``"backward_euler"`` (ArtiSynth's default) or
+    ``"radau_iia"`` (``stages`` stages, default 3, order 5).  Each step is one
+    Newton solve of the discretized residual; a step that does not reach the
+    residual tolerance ``tol`` raises :class:`SimulationError` with the time and
+    the state.  A last shorter step ends exactly at ``t_final``.
+    """
+    return Simulator(model, h, integrator, stages, tol, max_iter).run(t_final, progress)
