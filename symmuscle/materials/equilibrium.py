@@ -3,20 +3,32 @@
 Notation (lengths in model units):
 
 * ``l`` total muscle-tendon length, ``lm`` muscle length along the line of
-  action, ``vm = d lm/dt``;
+  action, ``vm = d lm/dt``, ``a`` the activation (the excitation);
 * ``H = lo sin(phi_o)`` the constant height of the fibre (constant-height
   pennation model), ``lf = sqrt(H^2 + lm^2)`` the fibre length,
   ``ca = lm / lf`` the cosine of the pennation angle;
 * ``ln = lf / lo`` and ``vn = vm ca / (lo Vmax)`` the normalized fibre length
-  and velocity;
+  and velocity (eq. 4.12);
 * normalized fibre force ``ff = a fL(ln) fV(vn, a) + fP(ln) + beta vn``
-  (manual eq. 4.13; fV = 1 when ``ignore_force_velocity``);
+  (eq. 4.13 divided by Fo; fV = 1 when ``ignore_force_velocity``);
 * muscle force ``Fm = Fo ff ca``, tendon force ``Ft = Fo fT((l - lm)/T)``;
-* equilibrium residual (normalized by Fo) ``G = ff ca - fT((l - lm)/T)``.
+* equilibrium residual (eq. 4.11 divided by Fo) ``G = ff ca - fT((l - lm)/T)``.
 
 With ``rigid_tendon`` the tendon length is T, ``lm = l - T``, ``vm = ldot`` and
-the force is ``Fm`` (0 if ca < 0), a closed form.  All building blocks below
-are CasADi expressions usable as implicit constraints.
+the force is ``Fm`` (0 if ca < 0): a closed form, evaluated like every other
+material (floats, NumPy, CasADi symbols).
+
+With a compliant tendon (the default) the material has a state, as in
+ArtiSynth: the muscle length ``lm`` and its value ``lm_prev`` at the start of
+the step.  Each :meth:`~EquilibriumAxialMuscle.compute_f` solves
+``G(l, lm, (lm - lm_prev)/h, a) = 0`` for ``lm`` in ``[0, l - T]`` (backward
+Euler on the muscle length) and returns the tendon force;
+:meth:`~EquilibriumAxialMuscle.advance_state` moves to the next step.  The
+numbers follow ArtiSynth's ``EquilibriumAxialMuscle`` (same fallbacks,
+tolerances, first-call initialization and derivative formulas).  For symbolic
+work use :meth:`~EquilibriumAxialMuscle.equilibrium_residual` as an implicit
+constraint, or :meth:`~EquilibriumAxialMuscle.step_function` (one backward-Euler
+step as a code-generable ``casadi.Function``).
 """
 
 from __future__ import annotations
@@ -24,17 +36,35 @@ from __future__ import annotations
 import math
 
 import casadi as ca
+import numpy as np
 
-from ..evaluation import is_symbolic
+from ..evaluation import evaluate_numeric, evaluate_symbolic, is_symbolic
 from .base import AxialMaterial
+from .equilibrium_solve import (GTOL, CompiledFunction, find_muscle_length,
+                                symbolic_muscle_length)
 from .properties import Property, Range
+
+#: Argument names of the symbolic residual and its pieces.
+RESIDUAL_ARGUMENTS = ("l", "lm", "vm", "excitation")
+
+#: Safeguarded Newton iterations of :meth:`EquilibriumAxialMuscle.step_function`.
+STEP_ITERATIONS = 30
+
+#: Iterations of :meth:`EquilibriumAxialMuscle.static_solve_function` (no warm start).
+STATIC_ITERATIONS = 40
+
+#: Compiled functions shared between materials with equal properties (the
+#: numeric ones hold call buffers: not for concurrent use from several threads).
+_FUNCTION_CACHE: dict = {}
+_FUNCTION_CACHE_SIZE = 256
 
 
 class EquilibriumAxialMuscle(AxialMaterial):
     """Base of Millard2012AxialMuscle and Thelen2003AxialMuscle.
 
     Constructor order as ArtiSynth: ``(fmax, lopt, tslack, opt_pen_ang)``.
-    Subclasses supply the four curves.
+    Subclasses supply the four curves.  See the module documentation for the
+    stepping protocol of the compliant-tendon mode.
     """
 
     max_iso_force = Property(1000.0, "maximum isometric force Fo", Range(0.0))
@@ -47,8 +77,13 @@ class EquilibriumAxialMuscle(AxialMaterial):
     fibre_damping = Property(0.0, "damping beta on the normalized fibre velocity", Range(0.0))
     rigid_tendon = Property(False, "treat the tendon as rigid, of length T", kind=bool)
     ignore_force_velocity = Property(False, "replace the force-velocity curve by 1", kind=bool)
+    compute_lm_dot_from_ldot = Property(
+        False, "estimate the muscle velocity from ldot and solve with it held constant",
+        kind=bool, artisynth="computeLmDotFromLDot")
 
     def __init__(self, fmax=1000.0, lopt=0.1, tslack=0.2, opt_pen_ang=0.0):
+        self._compiled = {}
+        self._reset_state()
         super().__init__()
         self.set_properties(max_iso_force=fmax, opt_fibre_length=lopt,
                             tendon_slack_length=tslack, opt_pennation_angle=opt_pen_ang)
@@ -67,13 +102,21 @@ class EquilibriumAxialMuscle(AxialMaterial):
         raise NotImplementedError
 
     def check_properties(self):
-        if not self.rigid_tendon and not is_symbolic(self.tendon_slack_length) \
-                and self.tendon_slack_length <= 0:
+        if not self.rigid_tendon:
+            self._require_compliant_tendon()
+
+    def _require_compliant_tendon(self):
+        T = self.tendon_slack_length
+        if not is_symbolic(T) and T <= 0:
             raise ValueError(
                 f"{type(self).__name__}.tendon_slack_length must be in (0, inf) for a compliant "
-                f"tendon, got {self.tendon_slack_length!r} (set rigid_tendon=True for T = 0)")
+                f"tendon, got {T!r} (set rigid_tendon=True for T = 0)")
 
-    # -- geometry ----------------------------------------------------------
+    def _property_changed(self, name):
+        super()._property_changed(name)
+        self._compiled = {}
+
+    # -- the law, as CasADi expressions of scalars ----------------------------
     @property
     def fibre_height(self):
         """H = lo sin(phi_o), the constant fibre height."""
@@ -82,72 +125,512 @@ class EquilibriumAxialMuscle(AxialMaterial):
         return self.opt_fibre_length * sin
 
     def _has_pennation(self) -> bool:
+        """False when H = 0 (or H^2 underflows to 0, which would make ca = 0/0 at lm = 0)."""
         H = self.fibre_height
-        return is_symbolic(H) or H != 0
+        return is_symbolic(H) or H * H != 0
 
-    def fibre_length(self, lm):
+    def _fibre_length(self, lm):
         """lf = sqrt(H^2 + lm^2) (lf = lm without pennation)."""
         if not self._has_pennation():
             return lm
         H = self.fibre_height
         return ca.sqrt(H * H + lm * lm)
 
-    def cos_pennation(self, lm):
-        """ca = cos(phi) = lm / lf (1 without pennation)."""
+    def _cos_pennation(self, lm):
+        """ca = lm / lf (1 without pennation)."""
         if not self._has_pennation():
             return 1 + 0 * lm
-        return lm / self.fibre_length(lm)
+        return lm / self._fibre_length(lm)
+
+    def _normalized_fibre_velocity(self, lm, vm):
+        """vn = vm ca / (lo Vmax), eq. (4.12)."""
+        return vm * self._cos_pennation(lm) / (self.opt_fibre_length
+                                                 * self.max_contraction_velocity)
+
+    def _normalized_fibre_force(self, lm, vm, a):
+        """ff = a fL fV + fP + beta vn, eq. (4.13) divided by Fo."""
+        ln = self._fibre_length(lm) / self.opt_fibre_length
+        vn = self._normalized_fibre_velocity(lm, vm)
+        fv = 1 if self.ignore_force_velocity else self.force_velocity(vn, a)
+        return a * self.active_force_length(ln) * fv + self.passive_force_length(ln) \
+            + self.fibre_damping * vn
+
+    def _muscle_part(self, lm, vm, a):
+        """ff ca: the muscle force along the line of action, divided by Fo."""
+        return self._normalized_fibre_force(lm, vm, a) * self._cos_pennation(lm)
+
+    def _tendon_part(self, l, lm):
+        """fT((l - lm)/T): the tendon force divided by Fo."""
+        return self.tendon_force_length((l - lm) / self.tendon_slack_length)
+
+    def _passive_part(self, lm, vm):
+        """ca (fP + beta vn): the passive muscle force divided by Fo."""
+        ln = self._fibre_length(lm) / self.opt_fibre_length
+        vn = self._normalized_fibre_velocity(lm, vm)
+        return self._cos_pennation(lm) * (self.passive_force_length(ln)
+                                          + self.fibre_damping * vn)
+
+    def _residual(self, l, lm, vm, a):
+        """G = ff ca - fT((l - lm)/T), eq. (4.11) divided by Fo."""
+        return self._muscle_part(lm, vm, a) - self._tendon_part(l, lm)
+
+    #: The named quantities of the public laws, as builders of (l, lm, vm, a).
+    _PIECES = {
+        "fibre_length": lambda m, l, lm, vm, a: m._fibre_length(lm),
+        "cos_pennation": lambda m, l, lm, vm, a: m._cos_pennation(lm),
+        "pennation_angle": lambda m, l, lm, vm, a: ca.acos(m._cos_pennation(lm)),
+        "normalized_fibre_length":
+            lambda m, l, lm, vm, a: m._fibre_length(lm) / m.opt_fibre_length,
+        "normalized_fibre_velocity":
+            lambda m, l, lm, vm, a: m._normalized_fibre_velocity(lm, vm),
+        "normalized_tendon_length": lambda m, l, lm, vm, a: (l - lm) / m.tendon_slack_length,
+        "normalized_fibre_force": lambda m, l, lm, vm, a: m._normalized_fibre_force(lm, vm, a),
+        "muscle_force": lambda m, l, lm, vm, a: m.max_iso_force * m._muscle_part(lm, vm, a),
+        "tendon_force": lambda m, l, lm, vm, a: m.max_iso_force * m._tendon_part(l, lm),
+        "passive_muscle_force":
+            lambda m, l, lm, vm, a: m.max_iso_force * m._passive_part(lm, vm),
+        "equilibrium_residual": lambda m, l, lm, vm, a: m._residual(l, lm, vm, a),
+    }
+
+    # -- public laws: floats, NumPy arrays, DM or CasADi symbols ------------------
+    def _law(self, name, l, lm, vm, excitation):
+        """Evaluate piece ``name`` at (l, lm, vm, excitation)."""
+        args = (l, lm, vm, excitation)
+        if self.has_symbolic_properties() or any(is_symbolic(v) for v in args):
+            build = lambda *s: [self._PIECES[name](self, *s)]  # noqa: E731
+            return evaluate_symbolic(build, args, RESIDUAL_ARGUMENTS,
+                                     self.properties().values())[0]
+        return evaluate_numeric(self._compiled_function(("law", name)), args)[0]
+
+    def fibre_length(self, lm):
+        """lf = sqrt(H^2 + lm^2) (lf = lm without pennation)."""
+        return self._law("fibre_length", 0.0, lm, 0.0, 0.0)
+
+    def cos_pennation(self, lm):
+        """ca = cos(phi) = lm / lf (1 without pennation)."""
+        return self._law("cos_pennation", 0.0, lm, 0.0, 0.0)
+
+    def normalized_fibre_force(self, lm, vm, excitation):
+        """ff = a fL fV + fP + beta vn (eq. 4.13 divided by Fo)."""
+        return self._law("normalized_fibre_force", 0.0, lm, vm, excitation)
 
     def pennation_angle(self, l, lm, vm=0.0, excitation=0.0):
         """phi = acos(lm / lf)."""
-        return ca.acos(self.cos_pennation(lm))
+        return self._law("pennation_angle", l, lm, vm, excitation)
 
-    def normalized_fibre_length(self, lm):
-        return self.fibre_length(lm) / self.opt_fibre_length
+    def normalized_fibre_length(self, l, lm, vm=0.0, excitation=0.0):
+        """ln = lf / lo."""
+        return self._law("normalized_fibre_length", l, lm, vm, excitation)
 
     def normalized_fibre_velocity(self, l, lm, vm, excitation=0.0):
         """vn = vm ca / (lo Vmax)."""
-        return vm * self.cos_pennation(lm) / (self.opt_fibre_length * self.max_contraction_velocity)
+        return self._law("normalized_fibre_velocity", l, lm, vm, excitation)
 
-    def normalized_tendon_length(self, l, lm):
-        return (l - lm) / self.tendon_slack_length
-
-    # -- forces --------------------------------------------------------------
-    def normalized_fibre_force(self, lm, vm, excitation):
-        """ff = a fL fV + fP + beta vn (manual eq. 4.13 divided by Fo)."""
-        ln = self.normalized_fibre_length(lm)
-        vn = self.normalized_fibre_velocity(None, lm, vm)
-        fa = self.active_force_length(ln)
-        fp = self.passive_force_length(ln)
-        damping = self.fibre_damping * vn
-        if self.ignore_force_velocity:
-            return fa * excitation + fp + damping
-        return fa * self.force_velocity(vn, excitation) * excitation + fp + damping
+    def normalized_tendon_length(self, l, lm, vm=0.0, excitation=0.0):
+        """ltn = (l - lm) / T."""
+        return self._law("normalized_tendon_length", l, lm, vm, excitation)
 
     def muscle_force(self, l, lm, vm, excitation):
         """Fm = Fo ff ca, the fibre force projected on the line of action."""
-        return self.max_iso_force * self.normalized_fibre_force(lm, vm, excitation) \
-            * self.cos_pennation(lm)
+        return self._law("muscle_force", l, lm, vm, excitation)
 
     def tendon_force(self, l, lm, vm=0.0, excitation=0.0):
         """Ft = Fo fT((l - lm)/T)."""
-        return self.max_iso_force * self.tendon_force_length(self.normalized_tendon_length(l, lm))
+        return self._law("tendon_force", l, lm, vm, excitation)
+
+    def passive_muscle_force(self, l, lm, vm=0.0, excitation=0.0):
+        """Fo ca (fP + beta vn): the muscle force at zero activation."""
+        return self._law("passive_muscle_force", l, lm, vm, excitation)
 
     def equilibrium_residual(self, l, lm, vm, excitation):
         """G = ff ca - fT((l - lm)/T): muscle minus tendon force, divided by Fo."""
-        return self.normalized_fibre_force(lm, vm, excitation) * self.cos_pennation(lm) \
-            - self.tendon_force_length(self.normalized_tendon_length(l, lm))
+        return self._law("equilibrium_residual", l, lm, vm, excitation)
 
+    # -- rigid tendon -----------------------------------------------------------
     def rigid_tendon_force(self, l, ldot, excitation):
         """Closed form with lm = l - T, vm = ldot; 0 when ca < 0."""
         lm = l - self.tendon_slack_length
-        ca_ = self.cos_pennation(lm)
-        fm = self.max_iso_force * self.normalized_fibre_force(lm, ldot, excitation) * ca_
-        return ca.if_else(ca_ < 0, 0, fm)
+        fm = self.max_iso_force * self._muscle_part(lm, ldot, excitation)
+        return ca.if_else(self._cos_pennation(lm) < 0, 0, fm)
 
     def force(self, l, ldot, l0, excitation):
         if self.rigid_tendon:
             return self.rigid_tendon_force(l, ldot, excitation)
         raise NotImplementedError(
             f"{type(self).__name__} with a compliant tendon is evaluated by solving the "
-            "muscle-tendon equilibrium; set rigid_tendon=True for the closed form")
+            "muscle-tendon equilibrium (compute_f, step_function); set rigid_tendon=True "
+            "for the closed form")
+
+    # -- compiled functions -------------------------------------------------------
+    def _compiled_function(self, key):
+        """A compiled function of the current properties, cached per property set."""
+        found = self._compiled.get(key)
+        if found is not None:
+            return found
+        if self.has_symbolic_properties():
+            raise ValueError(
+                f"{type(self).__name__}: numeric evaluation and solves need numeric "
+                "properties; with symbolic properties use the laws on symbols "
+                "(e.g. equilibrium_residual)")
+        cache_key = (type(self), tuple(self.properties().items()), key)
+        found = _FUNCTION_CACHE.get(cache_key)
+        if found is None:
+            found = self._build_function(key)
+            if len(_FUNCTION_CACHE) >= _FUNCTION_CACHE_SIZE:
+                del _FUNCTION_CACHE[next(iter(_FUNCTION_CACHE))]
+            _FUNCTION_CACHE[cache_key] = found
+        self._compiled[key] = found
+        return found
+
+    def _build_function(self, key):
+        kind, *rest = key
+        if kind == "law":
+            symbols = [ca.SX.sym(n) for n in RESIDUAL_ARGUMENTS]
+            return ca.Function(rest[0], symbols, [self._PIECES[rest[0]](self, *symbols)],
+                               list(RESIDUAL_ARGUMENTS), [rest[0]])
+        self._require_compliant_tendon()
+        if kind == "residual":
+            x = ca.SX.sym("x", 4)
+            g = ca.densify(self._residual(*ca.vertsplit(x)))
+            return CompiledFunction(ca.Function("G", [x], [g]))
+        if kind == "derivatives":
+            return CompiledFunction(self._derivative_function())
+        if kind == "step":
+            return self._build_step_function(*rest)
+        if kind == "static":
+            return self._build_static_solve_function(*rest)
+        raise KeyError(key)
+
+    def _derivative_function(self) -> ca.Function:
+        """[l, lm, vm, a] -> [G, Dm, Dv, Dt, fT, passive], the derivatives by AD:
+        Dm = d(ff ca)/dlm and Dv = d(ff ca)/dvm at fixed vm, Dt = d fT/dl."""
+        x = ca.SX.sym("x", 4)
+        l, lm, vm, a = ca.vertsplit(x)
+        muscle = self._muscle_part(lm, vm, a)
+        tendon = self._tendon_part(l, lm)
+        outputs = [muscle - tendon, ca.jacobian(muscle, lm), ca.jacobian(muscle, vm),
+                   ca.jacobian(tendon, l), tendon, self._passive_part(lm, vm)]
+        return ca.Function("derivatives", [x], [ca.densify(ca.vertcat(*outputs))])
+
+    # -- the static solve -----------------------------------------------------------
+    def _residual_of_lm(self, l, vm, a):
+        """G as a Python function of lm (compiled; for the numeric solves)."""
+        residual = self._compiled_function(("residual",))
+        return lambda lm: float(residual(l, lm, vm, a)[0])
+
+    def _find_lm(self, g, l, what):
+        return find_muscle_length(g, l, self.tendon_slack_length, self.opt_fibre_length,
+                                  what=f"{type(self).__name__} {what}")
+
+    def compute_lm_with_constant_vm(self, l, vm, excitation):
+        """The muscle length with G(l, lm, vm, a) = 0 for a fixed muscle velocity
+        (ArtiSynth's ``computeLmWithConstantVm``).
+
+        ``vm`` is taken as 0 when ``|vm/(lo Vmax)| < GTOL``.  Fallbacks: 0 for a
+        slack tendon (l <= T) or when G(0) >= -GTOL; l - T when G(l - T) < -GTOL.
+        Raises ``ValueError`` for invalid arguments and
+        :class:`~symmuscle.materials.equilibrium_solve.RootSolveError` if the
+        solve fails.
+        """
+        l = _check_scalar("l", l, low=0.0)
+        vm = _check_scalar("vm", vm)
+        a = _check_scalar("excitation", excitation, low=0.0, high=1.0)
+        if abs(vm / (self.opt_fibre_length * self.max_contraction_velocity)) < GTOL:
+            vm = 0.0
+        return self._find_lm(self._residual_of_lm(l, vm, a), l,
+                             f"muscle length at l={l!r}, vm={vm!r}, a={a!r}")
+
+    def compute_lm_with_vm_from_lm(self, l, ldot, excitation, h):
+        """The muscle length with G(l, lm, (lm - lm_prev)/h, a) = 0: one
+        backward-Euler step of the muscle length from the stored ``lm_prev``
+        (ArtiSynth's ``computeLmWithVmFromLm``; ``ldot`` is unused there too)."""
+        l = _check_scalar("l", l, low=0.0)
+        excitation = _check_scalar("excitation", excitation, low=0.0, high=1.0)
+        h = _check_scalar("h", h)
+        if h == 0:
+            raise ValueError("h must be a nonzero step size (-1 before the first step)")
+        residual = self._compiled_function(("residual",))
+        lm_prev = self._muscle_length_prev
+        g = lambda lm: float(residual(l, lm, (lm - lm_prev) / h, excitation)[0])  # noqa: E731
+        return self._find_lm(g, l, f"step at l={l!r} from lm_prev={lm_prev!r}, h={h!r}")
+
+    # -- state (compliant tendon) -------------------------------------------------------
+    _STATE_FIELDS = ("length", "length_prev", "muscle_length", "muscle_length_prev",
+                     "muscle_vel", "h", "muscle_length_valid", "length_valid",
+                     "dm", "dv", "dt", "tendon_norm", "passive_norm")
+
+    def _reset_state(self):
+        """ArtiSynth's initial state: h = -1 and nothing valid yet."""
+        self._length = self._length_prev = 0.0
+        self._muscle_length = self._muscle_length_prev = 0.0
+        self._muscle_vel = 0.0
+        self._h = -1.0
+        self._muscle_length_valid = self._length_valid = False
+        self._dm = self._dv = self._dt = 0.0
+        self._tendon_norm = self._passive_norm = 0.0
+
+    def has_state(self) -> bool:
+        """True for a compliant tendon (the muscle length is a state)."""
+        return not self.rigid_tendon
+
+    def requires_advance(self) -> bool:
+        return not self.rigid_tendon
+
+    def get_state(self) -> dict:
+        """The stepping state, as a dict (for :meth:`set_state`)."""
+        return {name: getattr(self, "_" + name) for name in self._STATE_FIELDS}
+
+    def set_state(self, state: dict):
+        """Restore a state returned by :meth:`get_state`."""
+        unknown = set(state) - set(self._STATE_FIELDS)
+        if unknown:
+            raise ValueError(f"unknown state fields {sorted(unknown)}; "
+                             f"fields are {list(self._STATE_FIELDS)}")
+        for name, value in state.items():
+            setattr(self, "_" + name, value)
+
+    def get_muscle_length(self) -> float:
+        """The current muscle length lm."""
+        return self._muscle_length
+
+    def set_muscle_length(self, lm):
+        """Set the muscle length and its previous-step value (ArtiSynth's
+        ``setMuscleLength``; like ArtiSynth, the first :meth:`compute_f` still
+        re-initializes ``lm_prev`` from its own arguments)."""
+        lm = _check_scalar("lm", lm, low=0.0)
+        self._muscle_length = self._muscle_length_prev = lm
+
+    def get_muscle_length_prev(self) -> float:
+        return self._muscle_length_prev
+
+    def get_length(self) -> float:
+        """The total length of the last solve."""
+        return self._length
+
+    def get_tendon_length(self) -> float:
+        return self.tendon_slack_length if self.rigid_tendon \
+            else self._length - self._muscle_length
+
+    def get_muscle_velocity(self) -> float:
+        return self._muscle_vel
+
+    def get_pennation_angle(self) -> float:
+        """The pennation angle at the current muscle length."""
+        return self.pennation_angle(self._length, self._muscle_length)
+
+    def get_normalized_fibre_velocity(self) -> float:
+        """vn at the current muscle length and velocity."""
+        return self.normalized_fibre_velocity(self._length, self._muscle_length,
+                                              self._muscle_vel)
+
+    def get_step_size(self) -> float:
+        """h of the current step (-1 before the first :meth:`advance_state`)."""
+        return self._h
+
+    def advance_state(self, t0, t1):
+        """Start the step [t0, t1]: h = t1 - t0, lm_prev = lm (compliant tendon only)."""
+        if self.rigid_tendon:
+            return
+        t0 = _check_scalar("t0", t0)
+        t1 = _check_scalar("t1", t1)
+        if not t1 > t0:
+            raise ValueError(f"t1 must be greater than t0, got t0={t0!r}, t1={t1!r}")
+        self._h = t1 - t0
+        self._muscle_length_prev = self._muscle_length
+        self._length_prev = self._length
+        self._length_valid = False
+
+    def copy(self):
+        """An independent copy, state included (like ArtiSynth's ``clone``, the
+        cached solve is marked invalid so derivatives are recomputed)."""
+        duplicate = super().copy()
+        duplicate._compiled = dict(self._compiled)
+        duplicate._length_valid = False
+        return duplicate
+
+    # -- stepping (ArtiSynth's updateMuscleLength and friends) ----------------------
+    def _compute_derivs(self, l, lm, vm, a):
+        """Store G's pieces and derivatives at (l, lm, vm, a) (``computeDerivs``)."""
+        values = self._compiled_function(("derivatives",))(l, lm, vm, a)
+        (_, self._dm, self._dv, self._dt, self._tendon_norm,
+         self._passive_norm) = (float(v) for v in values)
+
+    def compute_vm_from_ldot(self, ldot):
+        """Muscle velocity estimated from ldot and the stored derivatives:
+        Dt ldot / (Dm + Dt); ldot itself when the previous tendon was slack or
+        Dm + Dt = 0; 0 when lm_prev = 0 (ArtiSynth's ``computeVmFromLdot``)."""
+        T = self.tendon_slack_length
+        denominator = self._dm + self._dt
+        tendon_prev = self._length_prev - self._muscle_length_prev
+        if self._muscle_length_prev == 0:
+            return 0.0
+        if tendon_prev <= T + 1e-8 * T or denominator == 0:
+            return ldot
+        return self._dt * ldot / denominator
+
+    def initialize_lm_prev_from_ldot(self, l, ldot, excitation):
+        """Seed lm_prev for the first solve: three passes of the equilibrium at
+        l_prev = l - ldot h, first with vm = 0, then with vm from
+        :meth:`compute_vm_from_ldot` (ArtiSynth's ``initializeLmPrevFromLdot``;
+        with h = -1 before the first step, l_prev = l + ldot)."""
+        vm = 0.0
+        l_prev = l - ldot * self._h
+        for k in range(3):
+            lm_prev = self.compute_lm_with_constant_vm(l_prev, vm, excitation)
+            self._muscle_length_prev, self._length_prev = lm_prev, l_prev
+            self._compute_derivs(l_prev, lm_prev, vm, excitation)
+            if k < 2:
+                vm = self.compute_vm_from_ldot(ldot)
+        return lm_prev
+
+    def _update_muscle_length(self, l, ldot, a):
+        """Solve for lm at (l, ldot) and store lm, vm and the derivatives."""
+        if not self._muscle_length_valid and self._h != 0:
+            self.initialize_lm_prev_from_ldot(l, ldot, a)
+            self._muscle_length_valid = True
+        if self.compute_lm_dot_from_ldot:
+            vm = self.compute_vm_from_ldot(ldot)
+            lm = self.compute_lm_with_constant_vm(l, vm, a)
+        else:
+            lm = self.compute_lm_with_vm_from_lm(l, ldot, a, self._h)
+            vm = (lm - self._muscle_length_prev) / self._h
+        self._compute_derivs(l, lm, vm, a)
+        self._length, self._muscle_length, self._muscle_vel = l, lm, vm
+
+    def _ensure_solved(self, l, ldot, a):
+        if not self._length_valid:
+            self._update_muscle_length(l, ldot, a)
+            self._length_valid = True
+
+    def _step_arguments(self, method, l, ldot, excitation):
+        for name, value in (("l", l), ("ldot", ldot), ("excitation", excitation)):
+            if is_symbolic(value):
+                raise TypeError(
+                    f"{type(self).__name__}.{method} with a compliant tendon solves for the "
+                    f"muscle length numerically and keeps state, so {name} cannot be a CasADi "
+                    "symbol. For symbolic work use equilibrium_residual(l, lm, vm, excitation) "
+                    "as an implicit constraint, or step_function() for one backward-Euler step "
+                    "as a casadi.Function (or set rigid_tendon=True).")
+        self.check_properties()
+        return (_check_scalar("l", l, low=0.0), _check_scalar("ldot", ldot),
+                _check_scalar("excitation", excitation, low=0.0, high=1.0))
+
+    def _series(self, derivative):
+        """Fo D Dt / (Dm + Dt): a muscle-side derivative seen through the tendon."""
+        denominator = self._dm + self._dt
+        return self.max_iso_force * derivative * self._dt / denominator if denominator else 0.0
+
+    def compute_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+        """Tension.  Compliant tendon: solve the equilibrium for this step
+        (always, as ArtiSynth) and return the tendon force Fo fT((l - lm)/T)."""
+        if self.rigid_tendon:
+            if isinstance(l, (int, float)):  # remembered as ArtiSynth does
+                self._length, self._muscle_length = l, l - self.tendon_slack_length
+            return super().compute_f(l, ldot, l0, excitation)
+        l, ldot, a = self._step_arguments("compute_f", l, ldot, excitation)
+        self._update_muscle_length(l, ldot, a)
+        self._length_valid = True
+        return self.max_iso_force * self._tendon_norm
+
+    def compute_dfdl(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+        """dF/dl.  Compliant tendon: Fo Dm Dt/(Dm + Dt) at the last solve (the
+        derivative at fixed muscle velocity), with Dm, Dt by AD."""
+        if self.rigid_tendon:
+            return super().compute_dfdl(l, ldot, l0, excitation)
+        self._ensure_solved(*self._step_arguments("compute_dfdl", l, ldot, excitation))
+        return self._series(self._dm)
+
+    def compute_dfdldot(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+        """dF/dldot.  Compliant tendon: Fo Dv Dt/(Dm + Dt) at the last solve, with
+        Dv = d(ff ca)/dvm by AD (ArtiSynth drops the fV slope from Dv when vn is
+        exactly 0; here it is kept)."""
+        if self.rigid_tendon:
+            return super().compute_dfdldot(l, ldot, l0, excitation)
+        self._ensure_solved(*self._step_arguments("compute_dfdldot", l, ldot, excitation))
+        return self._series(self._dv)
+
+    def compute_passive_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+        """Force with zero activation.  Compliant tendon: Fo ca (fP + beta vn) at
+        the current solved muscle length and velocity (solving first if needed)."""
+        if self.rigid_tendon:
+            return super().compute_f(l, ldot, l0, 0.0)
+        self._ensure_solved(*self._step_arguments("compute_passive_f", l, ldot, excitation))
+        return self.max_iso_force * self._passive_norm
+
+    def function(self) -> ca.Function:
+        if not self.rigid_tendon:
+            raise ValueError(
+                f"{type(self).__name__} with a compliant tendon has state; use step_function() "
+                "for one backward-Euler step, or equilibrium_residual() as a constraint")
+        return super().function()
+
+    # -- the implicit step as a casadi.Function -------------------------------------
+    def step_function(self, iterations=STEP_ITERATIONS) -> ca.Function:
+        """One backward-Euler step of the muscle length as a ``casadi.Function``
+        ``(l, lm_prev, h, excitation) -> (lm, F, residual)``.
+
+        Solves G(l, lm, (lm - lm_prev)/h, a) = 0 on [0, l - T] with the
+        fallbacks of :meth:`compute_lm_with_constant_vm` and ``iterations``
+        bracketed Newton steps from lm_prev (code-generable; AD through it
+        gives the implicit derivatives once converged).  ``F`` is the tendon
+        force, ``residual`` the G reached.  Cached per property set.
+        """
+        return self._compiled_function(("step", int(iterations)))
+
+    def static_solve_function(self, iterations=STATIC_ITERATIONS) -> ca.Function:
+        """The constant-velocity solve as a ``casadi.Function``
+        ``(l, vm, excitation) -> (lm, F, residual)`` (bracketed Newton from the
+        middle of [0, l - T]; see :meth:`step_function`)."""
+        return self._compiled_function(("static", int(iterations)))
+
+    def _symbolic_solve(self, name, inputs, velocity_of_lm, guess, iterations):
+        """Build ``name``: inputs (l, ..., excitation) as MX -> (lm, F, residual)."""
+        l, a = inputs[0], inputs[-1]
+        lm, p = ca.SX.sym("lm"), ca.SX.sym("p", len(inputs))
+        p_values = ca.vertsplit(p)
+        residual = ca.Function("G", [lm, p], [self._residual(
+            p_values[0], lm, velocity_of_lm(lm, *p_values), p_values[-1])])
+        root, g = symbolic_muscle_length(residual, ca.vertcat(*inputs), l,
+                                         self.tendon_slack_length, self.opt_fibre_length,
+                                         guess, iterations)
+        l_sx, lm_sx = ca.SX.sym("l"), ca.SX.sym("lm")
+        tendon = ca.Function("tendon_force", [l_sx, lm_sx],
+                             [self.max_iso_force * self._tendon_part(l_sx, lm_sx)])
+        return ca.Function(name, list(inputs), [root, tendon(l, root), g],
+                           [str(s) for s in inputs], ["lm", "F", "residual"])
+
+    def _build_step_function(self, iterations):
+        inputs = [ca.MX.sym(n) for n in ("l", "lm_prev", "h", "excitation")]
+        velocity = lambda lm, l, lm_prev, h, a: (lm - lm_prev) / h  # noqa: E731
+        return self._symbolic_solve(f"{type(self).__name__}_step", inputs, velocity,
+                                    inputs[1], iterations)
+
+    def _build_static_solve_function(self, iterations):
+        inputs = [ca.MX.sym(n) for n in ("l", "vm", "excitation")]
+        scale = self.opt_fibre_length * self.max_contraction_velocity
+        velocity = lambda lm, l, vm, a: ca.if_else(ca.fabs(vm / scale) < GTOL, 0, vm)  # noqa
+        guess = 0.5 * (inputs[0] - self.tendon_slack_length)
+        return self._symbolic_solve(f"{type(self).__name__}_static_solve", inputs, velocity,
+                                    guess, iterations)
+
+
+def _check_scalar(name, value, low=-math.inf, high=math.inf) -> float:
+    """``value`` as a float, or ``ValueError`` naming ``name`` and the allowed range."""
+    if is_symbolic(value):
+        raise TypeError(f"{name} must be a number here, not a CasADi symbol")
+    if isinstance(value, (float, int)):
+        number = float(value)
+    else:
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a number, got {value!r}") from None
+        if array.size != 1:
+            raise ValueError(f"{name} must be a single number (the compliant-tendon solve "
+                             f"is scalar), got shape {array.shape}")
+        number = float(array.reshape(()))
+    if not (math.isfinite(number) and low <= number <= high):
+        left = "(-inf" if low == -math.inf else f"[{low:g}"
+        right = "inf)" if high == math.inf else f"{high:g}]"
+        raise ValueError(f"{name} must be a finite number in {left}, {right}, got {number!r}")
+    return number

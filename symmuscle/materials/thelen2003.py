@@ -13,7 +13,9 @@ class Thelen2003AxialMuscle(EquilibriumAxialMuscle):
     (as coded in ArtiSynth, which differs from OpenSim's Thelen2003Muscle in the
     force-velocity ``beta`` and the extrapolation threshold).
 
-    ``Thelen2003AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0)``.
+    ``Thelen2003AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0)``;
+    the muscle length starts at 0, as in ArtiSynth.  Compliant-tendon stepping
+    and the symbolic residual: see :class:`EquilibriumAxialMuscle`.
     """
 
     fmax_tendon_strain = Property(0.04, "tendon strain at maximum isometric force e0T",
