@@ -267,10 +267,11 @@ class OptimalControlProblem:
                 guess[i] = start[0] + tau * (end[0] - start[0])
             elif start and start[0] == start[1]:
                 guess[i] = start[0]
-            lo, hi = self._variable_bounds(kind, tau, n)[0][i], self._variable_bounds(
-                kind, tau, n)[1][i]
-            guess[i] = min(max(guess[i], lo), hi)
-        return guess
+            elif kind == "u" and name in self.bounds and all(map(math.isfinite,
+                                                                 self.bounds[name])):
+                guess[i] = 0.5 * sum(self.bounds[name])     # mid-range control
+        lower, upper = self._variable_bounds(kind, tau, n)
+        return np.minimum(np.maximum(guess, lower), upper)
 
     def build(self):
         """Transcribe the problem into an NLP; returns the pieces solve() uses."""

@@ -140,8 +140,9 @@ class Solution:
 
     # -- export ----------------------------------------------------------------------
     def names(self):
-        return (self.dae.state_names + self.dae.algebraic_names + self.dae.control_names
-                + list(self.dae.outputs))
+        """Every state, algebraic and control, then the outputs not named like one."""
+        variables = self.dae.state_names + self.dae.algebraic_names + self.dae.control_names
+        return variables + [name for name in self.dae.outputs if name not in set(variables)]
 
     def to_csv(self, path):
         """All variables at every point (empty where a variable is undefined)."""
@@ -176,10 +177,14 @@ class Solution:
         fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.2 * len(names)), sharex=True,
                                  squeeze=False)
         for ax, name in zip(axes[:, 0], names):
-            ax.plot(self.time_of(name), self[name], "-", label="solution", linewidth=1.8)
             if name in references:
-                times, values = references[name]
-                ax.plot(times, values, "o", markersize=3, alpha=0.6, label="reference")
+                times, values = (np.asarray(v, dtype=float) for v in references[name])
+                every = max(1, len(times) // 80)
+                ax.plot(times[::every], values[::every], "o", markersize=4, alpha=0.5,
+                        color="tab:orange", label="reference")
+            ax.plot(self.time_of(name), self[name], "-", label="solution", linewidth=1.5,
+                    color="tab:blue")
+            if name in references:
                 ax.legend(loc="best", fontsize=8)
             ax.set_ylabel(name, fontsize=8)
             ax.grid(True, alpha=0.3)

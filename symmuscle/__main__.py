@@ -21,9 +21,74 @@ def _run_curves(args):
     return 0
 
 
+DEMO_NAMES = ("rigid_body_spring", "simple_muscle", "equilibrium_muscle")
+
+
+def _add_demo_arguments(parser):
+    parser.add_argument("name", choices=DEMO_NAMES, help="which demo to run")
+    parser.add_argument("--out", default="demo_output", help="output directory (CSV, PNG)")
+    parser.add_argument("--t-final", type=float, default=None,
+                        help="simulated time in s (default: 5, or 2 for equilibrium_muscle)")
+    parser.add_argument("--h", type=float, default=0.01, help="time step in s (default 0.01)")
+    parser.add_argument("--integrator", default="backward_euler",
+                        choices=("backward_euler", "radau_iia"), help="implicit integrator")
+    parser.add_argument("--excitation", default="ramp",
+                        help="simple_muscle: a constant in [0, 1], or 'ramp' (0 -> 0.6 over 1-2 s)")
+    parser.add_argument("--progress", action="store_true", help="print progress to stderr")
+
+
+def _run_demo(args):
+    from . import demos
+
+    options = {"out_dir": args.out, "h": args.h, "integrator": args.integrator,
+               "progress": args.progress}
+    if args.t_final is not None:
+        options["t_final"] = args.t_final
+    if args.name == "simple_muscle":
+        if args.excitation == "ramp":
+            options["excitation"] = demos.ramp_excitation
+        else:
+            try:
+                options["excitation"] = float(args.excitation)
+            except ValueError:
+                raise SystemExit(f"--excitation must be a number in [0, 1] or 'ramp', "
+                                 f"got {args.excitation!r}") from None
+    outcome = demos.DEMOS[args.name][1](**options)
+    for path in outcome["files"]:
+        print(f"wrote {path}")
+    for label, value in outcome.get("max_difference", {}).items():
+        print(f"{label}: largest |muscle/tendon - equilibrium| force difference {value:.3g} N")
+    return 0
+
+
+def _add_track_arguments(parser):
+    parser.add_argument("--out", default="tracking", help="output directory (PNG, CSV)")
+    parser.add_argument("--noise", type=float, default=0.01,
+                        help="relative measurement noise of the second run (default 0.01)")
+    parser.add_argument("--intervals", type=int, default=100, help="mesh intervals")
+    parser.add_argument("--verbose", action="store_true", help="show Ipopt's iterations")
+
+
+def _run_track(args):
+    from ocp import excitation_tracking
+
+    print("simulating two antagonist muscles with known excitations, then recovering the "
+          "excitations from the motion and tendon forces ...")
+    report = excitation_tracking.run(args.out, args.noise, args.intervals, quiet=not args.verbose)
+    for label, entry in report.items():
+        errors = ", ".join(f"{name} {value:.2e}" for name, value in entry["rms_error"].items())
+        print(f"{label}: RMS excitation error {errors} ({entry['iterations']} Ipopt iterations, "
+              f"{entry['wall_time']:.2f} s); wrote {entry['plot']}")
+    return 0
+
+
 COMMANDS = {
+    "track": ("excitation tracking: recover muscle excitations from simulated motion and "
+              "forces; write plots", _add_track_arguments, _run_track),
     "curves": ("plot every material's curves (manual Figures 4.5, 4.6, 4.9-4.12) to PNG",
                _add_curves_arguments, _run_curves),
+    "demo": ("run a demo model (rigid_body_spring, simple_muscle, equilibrium_muscle); "
+             "write CSV and PNG", _add_demo_arguments, _run_demo),
 }
 
 

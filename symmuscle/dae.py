@@ -72,9 +72,28 @@ class ImplicitDAE:
         all_names = self.state_names + self.algebraic_names + self.control_names
         if len(set(all_names)) != len(all_names):
             raise ValueError("state, algebraic and control names must be unique")
+        self.outputs = self._scalar_outputs(self.outputs)
         self.initial_state = self._vector(self.initial_state, self.nx, "initial_state")
         self.initial_algebraic = self._vector(self.initial_algebraic, self.nz, "initial_algebraic")
         self.parameter_values = self._vector(self.parameter_values, self.np, "parameter_values")
+
+    @staticmethod
+    def _scalar_outputs(outputs):
+        """Vector outputs split into scalar entries: ``NAME.x``, ``NAME.y``,
+        ``NAME.z`` for 3-vectors, ``NAME.w`` ... for quaternions, else ``NAME[i]``."""
+        labels = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
+        scalar = {}
+        for name, expr in outputs.items():
+            expr = ca.SX(expr)
+            n = expr.numel()
+            if n == 1:
+                scalar[name] = expr
+                continue
+            flat = ca.reshape(expr, n, 1)
+            for i in range(n):
+                suffix = f".{labels[n][i]}" if n in labels else f"[{i}]"
+                scalar[name + suffix] = flat[i]
+        return scalar
 
     @staticmethod
     def _vector(value, n, what):

@@ -1,0 +1,152 @@
+"""Excitation tracking round trip: simulate a model with known excitations,
+then recover the excitations from the simulated motion and forces alone.
+
+The model is a mass between two antagonist Millard2012 muscles with
+compliant tendons (their muscle lengths are states of the DAE, the
+equilibrium residual is a path constraint).  The simulator
+(:mod:`symmuscle.simulation`) produces the "measured" data; an
+:class:`~ocp.OptimalControlProblem` on the same model's DAE tracks the
+mass's position and both tendon forces and finds the excitations.  Both use
+the one residual of :meth:`symmuscle.model.MechModel.dae`.
+
+``python -m symmuscle track --out DIR`` runs :func:`run` and writes plots.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from symmuscle.materials import Millard2012AxialMuscle
+from symmuscle.model import (ExcitationController, MechModel, Muscle, Particle,
+                             equilibrium_muscle_length)
+from symmuscle.simulation import simulate
+
+from .problem import OptimalControlProblem
+
+#: Known excitation histories of the two muscles (smooth, within (0, 1)).
+TRUE_EXCITATIONS = {
+    "left": lambda t: 0.35 + 0.25 * math.sin(2 * math.pi * t),
+    "right": lambda t: 0.35 - 0.25 * math.sin(2 * math.pi * t + 0.6),
+}
+WIDTH = 0.6            # distance between the two anchors (m)
+MASS = 1.0             # the moving mass (kg)
+
+
+def antagonist_muscle(name):
+    """A Millard2012 muscle with a compliant tendon: Fo 100 N, lo 0.1 m, T 0.2 m."""
+    muscle = Muscle(name)
+    muscle.set_material(Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0))
+    return muscle
+
+
+def build_model(excitations=None) -> MechModel:
+    """A 1 kg particle between fixed anchors at x = 0 and x = 0.6, pulled left
+    by muscle "left" and right by muscle "right"; no gravity.  With
+    ``excitations`` (name -> function of time) controllers drive the muscles."""
+    mech = MechModel("antagonists")
+    mech.set_gravity(0, 0, 0)
+    left_anchor = mech.add_particle(Particle("left_anchor", 1.0, 0.0, 0, 0))
+    right_anchor = mech.add_particle(Particle("right_anchor", 1.0, WIDTH, 0, 0))
+    left_anchor.set_dynamic(False)
+    right_anchor.set_dynamic(False)
+    mass = mech.add_particle(Particle("mass", MASS, WIDTH / 2, 0, 0))
+    for name, anchor in (("left", left_anchor), ("right", right_anchor)):
+        muscle = antagonist_muscle(name)
+        mech.attach_axial_spring(anchor, mass, muscle)
+        excitation = (excitations or {}).get(name)
+        if excitation is not None:
+            mech.add_controller(ExcitationController(muscle, excitation, name=f"{name}_input"))
+            muscle.set_excitation(excitation(0.0))
+        muscle.set_muscle_length(equilibrium_muscle_length(
+            muscle.material, WIDTH / 2, muscle.get_excitation()))
+    return mech
+
+
+def measure(t_final=1.0, h=0.0005, noise=0.0, seed=0):
+    """Simulate with :data:`TRUE_EXCITATIONS` (Radau IIA); returns the sample
+    times and the 'measured' mass position and tendon forces, with relative
+    Gaussian noise of standard deviation ``noise`` (0.01 = 1 %)."""
+    result = simulate(build_model(TRUE_EXCITATIONS), t_final, h, "radau_iia")
+    rng = np.random.default_rng(seed)
+    data = {"mass.position.x": result["mass.position"][:, 0],
+            "left.force": result["left.force"], "right.force": result["right.force"]}
+    noisy = {}
+    for name, values in data.items():
+        scale = np.std(values) if name.startswith("mass") else np.abs(values)
+        noisy[name] = values + noise * scale * rng.standard_normal(values.shape)
+    return result.t, noisy, result
+
+
+def recover(times, data, intervals=100, transcription="hermite_simpson", quiet=True,
+            effort_weight=1e-6):
+    """Find excitations reproducing ``data`` (position and tendon forces);
+    returns the solution of the tracking problem."""
+    model = build_model()
+    dae = model.dae().to_implicit_dae()
+    problem = OptimalControlProblem(dae, t_final=float(times[-1]), intervals=intervals,
+                                    transcription=transcription, t_initial=float(times[0]))
+    position_scale = 1.0 / 0.01 ** 2      # a 1 cm error weighs like a 1 N force error
+    problem.track("mass.position.x", times, data["mass.position.x"], weight=position_scale)
+    for name in ("left", "right"):
+        problem.track(f"{name}.force", times, data[f"{name}.force"], weight=1.0)
+    problem.minimize_effort(weight=effort_weight)
+    for coordinate in ("y", "z"):          # the motion stays on the x axis
+        problem.set_initial(f"mass.position.{coordinate}", 0.0)
+        problem.set_initial(f"mass.velocity.{coordinate}", 0.0)
+    problem.set_initial("mass.velocity.x", 0.0)
+    guess_states_from_data(problem, model, times, data)
+    return problem.solve(quiet=quiet)
+
+
+def guess_states_from_data(problem, model, times, data):
+    """Initial guess from the measurements: the position, its finite-difference
+    velocity, and each muscle length from its force (inverting the tendon curve)."""
+    x = np.asarray(data["mass.position.x"])
+    problem.set_guess("mass.position.x", x, times)
+    problem.set_guess("mass.velocity.x", np.gradient(x, times), times)
+    for name, length in (("left", x), ("right", WIDTH - x)):
+        material = model.find(name).material
+        problem.set_guess(f"{name}.muscle_length",
+                          length - tendon_length_from_force(material, data[f"{name}.force"]),
+                          times)
+
+
+def tendon_length_from_force(material, force):
+    """Tendon length carrying ``force`` (numerical inverse of the rising tendon curve)."""
+    stretch = np.linspace(1.0, 1.2, 2001)
+    curve = material.max_iso_force * np.asarray(material.tendon_force_length(stretch), float)
+    return material.tendon_slack_length * np.interp(np.asarray(force), curve, stretch)
+
+
+def excitation_error(solution):
+    """RMS error of the recovered excitations against the true ones, per muscle."""
+    errors = {}
+    for name, truth in TRUE_EXCITATIONS.items():
+        t = solution.time_of(f"{name}.excitation")
+        recovered = solution[f"{name}.excitation"]
+        errors[name] = float(np.sqrt(np.mean((recovered - np.array([truth(x) for x in t])) ** 2)))
+    return errors
+
+
+def run(out_dir="tracking", noise=0.01, intervals=100, quiet=True):
+    """The whole round trip, noise-free and with ``noise``; writes plots and CSV."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    report = {}
+    for label, level in (("noise_free", 0.0), (f"noise_{noise:g}", noise)):
+        times, data, _ = measure(noise=level)
+        solution = recover(times, data, intervals=intervals, quiet=quiet)
+        errors = excitation_error(solution)
+        references = {f"{n}.excitation": (times, [TRUE_EXCITATIONS[n](t) for t in times])
+                      for n in TRUE_EXCITATIONS}
+        references.update({name: (times, values) for name, values in data.items()})
+        png = out / f"excitation_tracking_{label}.png"
+        solution.plot(png, ["left.excitation", "right.excitation", "mass.position.x",
+                            "left.force", "right.force"], references)
+        solution.to_csv(out / f"excitation_tracking_{label}.csv")
+        report[label] = {"rms_error": errors, "iterations": solution.iterations,
+                         "wall_time": solution.stats["wall_time"], "plot": str(png)}
+    return report
