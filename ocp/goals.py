@@ -23,7 +23,7 @@ class Goal:
         if name is not None:
             self.name = name
 
-    def value(self, trajectory) -> ca.SX:
+    def value(self, trajectory):
         """The goal's unweighted value as an expression of the decision variables."""
         raise NotImplementedError
 
@@ -102,8 +102,6 @@ class Tracking(Integral):
 def _interpolate_symbolic(t, times, values):
     """Piecewise-linear interpolation of samples at a symbolic time (constant
     outside the samples); reduces to a number when ``t`` is constant."""
-    if isinstance(t, ca.SX) and t.is_constant():
-        return float(np.interp(float(ca.DM(t)), times, values))
     result = values[0] + 0 * t
     for k in range(len(times) - 1):
         slope = (values[k + 1] - values[k]) / (times[k + 1] - times[k])

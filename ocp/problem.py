@@ -42,8 +42,8 @@ class PointValues:
             return self._outputs(self.point)[name]
         part = self.point.z if kind == "z" else self.point.u
         if part is None:
-            raise ValueError(f"{name!r} is not defined at t = {float(ca.DM(self.t)) if ca.SX(self.t).is_constant() else 't0'} "
-                             "in this transcription")
+            raise ValueError(f"{name!r} is not defined at the initial point of this "
+                             "transcription")
         return part[i]
 
     def derivative(self, name):
@@ -220,9 +220,9 @@ class OptimalControlProblem:
         return self.t_final.guess if isinstance(self.t_final, FreeTime) else self.t_final
 
     def _transcribe(self):
-        p = ca.SX(ca.DM(self.dae.parameter_values))
+        p = ca.MX(ca.DM(self.dae.parameter_values))
         if isinstance(self.t_final, FreeTime):
-            tf = ca.SX.sym("t_final")
+            tf = ca.MX.sym("t_final")
             duration = tf - self.t_initial
         else:
             tf = None
@@ -296,7 +296,7 @@ class OptimalControlProblem:
                 values = trajectory.initial() if where == "initial" else \
                     trajectory.final() if where == "final" else trajectory.at(point)
                 try:
-                    expr = ca.SX(function(values))
+                    expr = ca.MX(function(values))
                 except ValueError:
                     if where == "path":
                         continue    # a point without controls (Radau's start)
@@ -304,9 +304,9 @@ class OptimalControlProblem:
                 g.append(expr)
                 lbg.append(np.full(expr.numel(), lower, dtype=float))
                 ubg.append(np.full(expr.numel(), upper, dtype=float))
-        goal_values = [ca.SX(goal.value(trajectory)) for goal in self.goals]
+        goal_values = [ca.MX(goal.value(trajectory)) for goal in self.goals]
         objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
-                        ca.SX(0))
+                        ca.MX(0))
         return dict(disc=disc, trajectory=trajectory, tf=tf, w=ca.vertcat(*w), g=ca.vertcat(*g),
                     lbw=np.concatenate(lbw), ubw=np.concatenate(ubw), w0=np.concatenate(w0),
                     lbg=np.concatenate(lbg) if lbg else np.zeros(0),
@@ -316,7 +316,7 @@ class OptimalControlProblem:
     # -- solving ---------------------------------------------------------------
     def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
               constraint_tolerance=None, max_iterations=3000, solver="ipopt", options=None,
-              raise_on_failure=True) -> Solution:
+              raise_on_failure=True, expand=False) -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``initial_guess`` may be an earlier solution, also on another mesh or
@@ -324,7 +324,9 @@ class OptimalControlProblem:
         mesh in normalized time.  Unless ``quiet``, Ipopt prints each iteration.
         A solve that does not converge raises :class:`SolveError` carrying
         Ipopt's status and the last iterate (``raise_on_failure=False`` returns
-        it instead).
+        it instead).  ``expand=True`` turns the problem's MX graph (calls of
+        the DAE's functions) into one SX graph before solving; that is slower to
+        build and, on the problems measured so far, not faster overall.
         """
         start = time.perf_counter()
         nlp = self.build()
@@ -333,6 +335,7 @@ class OptimalControlProblem:
             w0 = self._guess_from(initial_guess, nlp)
         opts = self._solver_options(solver, quiet, tolerance, constraint_tolerance,
                                     max_iterations, options)
+        opts.setdefault("expand", expand)
         solver_fn = ca.nlpsol("ocp", solver, {"x": nlp["w"], "f": nlp["f"], "g": nlp["g"]}, opts)
         build_time = time.perf_counter() - start
         result = solver_fn(x0=w0, lbx=nlp["lbw"], ubx=nlp["ubw"], lbg=nlp["lbg"], ubg=nlp["ubg"])

@@ -58,23 +58,26 @@ def hanging_muscle_dae(muscle=None, mass=0.5, gravity=9.81):
         initial_state=[0.15, 0.0, 0.5, 0.5])
 
 
-def linearized_equilibrium_rate(muscle, l, ldot, ft, dft, activation):
+def linearized_equilibrium_rate(muscle):
     """Rate of the linearized muscle-tendon equilibrium residual (Millard et
-    al. 2013, eq. A6): K_m vm - K_t (ldot - vm), with the stiffnesses of the
-    muscle (along the tendon) and tendon; zero when the muscle starts in
-    velocity equilibrium (Moco's MocoInitialVelocityEquilibriumDGFGoal)."""
+    al. 2013, eq. A6), K_m vm - K_t (ldot - vm), with the stiffnesses of the
+    muscle along the tendon (dFm/dlm at fixed vm) and of the tendon, as a
+    ``casadi.Function`` of (l, ldot, ft, dft, activation).  It is zero when the
+    muscle starts in velocity equilibrium (Moco's
+    MocoInitialVelocityEquilibriumDGFGoal)."""
+    l, ldot, ft, dft, a = (ca.SX.sym(n) for n in ("l", "ldot", "ft", "dft", "a"))
+    lm_symbol, vm_symbol, ltn_symbol = ca.SX.sym("lm"), ca.SX.sym("vm"), ca.SX.sym("ltn")
+    stiffness = ca.Function("muscle_stiffness", [l, lm_symbol, vm_symbol, a], [ca.jacobian(
+        muscle.muscle_force(l, lm_symbol, vm_symbol, a), lm_symbol)])
+    slope = ca.Function("tendon_slope", [ltn_symbol], [ca.jacobian(
+        muscle.tendon_force_length(ltn_symbol), ltn_symbol)])
     lm = muscle.muscle_length_from_tendon_force(l, ft)
     vm = muscle.muscle_velocity_from_tendon_force_rate(l, ldot, ft, dft)
-    lm_symbol, vm_symbol = ca.SX.sym("lm"), ca.SX.sym("vm")
-    force = muscle.muscle_force(l, lm_symbol, vm_symbol, activation)
-    muscle_stiffness = ca.substitute(ca.jacobian(force, lm_symbol), ca.vertcat(lm_symbol,
-                                     vm_symbol), ca.vertcat(lm, vm))
-    ltn = (l - lm) / muscle.tendon_slack_length
-    ltn_symbol = ca.SX.sym("ltn")
-    slope = ca.substitute(ca.jacobian(muscle.tendon_force_length(ltn_symbol), ltn_symbol),
-                          ltn_symbol, ltn)
-    tendon_stiffness = muscle.max_iso_force / muscle.tendon_slack_length * slope
-    return muscle_stiffness * vm - tendon_stiffness * (ldot - vm)
+    tendon_stiffness = muscle.max_iso_force / muscle.tendon_slack_length * slope(
+        (l - lm) / muscle.tendon_slack_length)
+    rate = stiffness(l, lm, vm, a) * vm - tendon_stiffness * (ldot - vm)
+    return ca.Function("linearized_equilibrium_rate", [l, ldot, ft, dft, a], [rate],
+                       ["l", "ldot", "ft", "dft", "activation"], ["rate"])
 
 
 def hanging_muscle_problem(intervals=25, transcription="hermite_simpson", muscle=None):
@@ -97,10 +100,10 @@ def hanging_muscle_problem(intervals=25, transcription="hermite_simpson", muscle
     problem.set_bounds("activation", 0.0, 1.0)
     problem.set_bounds("normalized_tendon_force", 0.0, 5.0)
     problem.add_initial_constraint(lambda v: v["activation"] - v["excitation"])
+    rate = linearized_equilibrium_rate(muscle)
     problem.add_endpoint_cost(
-        lambda v: linearized_equilibrium_rate(
-            muscle, v["height"], v["speed"], v["normalized_tendon_force"],
-            v.derivative("normalized_tendon_force"), v["activation"]) ** 2,
+        lambda v: rate(v["height"], v["speed"], v["normalized_tendon_force"],
+                       v.derivative("normalized_tendon_force"), v["activation"]) ** 2,
         at="initial", weight=0.001, name="initial_velocity_equilibrium")
     problem.minimize_final_time()
     return problem

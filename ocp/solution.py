@@ -53,7 +53,7 @@ class Solution:
         pending = []          # (key, expression) evaluated in one function call
 
         def request(key, expr):
-            pending.append((key, ca.SX(expr)))
+            pending.append((key, ca.MX(expr)))
 
         for k, pt in enumerate(points):
             request(("t", k), pt.t)

@@ -14,7 +14,10 @@ integrated.
   ``interpolate_control_midpoints=False``.
 * :class:`Radau`: Radau IIA collocation of a given degree (3 by default).
 
-The residual ``F = 0`` holds at every point that has ``xdot``.
+The residual ``F = 0`` holds at every point that has ``xdot``.  Decision
+variables are ``casadi.MX`` symbols and the residual enters as calls of the
+DAE's residual function, so that building a problem costs the same for every
+point; the solver may expand the graph to SX for fast evaluation.
 """
 
 from __future__ import annotations
@@ -29,12 +32,12 @@ import numpy as np
 class Point:
     """One time point of a transcribed trajectory."""
 
-    t: ca.SX
-    x: ca.SX
-    xdot: ca.SX | None
-    z: ca.SX | None
-    u: ca.SX | None
-    weight: ca.SX                 # quadrature weight of the point (0 if none)
+    t: object                     # float, or an expression of a free final time
+    x: ca.MX
+    xdot: ca.MX | None
+    z: ca.MX | None
+    u: ca.MX | None
+    weight: object                # quadrature weight of the point (0 if none)
     is_node: bool                 # a mesh node (as opposed to an interior point)
     tau: float                    # normalized time in [0, 1] over the horizon
 
@@ -44,12 +47,12 @@ class Discretization:
     """Decision variables (blocks with a kind for bounds and guesses),
     constraints and points."""
 
-    variables: list = field(default_factory=list)   # [(kind, SX, tau)]
-    constraints: list = field(default_factory=list)  # [SX] equalities
+    variables: list = field(default_factory=list)   # [(kind, MX, tau)]
+    constraints: list = field(default_factory=list)  # [MX] equalities
     points: list = field(default_factory=list)
 
     def variable(self, kind, n, tau, name):
-        symbol = ca.SX.sym(name, n)
+        symbol = ca.MX.sym(name, n)
         self.variables.append((kind, symbol, tau))
         return symbol
 
