@@ -11,7 +11,6 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import symmuscle as sm
-from symmuscle.materials.equilibrium_solve import GTOL
 
 H = 0.01
 

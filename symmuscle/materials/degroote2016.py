@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..activation import activation_rate
 from ..curves import degroote2016
 from .equilibrium import EquilibriumAxialMuscle
 from .properties import Property, Range
@@ -46,6 +47,9 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
     activation_dynamics_smoothing = Property(
         0.1, "smoothing b of the switch between activation and deactivation",
         Range(0.0, low_open=True))
+    tendon_force_state = Property(
+        False, "in a model, use the normalized tendon force as the state (De Groote's "
+        "implicit formulation) instead of the muscle length", kind=bool)
 
     # -- curves ---------------------------------------------------------------
     def active_force_length(self, ln):
@@ -64,13 +68,11 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
 
     # -- activation dynamics --------------------------------------------------
     def activation_derivative(self, excitation, activation):
-        """adot = ((f + 1/2)/(tau_a z) + (1/2 - f) z / tau_d)(e - a), with
-        f = tanh(b (e - a))/2 and z = 1/2 + 3a/2."""
-        e, a = excitation, activation
-        f = 0.5 * ca.tanh(self.activation_dynamics_smoothing * (e - a))
-        z = 0.5 + 1.5 * a
-        return ((f + 0.5) / (self.activation_time_constant * z)
-                + (0.5 - f) * z / self.deactivation_time_constant) * (e - a)
+        """da/dt of :func:`symmuscle.activation.activation_rate` with this
+        muscle's time constants and smoothing."""
+        return activation_rate(excitation, activation, self.activation_time_constant,
+                               self.deactivation_time_constant,
+                               self.activation_dynamics_smoothing)
 
     # -- implicit tendon-force formulation -------------------------------------
     def tendon_length_from_force(self, ft):

@@ -11,16 +11,27 @@ gives zero force.  A compliant-tendon equilibrium material (Millard2012,
 Thelen2003 with ``rigid_tendon`` off) gives the spring a state, its muscle
 length ``lm``, governed by the implicit equation
 ``material.equilibrium_residual(l, lm, lm_dot, a) = 0``; the tension is then
-``material.tendon_force(l, lm)``.
+``material.tendon_force(l, lm)``.  A DeGrooteFregly2016 material with
+``tendon_force_state`` uses the normalized tendon force ``ft`` as its state
+instead (De Groote's implicit formulation).  A muscle with
+``activation_dynamics`` has an activation state ``a`` with
+``da/dt = activation_rate(e, a)`` (:mod:`symmuscle.activation`), and its
+material sees ``a`` instead of the excitation.
+
+:meth:`AxialSpring.internal_states` names these states in order and
+:meth:`AxialSpring.tension` returns the tension together with their implicit
+equations, which the model DAE stacks into its residual.
 """
 
 from __future__ import annotations
 
 import casadi as ca
 
+from ..activation import activation_rate
 from ..evaluation import is_symbolic
 from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMaterial,
                          SimpleAxialMuscle)
+from ..materials.properties import POSITIVE, Property
 
 
 class AxialSpring:
@@ -70,15 +81,45 @@ class AxialSpring:
     def get_muscle_length(self):
         return self._muscle_length
 
-    def tension(self, l, ldot, excitation, lm=None, lm_dot=None):
-        """Tension as a CasADi expression, and the implicit muscle-length
-        equation (``None`` without a muscle-length state)."""
+    def material_state(self):
+        """The material's state in a model: ``"muscle_length"``,
+        ``"normalized_tendon_force"`` or ``None``."""
+        if not self.has_muscle_length_state():
+            return None
+        if getattr(self._material, "tendon_force_state", False):
+            return "normalized_tendon_force"
+        return "muscle_length"
+
+    def internal_states(self) -> list:
+        """Names of this component's own states in a model DAE, in order."""
+        state = self.material_state()
+        return [state] if state else []
+
+    def activation(self, excitation, states):
+        """What the material receives as activation."""
+        return excitation
+
+    def tension(self, l, ldot, excitation, states=None, rates=None):
+        """Tension as a CasADi expression, and the implicit equations of the
+        :meth:`internal_states` (``states`` / ``rates``: name -> expression)."""
         material = self._material
         material.check_properties()
-        if self.has_muscle_length_state():
-            return (material.tendon_force(l, lm),
-                    material.equilibrium_residual(l, lm, lm_dot, excitation))
-        return material.force(l, ldot, self.rest_length, excitation), None
+        states, rates = states or {}, rates or {}
+        a = self.activation(excitation, states)
+        rows = self.activation_rows(excitation, states, rates)
+        kind = self.material_state()
+        if kind == "muscle_length":
+            lm, lm_dot = states[kind], rates[kind]
+            rows.append(material.equilibrium_residual(l, lm, lm_dot, a))
+            return material.tendon_force(l, lm), rows
+        if kind == "normalized_tendon_force":
+            ft, ft_dot = states[kind], rates[kind]
+            rows.append(material.implicit_tendon_force_residual(l, ldot, ft, ft_dot, a))
+            return material.max_iso_force * ft, rows
+        return material.force(l, ldot, self.rest_length, a), rows
+
+    def activation_rows(self, excitation, states, rates):
+        return []
 
     @staticmethod
     def default_material() -> AxialMaterial:
@@ -133,13 +174,25 @@ class Muscle(AxialSpring):
     """A spring whose material receives the muscle's excitation; default material
     ``SimpleAxialMuscle(1, 0, 1)``.  ``Muscle(name=None, rest_length=0)``.
 
-    There is no activation dynamics (as in ArtiSynth): the excitation is passed
-    to the material as its activation.
+    As in ArtiSynth there is no activation dynamics by default: the excitation
+    is passed to the material as its activation.  ``activation_dynamics=True``
+    adds first-order activation dynamics with the time constants below (a
+    state of the model, see :mod:`symmuscle.activation`).
     """
+
+    activation_dynamics = Property(False, "first-order activation dynamics", kind=bool)
+    activation_time_constant = Property(0.015, "activation time constant tau_a (s)", POSITIVE)
+    deactivation_time_constant = Property(0.060, "deactivation time constant tau_d (s)",
+                                          POSITIVE)
+    activation_smoothing = Property(0.1, "smoothing b of the activation/deactivation switch",
+                                    POSITIVE)
 
     def __init__(self, name=None, rest_length=0.0, material=None):
         self._excitation = 0.0
         super().__init__(name, rest_length, material)
+
+    def _property_changed(self, name):
+        """Properties of a muscle need no cache invalidation."""
 
     @staticmethod
     def default_material() -> AxialMaterial:
@@ -154,3 +207,17 @@ class Muscle(AxialSpring):
 
     def get_excitation(self):
         return self._excitation
+
+    def internal_states(self) -> list:
+        return (["activation"] if self.activation_dynamics else []) + super().internal_states()
+
+    def activation(self, excitation, states):
+        return states["activation"] if self.activation_dynamics else excitation
+
+    def activation_rows(self, excitation, states, rates):
+        if not self.activation_dynamics:
+            return []
+        a = states["activation"]
+        return [rates["activation"] - activation_rate(
+            excitation, a, self.activation_time_constant, self.deactivation_time_constant,
+            self.activation_smoothing)]

@@ -5,7 +5,10 @@ Vectors (all CasADi SX columns):
 * ``x`` states, in component order: each dynamic particle's ``position`` and
   ``velocity``; each dynamic rigid body's ``position``, ``orientation``
   (quaternion), ``velocity`` and ``angular_velocity`` (body frame); each
-  compliant equilibrium muscle's ``muscle_length``.  ``xdot`` their rates.
+  spring's internal states (``AxialSpring.internal_states``): a muscle's
+  ``activation`` when it has activation dynamics, and a compliant equilibrium
+  muscle's ``muscle_length`` (or ``normalized_tendon_force``).  ``xdot`` their
+  rates.
 * ``z`` algebraic variables: none so far (the muscle length enters as a
   differential state of an implicit equation, which covers the case where
   its rate does not appear).
@@ -17,8 +20,8 @@ Vectors (all CasADi SX columns):
 
 The residual has one block of rows per state block (same order, same size):
 ``pdot - v`` and ``m vdot - f`` for particles, the Newton-Euler rows for
-bodies (:mod:`symmuscle.model.rigid_body`), and
-``equilibrium_residual(l, lm, lm_dot, a)`` for each muscle length.
+bodies (:mod:`symmuscle.model.rigid_body`), and the implicit equations of
+the springs' internal states (``AxialSpring.tension``).
 
 Named outputs (functions of ``x, u, p, t``): ``NAME.position`` and
 ``NAME.velocity`` of every particle, marker and body (bodies also
@@ -249,9 +252,10 @@ class _Builder:
                                      ("angular_velocity", body.get_angular_velocity)):
                     self._parameter_block(body, name, 4 if name == "orientation" else 3, getter)
         for spring in self.springs:
-            if spring.has_muscle_length_state():
-                self._state_block(spring, "muscle_length", 1, lambda: 0.0,
-                                  lambda v, s=spring: s.set_muscle_length(float(v[0])))
+            for name in spring.internal_states():
+                write = (lambda v, s=spring: s.set_muscle_length(float(v[0]))) \
+                    if name == "muscle_length" else (lambda v: None)
+                self._state_block(spring, name, 1, lambda: 0.0, write)
             if isinstance(spring, Muscle):
                 block = self.inputs.add(spring.name, "excitation", 1)
                 self.readers.append(("u", block, lambda s=spring: float(s.get_excitation())))
@@ -336,14 +340,18 @@ class _Builder:
         ldot = ca.dot(direction, v1 - v0)
         excitation = self.u[self.inputs.slice(spring.name, "excitation")] \
             if isinstance(spring, Muscle) else 0
-        if spring.has_muscle_length_state():
-            lm = self.state(spring, "muscle_length")
-            lm_dot = self.state(spring, "muscle_length", rate=True)
-            tension, row = spring.tension(l, ldot, excitation, lm, lm_dot)
-            self.muscle_rows[spring.name] = row
-            self.outputs[f"{spring.name}.muscle_length"] = lm
-        else:
-            tension, _ = spring.tension(l, ldot, excitation)
+        names = spring.internal_states()
+        states = {name: self.state(spring, name) for name in names}
+        rates = {name: self.state(spring, name, rate=True) for name in names}
+        tension, rows = spring.tension(l, ldot, excitation, states, rates)
+        self.muscle_rows[spring.name] = rows
+        for name, value in states.items():
+            self.outputs[f"{spring.name}.{name}"] = value
+        if "normalized_tendon_force" in states:
+            self.outputs[f"{spring.name}.muscle_length"] = \
+                spring.material.muscle_length_from_tendon_force(
+                    l, states["normalized_tendon_force"])
+        if spring.material_state() is None:
             self.elastic_energy += self._elastic_potential(spring, l, excitation)
         tension = ca.if_else(positive, tension, 0)
         self.apply_force(p0, tension * direction)
@@ -390,8 +398,7 @@ class _Builder:
                 tuple(self.state(body, f) for f in fields),
                 self.force[id(body)], self.torque[id(body)]))
         for spring in self.springs:
-            if spring.has_muscle_length_state():
-                rows.append(self.muscle_rows[spring.name])
+            rows += self.muscle_rows[spring.name]
         return ca.vertcat(*rows) if rows else ca.SX.zeros(0)
 
     def energy_outputs(self):
@@ -452,14 +459,14 @@ class _Builder:
         for target, block, read in self.readers:
             if target == "x":
                 x0[block] = read()
-        springs = [s for s in self.springs if s.has_muscle_length_state()]
+        springs = [s for s in self.springs if s.internal_states()]
         if springs:
             u0, p0 = dae.read_inputs(), dae.read_parameters()
             values = dae.evaluate_outputs(x0, u0, p0, 0.0)
             for spring in springs:
-                excitation = float(spring.get_excitation())
-                lm = initial_muscle_length(spring, values[f"{spring.name}.length"], excitation)
-                x0[self.states.slice(spring.name, "muscle_length")] = lm
+                for name, value in initial_internal_states(
+                        spring, values[f"{spring.name}.length"]).items():
+                    x0[self.states.slice(spring.name, name)] = value
         return x0
 
 
@@ -468,7 +475,25 @@ def build_dae(model) -> ModelDAE:
     return _Builder(model).build()
 
 
-# -- muscle-length initialization ----------------------------------------------------
+# -- initialization of internal states -------------------------------------------------
+def initial_internal_states(spring, l) -> dict:
+    """Initial values of a spring's internal states at length ``l``: the
+    activation equals the excitation; the muscle length (or the normalized
+    tendon force it implies) is the set one, else the zero-velocity equilibrium."""
+    excitation = float(spring.get_excitation())
+    values = {}
+    for name in spring.internal_states():
+        if name == "activation":
+            values[name] = excitation
+        elif name == "muscle_length":
+            values[name] = initial_muscle_length(spring, l, excitation)
+        elif name == "normalized_tendon_force":
+            lm = initial_muscle_length(spring, l, excitation)
+            material = spring.material
+            values[name] = float(material.tendon_force(l, ca.DM(lm))) / material.max_iso_force
+    return values
+
+
 def initial_muscle_length(spring, l, excitation) -> float:
     """The spring's set muscle length, else :func:`equilibrium_muscle_length` at ``l``."""
     if spring.get_muscle_length() is not None:

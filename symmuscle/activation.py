@@ -1,0 +1,21 @@
+"""First-order activation dynamics (De Groote et al. 2016, as OpenSim's
+DeGrooteFregly2016Muscle): a smooth switch between an activation time
+constant and a slower deactivation one,
+
+    f = tanh(b (e - a)) / 2,   z = 1/2 + 3a/2,
+    da/dt = ((f + 1/2) / (tau_a z) + (1/2 - f) z / tau_d) (e - a).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def activation_rate(excitation, activation, activation_time_constant=0.015,
+                    deactivation_time_constant=0.060, smoothing=0.1):
+    """da/dt for excitation ``e`` and activation ``a`` (CasADi expressions or numbers)."""
+    e, a = excitation, activation
+    f = 0.5 * ca.tanh(smoothing * (e - a))
+    z = 0.5 + 1.5 * a
+    return ((f + 0.5) / (activation_time_constant * z)
+            + (0.5 - f) * z / deactivation_time_constant) * (e - a)
