@@ -26,6 +26,8 @@ import math
 import os
 import platform
 import statistics
+import subprocess
+import tempfile
 import time
 
 import casadi as ca
@@ -166,11 +168,24 @@ COLUMNS = [
 ]
 
 
+def time_opensim(python):
+    """OpenSim's equilibrateMuscles timings, run now in OpenSim's environment."""
+    tool = os.path.join(os.path.dirname(__file__), os.pardir, "tools", "opensim_reference.py")
+    with tempfile.TemporaryDirectory() as scratch:
+        subprocess.run([python, tool, "--time", "--out", scratch], check=True,
+                       stdout=subprocess.DEVNULL)
+        with open(os.path.join(scratch, "opensim_timing.json")) as fh:
+            return json.load(fh)["results"]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--calls", type=int, default=2000)
     parser.add_argument("--no-jit", action="store_true")
+    parser.add_argument("--opensim-python",
+                        help="python of a virtual environment with opensim: time OpenSim's "
+                             "equilibrateMuscles in the same run (tools/opensim_reference.py)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "equilibrium.json"))
     args = parser.parse_args()
@@ -183,12 +198,17 @@ def main():
         if any(key in r for r in rows):
             print(f"{label:50s}" + "".join(
                 f"{r[key]:24.2f}" if key in r else " " * 24 for r in rows))
+    opensim = time_opensim(args.opensim_python) if args.opensim_python else None
+    if opensim:
+        print("OpenSim equilibrateMuscles, same run (median microseconds per call):")
+        for name, entry in opensim.items():
+            print(f"  {name:40s} {entry['median_us']:8.2f}")
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump({"machine": platform.platform(), "processor": platform.processor(),
                    "python": platform.python_version(), "casadi": ca.__version__,
                    "numpy": np.__version__, "repeat": args.repeat, "unit": "microseconds",
-                   "rows": rows}, fh, indent=1)
+                   "rows": rows, "opensim_equilibrate_muscles": opensim}, fh, indent=1)
     print(f"wrote {args.out}")
 
 

@@ -11,10 +11,11 @@ excitation tracking with Ipopt.
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .problem import FreeTime, OptimalControlProblem
 from .solution import Solution, SolveError
-from .transcriptions import HermiteSimpson, Radau, Transcription, Trapezoidal
+from .transcriptions import (HermiteSimpson, MultipleShooting, Radau, Transcription,
+                             Trapezoidal)
 
 __all__ = [
     "OptimalControlProblem", "FreeTime", "Solution", "SolveError",
     "Goal", "FinalTime", "Integral", "Effort", "Tracking", "Endpoint",
-    "Transcription", "Trapezoidal", "HermiteSimpson", "Radau",
+    "Transcription", "Trapezoidal", "HermiteSimpson", "Radau", "MultipleShooting",
 ]

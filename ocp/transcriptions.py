@@ -13,6 +13,9 @@ integrated.
   midpoint controls are the mean of their neighbours unless
   ``interpolate_control_midpoints=False``.
 * :class:`Radau`: Radau IIA collocation of a given degree (3 by default).
+* :class:`MultipleShooting`: the simulator's implicit step (backward Euler or
+  Radau IIA, solved by Newton inside the NLP) from node to node, with controls
+  held constant over each interval.
 
 The residual ``F = 0`` holds at every point that has ``xdot``.  Decision
 variables are ``casadi.MX`` symbols and the residual enters as calls of the
@@ -205,16 +208,73 @@ class Radau(Transcription):
         return f"Radau(degree={self.degree})"
 
 
+class MultipleShooting(Transcription):
+    """Multiple shooting with the simulator's implicit step
+    (:func:`symmuscle.simulation.integrators.build_step_function`):
+    ``steps_per_interval`` steps of ``integrator`` ('backward_euler' or
+    'radau_iia') carry each node's state to the next, with that interval's
+    controls held constant; continuity is the constraint.  Derivatives of the
+    step come from the implicit function theorem.  The final node reuses the
+    last interval's controls; node rates are secants of the node states;
+    integrals use the rectangle rule on the nodes (exact for the held controls).
+    """
+
+    name = "multiple_shooting"
+
+    def __init__(self, integrator="backward_euler", steps_per_interval=1, stages=None):
+        from symmuscle.simulation.integrators import check_integrator
+
+        self.integrator = integrator
+        self.stages = check_integrator(integrator, stages)
+        if int(steps_per_interval) != steps_per_interval or steps_per_interval < 1:
+            raise ValueError(f"steps_per_interval must be an integer >= 1, "
+                             f"got {steps_per_interval!r}")
+        self.steps_per_interval = int(steps_per_interval)
+
+    def discretize(self, dae, intervals, t0, duration, p):
+        from symmuscle.simulation.integrators import build_step_function
+
+        if dae.nz:
+            raise ValueError("multiple shooting needs a DAE without algebraic variables")
+        step = build_step_function(dae.residual_function(), dae.nx, dae.nu, dae.np, self.stages,
+                                   tol=1e-12, max_iter=50, name="shooting_step")
+        disc = Discretization()
+        h = duration / intervals
+        substep = h / self.steps_per_interval
+        nodes = [disc.variable("x", dae.nx, k / intervals, f"x_{k}") for k in range(intervals + 1)]
+        controls = [disc.variable("u", dae.nu, k / intervals, f"u_{k}") for k in range(intervals)]
+        for k in range(intervals):
+            x = nodes[k]
+            for j in range(self.steps_per_interval):
+                t = t0 + k * h + j * substep
+                x = step(x, t, substep, controls[k], p, p)[0]
+            disc.equal(nodes[k + 1] - x)
+        z = ca.MX(0, 1)
+        for k in range(intervals + 1):
+            left, right = (k, k + 1) if k < intervals else (k - 1, k)
+            rate = (nodes[right] - nodes[left]) / h
+            weight = h if k < intervals else 0.0     # exact for the held controls
+            disc.points.append(Point(t0 + k / intervals * duration, nodes[k], rate, z,
+                                     controls[min(k, intervals - 1)], weight, True,
+                                     k / intervals))
+        return disc
+
+    def __repr__(self):
+        return (f"MultipleShooting(integrator={self.integrator!r}, "
+                f"steps_per_interval={self.steps_per_interval})")
+
+
 TRANSCRIPTIONS = {
     "trapezoidal": Trapezoidal,
     "hermite_simpson": HermiteSimpson,
     "radau": Radau,
+    "multiple_shooting": MultipleShooting,
 }
 
 
 def make_transcription(spec) -> Transcription:
-    """A transcription from a name ('trapezoidal', 'hermite_simpson', 'radau')
-    or an instance."""
+    """A transcription from a name ('trapezoidal', 'hermite_simpson', 'radau',
+    'multiple_shooting') or an instance."""
     if isinstance(spec, Transcription):
         return spec
     if spec not in TRANSCRIPTIONS:

@@ -82,7 +82,16 @@ def _run_track(args):
     return 0
 
 
+def _run_verify(args):
+    from .verification import report
+
+    print(report())
+    return 0
+
+
 COMMANDS = {
+    "verify": ("compare with ArtiSynth's demo trace and OpenSim's curves and equilibria",
+               lambda parser: None, _run_verify),
     "track": ("excitation tracking: recover muscle excitations from simulated motion and "
               "forces; write plots", _add_track_arguments, _run_track),
     "curves": ("plot every material's curves (manual Figures 4.5, 4.6, 4.9-4.12) to PNG",

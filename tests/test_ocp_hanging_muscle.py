@@ -49,3 +49,14 @@ def test_solution_is_physical():
     assert abs(solution.derivative("normalized_tendon_force")[0]) < 0.05
     assert solution["excitation"][0] > 0.5
     assert solution["excitation"][2:] == pytest.approx(0.01, abs=1e-6)
+
+
+def test_multiple_shooting_with_radau_steps_approaches_the_collocation_optimum():
+    import ocp
+
+    reference = moco("1e-8")["final_time"]
+    solution = hanging_muscle_problem(
+        transcription=ocp.MultipleShooting("radau_iia", 2)).solve(quiet=True, tolerance=1e-6)
+    # piecewise-constant excitations on 25 intervals: within 1 % of the collocation optimum
+    assert solution.t_final == pytest.approx(reference, rel=1e-2)
+    assert solution.t_final > reference * (1 - 1e-4)

@@ -137,3 +137,26 @@ def test_solution_exports_csv_and_plots(tmp_path):
     solution.plot(png, references={"q": ([0, 1], [0, 1])})
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert "Solve_Succeeded" in solution.summary()
+
+
+@pytest.mark.parametrize("integrator, steps", [("backward_euler", 1), ("radau_iia", 2)])
+def test_multiple_shooting_with_the_simulator_step(integrator, steps):
+    # piecewise-constant forces: the discrete minimum effort is 12 N^2/(N^2 - 1)
+    n = 20
+    problem = rest_to_rest(ocp.OptimalControlProblem(
+        double_integrator(), 1.0, n, ocp.MultipleShooting(integrator, steps)))
+    problem.minimize_effort()
+    solution = problem.solve(quiet=True, tolerance=1e-10)
+    assert solution.objective == pytest.approx(12 * n ** 2 / (n ** 2 - 1), rel=1e-9)
+    # the recovered piecewise-constant forces move the mass exactly rest to rest
+    q = v = 0.0
+    for f in solution["f"][:-1]:
+        q, v = q + v / n + 0.5 * f / n ** 2, v + f / n
+    assert (q, v) == (pytest.approx(1.0, abs=1e-9), pytest.approx(0.0, abs=1e-9))
+
+
+def test_multiple_shooting_rejects_bad_settings():
+    with pytest.raises(ValueError, match="steps_per_interval"):
+        ocp.MultipleShooting(steps_per_interval=0)
+    with pytest.raises(ValueError, match="integrator"):
+        ocp.MultipleShooting("rk4")

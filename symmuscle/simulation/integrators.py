@@ -59,6 +59,39 @@ def check_integrator(integrator: str, stages=None) -> int:
     return stages
 
 
+def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50, project=None,
+                        name="implicit_step") -> ca.Function:
+    """One ``stages``-stage Radau IIA step (backward Euler for 1 stage) of the
+    implicit residual ``residual(xdot, x, z, u, p, t)`` (no algebraics), solved
+    by ``casadi.rootfinder("newton")``: ``step(x0, t0, h, u, p0, p1) -> (x1,
+    residual_norm)``.  ``project`` (a function of x) is applied to x1."""
+    c, A = radau_iia_tableau(stages)
+    D = np.linalg.inv(A)
+    x0, t0, h = ca.SX.sym("x0", n), ca.SX.sym("t0"), ca.SX.sym("h")
+    u, p0, p1 = ca.SX.sym("u", nu), ca.SX.sym("p0", npar), ca.SX.sym("p1", npar)
+    K = ca.SX.sym("K", n * stages)
+    X = [K[i * n:(i + 1) * n] for i in range(stages)]
+    z = ca.SX.zeros(0)
+    rows = []
+    for i in range(stages):
+        rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(stages)) / h
+        p = p0 + float(c[i]) * (p1 - p0)
+        rows.append(residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
+    parameters = ca.vertcat(x0, t0, h, u, p0, p1)
+    equations = ca.Function("stage_residual", [K, parameters], [ca.vertcat(*rows)])
+    solver = ca.rootfinder("newton_step", "newton", equations, {
+        "abstol": tol, "abstolStep": 1e-14, "max_iter": max_iter, "error_on_fail": False})
+    names = ["x0", "t0", "h", "u", "p0", "p1"]
+    mx = [ca.MX.sym(label, v.shape) for label, v in zip(names, (x0, t0, h, u, p0, p1))]
+    mx_parameters = ca.vertcat(*mx)
+    solution = solver(ca.repmat(mx[0], stages, 1), mx_parameters)
+    norm = ca.norm_inf(equations(solution, mx_parameters))
+    x1 = solution[(stages - 1) * n:]
+    if project is not None:
+        x1 = project(x1)
+    return ca.Function(name, mx, [x1, norm], names, ["x1", "residual_norm"])
+
+
 class Stepper:
     """One implicit step of ``dae`` as a compiled CasADi function.
 
@@ -80,36 +113,11 @@ class Stepper:
         self.function = self._build()
 
     def _build(self) -> ca.Function:
-        dae, s = self.dae, self.stages
-        n, nu, npar = dae.states.size, dae.inputs.size, dae.parameters.size
-        c, A = radau_iia_tableau(s)
-        D = np.linalg.inv(A)
-        x0, t0, h = ca.SX.sym("x0", n), ca.SX.sym("t0"), ca.SX.sym("h")
-        u, p0, p1 = ca.SX.sym("u", nu), ca.SX.sym("p0", npar), ca.SX.sym("p1", npar)
-        K = ca.SX.sym("K", n * s)
-        X = [K[i * n:(i + 1) * n] for i in range(s)]
-        z = ca.SX.zeros(0)
-        rows = []
-        for i in range(s):
-            rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(s)) / h
-            p = p0 + float(c[i]) * (p1 - p0)
-            rows.append(dae.residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
-        residual = ca.vertcat(*rows)
-        parameters = ca.vertcat(x0, t0, h, u, p0, p1)
-        equations = ca.Function("stage_residual", [K, parameters], [residual])
-        solver = ca.rootfinder("newton_step", "newton", equations, {
-            "abstol": self.tol, "abstolStep": 1e-14,
-            "max_iter": self.max_iter, "error_on_fail": False})
-        # numeric call: an MX graph around the rootfinder
-        names = ["x0", "t0", "h", "u", "p0", "p1"]
-        mx = [ca.MX.sym(name, v.shape) for name, v in zip(names, (x0, t0, h, u, p0, p1))]
-        mx_parameters = ca.vertcat(*mx)
-        guess = ca.repmat(mx[0], s, 1)
-        solution = solver(guess, mx_parameters)
-        norm = ca.norm_inf(equations(solution, mx_parameters))
-        x1 = dae.project(solution[(s - 1) * n:])
-        return ca.Function(f"{dae.name}_{self.integrator}{s}_step", mx, [x1, norm], names,
-                           ["x1", "residual_norm"])
+        dae = self.dae
+        return build_step_function(dae.residual, dae.states.size, dae.inputs.size,
+                                   dae.parameters.size, self.stages, self.tol, self.max_iter,
+                                   project=dae.project, name=f"{dae.name}_{self.integrator}"
+                                   f"{self.stages}_step")
 
     def __call__(self, x0, t0, h, u, p0, p1):
         x1, norm = self.function(x0, t0, h, u, p0, p1)
