@@ -1,0 +1,124 @@
+"""How the optimal-control solve time grows with the mesh and the number of muscles.
+
+The model: a 1 kg particle at the centre of ``n`` Millard2012 muscles with
+compliant tendons (muscle-length states) and fibre damping 0.1 (OpenSim's
+default, which keeps the equilibrium regular at zero activation), anchored
+around it in the x-y plane at equal angles, and a linear spring (200 N/m) to
+a point at -x (so that even one muscle has an antagonist); no gravity.  The problem: track a small circle of the
+particle (1 cm radius, 1 s) with a small effort term, Hermite-Simpson.
+
+Sweeps: mesh intervals 25-400 with 2 muscles, and 1-32 muscles on 50
+intervals.  Each point is the median of ``--repeat`` solves (build + solve
+wall time); the growth exponent is the slope of log(time) against
+log(size), fitted by least squares.
+
+Usage: ``python benchmarks/bench_ocp_scaling.py [--repeat 3] [--quick]``;
+writes ``benchmarks/results/ocp_scaling.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import time
+
+import numpy as np
+
+from ocp import OptimalControlProblem
+from symmuscle.materials import LinearAxialMaterial, Millard2012AxialMuscle
+from symmuscle.model import AxialSpring, MechModel, Muscle, Particle
+
+RADIUS = 0.3          # anchor distance from the centre (m)
+
+
+def star_model(muscles: int) -> MechModel:
+    """A particle at the origin pulled by ``muscles`` radial muscles."""
+    mech = MechModel("star")
+    mech.set_gravity(0, 0, 0)
+    mass = mech.add_particle(Particle("mass", 1.0, 0, 0, 0))
+    holder = mech.add_particle(Particle("holder", 1.0, -RADIUS, 0, 0))
+    holder.set_dynamic(False)
+    spring = AxialSpring("holder_spring", rest_length=RADIUS)
+    spring.set_material(LinearAxialMaterial(200.0, 2.0))   # an antagonist for one muscle
+    mech.attach_axial_spring(holder, mass, spring)
+    for i in range(muscles):
+        angle = 2 * math.pi * i / muscles
+        anchor = mech.add_particle(Particle(f"anchor{i}", 1.0, RADIUS * math.cos(angle),
+                                            RADIUS * math.sin(angle), 0))
+        anchor.set_dynamic(False)
+        muscle = Muscle(f"m{i}")
+        material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
+        material.fibre_damping = 0.1        # regularizes the equilibrium at low activation
+        muscle.set_material(material)
+        muscle.set_excitation(0.2)
+        mech.attach_axial_spring(anchor, mass, muscle)
+    return mech
+
+
+def circle_problem(muscles: int, intervals: int) -> OptimalControlProblem:
+    dae = star_model(muscles).dae().to_implicit_dae()
+    problem = OptimalControlProblem(dae, t_final=1.0, intervals=intervals)
+    t = np.linspace(0, 1, 201)
+    problem.track("mass.position.x", t, 0.01 * np.sin(2 * np.pi * t), weight=1e4)
+    problem.track("mass.position.y", t, 0.01 * (1 - np.cos(2 * np.pi * t)), weight=1e4)
+    problem.minimize_effort(weight=1e-3)
+    for coordinate in "xyz":
+        problem.set_initial(f"mass.position.{coordinate}", 0.0)
+        problem.set_initial(f"mass.velocity.{coordinate}", 0.0)
+    return problem
+
+
+def timed_solve(muscles, intervals, repeat):
+    times, iterations = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        solution = circle_problem(muscles, intervals).solve(quiet=True, tolerance=1e-6)
+        times.append(time.perf_counter() - start)
+        iterations = solution.iterations
+    return {"muscles": muscles, "intervals": intervals, "median_s": statistics.median(times),
+            "times_s": times, "iterations": iterations,
+            "build_s": solution.stats["build_time"], "status": solution.stats["return_status"]}
+
+
+def growth_exponent(sizes, times):
+    slope, _ = np.polyfit(np.log(sizes), np.log(times), 1)
+    return float(slope)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="smaller sweeps (for a smoke run)")
+    parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
+                                                      "ocp_scaling.json"))
+    args = parser.parse_args()
+    meshes = [25, 50, 100] if args.quick else [25, 50, 100, 200, 400]
+    counts = [1, 2, 4] if args.quick else [1, 2, 4, 8, 16, 32]
+    mesh_rows, muscle_rows = [], []
+    for n in meshes:
+        mesh_rows.append(timed_solve(2, n, args.repeat))
+        print(f"2 muscles, {n:4d} intervals: {mesh_rows[-1]['median_s']:8.3f} s "
+              f"({mesh_rows[-1]['iterations']} iterations, {mesh_rows[-1]['status']})", flush=True)
+    for m in counts:
+        muscle_rows.append(timed_solve(m, 50, args.repeat))
+        print(f"{m:2d} muscles,   50 intervals: {muscle_rows[-1]['median_s']:8.3f} s "
+              f"({muscle_rows[-1]['iterations']} iterations, {muscle_rows[-1]['status']})",
+              flush=True)
+    result = {
+        "mesh_sweep": mesh_rows, "muscle_sweep": muscle_rows, "repeat": args.repeat,
+        "mesh_growth_exponent": growth_exponent(meshes, [r["median_s"] for r in mesh_rows]),
+        "muscle_growth_exponent": growth_exponent(counts, [r["median_s"] for r in muscle_rows]),
+    }
+    print(f"growth exponents: time ~ intervals^{result['mesh_growth_exponent']:.2f}, "
+          f"time ~ muscles^{result['muscle_growth_exponent']:.2f}")
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    with open(args.out, "w") as fh:
+        json.dump(result, fh, indent=1)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
