@@ -92,12 +92,24 @@ def _is_zero(value):
     return isinstance(value, (int, float)) and value == 0
 
 
+def as_implicit_dae(model):
+    """An :class:`~symmuscle.dae.ImplicitDAE` from a MechModel, a ModelDAE or
+    an ImplicitDAE."""
+    if hasattr(model, "dae") and callable(model.dae):
+        model = model.dae()
+    if hasattr(model, "to_implicit_dae"):
+        model = model.to_implicit_dae()
+    if not hasattr(model, "residual_function"):
+        raise ValueError(f"expected a MechModel or an ImplicitDAE, got {type(model).__name__}")
+    return model
+
+
 class OptimalControlProblem:
     """An optimal control problem on a model's implicit DAE.
 
     Parameters
     ----------
-    model : ImplicitDAE or an object with a ``dae()`` method (a MechModel)
+    model : MechModel, ModelDAE or ImplicitDAE
     t_final : float or FreeTime
         Fixed final time, or a free one with bounds.
     intervals : int
@@ -110,7 +122,7 @@ class OptimalControlProblem:
 
     def __init__(self, model, t_final=1.0, intervals=50, transcription="hermite_simpson",
                  t_initial=0.0):
-        self.dae = model.dae() if hasattr(model, "dae") and callable(model.dae) else model
+        self.dae = as_implicit_dae(model)
         if int(intervals) != intervals or intervals < 1:
             raise ValueError(f"intervals must be an integer >= 1, got {intervals!r}")
         self.intervals = int(intervals)

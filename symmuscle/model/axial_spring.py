@@ -189,7 +189,19 @@ class Muscle(AxialSpring):
 
     def __init__(self, name=None, rest_length=0.0, material=None):
         self._excitation = 0.0
+        self._activation = None
         super().__init__(name, rest_length, material)
+
+    def set_activation(self, activation):
+        """Initial activation for ``activation_dynamics`` (clamped to [0, 1]);
+        ``None``, the default, means "equal to the excitation"."""
+        self._activation = None if activation is None else min(max(float(activation), 0.0), 1.0)
+
+    def get_activation(self):
+        """The activation state (the excitation without activation dynamics)."""
+        if not self.activation_dynamics or self._activation is None:
+            return self.get_excitation()
+        return self._activation
 
     def _property_changed(self, name):
         """Properties of a muscle need no cache invalidation."""

@@ -253,8 +253,9 @@ class _Builder:
                     self._parameter_block(body, name, 4 if name == "orientation" else 3, getter)
         for spring in self.springs:
             for name in spring.internal_states():
-                write = (lambda v, s=spring: s.set_muscle_length(float(v[0]))) \
-                    if name == "muscle_length" else (lambda v: None)
+                write = {"muscle_length": lambda v, s=spring: s.set_muscle_length(float(v[0])),
+                         "activation": lambda v, s=spring: s.set_activation(float(v[0]))
+                         }.get(name, lambda v: None)
                 self._state_block(spring, name, 1, lambda: 0.0, write)
             if isinstance(spring, Muscle):
                 block = self.inputs.add(spring.name, "excitation", 1)
@@ -477,14 +478,14 @@ def build_dae(model) -> ModelDAE:
 
 # -- initialization of internal states -------------------------------------------------
 def initial_internal_states(spring, l) -> dict:
-    """Initial values of a spring's internal states at length ``l``: the
-    activation equals the excitation; the muscle length (or the normalized
+    """Initial values of a spring's internal states at length ``l``: the set
+    activation (by default the excitation); the muscle length (or the normalized
     tendon force it implies) is the set one, else the zero-velocity equilibrium."""
     excitation = float(spring.get_excitation())
     values = {}
     for name in spring.internal_states():
         if name == "activation":
-            values[name] = excitation
+            values[name] = float(spring.get_activation())
         elif name == "muscle_length":
             values[name] = initial_muscle_length(spring, l, excitation)
         elif name == "normalized_tendon_force":
