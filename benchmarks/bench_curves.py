@@ -16,16 +16,14 @@ Prints a table of medians and writes ``benchmarks/results/curves.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import statistics
-import time
 
 import casadi as ca
 import numpy as np
 
 import symmuscle as sm
+from common import JIT_OPTIONS, jit_available, median_seconds, write_json
 from symmuscle.curves import millard2012, thelen2003
 
 
@@ -90,27 +88,6 @@ DOMAINS = {"active_force_length": (0.3, 2.0), "passive_force_length": (0.9, 1.9)
            "force_velocity": (-1.2, 1.2), "tendon_force_length": (0.98, 1.06)}
 
 
-def median_time(run, repeat):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
-def jit_available():
-    try:
-        x = ca.SX.sym("x")
-        ca.Function("probe", [x], [2 * x], JIT_OPTIONS)(1.0)
-        return True
-    except Exception:
-        return False
-
-
-JIT_OPTIONS = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
-
-
 def mapped(function, n, jit):
     """``function`` mapped over n points; JIT-compiled to C when ``jit``."""
     if not jit:
@@ -148,14 +125,14 @@ def bench_curves(n, repeat, use_jit):
             inputs += [defaults[nm] for nm in f.name_in()[1:]]
             vm = mapped(f, n, False)
             reference = np.asarray(vm(*inputs)).ravel()
-            row["casadi_vm_s"] = median_time(lambda: vm(*inputs), repeat)
+            row["casadi_vm_s"] = median_seconds(lambda: vm(*inputs), repeat)
             if use_jit:
                 jf = mapped(f, n, True)
                 assert np.allclose(np.asarray(jf(*inputs)).ravel(), reference, rtol=1e-12)
-                row["casadi_jit_s"] = median_time(lambda: jf(*inputs), repeat)
+                row["casadi_jit_s"] = median_seconds(lambda: jf(*inputs), repeat)
             numpy_law = numpy_laws[name]
             assert np.allclose(numpy_law(x), reference, rtol=1e-10, atol=1e-12), name
-            row["numpy_s"] = median_time(lambda: numpy_law(x), repeat)
+            row["numpy_s"] = median_seconds(lambda: numpy_law(x), repeat)
             rows.append(row)
     return rows
 
@@ -171,10 +148,10 @@ def bench_materials(n, repeat, use_jit):
         inputs = [l.reshape(1, -1), ldot.reshape(1, -1), 0.0, 1.0]
         row = {"curve": f"{cls.__name__} (rigid) F, dF/dl, dF/dldot", "points": n}
         vm = mapped(m.function(), n, False)
-        row["casadi_vm_s"] = median_time(lambda: vm(*inputs), repeat)
+        row["casadi_vm_s"] = median_seconds(lambda: vm(*inputs), repeat)
         if use_jit:
             jf = mapped(m.function(), n, True)
-            row["casadi_jit_s"] = median_time(lambda: jf(*inputs), repeat)
+            row["casadi_jit_s"] = median_seconds(lambda: jf(*inputs), repeat)
         rows.append(row)
     return rows
 
@@ -196,12 +173,9 @@ def main():
     for row in rows:
         rate = lambda key: f"{row['points'] / row[key] / 1e6:12.1f}" if key in row else " " * 12
         print(f"{row['curve']:58s} {rate('casadi_vm_s')} {rate('casadi_jit_s')} {rate('numpy_s')}")
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as fh:
-        json.dump({"machine": platform.platform(), "processor": platform.processor(),
-                   "casadi": ca.__version__, "numpy": np.__version__, "repeat": args.repeat,
-                   "rows": rows}, fh, indent=1)
-    print(f"wrote {args.out}")
+    write_json(args.out, {"machine": platform.platform(), "processor": platform.processor(),
+                          "casadi": ca.__version__, "numpy": np.__version__,
+                          "repeat": args.repeat, "rows": rows})
 
 
 if __name__ == "__main__":

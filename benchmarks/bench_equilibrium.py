@@ -25,18 +25,16 @@ import json
 import math
 import os
 import platform
-import statistics
 import subprocess
 import tempfile
-import time
 
 import casadi as ca
 import numpy as np
 
 import symmuscle as sm
+from common import JIT_OPTIONS, jit_available, median_seconds, write_json
 from symmuscle.materials.equilibrium_solve import CompiledFunction
 
-JIT_OPTIONS = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
 
 
 def demo_material(cls):
@@ -59,21 +57,7 @@ def demo_trajectory():
 def median_us(run, calls, repeat):
     """Median over ``repeat`` runs of the time per call of ``run`` (which makes
     ``calls`` calls), in microseconds."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        run()
-        times.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(times)
-
-
-def jit_available():
-    try:
-        x = ca.SX.sym("x")
-        ca.Function("probe", [x], [2 * x], JIT_OPTIONS)(1.0)
-        return True
-    except Exception:
-        return False
+    return median_seconds(run, repeat, calls) * 1e6
 
 
 def stepping_inputs(m):
@@ -203,13 +187,11 @@ def main():
         print("OpenSim equilibrateMuscles, same run (median microseconds per call):")
         for name, entry in opensim.items():
             print(f"  {name:40s} {entry['median_us']:8.2f}")
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as fh:
-        json.dump({"machine": platform.platform(), "processor": platform.processor(),
-                   "python": platform.python_version(), "casadi": ca.__version__,
-                   "numpy": np.__version__, "repeat": args.repeat, "unit": "microseconds",
-                   "rows": rows, "opensim_equilibrate_muscles": opensim}, fh, indent=1)
-    print(f"wrote {args.out}")
+    write_json(args.out, {"machine": platform.platform(), "processor": platform.processor(),
+                          "python": platform.python_version(), "casadi": ca.__version__,
+                          "numpy": np.__version__, "repeat": args.repeat,
+                          "unit": "microseconds", "rows": rows,
+                          "opensim_equilibrate_muscles": opensim})
 
 
 if __name__ == "__main__":

@@ -28,6 +28,8 @@ import sys
 import tempfile
 import time
 
+from common import write_json
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -121,10 +123,7 @@ def main():
               f"median solve {result['moco']['median_solve_s']:.3f} s")
         print(f"speed-up {speedup:.1f}x; final times differ by "
               f"{result['final_time_relative_difference']:.2e} (relative)")
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as fh:
-        json.dump(result, fh, indent=1)
-    print(f"wrote {args.out}")
+    write_json(args.out, result)
 
 
 if __name__ == "__main__":

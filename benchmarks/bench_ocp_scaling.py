@@ -19,7 +19,6 @@ writes ``benchmarks/results/ocp_scaling.json``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -27,6 +26,7 @@ import time
 
 import numpy as np
 
+from common import write_json
 from ocp import OptimalControlProblem
 from symmuscle.materials import LinearAxialMaterial, Millard2012AxialMuscle
 from symmuscle.model import AxialSpring, MechModel, Muscle, Particle
@@ -114,10 +114,7 @@ def main():
     }
     print(f"growth exponents: time ~ intervals^{result['mesh_growth_exponent']:.2f}, "
           f"time ~ muscles^{result['muscle_growth_exponent']:.2f}")
-    os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as fh:
-        json.dump(result, fh, indent=1)
-    print(f"wrote {args.out}")
+    write_json(args.out, result)
 
 
 if __name__ == "__main__":

@@ -1,10 +1,7 @@
-"""The command line's main job writes the curve figures."""
+"""The command line: the curve figures, and errors for unknown commands."""
 
 import subprocess
 import sys
-
-import numpy as np
-import pytest
 
 from symmuscle.__main__ import main
 from symmuscle.plots import FIGURES

@@ -20,20 +20,13 @@ import numpy as np
 import pytest
 
 import symmuscle as sm
+from symmuscle.verification import ARTISYNTH_DEMO_TABLE
 
 STEP = 0.01
 N_STEPS = 150
 
-#: t: (F with force-velocity, F ignoring force-velocity), from ArtiSynth.
-TABLE = {
-    0.00: (2.90573949912087, 2.90573949946164),
-    0.01: (4.01829975101649, 3.39420486829165),
-    0.25: (11.6267820900668, 9.40782909651417),
-    0.50: (8.50653828768527, 7.73692272421786),
-    0.75: (17.0480366556257, 17.0480366556257),
-    1.00: (5.95795972934788, 7.73692272421786),
-    1.50: (1.50443545485248, 2.90573949946164),
-}
+#: t: (F with force-velocity, F ignoring force-velocity), from ArtiSynth (facts.md).
+TABLE = {t: (with_fv, without_fv) for t, _, with_fv, without_fv in ARTISYNTH_DEMO_TABLE}
 INITIAL_LM = 0.239253058397022
 
 

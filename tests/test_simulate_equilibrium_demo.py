@@ -5,17 +5,10 @@ import pytest
 
 from symmuscle.demos import build_equilibrium_muscle_demo, run_equilibrium_muscle
 from symmuscle.simulation import read_csv, simulate
+from symmuscle.verification import ARTISYNTH_DEMO_TABLE
 
 # t, l, F with force-velocity, F with ignoreForceVelocity (bottom muscle forceNorm)
-FACTS = [
-    (0.00, 0.75, 2.90573949912087, 2.90573949946164),
-    (0.01, 0.76, 4.01829975101649, 3.39420486829165),
-    (0.25, 1.00, 11.6267820900668, 9.40782909651417),
-    (0.50, 1.25, 8.50653828768527, 7.73692272421786),
-    (0.75, 1.50, 17.0480366556257, 17.0480366556257),
-    (1.00, 1.25, 5.95795972934788, 7.73692272421786),
-    (1.50, 0.75, 1.50443545485248, 2.90573949946164),
-]
+FACTS = ARTISYNTH_DEMO_TABLE
 
 
 @pytest.fixture(scope="module", params=[False, True], ids=["fv", "ignore_fv"])

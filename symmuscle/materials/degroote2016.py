@@ -15,8 +15,6 @@ activation dynamics has per-muscle time constants.
 
 from __future__ import annotations
 
-import casadi as ca
-
 from ..activation import activation_rate
 from ..curves import degroote2016
 from .equilibrium import EquilibriumAxialMuscle

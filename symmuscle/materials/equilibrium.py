@@ -585,7 +585,7 @@ class EquilibriumAxialMuscle(AxialMaterial):
 
     def _symbolic_solve(self, name, inputs, velocity_of_lm, guess, iterations):
         """Build ``name``: inputs (l, ..., excitation) as MX -> (lm, F, residual)."""
-        l, a = inputs[0], inputs[-1]
+        l = inputs[0]
         lm, p = ca.SX.sym("lm"), ca.SX.sym("p", len(inputs))
         p_values = ca.vertsplit(p)
         residual = ca.Function("G", [lm, p], [self._residual(

@@ -9,12 +9,12 @@ from .axial_spring import AxialSpring, Muscle
 from .controllers import Controller, ExcitationController
 from .mech_model import MechModel
 from .points import FrameMarker, Particle, Point
-from .residual import ModelDAE, build_dae, equilibrium_muscle_length, static_muscle_length
+from .residual import ModelDAE, build_dae, equilibrium_muscle_length
 from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
 
 __all__ = [
     "AxialSpring", "Muscle", "MechModel", "Point", "Particle", "FrameMarker", "RigidBody",
     "Controller", "ExcitationController", "ModelDAE", "build_dae",
-    "equilibrium_muscle_length", "static_muscle_length",
+    "equilibrium_muscle_length",
     "rotation_matrix", "quaternion_from_rotation",
 ]

@@ -503,47 +503,6 @@ def initial_muscle_length(spring, l, excitation) -> float:
 
 
 def equilibrium_muscle_length(material, l, excitation) -> float:
-    """The zero-velocity equilibrium muscle length at total length ``l``: the
-    material's ``compute_lm_with_constant_vm(l, 0, a)`` when it has one, else
-    :func:`static_muscle_length`."""
-    if hasattr(material, "compute_lm_with_constant_vm"):
-        return float(material.compute_lm_with_constant_vm(l, 0.0, excitation))
-    return static_muscle_length(material, l, excitation)
-
-
-def static_muscle_length(material, l, excitation, tol=1e-13, max_iter=200) -> float:
-    """Root of ``G(lm) = equilibrium_residual(l, lm, 0, a)`` in [0, l - T].
-
-    As ArtiSynth's ``findLm``: 0 if G(0) >= 0 or the tendon is slack
-    (l <= T); l - T if G(l - T) < 0; otherwise a safeguarded Newton iteration
-    (bisection when Newton leaves the bracket) on the bracketing interval.
-    """
-    lm_sym = ca.SX.sym("lm")
-    g = material.equilibrium_residual(l, lm_sym, 0, excitation)
-    g_and_slope = ca.Function("g", [lm_sym], [g, ca.jacobian(g, lm_sym)])
-
-    def evaluate(lm):
-        value, slope = g_and_slope(lm)
-        return float(value), float(slope)
-
-    T = float(material.tendon_slack_length)
-    g0 = evaluate(0.0)[0]
-    if g0 >= 0 or l <= T:
-        return 0.0
-    low, high = 0.0, l - T
-    if evaluate(high)[0] < 0:
-        return high
-    lm = 0.5 * (low + high)
-    for _ in range(max_iter):
-        value, slope = evaluate(lm)
-        if value < 0:
-            low = lm
-        else:
-            high = lm
-        step = lm - value / slope if slope != 0 else None
-        lm_next = step if step is not None and low < step < high else 0.5 * (low + high)
-        if abs(lm_next - lm) <= tol * max(1.0, abs(lm)) or value == 0:
-            return lm_next
-        lm = lm_next
-    raise RuntimeError(f"static muscle length did not converge for l = {l!r}, "
-                       f"excitation = {excitation!r}; last bracket [{low!r}, {high!r}]")
+    """The zero-velocity equilibrium muscle length at total length ``l``
+    (ArtiSynth's ``computeLmWithConstantVm(l, 0, a)``)."""
+    return float(material.compute_lm_with_constant_vm(l, 0.0, excitation))
