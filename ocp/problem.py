@@ -55,18 +55,45 @@ class PointValues:
 
 
 class Trajectory:
-    """The transcribed trajectory, as goals and constraints see it."""
+    """The transcribed trajectory, as goals and constraints see it.
+
+    Named outputs are evaluated for all points at once, by one mapped call of
+    the DAE's output function, the first time a goal asks for one."""
 
     def __init__(self, dae, disc, duration, p):
         self.dae, self.disc, self.duration, self.p = dae, disc, duration, p
-        self._output_function = dae.output_function() if dae.outputs else None
+        self._output_columns = None
+
+    def _complete(self, point):
+        """``point`` with rate, algebraics and controls (from the next point
+        where the transcription has none, as at Radau's initial point)."""
+        if point.xdot is not None and point.u is not None:
+            return point
+        follower = self.disc.points[self.disc.points.index(point) + 1]
+        return type(point)(point.t, point.x, follower.xdot, follower.z, follower.u,
+                           point.weight, point.is_node, point.tau)
+
+    def _all_outputs(self):
+        if self._output_columns is None:
+            points = [self._complete(pt) for pt in self.disc.points]
+            stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])
+            mapped = self.dae.output_function().map(len(points), "serial")
+            values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
+                            stack(pt.z for pt in points), stack(pt.u for pt in points),
+                            ca.repmat(self.p, 1, len(points)), stack(pt.t for pt in points))
+            values = values if isinstance(values, (list, tuple)) else [values]
+            self._output_columns = {id(pt): {name: row[:, k] for name, row in
+                                             zip(self.dae.outputs, values)}
+                                    for k, pt in enumerate(self.disc.points)}
+        return self._output_columns
 
     def _outputs(self, point):
-        if point.xdot is None or point.u is None:
-            follower = self.disc.points[self.disc.points.index(point) + 1]
-            point = type(point)(point.t, point.x, follower.xdot, follower.z, follower.u,
-                                point.weight, point.is_node, point.tau)
-        values = self._output_function(point.xdot, point.x, point.z, point.u, self.p, point.t)
+        table = self._all_outputs()
+        if id(point) in table:
+            return table[id(point)]
+        point = self._complete(point)        # an endpoint built for initial()/final()
+        values = self.dae.output_function()(point.xdot, point.x, point.z, point.u, self.p,
+                                            point.t)
         values = values if isinstance(values, (list, tuple)) else [values]
         return dict(zip(self.dae.outputs, values))
 
@@ -240,6 +267,7 @@ class OptimalControlProblem:
             tf = None
             duration = self.t_final - self.t_initial
         disc = self.transcription.discretize(self.dae, self.intervals, self.t_initial, duration, p)
+        disc.residual_constraints(self.dae, p)
         return disc, tf, Trajectory(self.dae, disc, duration, p)
 
     def _variable_bounds(self, kind, tau, n):

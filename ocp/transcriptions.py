@@ -53,6 +53,7 @@ class Discretization:
     variables: list = field(default_factory=list)   # [(kind, MX, tau)]
     constraints: list = field(default_factory=list)  # [MX] equalities
     points: list = field(default_factory=list)
+    residual_points: list = field(default_factory=list)  # points where F = 0 holds
 
     def variable(self, kind, n, tau, name):
         symbol = ca.MX.sym(name, n)
@@ -61,6 +62,19 @@ class Discretization:
 
     def equal(self, expr):
         self.constraints.append(expr)
+
+    def residual_constraints(self, dae, p):
+        """``F = 0`` at every residual point, as one mapped call of the DAE's
+        residual function (one node in the NLP graph, whatever the mesh)."""
+        points = self.residual_points
+        if not points:
+            return
+        stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])
+        mapped = dae.residual_function().map(len(points), "serial")
+        values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
+                        stack(pt.z for pt in points), stack(pt.u for pt in points),
+                        ca.repmat(p, 1, len(points)), stack(pt.t for pt in points))
+        self.equal(ca.vec(values))
 
 
 class Transcription:
@@ -81,7 +95,8 @@ class Transcription:
 
     @staticmethod
     def _residual(disc, dae, point, p):
-        disc.equal(dae.residual_function()(point.xdot, point.x, point.z, point.u, p, point.t))
+        """Require ``F = 0`` at ``point`` (stacked by :meth:`Discretization.residual_constraints`)."""
+        disc.residual_points.append(point)
 
     def __repr__(self):
         return f"{type(self).__name__}()"

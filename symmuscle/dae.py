@@ -136,13 +136,18 @@ class ImplicitDAE:
         return self._residual_function
 
     def output_function(self, names=None) -> ca.Function:
-        """Named outputs as one function of ``(xdot, x, z, u, p, t)``, one output each."""
-        names = list(self.outputs) if names is None else list(names)
+        """Named outputs as one function of ``(xdot, x, z, u, p, t)``, one output
+        each (cached per list of names)."""
+        names = tuple(self.outputs) if names is None else tuple(names)
         for name in names:
             if name not in self.outputs:
                 raise ValueError(f"unknown output {name!r}; outputs are {sorted(self.outputs)}")
-        return ca.Function("outputs", self.arguments, [self.outputs[n] for n in names],
-                           self.ARGUMENT_NAMES, names)
+        cache = self.__dict__.setdefault("_output_functions", {})
+        if names not in cache:
+            cache[names] = ca.Function("outputs", self.arguments,
+                                       [self.outputs[n] for n in names],
+                                       self.ARGUMENT_NAMES, list(names))
+        return cache[names]
 
     def index(self, name):
         """``(kind, i)`` of a named variable, kind in 'x', 'z', 'u', 'output'."""
