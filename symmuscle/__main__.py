@@ -89,6 +89,18 @@ def _run_verify(args):
     return 0
 
 
+def _add_codegen_arguments(parser):
+    from .codegen import add_cli_arguments
+
+    add_cli_arguments(parser)
+
+
+def _run_codegen(args):
+    from .codegen import run_cli
+
+    return run_cli(args)
+
+
 COMMANDS = {
     "verify": ("compare with ArtiSynth's demo trace and OpenSim's curves and equilibria",
                lambda parser: None, _run_verify),
@@ -98,6 +110,9 @@ COMMANDS = {
                _add_curves_arguments, _run_curves),
     "demo": ("run a demo model (rigid_body_spring, simple_muscle, equilibrium_muscle); "
              "write CSV and PNG", _add_demo_arguments, _run_demo),
+    "codegen": ("generate C (.c, .h, Makefile, example main.c) for a material, a demo "
+                "model's residual or step, or a controller", _add_codegen_arguments,
+                _run_codegen),
 }
 
 

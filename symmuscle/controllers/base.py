@@ -1,0 +1,144 @@
+"""What the model-level controllers share.
+
+A :class:`ModelController` is an ArtiSynth-style controller (``apply(t0, t1)``
+at the start of each simulation step) around one code-generable
+``casadi.Function`` :attr:`~ModelController.function`.  Each step it reads
+the model's state from its components, evaluates the function and sets the
+muscles' excitations.  The evaluation goes through
+:attr:`~ModelController.evaluator`, by default the CasADi function itself;
+:meth:`~ModelController.use` swaps in any callable with the same inputs and
+outputs, e.g. the generated C loaded by :mod:`symmuscle.codegen`, so the very
+same controller runs in Python or in C.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import Controller, Muscle
+
+
+class ControllerError(RuntimeError):
+    """A controller solve that failed; ``result`` holds what it had (a dict of
+    the function's outputs by name) and ``time`` the step's start."""
+
+    def __init__(self, message, time, result):
+        super().__init__(message)
+        self.time = time
+        self.result = result
+
+
+def muscles_of(model) -> list:
+    """The model's muscles, in the order of the DAE inputs (excitations)."""
+    return [s for s in model.axial_springs() if isinstance(s, Muscle)]
+
+
+def check_positive(name, value) -> float:
+    """``value`` as a float in (0, inf), or ``ValueError`` naming ``name``."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
+    return float(value)
+
+
+def check_nonnegative(name, value) -> float:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be in [0, inf), got {value!r}")
+    return float(value)
+
+
+def read_state(dae, model) -> np.ndarray:
+    """The model's current state vector, read from its components (the
+    simulator writes each step's start state into them before calling the
+    controllers)."""
+    return dae.read_state()
+
+
+def _as_array(value) -> np.ndarray:
+    """A function output as a NumPy array: columns and scalars 1-D, matrices 2-D."""
+    array = np.array(value, dtype=float)
+    if array.ndim == 0:
+        return array.reshape(1)
+    if array.ndim == 2 and array.shape[1] == 1:
+        return array[:, 0]
+    return array
+
+
+class ModelController(Controller):
+    """Base of the model-level controllers (see the module documentation).
+
+    Subclasses build :attr:`function` (inputs starting with the state ``x``
+    and the time ``t``, first output the excitations) and define
+    :meth:`inputs` and optionally :meth:`record` and :meth:`check`.
+    ``h`` is the step the controller plans with; :meth:`apply` raises
+    ``ValueError`` when the simulator's step differs.
+    """
+
+    def __init__(self, model, h, name):
+        self.model = model
+        self.name = name
+        self.h = check_positive("h", h)
+        self.dae = model.dae()
+        self.muscles = muscles_of(model)
+        if not self.muscles:
+            raise ValueError(f"model {model.name!r} has no muscles to control")
+        self.muscle_names = [m.name for m in self.muscles]
+        self.parameters = self.dae.read_parameters()
+        self.function = None
+        self.evaluator = None
+        self.history = []
+
+    # -- evaluation ------------------------------------------------------------
+    def use(self, evaluator=None):
+        """Evaluate through ``evaluator`` (a callable with :attr:`function`'s
+        inputs and outputs, e.g. ``GeneratedCode.load()[function.name()]``);
+        ``None`` goes back to the CasADi function.  Returns ``self``."""
+        self.evaluator = self.function if evaluator is None else evaluator
+        return self
+
+    def evaluate(self, *inputs) -> list:
+        """The outputs of :attr:`evaluator` at ``inputs`` as NumPy arrays: vectors
+        (and scalars) 1-D, matrices 2-D."""
+        outputs = self.evaluator(*inputs)
+        if not isinstance(outputs, (tuple, list)):
+            outputs = [outputs]
+        return [_as_array(v) for v in outputs]
+
+    def output_dict(self, outputs) -> dict:
+        return dict(zip(self.function.name_out(), outputs))
+
+    # -- the controller protocol -------------------------------------------------
+    def state(self) -> np.ndarray:
+        return read_state(self.dae, self.model)
+
+    def inputs(self, x, t0, t1) -> list:
+        """The inputs of :attr:`function` for the step [t0, t1] from state x."""
+        raise NotImplementedError
+
+    def example_inputs(self, t=0.0) -> list:
+        """The inputs of :attr:`function` at the model's current state at time t."""
+        return self.inputs(self.state(), t, t + self.h)
+
+    def record(self, t1, outputs) -> dict:
+        """Extra values to keep in :attr:`history` (besides t and excitations)."""
+        return {}
+
+    def check(self, t0, outputs):
+        """Raise :class:`ControllerError` when the solve failed (default: never)."""
+
+    def apply(self, t0, t1):
+        step = t1 - t0
+        if abs(step - self.h) > 1e-9 * self.h:
+            raise ValueError(f"{type(self).__name__} plans with h = {self.h!r}; the simulator "
+                             f"step t1 - t0 must equal it, got {step!r}")
+        x = self.state()
+        outputs = self.evaluate(*self.inputs(x, t0, t1))
+        self.check(t0, outputs)
+        excitations = outputs[0]
+        for muscle, value in zip(self.muscles, excitations):
+            muscle.set_excitation(float(value))
+        entry = {"t": t1, "excitation": excitations.copy()}
+        entry.update(self.record(t1, outputs))
+        self.history.append(entry)
+        return excitations

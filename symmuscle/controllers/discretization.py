@@ -1,0 +1,46 @@
+"""The backward-Euler discretization of a model's DAE, for the controllers.
+
+The simulator (:class:`symmuscle.simulation.Stepper`) solves each step with
+``casadi.rootfinder("newton")``, which CasADi cannot generate as C.  The
+controllers need the same step inside code-generable functions, so here it
+is solved by CasADi's ``"fast_newton"`` rootfinder (a fixed maximum number
+of Newton iterations with a dense QR factorization, code-generable, and
+differentiable by the implicit function theorem).
+
+Backward Euler on ``F(xdot, x, z, u, p, t) = 0`` over ``[t0, t0 + h]``:
+``F((x1 - x0)/h, x1, [], u, p1, t0 + h) = 0``, the same equations as the
+simulator's ``"backward_euler"`` integrator.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..simulation.integrators import build_step_function
+from .base import check_positive
+
+#: Maximum Newton iterations of the generated step.
+STEP_ITERATIONS = 20
+
+
+def backward_euler_residual(dae, x0, x1, u, p, t1, h):
+    """The backward-Euler equations of ``dae`` (a ModelDAE) from ``x0`` to ``x1``."""
+    return dae.residual((x1 - x0) / h, x1, ca.DM.zeros(0), u, p, t1)
+
+
+def backward_euler_step(dae, tol=1e-10, max_iter=STEP_ITERATIONS, name=None) -> ca.Function:
+    """One backward-Euler step of ``dae`` as a code-generable ``casadi.Function``
+    with the simulator's signature ``(x0, t0, h, u, p0, p1) -> (x1, residual_norm)``.
+
+    Newton stops when the residual's infinity norm is below ``tol`` or after
+    ``max_iter`` iterations; ``residual_norm`` tells which (compare with
+    ``tol``).  Quaternions of x1 are normalized as by the simulator.
+    """
+    check_positive("tol", tol)
+    if not (isinstance(max_iter, int) and max_iter >= 1):
+        raise ValueError(f"max_iter must be an integer in [1, inf), got {max_iter!r}")
+    return build_step_function(dae.residual, dae.states.size, dae.inputs.size,
+                               dae.parameters.size, stages=1, tol=float(tol), max_iter=max_iter,
+                               project=dae.project,
+                               name=name or f"{dae.name}_backward_euler_step",
+                               rootfinder="fast_newton")

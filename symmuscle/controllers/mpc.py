@@ -1,0 +1,217 @@
+"""Model-predictive controller: a short-horizon tracking problem solved by SQP.
+
+Over ``N`` backward-Euler steps of length ``h`` from the current state
+``x0`` at time ``t``, find excitations ``u_0 .. u_{N-1}`` in [0, 1] and states
+``x_1 .. x_N`` that minimize
+
+    1/2 sum_k sum_i w_i |p_i(x_k) - r_i(t + k h)|^2 / s^2
+    + 1/2 lambda sum_k |u_k|^2 + 1/2 mu sum_k |u_k - u_{k-1}|^2
+
+subject to the model's backward-Euler equations
+(:func:`~symmuscle.controllers.discretization.backward_euler_residual`)
+between consecutive states (direct transcription: the states are decision
+variables, so no Newton solve sits inside the problem).  ``p_i`` are the
+target points' positions, ``u_{-1}`` the excitations applied last.  The
+problem is solved by CasADi's ``sqpmethod`` with the code-generable QP solver
+``qrqp``, a Gauss-Newton Hessian (the Hessian of the objective, which is
+convex; the curvature of the dynamics is left out), full steps (no line
+search: warm-started from the previous plan, shifted by one step, the
+iteration starts close to the solution, and the merit-function line search
+was seen to stall on the strongly curved muscle force-length curves) and at
+most ``iterations`` SQP iterations.  The first excitation ``u_0`` is applied.
+
+The solve is one ``casadi.Function`` ``mpc(x, t, u_prev, target, u_guess,
+x_guess) -> (excitation, u_plan, x_plan, cost, infeasibility)`` with
+``target`` the 3 n_targets x N matrix of r_i(t + k h), k = 1..N, the guesses
+and the plans (n_u x N and n_x x N; :func:`shifted_plan` turns a plan into
+the next step's guess), and ``infeasibility`` the largest violation of the
+dynamics at the returned point (what the Python controller checks).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .base import ControllerError, check_positive
+from .discretization import backward_euler_residual
+from .tracking import QRQP_OPTIONS, TargetController
+
+#: Default horizon (steps) and SQP iteration limit.
+HORIZON, ITERATIONS = 8, 10
+
+
+def shifted_plan(u_plan, x_plan):
+    """The warm start of the next step from a plan: shifted by one step, the
+    last excitation repeated and the last state extrapolated linearly (so the
+    new last step is nearly consistent with the dynamics)."""
+    u_next = np.column_stack([u_plan[:, 1:], u_plan[:, -1:]])
+    if x_plan.shape[1] == 1:
+        return u_next, x_plan.copy()
+    last = 2 * x_plan[:, -1:] - x_plan[:, -2:-1]
+    return u_next, np.column_stack([x_plan[:, 1:], last])
+
+
+class MPCController(TargetController):
+    """Short-horizon model-predictive tracking of target points (module doc).
+
+    ``MPCController(model, targets, h=0.01, horizon=8, iterations=10,
+    weights=None, length_scale=0.01, regularization=1e-3, smoothing=0.0,
+    tolerance=1e-6, sqp_options=None)``: ``targets``, ``weights`` and the
+    scales as in :class:`~symmuscle.controllers.tracking.TargetController`.
+    :meth:`apply` raises :class:`ControllerError` when the returned plan
+    violates the dynamics by more than ``tolerance`` (``None``: never).  The
+    first solve (and the first after :meth:`reset`) starts from
+    :meth:`initial_guess`, the others from the previous plan shifted by one
+    step.  ``sqp_options`` are passed on to ``sqpmethod`` (they override the
+    defaults described above).
+    """
+
+    def __init__(self, model, targets, h=0.01, horizon=HORIZON, iterations=ITERATIONS,
+                 weights=None, length_scale=0.01, regularization=1e-3, smoothing=0.0,
+                 tolerance=1e-6, sqp_options=None, name=None):
+        for label, value in (("horizon", horizon), ("iterations", iterations)):
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"{label} must be an integer in [1, inf), got {value!r}")
+        super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
+                         name or "mpc")
+        self.horizon, self.iterations = horizon, iterations
+        self.sqp_options = dict(sqp_options or {})
+        self.tolerance = None if tolerance is None else check_positive("tolerance", tolerance)
+        self.function = self._build()
+        self.evaluator = self.function
+        self._guess = None
+
+    # -- the NLP -------------------------------------------------------------------
+    def _stage_functions(self):
+        """One step of the horizon as SX functions (called N times through ``map``):
+        the dynamics ``(x_prev, x, u, t1) -> (rows, d rows/d x_prev, d rows/d x,
+        d rows/d u)`` (explicit Jacobians generate much less C than AD through
+        the map) and the least-squares residual ``(x, u, u_prev, target, t1) -> r``
+        whose squared norm / 2 is the step's cost."""
+        dae, h = self.dae, self.h
+        n, nu, nt = dae.states.size, dae.inputs.size, 3 * len(self.target_names)
+        x_prev, x, u = ca.SX.sym("x_prev", n), ca.SX.sym("x", n), ca.SX.sym("u", nu)
+        u_prev, target, t1 = ca.SX.sym("u_prev", nu), ca.SX.sym("target", nt), ca.SX.sym("t1")
+        p = ca.DM(self.parameters)
+        rows = backward_euler_residual(dae, x_prev, x, u, p, t1, h)
+        dynamics = ca.Function("mpc_dynamics", [x_prev, x, u, t1], [
+            rows, ca.jacobian(rows, x_prev), ca.jacobian(rows, x), ca.jacobian(rows, u)])
+        sqrt_w = ca.DM(np.sqrt(np.repeat(self.weights, 3))) / self.length_scale
+        error = self.positions(x, u, p, t1) - target
+        r = ca.vertcat(sqrt_w * error, np.sqrt(self.regularization) * u,
+                       np.sqrt(self.smoothing) * (u - u_prev))
+        return dynamics, ca.Function("mpc_residual", [x, u, u_prev, target, t1], [r])
+
+    def _transcription(self):
+        """The NLP in MX: decision variables w (interleaved u_0, x_1, u_1, x_2,
+        ...), parameters P = (x0, t, u_prev, vec(target)), the least-squares
+        residuals r, the dynamics constraints g and their Jacobian dg/dw."""
+        dae, N, h = self.dae, self.horizon, self.h
+        n, nu, nt = dae.states.size, dae.inputs.size, 3 * len(self.target_names)
+        dynamics, residual = self._stage_functions()
+        w = ca.MX.sym("w", (nu + n) * N)
+        P = ca.MX.sym("P", n + 1 + nu + nt * N)
+        plan = ca.reshape(w, nu + n, N)
+        U, X = plan[:nu, :], plan[nu:, :]
+        x0, t, u_prev = P[:n], P[n], P[n + 1:n + 1 + nu]
+        target = ca.reshape(P[n + 1 + nu:], nt, N)
+        T1 = t + h * ca.DM(np.arange(1, N + 1)).T
+        X_prev = ca.horzcat(x0, X[:, :N - 1])
+        U_prev = ca.horzcat(u_prev, U[:, :N - 1])
+        rows, d_prev, d_x, d_u = dynamics.map(N)(X_prev, X, U, T1)
+        r = ca.vec(residual.map(N)(X, U, U_prev, target, T1))
+        # dg/dw from the stage Jacobians: the Jacobian of sum_k D_k v_k in a dummy v
+        v = ca.MX.sym("v", w.shape)
+        v_plan = ca.reshape(v, nu + n, N)
+        linear = []
+        for k in range(N):
+            block = ca.mtimes(d_x[:, k * n:(k + 1) * n], v_plan[nu:, k]) + ca.mtimes(
+                d_u[:, k * nu:(k + 1) * nu], v_plan[:nu, k])
+            if k > 0:
+                block += ca.mtimes(d_prev[:, k * n:(k + 1) * n], v_plan[nu:, k - 1])
+            linear.append(block)
+        jac_g = ca.jacobian(ca.vertcat(*linear), v)
+        return w, P, r, ca.vec(rows), jac_g
+
+    def _build(self) -> ca.Function:
+        dae, N = self.dae, self.horizon
+        n, nu, nt = dae.states.size, dae.inputs.size, 3 * len(self.target_names)
+        w, P, r, g, jac_g = self._transcription()
+        f = 0.5 * ca.sumsqr(r)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+        Jr = ca.jacobian(r, w)
+        gauss_newton = ca.Function("mpc_gauss_newton", [w, P, lam_f, lam_g],
+                                   [lam_f * (Jr.T @ Jr)], ["x", "p", "lam_f", "lam_g"],
+                                   ["hess_gamma_x_x"])
+        jac_fg = ca.Function("mpc_jac_fg", [w, P], [f, ca.densify(Jr.T @ r), g, jac_g],
+                             ["x", "p"], ["f", "grad_f_x", "g", "jac_g_x"])
+        options = {
+            "qpsol": "qrqp", "qpsol_options": QRQP_OPTIONS, "hess_lag": gauss_newton,
+            "jac_fg": jac_fg, "calc_lam_p": False, "max_iter_ls": 0,
+            "max_iter": self.iterations, "tol_pr": 1e-10, "tol_du": 1e-10,
+            "print_header": False, "print_iteration": False, "print_status": False,
+            "print_time": False, "error_on_fail": False}
+        options.update(self.sqp_options)
+        if options.get("hess_lag") is None:
+            options.pop("hess_lag")
+        solver = ca.nlpsol("mpc_sqp", "sqpmethod", {"x": w, "p": P, "f": f, "g": g}, options)
+        is_u = np.tile(np.r_[np.ones(nu), np.zeros(n)] > 0, N)
+        lbw = np.where(is_u, 0.0, -np.inf)
+        ubw = np.where(is_u, 1.0, np.inf)
+        x0, t, u_prev = ca.MX.sym("x", n), ca.MX.sym("t"), ca.MX.sym("u_prev", nu)
+        target = ca.MX.sym("target", nt, N)
+        u_guess, x_guess = ca.MX.sym("u_guess", nu, N), ca.MX.sym("x_guess", n, N)
+        parameters = ca.vertcat(x0, t, u_prev, ca.vec(target))
+        guess = ca.vec(ca.vertcat(ca.fmin(ca.fmax(u_guess, 0), 1), x_guess))
+        solution = solver(x0=guess, p=parameters, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
+        plan = ca.reshape(solution["x"], nu + n, N)
+        u_plan = ca.fmin(ca.fmax(plan[:nu, :], 0), 1)
+        return ca.Function(
+            f"{dae.name}_mpc", [x0, t, u_prev, target, u_guess, x_guess],
+            [u_plan[:, 0], u_plan, plan[nu:, :], solution["f"], ca.norm_inf(solution["g"])],
+            ["x", "t", "u_prev", "target", "u_guess", "x_guess"],
+            ["excitation", "u_plan", "x_plan", "cost", "infeasibility"])
+
+    # -- the controller protocol ---------------------------------------------------------
+    def horizon_targets(self, t) -> np.ndarray:
+        """The (3 n_targets, N) matrix of target positions at t + k h, k = 1..N."""
+        return np.column_stack([self.target(t + k * self.h)
+                                for k in range(1, self.horizon + 1)])
+
+    def initial_guess(self, x, t, u_prev):
+        """A cold start: the plan that holds ``u_prev``, simulated with
+        :attr:`step` (the code-generable backward-Euler step)."""
+        u_guess = np.tile(np.asarray(u_prev, dtype=float)[:, None], (1, self.horizon))
+        states, state = [], np.asarray(x, dtype=float)
+        for k in range(self.horizon):
+            state = np.asarray(self.step(state, t + k * self.h, self.h, u_prev,
+                                         self.parameters, self.parameters)[0]).ravel()
+            states.append(state)
+        return u_guess, np.column_stack(states)
+
+    def reset(self):
+        """Forget the warm start (the next solve starts from the current state)."""
+        self._guess = None
+
+    def inputs(self, x, t0, t1):
+        u_prev = self.previous_excitations()
+        u_guess, x_guess = self.initial_guess(x, t0, u_prev) if self._guess is None \
+            else self._guess
+        return [x, t0, u_prev, self.horizon_targets(t0), u_guess, x_guess]
+
+    def check(self, t0, outputs):
+        infeasibility = float(outputs[4][0])
+        if self.tolerance is not None and not (np.isfinite(infeasibility)
+                                               and infeasibility <= self.tolerance):
+            self._guess = None
+            raise ControllerError(
+                f"MPC at t = {t0:.6g}: the plan violates the dynamics by {infeasibility:.3g} > "
+                f"tolerance {self.tolerance:.3g} after at most {self.iterations} SQP iterations",
+                t0, self.output_dict(outputs))
+
+    def record(self, t1, outputs):
+        nu, n, N = self.dae.inputs.size, self.dae.states.size, self.horizon
+        u_plan, x_plan = np.reshape(outputs[1], (nu, N)), np.reshape(outputs[2], (n, N))
+        self._guess = shifted_plan(u_plan, x_plan)   # warm start of the next step
+        return {"cost": float(outputs[3][0]), "infeasibility": float(outputs[4][0])}
