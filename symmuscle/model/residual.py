@@ -157,6 +157,17 @@ class ModelDAE:
                 p[block] = read()
         return p
 
+    def read_state(self) -> np.ndarray:
+        """The current state, read from the components (as written by
+        :meth:`write_state`, e.g. by the simulator before each step); internal
+        states that no component stores keep their initial value."""
+        x = self.x0.copy()
+        for target, block, read in self._readers:
+            value = read() if target == "x" else None
+            if value is not None:
+                x[block] = value
+        return x
+
     def write_state(self, x):
         """Store state ``x`` into the components (positions, velocities, muscle lengths)."""
         x = np.asarray(x, dtype=float).reshape(-1)
@@ -256,7 +267,9 @@ class _Builder:
                 write = {"muscle_length": lambda v, s=spring: s.set_muscle_length(float(v[0])),
                          "activation": lambda v, s=spring: s.set_activation(float(v[0]))
                          }.get(name, lambda v: None)
-                self._state_block(spring, name, 1, lambda: 0.0, write)
+                read = {"muscle_length": spring.get_muscle_length,
+                        "activation": spring.get_activation}.get(name, lambda: None)
+                self._state_block(spring, name, 1, read, write)
             if isinstance(spring, Muscle):
                 block = self.inputs.add(spring.name, "excitation", 1)
                 self.readers.append(("u", block, lambda s=spring: float(s.get_excitation())))
@@ -458,8 +471,9 @@ class _Builder:
     def initial_state(self, dae) -> np.ndarray:
         x0 = np.zeros(self.states.size)
         for target, block, read in self.readers:
-            if target == "x":
-                x0[block] = read()
+            value = read() if target == "x" else None
+            if value is not None:
+                x0[block] = value
         springs = [s for s in self.springs if s.internal_states()]
         if springs:
             u0, p0 = dae.read_inputs(), dae.read_parameters()

@@ -60,11 +60,15 @@ def check_integrator(integrator: str, stages=None) -> int:
 
 
 def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50, project=None,
-                        name="implicit_step") -> ca.Function:
+                        name="implicit_step", rootfinder="newton") -> ca.Function:
     """One ``stages``-stage Radau IIA step (backward Euler for 1 stage) of the
     implicit residual ``residual(xdot, x, z, u, p, t)`` (no algebraics), solved
-    by ``casadi.rootfinder("newton")``: ``step(x0, t0, h, u, p0, p1) -> (x1,
-    residual_norm)``.  ``project`` (a function of x) is applied to x1."""
+    by ``casadi.rootfinder(rootfinder)``: ``step(x0, t0, h, u, p0, p1) -> (x1,
+    residual_norm)``.  ``project`` (a function of x) is applied to x1.
+
+    ``rootfinder="newton"`` (the simulator's) stops at the tolerance;
+    ``"fast_newton"`` runs at most ``max_iter`` iterations and, unlike
+    ``"newton"``, can be generated as C (the controllers use it)."""
     c, A = radau_iia_tableau(stages)
     D = np.linalg.inv(A)
     x0, t0, h = ca.SX.sym("x0", n), ca.SX.sym("t0"), ca.SX.sym("h")
@@ -79,8 +83,10 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
         rows.append(residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
     parameters = ca.vertcat(x0, t0, h, u, p0, p1)
     equations = ca.Function("stage_residual", [K, parameters], [ca.vertcat(*rows)])
-    solver = ca.rootfinder("newton_step", "newton", equations, {
-        "abstol": tol, "abstolStep": 1e-14, "max_iter": max_iter, "error_on_fail": False})
+    options = {"abstol": tol, "abstolStep": 1e-14, "max_iter": max_iter}
+    if rootfinder == "newton":
+        options["error_on_fail"] = False
+    solver = ca.rootfinder(f"{name}_newton", rootfinder, equations, options)
     names = ["x0", "t0", "h", "u", "p0", "p1"]
     mx = [ca.MX.sym(label, v.shape) for label, v in zip(names, (x0, t0, h, u, p0, p1))]
     mx_parameters = ca.vertcat(*mx)
