@@ -10,7 +10,8 @@ particle (1 cm radius, 1 s) with a small effort term, Hermite-Simpson.
 Sweeps: mesh intervals 25-400 with 2 muscles, and 1-32 muscles on 50
 intervals.  Each point is the median of ``--repeat`` solves (build + solve
 wall time); the growth exponent is the slope of log(time) against
-log(size), fitted by least squares.
+log(size), fitted by least squares, for the whole solve and per Ipopt
+iteration (iteration counts vary from problem to problem).
 
 Usage: ``python benchmarks/bench_ocp_scaling.py [--repeat 3] [--quick]``;
 writes ``benchmarks/results/ocp_scaling.json``.
@@ -111,9 +112,15 @@ def main():
         "mesh_sweep": mesh_rows, "muscle_sweep": muscle_rows, "repeat": args.repeat,
         "mesh_growth_exponent": growth_exponent(meshes, [r["median_s"] for r in mesh_rows]),
         "muscle_growth_exponent": growth_exponent(counts, [r["median_s"] for r in muscle_rows]),
+        "mesh_growth_exponent_per_iteration": growth_exponent(
+            meshes, [r["median_s"] / r["iterations"] for r in mesh_rows]),
+        "muscle_growth_exponent_per_iteration": growth_exponent(
+            counts, [r["median_s"] / r["iterations"] for r in muscle_rows]),
     }
     print(f"growth exponents: time ~ intervals^{result['mesh_growth_exponent']:.2f}, "
-          f"time ~ muscles^{result['muscle_growth_exponent']:.2f}")
+          f"time ~ muscles^{result['muscle_growth_exponent']:.2f}; per Ipopt iteration: "
+          f"intervals^{result['mesh_growth_exponent_per_iteration']:.2f}, "
+          f"muscles^{result['muscle_growth_exponent_per_iteration']:.2f}")
     write_json(args.out, result)
 
 
