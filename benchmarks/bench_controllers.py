@@ -27,7 +27,6 @@ Python and with the C controller.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import platform
 import statistics
@@ -38,6 +37,7 @@ from pathlib import Path
 import casadi
 import numpy as np
 
+from common import write_json
 from symmuscle import codegen
 from symmuscle.controllers import build_model, make_controller
 from symmuscle.controllers.catalog import default_targets
@@ -144,10 +144,7 @@ def main(argv=None):
                 line += (f"  RMS error python {case['rms_tracking_error_python']:.3e} m, "
                          f"C {case['rms_tracking_error_c']:.3e} m")
             print(line)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=2) + "\n")
-    print(f"wrote {out}")
+    write_json(args.out, report)
 
 
 if __name__ == "__main__":

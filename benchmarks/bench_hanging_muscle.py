@@ -7,7 +7,8 @@ time of building + solving, the final time and the iterations.  With
 ``--moco-python`` (the interpreter of a separate virtual environment with
 ``opensim``, see ``benchmarks/moco_hanging_muscle.py``) it runs Moco's solves
 in the same session, alternating with ours, so that the ratio is measured
-under the same machine load.
+under the same machine load.  Each process's peak resident memory is
+recorded too.
 
 Usage::
 
@@ -48,29 +49,41 @@ def solve_once(tolerance):
             "build_and_solve_s": solution.stats["wall_time"], "in_process_s": total}
 
 
+#: Runs a command and prints the peak resident memory (kB) of its process tree.
+_PEAK_RSS = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, "
+             "stdout=subprocess.DEVNULL); "
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+
+
+def run_measured(command):
+    """Run ``command`` in a fresh process; its wall time (s) and peak RSS (MB)."""
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", _PEAK_RSS, *command], check=True,
+                          capture_output=True, text=True)
+    return time.perf_counter() - start, int(done.stdout.split()[-1]) / 1024
+
+
 def run_ours(tolerance):
     with tempfile.TemporaryDirectory() as scratch:
         path = os.path.join(scratch, "run.json")
-        start = time.perf_counter()
-        subprocess.run([sys.executable, os.path.abspath(__file__), "--child", path,
-                        "--tolerance", repr(tolerance)], check=True, stdout=subprocess.DEVNULL)
-        wall = time.perf_counter() - start
+        wall, rss = run_measured([sys.executable, os.path.abspath(__file__), "--child", path,
+                                  "--tolerance", repr(tolerance)])
         with open(path) as fh:
             result = json.load(fh)
-    result["process_wall_s"] = wall
+    result["process_wall_s"], result["peak_rss_mb"] = wall, rss
     return result
 
 
 def run_moco(python, tolerance):
     with tempfile.TemporaryDirectory() as scratch:
         path = os.path.join(scratch, "moco.json")
-        subprocess.run([python, os.path.join(HERE, "moco_hanging_muscle.py"), "--repeat", "1",
-                        "--tolerance", repr(tolerance), "--output", path], check=True,
-                       stdout=subprocess.DEVNULL)
+        wall, rss = run_measured([python, os.path.join(HERE, "moco_hanging_muscle.py"),
+                                  "--tolerance", repr(tolerance), "--output", path])
         with open(path) as fh:
             summary = json.load(fh)
     run = summary["runs"][0]
     run["opensim_version"] = summary["opensim_version"]
+    run["process_wall_s"], run["peak_rss_mb"] = wall, rss
     return run
 
 
@@ -103,15 +116,19 @@ def main():
         "final_time": ours[0]["final_time"], "iterations": ours[0]["iterations"],
         "status": ours[0]["status"], "median_build_and_solve_s": median(ours, "build_and_solve_s"),
         "median_build_s": median(ours, "build_s"), "median_solve_s": median(ours, "solve_s"),
-        "median_process_wall_s": median(ours, "process_wall_s"), "runs": ours}}
+        "median_process_wall_s": median(ours, "process_wall_s"),
+        "median_peak_rss_mb": median(ours, "peak_rss_mb"), "runs": ours}}
     print(f"symmuscle: t_f = {ours[0]['final_time']:.7f} s, {ours[0]['iterations']} iterations, "
           f"median build + solve {result['symmuscle']['median_build_and_solve_s']:.3f} s "
           f"(build {result['symmuscle']['median_build_s']:.3f} s), whole process "
-          f"{result['symmuscle']['median_process_wall_s']:.3f} s")
+          f"{result['symmuscle']['median_process_wall_s']:.3f} s, peak memory "
+          f"{result['symmuscle']['median_peak_rss_mb']:.0f} MB")
     if moco:
         result["moco"] = {"final_time": moco[0]["final_time"], "iterations": moco[0]["iterations"],
                           "status": moco[0]["status"], "opensim_version": moco[0]["opensim_version"],
                           "median_solve_s": median(moco, "solve_wall_s"),
+                          "median_process_wall_s": median(moco, "process_wall_s"),
+                          "median_peak_rss_mb": median(moco, "peak_rss_mb"),
                           "median_setup_and_solve_s": statistics.median(
                               r["solve_wall_s"] + r["setup_wall_s"] for r in moco),
                           "runs": moco}
@@ -120,7 +137,9 @@ def main():
         result["final_time_relative_difference"] = \
             ours[0]["final_time"] / moco[0]["final_time"] - 1
         print(f"Moco:      t_f = {moco[0]['final_time']:.7f} s, {moco[0]['iterations']} iterations, "
-              f"median solve {result['moco']['median_solve_s']:.3f} s")
+              f"median solve {result['moco']['median_solve_s']:.3f} s, whole process "
+              f"{result['moco']['median_process_wall_s']:.3f} s, peak memory "
+              f"{result['moco']['median_peak_rss_mb']:.0f} MB")
         print(f"speed-up {speedup:.1f}x; final times differ by "
               f"{result['final_time_relative_difference']:.2e} (relative)")
     write_json(args.out, result)

@@ -17,7 +17,6 @@ named outputs; "total" all of these plus the model construction.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import statistics
 import time
@@ -25,6 +24,7 @@ from pathlib import Path
 
 import casadi
 
+from common import write_json
 from symmuscle.demos import build_equilibrium_muscle_demo, build_rigid_body_spring
 from symmuscle.simulation import Simulator
 
@@ -76,10 +76,7 @@ def main(argv=None):
               f"({100 * case['build_share']:4.1f} %)  step {1e3 * case['step']:6.1f} ms "
               f"({case['per_step_us']:6.1f} us/step, {n} steps)  outputs "
               f"{1e3 * case['outputs']:5.1f} ms")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=2) + "\n")
-    print(f"wrote {out}")
+    write_json(args.out, report)
 
 
 if __name__ == "__main__":
