@@ -26,6 +26,8 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..evaluation import is_symbolic
+
 #: Tolerance on the normalized residual G (ArtiSynth's ``GTOL``).
 GTOL = 2.5e-10
 
@@ -235,3 +237,25 @@ def symbolic_muscle_length(residual: ca.Function, parameters, l, tendon_slack_le
     lm = ca.if_else(ca.logic_or(g0 >= -GTOL, l <= T), 0,
                     ca.if_else(g_top < -GTOL, top, root))
     return lm, residual(lm, parameters)
+
+
+def check_scalar(name, value, low=-math.inf, high=math.inf) -> float:
+    """``value`` as a float, or ``ValueError`` naming ``name`` and the allowed range."""
+    if is_symbolic(value):
+        raise TypeError(f"{name} must be a number here, not a CasADi symbol")
+    if isinstance(value, (float, int)):
+        number = float(value)
+    else:
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a number, got {value!r}") from None
+        if array.size != 1:
+            raise ValueError(f"{name} must be a single number (the compliant-tendon solve "
+                             f"is scalar), got shape {array.shape}")
+        number = float(array.reshape(()))
+    if not (math.isfinite(number) and low <= number <= high):
+        left = "(-inf" if low == -math.inf else f"[{low:g}"
+        right = "inf)" if high == math.inf else f"{high:g}]"
+        raise ValueError(f"{name} must be a finite number in {left}, {right}, got {number!r}")
+    return number
