@@ -1,4 +1,6 @@
-"""Command line: ``python -m symmuscle COMMAND ...``.
+"""symmuscle's command line: excitation tracking, curve figures, demos, verification, C code.
+
+Usage: ``python -m symmuscle COMMAND ...`` (``--help`` after a command for its options).
 
 Commands are registered in :data:`COMMANDS` as ``name -> (help, add_arguments, run)``.
 """
