@@ -17,7 +17,8 @@ import pytest
 
 import symmuscle as sm
 from symmuscle import codegen
-from symmuscle.controllers import InverseForce, make_controller
+from symmuscle.controllers import InverseForce, build_demo_model, figure_eight, make_controller
+from symmuscle.simulation import Simulator
 
 needs_toolchain = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                      reason="needs gcc and make")
@@ -84,3 +85,32 @@ def rms_tracking_error(result, target, point="mass"):
     positions = result[f"{point}.position"]
     targets = np.array([target(t) for t in result.t])
     return math.sqrt(np.mean(np.sum((positions - targets) ** 2, axis=1)))
+
+
+def closed_loop(kind, t_final, compiled=None):
+    """Simulate the demo model driven by a ``kind`` controller (Python, or the
+    generated C when ``compiled`` is given); returns (result, controller)."""
+    model = build_demo_model()
+    controller = model.add_controller(make_controller(kind, model))
+    if compiled is not None:
+        controller.use(compiled[controller.function.name()])
+    return Simulator(model, h=0.01).run(t_final), controller
+
+
+@dataclass
+class LoopComparison:
+    """The same closed loop with the Python and the generated C controller."""
+
+    python: object
+    c: object
+    c_controller: object
+    rms_python: float
+    rms_c: float
+
+
+def compare_closed_loops(kind, t_final) -> LoopComparison:
+    """Run the figure-eight closed loop with Python and with generated C."""
+    python, _ = closed_loop(kind, t_final)
+    c, controller = closed_loop(kind, t_final, generated().compiled(kind))
+    return LoopComparison(python, c, controller, rms_tracking_error(python, figure_eight),
+                          rms_tracking_error(c, figure_eight))

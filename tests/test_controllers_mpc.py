@@ -10,7 +10,6 @@ from symmuscle.controllers.catalog import line_target
 from symmuscle.simulation import Stepper, simulate
 
 import controllers_support as support
-from test_controllers_tracking import closed_loop
 
 RNG = np.random.default_rng(8)
 
@@ -86,15 +85,11 @@ def test_generated_mpc_matches_python():
 
 @support.needs_toolchain
 def test_generated_mpc_tracks_in_closed_loop_like_python():
-    compiled = support.generated().compiled("mpc")
-    python, _ = closed_loop("mpc", 1.0)
-    c, controller = closed_loop("mpc", 1.0, compiled)
-    rms_python = support.rms_tracking_error(python, figure_eight)
-    rms_c = support.rms_tracking_error(c, figure_eight)
-    assert len(controller.history) == 100
-    assert max(entry["infeasibility"] for entry in controller.history) < 1e-8
-    assert rms_c < 1e-5
-    assert rms_c == pytest.approx(rms_python, rel=1e-8, abs=1e-14)
-    np.testing.assert_allclose(c.inputs, python.inputs, atol=1e-8)
-    tracking, _ = closed_loop("tracking", 1.0, support.generated().compiled("tracking"))
-    assert rms_c < support.rms_tracking_error(tracking, figure_eight)   # looking ahead pays
+    loops = support.compare_closed_loops("mpc", 1.0)
+    assert len(loops.c_controller.history) == 100
+    assert max(entry["infeasibility"] for entry in loops.c_controller.history) < 1e-8
+    assert loops.rms_c < 1e-5
+    assert loops.rms_c == pytest.approx(loops.rms_python, rel=1e-8, abs=1e-14)
+    np.testing.assert_allclose(loops.c.inputs, loops.python.inputs, atol=1e-8)
+    tracking, _ = support.closed_loop("tracking", 1.0, support.generated().compiled("tracking"))
+    assert loops.rms_c < support.rms_tracking_error(tracking, figure_eight)  # looking ahead pays

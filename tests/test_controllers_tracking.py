@@ -9,7 +9,7 @@ import pytest
 
 from symmuscle.controllers import (ControllerError, TrackingController, build_demo_model,
                                    figure_eight, make_controller)
-from symmuscle.simulation import Simulator, Stepper
+from symmuscle.simulation import Stepper
 
 import controllers_support as support
 
@@ -121,25 +121,11 @@ def test_generated_tracking_matches_python():
             np.testing.assert_allclose(g, e, rtol=1e-8, atol=1e-10)
 
 
-def closed_loop(kind, t_final, compiled=None):
-    """Simulate the demo model driven by a ``kind`` controller (Python, or the
-    generated C when ``compiled`` is given); returns (result, controller)."""
-    model = build_demo_model()
-    controller = model.add_controller(make_controller(kind, model))
-    if compiled is not None:
-        controller.use(compiled[controller.function.name()])
-    return Simulator(model, h=0.01).run(t_final), controller
-
-
 @support.needs_toolchain
 def test_generated_controller_tracks_in_closed_loop_like_python():
-    compiled = support.generated().compiled("tracking")
-    python, _ = closed_loop("tracking", 2.0)
-    c, controller = closed_loop("tracking", 2.0, compiled)
-    rms_python = support.rms_tracking_error(python, figure_eight)
-    rms_c = support.rms_tracking_error(c, figure_eight)
-    assert len(controller.history) == 200
-    assert rms_c < 1e-4                          # the figure eight spans 8 cm x 4 cm
-    assert rms_c == pytest.approx(rms_python, rel=1e-9, abs=1e-14)
-    np.testing.assert_allclose(c.inputs, python.inputs, atol=1e-8)
-    assert np.ptp(c.inputs[1:], axis=0).max() > 0.05   # the muscles really work
+    loops = support.compare_closed_loops("tracking", 2.0)
+    assert len(loops.c_controller.history) == 200
+    assert loops.rms_c < 1e-4                          # the figure eight spans 8 cm x 4 cm
+    assert loops.rms_c == pytest.approx(loops.rms_python, rel=1e-9, abs=1e-14)
+    np.testing.assert_allclose(loops.c.inputs, loops.python.inputs, atol=1e-8)
+    assert np.ptp(loops.c.inputs[1:], axis=0).max() > 0.05   # the muscles really work
