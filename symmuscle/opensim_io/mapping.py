@@ -1,0 +1,108 @@
+"""How OpenSim muscle properties map onto symmuscle material properties."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..materials import (DeGrooteFregly2016AxialMuscle, Millard2012AxialMuscle,
+                         Thelen2003AxialMuscle)
+
+# ---------------------------------------------------------------------------
+# Property mapping
+# ---------------------------------------------------------------------------
+
+def parse_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError("not finite")
+    return value
+
+
+def _parse_bool(text: str) -> bool:
+    lowered = text.strip().lower()
+    if lowered in ("true", "1"):
+        return True
+    if lowered in ("false", "0"):
+        return False
+    raise ValueError("not true or false")
+
+
+def _parse_mode(text: str) -> str:
+    """tendon_compliance_dynamics_mode: 'implicit' or 'explicit'."""
+    mode = text.strip()
+    if mode not in ("implicit", "explicit"):
+        raise ValueError("not 'implicit' or 'explicit'")
+    return mode
+
+
+@dataclass(frozen=True)
+class _Mapping:
+    """One OpenSim property and the material property it sets."""
+    opensim: str
+    symmuscle: str | None          # None: read, but not a material property
+    parse: Callable[[str], object]
+    kind: str                      # for error messages
+    to_material: Callable[[object], object] = lambda value: value
+
+
+_COMMON_MAPPINGS = [
+    _Mapping("max_isometric_force", "max_iso_force", parse_float, "a number"),
+    _Mapping("optimal_fiber_length", "opt_fibre_length", parse_float, "a number"),
+    _Mapping("tendon_slack_length", "tendon_slack_length", parse_float, "a number"),
+    _Mapping("pennation_angle_at_optimal", "opt_pennation_angle", parse_float, "a number"),
+    _Mapping("max_contraction_velocity", "max_contraction_velocity", parse_float,
+             "a number"),
+    _Mapping("ignore_tendon_compliance", "rigid_tendon", _parse_bool, "true or false"),
+]
+_DAMPING = _Mapping("fiber_damping", "fibre_damping", parse_float, "a number")
+_ACTIVATION_SWITCH = _Mapping("ignore_activation_dynamics", None, _parse_bool,
+                              "true or false")
+_TIME_CONSTANTS = [
+    _Mapping("activation_time_constant", None, parse_float, "a number"),
+    _Mapping("deactivation_time_constant", None, parse_float, "a number"),
+]
+
+
+def _floats(pairs):
+    return [_Mapping(o, s, parse_float, "a number") for o, s in pairs]
+
+
+#: Per OpenSim class: the symmuscle material class and the property mappings.
+SUPPORTED_CLASSES = {
+    "Millard2012EquilibriumMuscle": (Millard2012AxialMuscle, _COMMON_MAPPINGS + [_DAMPING]),
+    "Thelen2003Muscle": (Thelen2003AxialMuscle, _COMMON_MAPPINGS + _floats([
+        ("FmaxTendonStrain", "fmax_tendon_strain"),
+        ("FmaxMuscleStrain", "fmax_muscle_strain"),
+        ("KshapeActive", "k_shape_active"),
+        ("KshapePassive", "k_shape_passive"),
+        ("Af", "af"),
+        ("Flen", "flen"),
+        ("fv_linear_extrap_threshold", "fv_linear_extrap_threshold"),
+    ])),
+    "DeGrooteFregly2016Muscle": (DeGrooteFregly2016AxialMuscle, _COMMON_MAPPINGS + [
+        _DAMPING,
+        *_floats([
+            ("tendon_strain_at_one_norm_force", "tendon_strain_at_one_norm_force"),
+            ("passive_fiber_strain_at_one_norm_force",
+             "passive_fibre_strain_at_one_norm_force"),
+            ("active_force_width_scale", "active_force_width_scale"),
+            ("activation_time_constant", "activation_time_constant"),
+            ("deactivation_time_constant", "deactivation_time_constant"),
+            ("activation_dynamics_smoothing", "activation_dynamics_smoothing"),
+        ]),
+        _Mapping("ignore_passive_fiber_force", "ignore_passive_fibre_force", _parse_bool,
+                 "true or false"),
+        _Mapping("tendon_compliance_dynamics_mode", "tendon_force_state", _parse_mode,
+                 "'implicit' or 'explicit'", to_material=lambda mode: mode == "implicit"),
+        # Used by muscle_from_osim (the Muscle's activation dynamics).
+        _ACTIVATION_SWITCH,
+    ]),
+}
+
+#: Properties read for every class but not set on the material (activation).
+ACTIVATION_MAPPINGS = [_ACTIVATION_SWITCH] + _TIME_CONSTANTS
+
+#: Child elements read by the path reader, never listed as ignored.
+PATH_TAGS = ("GeometryPath",)
