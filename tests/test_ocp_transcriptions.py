@@ -5,6 +5,8 @@ import csv
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ocp
 from symmuscle.dae import ImplicitDAE
@@ -160,3 +162,14 @@ def test_multiple_shooting_rejects_bad_settings():
         ocp.MultipleShooting(steps_per_interval=0)
     with pytest.raises(ValueError, match="integrator"):
         ocp.MultipleShooting("rk4")
+
+
+@settings(max_examples=8, deadline=None)
+@given(distance=st.floats(0.1, 3.0), duration=st.floats(0.5, 4.0),
+       transcription=st.sampled_from(["hermite_simpson", "radau"]))
+def test_minimum_effort_scales_as_the_analytic_optimum(distance, duration, transcription):
+    # rest to rest over `distance` in `duration`: f = (6 - 12 t/T) d/T^2, cost 12 d^2 / T^3
+    problem = ocp.OptimalControlProblem(double_integrator(), duration, 6, transcription)
+    rest_to_rest(problem, distance).minimize_effort()
+    solution = problem.solve(quiet=True, tolerance=1e-10)
+    assert solution.objective == pytest.approx(12 * distance ** 2 / duration ** 3, rel=1e-8)
