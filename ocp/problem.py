@@ -168,6 +168,7 @@ class OptimalControlProblem:
         self.initial_bounds = {}
         self.final_bounds = {}
         self.guesses = {}
+        self.estimated = {}       # parameter name -> (lower, upper, guess)
         self.goals = []
         self.constraints = []     # (where, function, lower, upper)
         for name, (lo, hi) in getattr(self.dae, "control_bounds", {}).items():
@@ -219,6 +220,22 @@ class OptimalControlProblem:
         self.guesses[name] = (np.asarray(times, dtype=float).reshape(-1), values)
         return self
 
+    def estimate_parameter(self, name, lower, upper, guess=None):
+        """Make the DAE parameter ``name`` (e.g. a material property symbol) a
+        decision variable in ``[lower, upper]``; ``guess`` defaults to the
+        model's value, clamped to the bounds.  ``solution.parameters[name]``
+        holds the estimate."""
+        names = self.dae.parameter_names
+        if name not in names:
+            raise ValueError(f"unknown parameter {name!r}; parameters are {names}")
+        lo, hi = self._interval((lower, upper), f"bounds of parameter {name!r}")
+        if guess is None:
+            guess = min(max(float(self.dae.parameter_values[names.index(name)]), lo), hi)
+        elif not lo <= float(guess) <= hi:
+            raise ValueError(f"guess {guess!r} of parameter {name!r} is outside [{lo}, {hi}]")
+        self.estimated[name] = (lo, hi, float(guess))
+        return self
+
     # -- goals and constraints --------------------------------------------------
     def add_goal(self, goal: Goal):
         self.goals.append(goal)
@@ -259,7 +276,13 @@ class OptimalControlProblem:
         return self.t_final.guess if isinstance(self.t_final, FreeTime) else self.t_final
 
     def _transcribe(self):
+        """The discretization; ``p`` holds the fixed parameter values and a
+        symbol for each estimated parameter (``self._parameter_symbols``)."""
+        self._parameter_symbols = {name: ca.MX.sym(name) for name in self.estimated}
         p = ca.MX(ca.DM(self.dae.parameter_values))
+        if self.estimated:
+            p = ca.vertcat(*[self._parameter_symbols.get(name, value) for name, value in
+                             zip(self.dae.parameter_names, self.dae.parameter_values)])
         if isinstance(self.t_final, FreeTime):
             tf = ca.MX.sym("t_final")
             duration = tf - self.t_initial
@@ -327,6 +350,10 @@ class OptimalControlProblem:
             w.append(tf)
             lbw.append([self.t_final.lower]), ubw.append([self.t_final.upper])
             w0.append([self.t_final.guess])
+        for name, symbol in self._parameter_symbols.items():
+            lo, hi, guess = self.estimated[name]
+            w.append(symbol)
+            lbw.append([lo]), ubw.append([hi]), w0.append([guess])
         g = list(disc.constraints)
         lbg = [np.zeros(c.numel()) for c in g]
         ubg = [np.zeros(c.numel()) for c in g]
@@ -351,7 +378,8 @@ class OptimalControlProblem:
                     lbw=np.concatenate(lbw), ubw=np.concatenate(ubw), w0=np.concatenate(w0),
                     lbg=np.concatenate(lbg) if lbg else np.zeros(0),
                     ubg=np.concatenate(ubg) if ubg else np.zeros(0), f=objective,
-                    goal_values=goal_values, blocks=blocks)
+                    goal_values=goal_values, blocks=blocks,
+                    parameters=dict(self._parameter_symbols))
 
     # -- solving ---------------------------------------------------------------
     def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
@@ -428,4 +456,8 @@ class OptimalControlProblem:
                                    for i in range(series.shape[1])]))
         if nlp["tf"] is not None:
             guess.append([min(max(tf_guess, self.t_final.lower), self.t_final.upper)])
+        for name in nlp["parameters"]:
+            lo, hi, default = self.estimated[name]
+            value = getattr(solution, "parameters", {}).get(name, default)
+            guess.append([min(max(value, lo), hi)])
         return np.concatenate(guess)

@@ -29,10 +29,12 @@ class Solution:
     ``time`` holds the times of all points; ``states``, ``algebraics``,
     ``controls`` and ``outputs`` map names to arrays on the points where the
     variable exists (``time_of(name)`` gives the matching times).  ``nodes``
-    marks the mesh nodes.
+    marks the mesh nodes.  ``parameters`` maps each estimated parameter
+    (``problem.estimate_parameter``) to its value.
     """
 
-    def __init__(self, problem, time, tau, is_node, series, goals, objective, stats):
+    def __init__(self, problem, time, tau, is_node, series, goals, objective, stats,
+                 parameters=None):
         self.problem = problem
         self.dae = problem.dae
         self.time = time
@@ -42,6 +44,7 @@ class Solution:
         self.goals = goals
         self.objective = objective
         self.stats = stats
+        self.parameters = dict(parameters or {})
         self.t_final = float(time[-1])
         self.t_initial = float(time[0])
 
@@ -71,6 +74,8 @@ class Solution:
                 request(("output", k), ca.vertcat(*vals))
         for goal, value in zip(problem.goals, nlp["goal_values"]):
             request(("goal", goal.name), value)
+        for name, symbol in nlp.get("parameters", {}).items():
+            request(("parameter", name), symbol)
         values = np.asarray(ca.Function("evaluate", [nlp["w"]],
                                         [ca.vertcat(*[e for _, e in pending])])(w_opt)).ravel()
         results, offset = {}, 0
@@ -87,7 +92,9 @@ class Solution:
             series[kind] = (mask, np.array(rows).reshape(len(rows), -1) if rows
                             else np.zeros((0, 0)))
         goals = {goal.name: float(results[("goal", goal.name)][0]) for goal in problem.goals}
-        return cls(problem, time, tau, is_node, series, goals, objective, stats)
+        parameters = {name: float(results[("parameter", name)][0])
+                      for name in nlp.get("parameters", {})}
+        return cls(problem, time, tau, is_node, series, goals, objective, stats, parameters)
 
     # -- access ----------------------------------------------------------------------
     def series(self, kind):
@@ -135,6 +142,7 @@ class Solution:
         lines = [f"status: {self.stats.get('return_status')} after {self.iterations} iterations",
                  f"objective: {self.objective:.10g}", f"final time: {self.t_final:.10g}"]
         lines += [f"goal {name}: {value:.10g}" for name, value in self.goals.items()]
+        lines += [f"parameter {name}: {value:.10g}" for name, value in self.parameters.items()]
         lines.append(f"wall time: {self.stats.get('wall_time', float('nan')):.3f} s")
         return "\n".join(lines)
 

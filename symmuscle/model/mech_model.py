@@ -26,6 +26,7 @@ class MechModel:
         self._components = {"particle": [], "body": [], "marker": [], "spring": []}
         self._controllers = []
         self._output_probes = []
+        self._parameters = {}
 
     # -- gravity ---------------------------------------------------------------
     def set_gravity(self, gx, gy=None, gz=None):
@@ -136,6 +137,24 @@ class MechModel:
 
     def axial_spring(self, name) -> AxialSpring:
         return self._typed("spring", name)
+
+    # -- parameters (values of symbolic material properties) ----------------------
+    def set_parameter(self, name, value):
+        """The numeric value of the material property symbol called ``name``
+        (an entry of the DAE's parameter vector ``p``)."""
+        value = float(value)
+        if not np.isfinite(value):
+            raise ValueError(f"parameter {name!r} must be a finite number, got {value!r}")
+        self._parameters[str(name)] = value
+        return value
+
+    def get_parameter(self, name) -> float:
+        """The value set with :meth:`set_parameter` (``ValueError`` if none is)."""
+        if name not in self._parameters:
+            raise ValueError(f"model {self.name!r} has no value for parameter {name!r}; set it "
+                             f"with set_parameter({name!r}, value) (values are set for "
+                             f"{sorted(self._parameters)})")
+        return self._parameters[name]
 
     # -- the residual ----------------------------------------------------------
     def dae(self):

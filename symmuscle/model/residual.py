@@ -15,7 +15,10 @@ Vectors (all CasADi SX columns):
 * ``u`` inputs: every Muscle's ``excitation``.
 * ``p`` parameters: position and velocity of every non-dynamic point that is
   not driven symbolically (fixed, or moved by a Python controller), and the
-  pose and velocities (world frame) of non-dynamic bodies.
+  pose and velocities (world frame) of non-dynamic bodies; then every distinct
+  material property symbol (a plain ``casadi.SX`` symbol, e.g.
+  ``material.max_iso_force = ca.SX.sym("Fo_left")``), named like the symbol,
+  with its value from ``MechModel.set_parameter(name, value)``.
 * ``t`` time: symbolic prescribed motions are functions of it.
 
 The residual has one block of rows per state block (same order, same size):
@@ -44,6 +47,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..evaluation import is_symbolic
 from .axial_spring import Muscle
 from .points import Particle
 from .rigid_body import rotation_matrix
@@ -62,12 +66,14 @@ class Layout:
         self._blocks = {}
         self.names = []
 
-    def add(self, owner: str, field: str, size: int) -> slice:
+    def add(self, owner: str, field: str | None, size: int) -> slice:
+        """A block named ``owner.field`` (just ``owner`` when ``field`` is None)."""
         start = len(self.names)
         labels = VECTOR_LABELS.get(size) if size > 1 else None
+        head = owner if field is None else f"{owner}.{field}"
         for i in range(size):
             suffix = f".{labels[i]}" if labels else (f"[{i}]" if size > 1 else "")
-            self.names.append(f"{owner}.{field}{suffix}")
+            self.names.append(f"{head}{suffix}")
         block = slice(start, start + size)
         self._blocks[(owner, field)] = block
         return block
@@ -213,6 +219,8 @@ class _Builder:
         self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
         self.readers, self.writers = [], []
         self.outputs = {}
+        self.property_symbols = {}      # symbol name -> SX symbol (material properties)
+        self.numeric_materials = {}     # id(spring) -> material copy with numeric values
 
     # -- layout ----------------------------------------------------------------
     def check(self):
@@ -228,13 +236,38 @@ class _Builder:
             if any(p is None or id(p) not in points for p in ends):
                 raise ValueError(f"spring {spring.name!r}: both end points must be particles or "
                                  f"frame markers added to model {self.model.name!r}")
-            if spring.material.has_symbolic_properties():
-                raise ValueError(f"spring {spring.name!r}: a model needs numeric material "
-                                 "properties")
+            self.numeric_materials[id(spring)] = self.numeric_material(spring)
         for particle in self.particles:
             if particle.is_dynamic() and particle.mass <= 0:
                 raise ValueError(f"dynamic particle {particle.name!r} needs mass in (0, inf), "
                                  f"got {particle.mass!r}")
+
+    def numeric_material(self, spring):
+        """The spring's material with each property symbol replaced by its value
+        (``MechModel.set_parameter``); the symbols are recorded for ``p``."""
+        material = spring.material
+        symbolic = {k: v for k, v in material.properties().items() if is_symbolic(v)}
+        for prop, value in symbolic.items():
+            if not (isinstance(value, ca.SX) and value.is_symbolic()):
+                raise ValueError(f"spring {spring.name!r}: property {prop!r} must be a number or "
+                                 f"a plain casadi.SX symbol, got the expression {value}")
+            name = value.name()
+            known = self.property_symbols.setdefault(name, value)
+            if not ca.is_equal(known, value):
+                raise ValueError(f"two different symbols are named {name!r} (spring "
+                                 f"{spring.name!r}, property {prop!r}); symbol names must be "
+                                 "unique")
+        if not symbolic:
+            return material
+        numeric = material.copy()
+        for prop, value in symbolic.items():
+            try:
+                numeric.set_properties(**{prop: self.model.get_parameter(value.name())})
+            except ValueError as error:
+                raise ValueError(f"spring {spring.name!r}, parameter {value.name()!r}: "
+                                 f"{error}") from None
+        numeric.check_properties()
+        return numeric
 
     def allocate(self):
         for particle in self.particles:
@@ -273,6 +306,12 @@ class _Builder:
             if isinstance(spring, Muscle):
                 block = self.inputs.add(spring.name, "excitation", 1)
                 self.readers.append(("u", block, lambda s=spring: float(s.get_excitation())))
+        for name in self.property_symbols:
+            if name in self.parameters.names:
+                raise ValueError(f"the symbol name {name!r} is already a parameter of the "
+                                 "model; choose another name")
+            block = self.parameters.add(name, None, 1)
+            self.readers.append(("p", block, lambda n=name: self.model.get_parameter(n)))
 
     def _state_block(self, owner, field, size, read, write):
         block = self.states.add(owner.name, field, size)
@@ -289,7 +328,11 @@ class _Builder:
         self.xdot = ca.SX.sym("xdot", self.states.size)
         self.z = ca.SX.sym("z", 0)
         self.u = ca.SX.sym("u", self.inputs.size)
-        self.p = ca.SX.sym("p", self.parameters.size)
+        # fixed-point parameters, then the material property symbols themselves
+        self.property_vector = ca.vertcat(ca.SX(0, 1), *self.property_symbols.values())
+        self.p = ca.vertcat(
+            ca.SX.sym("p", self.parameters.size - self.property_vector.numel()),
+            self.property_vector)
         self.t = ca.SX.sym("t")
 
     def state(self, owner, field, rate=False):
@@ -366,7 +409,8 @@ class _Builder:
                 spring.material.muscle_length_from_tendon_force(
                     l, states["normalized_tendon_force"])
         if spring.material_state() is None:
-            self.elastic_energy += self._elastic_potential(spring, l, excitation)
+            self.elastic_energy += self._elastic_potential(spring, l, excitation,
+                                                           self.property_vector)
         tension = ca.if_else(positive, tension, 0)
         self.apply_force(p0, tension * direction)
         self.apply_force(p1, -tension * direction)
@@ -377,15 +421,17 @@ class _Builder:
             self.outputs[f"{spring.name}.excitation"] = excitation
 
     @staticmethod
-    def _elastic_potential(spring, l, excitation):
+    def _elastic_potential(spring, l, excitation, properties):
         """Integral of F(s, 0) ds from the rest length to l (5-point
-        Gauss-Legendre: exact for polynomial laws up to degree 9)."""
+        Gauss-Legendre: exact for polynomial laws up to degree 9); ``properties``
+        are the material property symbols (extra inputs of the law)."""
         l0 = spring.rest_length
         s, a = ca.SX.sym("s"), ca.SX.sym("a")
-        law = ca.Function("elastic", [s, a], [spring.material.force(s, 0, l0, a)])
+        law = ca.Function("elastic", [s, a, properties],
+                          [spring.material.force(s, 0, l0, a)])
         total = 0
         for node, weight in zip(_GL_NODES, _GL_WEIGHTS):
-            total += float(weight) * law(l0 + float(node) * (l - l0), excitation)
+            total += float(weight) * law(l0 + float(node) * (l - l0), excitation, properties)
         return total * (l - l0)
 
     def apply_force(self, point, f):
@@ -480,7 +526,8 @@ class _Builder:
             values = dae.evaluate_outputs(x0, u0, p0, 0.0)
             for spring in springs:
                 for name, value in initial_internal_states(
-                        spring, values[f"{spring.name}.length"]).items():
+                        spring, values[f"{spring.name}.length"],
+                        self.numeric_materials[id(spring)]).items():
                     x0[self.states.slice(spring.name, name)] = value
         return x0
 
@@ -491,29 +538,32 @@ def build_dae(model) -> ModelDAE:
 
 
 # -- initialization of internal states -------------------------------------------------
-def initial_internal_states(spring, l) -> dict:
+def initial_internal_states(spring, l, material=None) -> dict:
     """Initial values of a spring's internal states at length ``l``: the set
     activation (by default the excitation); the muscle length (or the normalized
-    tendon force it implies) is the set one, else the zero-velocity equilibrium."""
+    tendon force it implies) is the set one, else the zero-velocity equilibrium.
+    ``material`` (default the spring's) must have numeric properties."""
+    material = spring.material if material is None else material
     excitation = float(spring.get_excitation())
     values = {}
     for name in spring.internal_states():
         if name == "activation":
             values[name] = float(spring.get_activation())
         elif name == "muscle_length":
-            values[name] = initial_muscle_length(spring, l, excitation)
+            values[name] = initial_muscle_length(spring, l, excitation, material)
         elif name == "normalized_tendon_force":
-            lm = initial_muscle_length(spring, l, excitation)
-            material = spring.material
+            lm = initial_muscle_length(spring, l, excitation, material)
             values[name] = float(material.tendon_force(l, ca.DM(lm))) / material.max_iso_force
     return values
 
 
-def initial_muscle_length(spring, l, excitation) -> float:
-    """The spring's set muscle length, else :func:`equilibrium_muscle_length` at ``l``."""
+def initial_muscle_length(spring, l, excitation, material=None) -> float:
+    """The spring's set muscle length, else :func:`equilibrium_muscle_length` at
+    ``l`` (of ``material``, by default the spring's)."""
     if spring.get_muscle_length() is not None:
         return spring.get_muscle_length()
-    return equilibrium_muscle_length(spring.material, l, excitation)
+    return equilibrium_muscle_length(spring.material if material is None else material, l,
+                                     excitation)
 
 
 def equilibrium_muscle_length(material, l, excitation) -> float:
