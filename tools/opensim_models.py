@@ -35,12 +35,11 @@ so its path length is the slider coordinate plus the muscle's x offset.
 """
 
 import argparse
-import datetime
 import json
 import os
-import sys
 
 import opensim as osim
+from opensim_provenance import provenance_header
 
 SCRIPT = "tools/opensim_models.py"
 SLIDER_POSITION = 0.05       # m, the coordinate value at which muscles are equilibrated
@@ -312,20 +311,9 @@ FIELDS = {
 
 
 def header():
-    return {
-        "opensim_version": osim.__version__,
-        "opensim_build": osim.GetVersionAndDate(),
-        "generated": datetime.datetime.now(datetime.timezone.utc)
-                             .isoformat(timespec="seconds"),
-        "script": SCRIPT,
-        "command": "/work/opensim-venv/bin/python " + " ".join([SCRIPT] + sys.argv[1:]),
-        "python": sys.version.split()[0],
-        "description": "Small OpenSim models written by printToXML, and what OpenSim "
-                       "reports about their muscles.",
-        "slider_position": SLIDER_POSITION,
-        "activation": ACTIVATION,
-        "fields": FIELDS,
-    }
+    return provenance_header(
+        SCRIPT, "Small OpenSim models written by printToXML, and what OpenSim reports about "
+        "their muscles.", FIELDS, slider_position=SLIDER_POSITION, activation=ACTIVATION)
 
 
 def main():

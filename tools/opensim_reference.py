@@ -41,16 +41,15 @@ its tendon); the raw ``equilibrateMuscles`` result is kept beside it.
 """
 
 import argparse
-import datetime
 import json
 import math
 import os
 import statistics
-import sys
 import time
 
 import numpy as np
 import opensim as osim
+from opensim_provenance import provenance_header
 
 SCRIPT = "tools/opensim_reference.py"
 
@@ -590,18 +589,7 @@ def timing_data(calls):
 # ---------------------------------------------------------------------------
 
 def header(description, fields):
-    return {
-        "opensim_version": osim.__version__,
-        "opensim_build": osim.GetVersionAndDate(),
-        "generated": datetime.datetime.now(datetime.timezone.utc)
-                             .isoformat(timespec="seconds"),
-        "script": SCRIPT,
-        "command": "/work/opensim-venv/bin/python " + " ".join(
-            [SCRIPT] + sys.argv[1:]),
-        "python": sys.version.split()[0],
-        "description": description,
-        "fields": fields,
-    }
+    return provenance_header(SCRIPT, description, fields)
 
 
 def is_flat(mapping):
