@@ -70,6 +70,20 @@ class AxialMaterial:
         """Check relations between properties (each property's own range is
         checked when it is set).  Raises ``ValueError``."""
 
+    def require_positive(self, name, purpose):
+        """``ValueError`` unless property ``name`` is > 0 (symbols pass), for ``purpose``."""
+        value = getattr(self, name)
+        if not is_symbolic(value) and value <= 0:
+            raise ValueError(f"{type(self).__name__}.{name} must be in (0, inf) {purpose}, "
+                             f"got {value!r}")
+
+    def require_greater(self, larger, smaller):
+        """``ValueError`` unless property ``larger`` exceeds property ``smaller``."""
+        big, small = getattr(self, larger), getattr(self, smaller)
+        if not (is_symbolic(big) or is_symbolic(small)) and big <= small:
+            raise ValueError(f"{type(self).__name__}.{larger} must be greater than {smaller} "
+                             f"(got {larger}={big!r}, {smaller}={small!r})")
+
     # -- the law -----------------------------------------------------------
     def force(self, l, ldot, l0, excitation):
         """The tension as a CasADi expression of scalar symbols."""
@@ -165,10 +179,3 @@ class ScaledMuscleMaterial(AxialMaterial):
         lopt, lmax = self.opt_length, self.max_length
         ramp = (l - lopt) / (lmax - lopt)
         return ca.if_else(l <= lopt, 0, ca.if_else(l <= lmax, ramp, 1))
-
-    def require_length_range(self):
-        if not (is_symbolic(self.max_length) or is_symbolic(self.opt_length)) and \
-                self.max_length <= self.opt_length:
-            raise ValueError(
-                f"{type(self).__name__}.max_length must be greater than opt_length "
-                f"(got max_length={self.max_length!r}, opt_length={self.opt_length!r})")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from ..curves import blemker
-from ..evaluation import is_symbolic
 from .base import AxialMaterial
 from .properties import Property, Range
 
@@ -31,11 +30,7 @@ class BlemkerAxialMuscle(AxialMaterial):
                             exp_stress_coeff=ecoef, uncrimping_factor=uncrimp)
 
     def check_properties(self):
-        if not (is_symbolic(self.max_length) or is_symbolic(self.opt_length)) and \
-                self.max_length <= self.opt_length:
-            raise ValueError(
-                "BlemkerAxialMuscle.max_length must be greater than opt_length "
-                f"(got max_length={self.max_length!r}, opt_length={self.opt_length!r})")
+        self.require_greater("max_length", "opt_length")
 
     def force(self, l, ldot, l0, excitation):
         lopt = self.opt_length

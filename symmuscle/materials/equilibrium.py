@@ -106,11 +106,8 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
             self._require_compliant_tendon()
 
     def _require_compliant_tendon(self):
-        T = self.tendon_slack_length
-        if not is_symbolic(T) and T <= 0:
-            raise ValueError(
-                f"{type(self).__name__}.tendon_slack_length must be in (0, inf) for a compliant "
-                f"tendon, got {T!r} (set rigid_tendon=True for T = 0)")
+        self.require_positive("tendon_slack_length",
+                              "for a compliant tendon (set rigid_tendon=True for T = 0)")
 
     def _property_changed(self, name):
         super()._property_changed(name)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..evaluation import is_symbolic
 from .base import AxialMaterial
 from .properties import Property, Range
 
@@ -31,9 +30,7 @@ class Blankevoort1991AxialLigament(AxialMaterial):
                             damping=damping)
 
     def check_properties(self):
-        if not is_symbolic(self.slack_length) and self.slack_length <= 0:
-            raise ValueError("Blankevoort1991AxialLigament.slack_length must be in (0, inf) "
-                             f"to evaluate the ligament, got {self.slack_length!r}")
+        self.require_positive("slack_length", "to evaluate the ligament")
 
     def force(self, l, ldot, l0, excitation):
         slack, k, et = self.slack_length, self.linear_stiffness, self.transition_strain

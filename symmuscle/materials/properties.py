@@ -43,9 +43,7 @@ def _fmt(x) -> str:
     return repr(float(x)) if isinstance(x, float) else str(x)
 
 
-NON_NEGATIVE = Range(0.0)
 POSITIVE = Range(0.0, low_open=True)
-UNIT_INTERVAL = Range(0.0, 1.0)
 
 
 class Property:
@@ -97,10 +95,3 @@ class Property:
             raise ValueError(
                 f"{owner_name}.{self.name} must be in {self.allowed}, got {number!r}")
         return number
-
-
-def require(condition: bool, message: str):
-    """Raise ``ValueError(message)`` unless ``condition`` holds (for relations
-    between properties, checked when a material is evaluated)."""
-    if not condition:
-        raise ValueError(message)

@@ -53,7 +53,7 @@ class LinearAxialMuscle(ScaledMuscleMaterial):
         return cls(fmax, lrest, 1.5 * lrest, 1.0)
 
     def check_properties(self):
-        self.require_length_range()
+        self.require_greater("max_length", "opt_length")
 
     def force(self, l, ldot, l0, excitation):
         r = self.normalized_passive_length(l)
@@ -81,10 +81,8 @@ class PeckAxialMuscle(ScaledMuscleMaterial):
         return cls(fmax, lopt, lmax, tratio, pfrac, damping)
 
     def check_properties(self):
-        self.require_length_range()
-        if not isinstance(self.opt_length, (ca.SX, ca.MX)) and self.opt_length <= 0:
-            raise ValueError(f"PeckAxialMuscle.opt_length must be in (0, inf) to evaluate the "
-                             f"active curve, got {self.opt_length!r}")
+        self.require_greater("max_length", "opt_length")
+        self.require_positive("opt_length", "to evaluate the active curve")
 
     def active_force_length(self, l):
         lopt, tr = self.opt_length, self.tendon_ratio
