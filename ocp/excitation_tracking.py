@@ -144,8 +144,12 @@ def run(out_dir="tracking", noise=0.01, intervals=100, quiet=True):
                       for n in TRUE_EXCITATIONS}
         references.update({name: (times, values) for name, values in data.items()})
         png = out / f"excitation_tracking_{label}.png"
+        noise_label = "noise-free data" if level == 0 else f"{100 * level:g} % noise"
         solution.plot(png, ["left.excitation", "right.excitation", "mass.position.x",
-                            "left.force", "right.force"], references)
+                            "left.force", "right.force"], references,
+                      title=f"Excitations recovered from motion and tendon forces "
+                            f"({noise_label})\nRMS excitation error: left {errors['left']:.1e}, "
+                            f"right {errors['right']:.1e}")
         solution.to_csv(out / f"excitation_tracking_{label}.csv")
         report[label] = {"rms_error": errors, "iterations": solution.iterations,
                          "wall_time": solution.stats["wall_time"], "plot": str(png)}

@@ -171,7 +171,7 @@ class Solution:
                 writer.writerow(row)
         return path
 
-    def plot(self, path=None, names=None, references=None):
+    def plot(self, path=None, names=None, references=None, title=None):
         """Plot variables against time, one panel each; ``references`` maps a
         name to (times, values) drawn as markers.  Saves to ``path`` if given."""
         import matplotlib
@@ -197,8 +197,8 @@ class Solution:
             ax.set_ylabel(name, fontsize=8)
             ax.grid(True, alpha=0.3)
         axes[-1, 0].set_xlabel("time (s)")
-        fig.suptitle(f"optimal control solution ({self.stats.get('return_status')}, "
-                     f"t_f = {self.t_final:.6g} s)")
+        fig.suptitle(title or f"optimal control solution ({self.stats.get('return_status')}, "
+                              f"t_f = {self.t_final:.6g} s)", fontsize=11)
         fig.tight_layout()
         if path is not None:
             fig.savefig(path, dpi=110)
