@@ -11,7 +11,7 @@ import numpy as np
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .solution import Solution, SolveError
-from .transcriptions import make_transcription
+from .transcriptions import make_transcription, map_over_points
 
 
 class FreeTime:
@@ -76,12 +76,7 @@ class Trajectory:
     def _all_outputs(self):
         if self._output_columns is None:
             points = [self._complete(pt) for pt in self.disc.points]
-            stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])
-            mapped = self.dae.output_function().map(len(points), "serial")
-            values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
-                            stack(pt.z for pt in points), stack(pt.u for pt in points),
-                            ca.repmat(self.p, 1, len(points)), stack(pt.t for pt in points))
-            values = values if isinstance(values, (list, tuple)) else [values]
+            values = map_over_points(self.dae.output_function(), points, self.p)
             self._output_columns = {id(pt): {name: row[:, k] for name, row in
                                              zip(self.dae.outputs, values)}
                                     for k, pt in enumerate(self.disc.points)}

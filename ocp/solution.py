@@ -8,6 +8,8 @@ import csv
 import casadi as ca
 import numpy as np
 
+from .transcriptions import map_over_points
+
 
 class SolveError(RuntimeError):
     """The solver did not converge.  ``status`` is Ipopt's return status and
@@ -65,13 +67,11 @@ class Solution:
                     request((kind, k), getattr(pt, kind))
         output_points = [k for k, pt in enumerate(points)
                          if pt.u is not None and pt.xdot is not None]
-        if problem.dae.outputs:
-            out_fn = problem.dae.output_function()
-            for k in output_points:
-                pt = points[k]
-                vals = out_fn(pt.xdot, pt.x, pt.z, pt.u, traj.p, pt.t)
-                vals = vals if isinstance(vals, (list, tuple)) else [vals]
-                request(("output", k), ca.vertcat(*vals))
+        if problem.dae.outputs and output_points:
+            rows = ca.vertcat(*map_over_points(problem.dae.output_function(),
+                                               [points[k] for k in output_points], traj.p))
+            for column, k in enumerate(output_points):
+                request(("output", k), rows[:, column])
         for goal, value in zip(problem.goals, nlp["goal_values"]):
             request(("goal", goal.name), value)
         for name, symbol in nlp.get("parameters", {}).items():

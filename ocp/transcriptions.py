@@ -45,6 +45,17 @@ class Point:
     tau: float                    # normalized time in [0, 1] over the horizon
 
 
+def map_over_points(function, points, p):
+    """``function(xdot, x, z, u, p, t)`` at every point, as one mapped call;
+    returns its outputs, one column per point."""
+    stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])  # noqa: E731
+    mapped = function.map(len(points), "serial")
+    values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
+                    stack(pt.z for pt in points), stack(pt.u for pt in points),
+                    ca.repmat(p, 1, len(points)), stack(pt.t for pt in points))
+    return list(values) if isinstance(values, (list, tuple)) else [values]
+
+
 @dataclass
 class Discretization:
     """Decision variables (blocks with a kind for bounds and guesses),
@@ -69,12 +80,7 @@ class Discretization:
         points = self.residual_points
         if not points:
             return
-        stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])
-        mapped = dae.residual_function().map(len(points), "serial")
-        values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
-                        stack(pt.z for pt in points), stack(pt.u for pt in points),
-                        ca.repmat(p, 1, len(points)), stack(pt.t for pt in points))
-        self.equal(ca.vec(values))
+        self.equal(ca.vec(map_over_points(dae.residual_function(), points, p)[0]))
 
 
 class Transcription:
