@@ -93,7 +93,7 @@ def test_generated_step_matches_the_simulator(generated):
         u = rng.uniform(0, 1, 4)
         x1, norm = step(x0, 0.0, 0.01, u, p, p)
         python = [np.asarray(v) for v in functions[name](x0, 0.0, 0.01, u, p, p)]
-        np.testing.assert_allclose(x1, python[0], rtol=1e-12, atol=1e-15)
+        np.testing.assert_array_equal(x1, python[0])
         assert norm.item() <= 1e-10
         np.testing.assert_allclose(x1.ravel(), stepper(x0, 0.0, 0.01, u, p, p)[0], atol=1e-12)
 

@@ -139,7 +139,7 @@ def test_generated_inverses_match_python():
                 args = (RNG.uniform(0.3, 1.6), RNG.uniform(-1, 1), 0.0, RNG.uniform(-1, 12))
             expected = inverse(*args)
             got = [v.item() for v in c_function(*args)]
-            assert got == pytest.approx(expected, rel=1e-12, abs=1e-12), label
+            assert got == list(expected), label              # bitwise, as the README says
 
 
 @support.needs_toolchain
@@ -161,4 +161,4 @@ def test_generated_model_inverses_match_python():
             expected = [np.asarray(v).ravel() for v in function(controller_x, 0.0, forces)]
             got = [np.asarray(v).ravel() for v in compiled[name](controller_x, 0.0, forces)]
             for e, g in zip(expected, got):
-                np.testing.assert_allclose(g, e, rtol=1e-12, atol=1e-12)
+                np.testing.assert_array_equal(g, e)

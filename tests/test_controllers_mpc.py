@@ -80,7 +80,7 @@ def test_generated_mpc_matches_python():
         expected = [np.asarray(v) for v in mpc(*inputs)]
         got = compiled(*inputs)
         for e, g in zip(expected, got):
-            np.testing.assert_allclose(g, e, rtol=1e-8, atol=1e-10)
+            np.testing.assert_array_equal(np.asarray(g).ravel(), np.asarray(e).ravel())
 
 
 @support.needs_toolchain
@@ -89,7 +89,7 @@ def test_generated_mpc_tracks_in_closed_loop_like_python():
     assert len(loops.c_controller.history) == 100
     assert max(entry["infeasibility"] for entry in loops.c_controller.history) < 1e-8
     assert loops.rms_c < 1e-5
-    assert loops.rms_c == pytest.approx(loops.rms_python, rel=1e-8, abs=1e-14)
-    np.testing.assert_allclose(loops.c.inputs, loops.python.inputs, atol=1e-8)
+    assert loops.rms_c == loops.rms_python                   # README: identical
+    np.testing.assert_array_equal(loops.c.inputs, loops.python.inputs)
     tracking, _ = support.closed_loop("tracking", 1.0, support.generated().compiled("tracking"))
     assert loops.rms_c < support.rms_tracking_error(tracking, figure_eight)  # looking ahead pays

@@ -118,7 +118,7 @@ def test_generated_tracking_matches_python():
         expected = [np.asarray(v).ravel() for v in tracking(x, 0.2, u_prev, target)]
         got = [np.asarray(v).ravel() for v in compiled[tracking.name()](x, 0.2, u_prev, target)]
         for e, g in zip(expected, got):
-            np.testing.assert_allclose(g, e, rtol=1e-8, atol=1e-10)
+            np.testing.assert_array_equal(np.asarray(g).ravel(), np.asarray(e).ravel())
 
 
 @support.needs_toolchain
@@ -126,6 +126,6 @@ def test_generated_controller_tracks_in_closed_loop_like_python():
     loops = support.compare_closed_loops("tracking", 2.0)
     assert len(loops.c_controller.history) == 200
     assert loops.rms_c < 1e-4                          # the figure eight spans 8 cm x 4 cm
-    assert loops.rms_c == pytest.approx(loops.rms_python, rel=1e-9, abs=1e-14)
-    np.testing.assert_allclose(loops.c.inputs, loops.python.inputs, atol=1e-8)
+    assert loops.rms_c == loops.rms_python                   # README: identical
+    np.testing.assert_array_equal(loops.c.inputs, loops.python.inputs)
     assert np.ptp(loops.c.inputs[1:], axis=0).max() > 0.05   # the muscles really work

@@ -73,7 +73,7 @@ def test_initial_muscle_length():
 def test_table_of_forces(column, ignore_fv):
     forces = run_demo(demo_material(ignore_force_velocity=ignore_fv))
     for t, expected in TABLE.items():
-        assert forces[t] == pytest.approx(expected[column], rel=1e-6), t
+        assert forces[t] == pytest.approx(expected[column], rel=3e-14), t
 
 
 @pytest.mark.parametrize("column, ignore_fv", [(0, False), (1, True)])
@@ -90,7 +90,7 @@ def test_table_through_a_muscle_component(column, ignore_fv):
         l, ldot = controller(t0, t1)
         stored.advance_state(t0, t1)
         forces[round(t1, 2)] = muscle.get_force_norm(l, ldot)
-    assert all(forces[t] == pytest.approx(v[column], rel=1e-6) for t, v in TABLE.items())
+    assert all(forces[t] == pytest.approx(v[column], rel=3e-14) for t, v in TABLE.items())
     assert material.get_step_size() == -1.0  # the caller's material is untouched
 
 

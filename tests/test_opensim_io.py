@@ -147,8 +147,9 @@ def test_thelen_static_tendon_force_equals_opensims(imported, file, name):
     lm, force, residual = material.static_solve_function()(
         reference["length"], 0.0, reference["activation"])
     assert abs(float(residual)) < 1e-10
-    assert float(force) == pytest.approx(reference["tendon_force"], rel=1e-6)
-    assert float(lm) == pytest.approx(reference["fiber_length_along_tendon"], rel=1e-6)
+    # README: the imported muscles match equilibrateMuscles to 4e-11
+    assert float(force) == pytest.approx(reference["tendon_force"], rel=1e-9)
+    assert float(lm) == pytest.approx(reference["fiber_length_along_tendon"], rel=1e-9)
 
 
 @pytest.mark.parametrize("name", ["degroote_implicit", "degroote_explicit"])
@@ -158,7 +159,7 @@ def test_degroote_static_tendon_force_equals_opensims(imported, name):
     material = muscle(imported, "thelen_degroote.osim", name).material
     _, force, _ = material.static_solve_function()(
         reference["length"], 0.0, reference["activation"])
-    assert float(force) == pytest.approx(reference["tendon_force"], rel=1e-6)
+    assert float(force) == pytest.approx(reference["tendon_force"], rel=1e-9)
 
 
 def test_rigid_tendon_millard_force_equals_opensims(imported):

@@ -31,13 +31,14 @@ def test_equilibrium_force_matches_artisynth(backward_euler):
         assert r.t[k] == pytest.approx(t)
         assert r["mus1.length"][k] == pytest.approx(length, abs=1e-12)
         expected = without_fv if ignore else with_fv
-        assert r["mus1.force_norm"][k] == pytest.approx(expected, rel=1e-6)
+        # README: 1.0e-7 relative, the root tolerance of the model-level solve
+        assert r["mus1.force_norm"][k] == pytest.approx(expected, rel=5e-7)
 
 
 def test_separate_muscle_and_tendon_agree_with_the_equilibrium_muscle(backward_euler):
     _, r = backward_euler
     difference = np.abs(r["mus0.force_norm"] - r["mus1.force_norm"])
-    assert difference.max() < 1e-3  # N, on forces of 1.5 to 17 N
+    assert difference.max() < 3e-4  # N, on forces of 1.5 to 17 N (README: 2.6e-4 N)
     assert difference.max() > 0  # two different models, not one
     # at the 1e-5 kg junction, tendon minus muscle force is its (backward Euler) inertia
     velocity = r["pc0.velocity"][:, 0]

@@ -100,7 +100,7 @@ def _energy_drift(integrator):
 
 
 def test_energy_drift_of_the_undamped_rigid_body_spring():
-    assert _energy_drift("radau_iia") < 1e-3
+    assert _energy_drift("radau_iia") <= 1e-10   # README: 1.2e-12
     assert _energy_drift("backward_euler") > 1e-2  # backward Euler dissipates
 
 

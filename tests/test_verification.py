@@ -12,16 +12,18 @@ from symmuscle.__main__ import main
 def test_equilibrium_demo_matches_artisynth(ignore_force_velocity):
     rows = verification.equilibrium_demo_check(ignore_force_velocity)
     assert len(rows) == 7
-    assert max(row[-1] for row in rows) < 1e-6
+    # README: 2.7e-15 with force-velocity, 2.1e-15 without
+    assert max(row[-1] for row in rows) <= 3e-14
 
 
-def test_thelen_static_equilibria_match_opensim_to_1e_6():
+def test_thelen_static_equilibria_match_opensim_to_the_readme_figure():
     rows = [r for r in verification.opensim_equilibrium_differences()
             if r["variant"].startswith("Thelen")]
     assert len(rows) == 3 and all(r["points"] >= 50 for r in rows)
     for row in rows:
-        assert row["max_relative_difference"] < 1e-6
-        assert row["max_difference_over_fo"] < 1e-9
+        # README: 1.5e-12 relative, 9.7e-14 Fo
+        assert row["max_relative_difference"] <= 2e-11
+        assert row["max_difference_over_fo"] <= 1e-12
 
 
 def test_millard_equilibria_differ_from_opensim_only_by_the_curve_approximation():

@@ -34,6 +34,7 @@ step as a code-generable ``casadi.Function``).
 from __future__ import annotations
 
 import math
+import threading
 
 import casadi as ca
 
@@ -53,10 +54,19 @@ STEP_ITERATIONS = 30
 #: Iterations of :meth:`EquilibriumAxialMuscle.static_solve_function` (no warm start).
 STATIC_ITERATIONS = 40
 
-#: Compiled functions shared between materials with equal properties (the
-#: numeric ones hold call buffers: not for concurrent use from several threads).
-_FUNCTION_CACHE: dict = {}
+#: Compiled functions shared between materials with equal properties, one
+#: cache per thread: the numeric ones hold call buffers, which two threads
+#: must not share.
+_FUNCTION_CACHES = threading.local()
 _FUNCTION_CACHE_SIZE = 256
+
+
+def _function_cache() -> dict:
+    """This thread's cache of compiled functions."""
+    cache = getattr(_FUNCTION_CACHES, "functions", None)
+    if cache is None:
+        cache = _FUNCTION_CACHES.functions = {}
+    return cache
 
 
 class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
@@ -270,12 +280,13 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
                 "properties; with symbolic properties use the laws on symbols "
                 "(e.g. equilibrium_residual)")
         cache_key = (type(self), tuple(self.properties().items()), key)
-        found = _FUNCTION_CACHE.get(cache_key)
+        cache = _function_cache()
+        found = cache.get(cache_key)
         if found is None:
             found = self._build_function(key)
-            if len(_FUNCTION_CACHE) >= _FUNCTION_CACHE_SIZE:
-                del _FUNCTION_CACHE[next(iter(_FUNCTION_CACHE))]
-            _FUNCTION_CACHE[cache_key] = found
+            if len(cache) >= _FUNCTION_CACHE_SIZE:
+                del cache[next(iter(cache))]
+            cache[cache_key] = found
         self._compiled[key] = found
         return found
 
