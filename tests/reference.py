@@ -151,3 +151,88 @@ def rigid_tendon_muscle(l, ldot, a, curves, fo, lo, T, phi, vmax, beta, ignore_f
     vn = ldot * c / (lo * vmax)
     mult = 1.0 if ignore_fv else fv(vn, a)
     return fo * (fl(ln) * mult * a + fp(ln) + beta * vn) * c
+
+
+# --- Millard2012 default knot tables (facts.md section 3), (x, y, dy/dx) ---------------------
+
+MILLARD_ACTIVE_FORCE_LENGTH_KNOTS = (
+    (0.4441, 0.0, 0.0), (0.73, 0.7673679999999999, 0.8616), (1.0, 1.0, 0.0),
+    (1.8123, 0.0, 0.0))
+MILLARD_PASSIVE_FORCE_LENGTH_KNOTS = (
+    (1.0, 0.0, 0.0), (1.0181511604389806, 6.684166233890829e-4, 0.10534249211050925),
+    (1.035, 0.00349999999999997, 0.2),
+    (1.3848040888589446, 0.2383687475707826, 1.5695245928119066),
+    (1.7, 1.0, 2.857142857142857))
+MILLARD_FORCE_VELOCITY_KNOTS = (
+    (-1.0, 0.0, 0.01), (-0.9, 0.012999999999999998, 0.25),
+    (-0.3208421052631579, 0.2629717727300709, 0.7948374269005851), (0.0, 1.0, 5.0),
+    (0.10597938144329894, 1.2062177027423617, 0.4019299987272502), (0.9, 1.392, 0.15),
+    (1.0, 1.4, 0.01))
+MILLARD_TENDON_FORCE_LENGTH_KNOTS = (
+    (1.0, 0.0, 0.0), (1.0144772727272726, 0.16666666666666666, 15.48205489092198),
+    (1.037121212121212, 0.6666666666666666, 28.06122448979592),
+    (1.049, 1.0, 28.06122448979592))
+
+
+def millard_active(ln):
+    """fL: 0 outside the first and last knots, the spline between."""
+    knots = MILLARD_ACTIVE_FORCE_LENGTH_KNOTS
+    return hermite(knots, ln)
+
+
+def millard_passive(ln):
+    return hermite(MILLARD_PASSIVE_FORCE_LENGTH_KNOTS, ln)
+
+
+def millard_force_velocity(vn):
+    """fV: 0 for vn < -1, the spline with its linear continuation above 1."""
+    if vn < -1:
+        return 0.0
+    return hermite(MILLARD_FORCE_VELOCITY_KNOTS, vn)
+
+
+def millard_tendon(ltn):
+    return hermite(MILLARD_TENDON_FORCE_LENGTH_KNOTS, ltn)
+
+
+# --- DeGrooteFregly2016 with OpenSim's constants (facts.md section 6) -------------------------
+
+DEGROOTE_ACTIVE_TERMS = (
+    (0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
+    (0.433004984392647, 0.716775413397760, -0.029947116970696, 0.200356847296188),
+    (0.1, 1.0, 0.353553390593274, 0.0))
+DEGROOTE_FV_D = (-0.3211346127989808, -8.149, -0.374, 0.8825327733249912)
+DEGROOTE_KPE = 4.0
+DEGROOTE_TENDON_C = (0.2, 1.0, 0.2)
+
+
+def degroote_active(ln, width_scale=1.0):
+    x = (ln - 1) / width_scale + 1
+    return sum(b1 * math.exp(-0.5 * (x - b2) ** 2 / (b3 + b4 * x) ** 2)
+               for b1, b2, b3, b4 in DEGROOTE_ACTIVE_TERMS)
+
+
+def degroote_force_velocity(vn):
+    d1, d2, d3, d4 = DEGROOTE_FV_D
+    return d1 * math.asinh(d2 * vn + d3) + d4
+
+
+def degroote_passive(ln, e0=0.6):
+    k = DEGROOTE_KPE
+    offset = math.exp(k * (0.2 - 1) / e0)
+    return (math.exp(k * (ln - 1) / e0) - offset) / (math.exp(k) - offset)
+
+
+def degroote_tendon(ltn, tendon_strain=0.049):
+    c1, c2, c3 = DEGROOTE_TENDON_C
+    k_t = math.log((1 + c3) / c1) / (1 + tendon_strain - c2)
+    return c1 * math.exp(k_t * (ltn - c2)) - c3
+
+
+def degroote_activation_rate(e, a, tau_a=0.015, tau_d=0.060, b=0.1, tanh=math.tanh):
+    """De Groote et al. (2016) activation dynamics as OpenSim's DeGrooteFregly2016Muscle:
+    f = tanh(b (e - a))/2, z = 1/2 + 3a/2, adot = ((f + 1/2)/(tau_a z) + (1/2 - f) z/tau_d)(e - a).
+    ``tanh`` may be ``casadi.tanh`` for a symbolic oracle."""
+    f = 0.5 * tanh(b * (e - a))
+    z = 0.5 + 1.5 * a
+    return ((f + 0.5) / (tau_a * z) + (0.5 - f) * z / tau_d) * (e - a)

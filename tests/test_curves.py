@@ -22,12 +22,30 @@ MILLARD_SAMPLES = [
     (millard2012.tendon_force_length, 1.02, 0.261688368769098),
 ]
 
+# The knot tables of facts.md, written out in tests/reference.py.
 MILLARD_CURVES = [
-    (millard2012.active_force_length_curve, millard2012.ACTIVE_FORCE_LENGTH_KNOTS),
-    (millard2012.passive_force_length_curve, millard2012.PASSIVE_FORCE_LENGTH_KNOTS),
-    (millard2012.force_velocity_curve, millard2012.FORCE_VELOCITY_KNOTS),
-    (millard2012.tendon_force_length_curve, millard2012.TENDON_FORCE_LENGTH_KNOTS),
+    (millard2012.active_force_length_curve, ref.MILLARD_ACTIVE_FORCE_LENGTH_KNOTS),
+    (millard2012.passive_force_length_curve, ref.MILLARD_PASSIVE_FORCE_LENGTH_KNOTS),
+    (millard2012.force_velocity_curve, ref.MILLARD_FORCE_VELOCITY_KNOTS),
+    (millard2012.tendon_force_length_curve, ref.MILLARD_TENDON_FORCE_LENGTH_KNOTS),
 ]
+MILLARD_LAWS = [
+    (millard2012.active_force_length, ref.millard_active, (0.3, 2.0)),
+    (millard2012.passive_force_length, ref.millard_passive, (0.9, 1.9)),
+    (millard2012.force_velocity, ref.millard_force_velocity, (-1.2, 1.2)),
+    (millard2012.tendon_force_length, ref.millard_tendon, (0.95, 1.07)),
+]
+
+
+@pytest.mark.parametrize("spline, knots", MILLARD_CURVES)
+def test_knot_tables_are_those_of_facts_md(spline, knots):
+    assert tuple(spline.knots) == knots          # exactly, every digit
+
+
+@pytest.mark.parametrize("curve, oracle, interval", MILLARD_LAWS)
+def test_millard_laws_match_the_oracle_on_a_fine_grid(curve, oracle, interval):
+    x = np.linspace(*interval, 2001)
+    np.testing.assert_allclose(curve(x), [oracle(v) for v in x], rtol=1e-13, atol=1e-15)
 
 
 @pytest.mark.parametrize("curve, x, expected", MILLARD_SAMPLES)

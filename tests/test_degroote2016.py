@@ -1,15 +1,30 @@
 """DeGrooteFregly2016 curves and material against the OpenSim constants and
-checks of facts.md section 6."""
+checks of facts.md section 6, the oracle of tests/reference.py, and the curves
+OpenSim 4.6 itself evaluates (tests/data/opensim_degroote2016_curves.json,
+written by tools/opensim_reference.py)."""
 
+import json
 import math
+from pathlib import Path
 
 import casadi as ca
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import symmuscle as sm
+from symmuscle.activation import activation_rate
 from symmuscle.curves import degroote2016 as dgf
+
+import reference as ref
+
+OPENSIM = json.loads((Path(__file__).resolve().parent / "data"
+                      / "opensim_degroote2016_curves.json").read_text())
+CURVES = {"active_force_length": (dgf.active_force_length, ref.degroote_active),
+          "passive_fiber_force_length": (dgf.passive_force_length, ref.degroote_passive),
+          "force_velocity": (dgf.force_velocity, ref.degroote_force_velocity),
+          "tendon_force_length": (dgf.tendon_force_length, ref.degroote_tendon)}
 
 
 def test_opensim_checks():
@@ -22,11 +37,52 @@ def test_opensim_checks():
     assert dgf.tendon_force_length(1.1, 0.1) == pytest.approx(1.0, abs=1e-12)
 
 
-def test_active_curve_is_the_sum_of_three_gaussians():
-    x = 0.7
-    expected = sum(b1 * math.exp(-0.5 * (x - b2) ** 2 / (b3 + b4 * x) ** 2)
-                   for b1, b2, b3, b4 in dgf.ACTIVE_FORCE_LENGTH_TERMS)
-    assert dgf.active_force_length(x) == pytest.approx(expected, rel=1e-14)
+def test_constants_are_opensims():
+    assert dgf.ACTIVE_FORCE_LENGTH_TERMS == ref.DEGROOTE_ACTIVE_TERMS
+    assert dgf.FORCE_VELOCITY_D == ref.DEGROOTE_FV_D
+    assert dgf.PASSIVE_SHAPE == ref.DEGROOTE_KPE and dgf.MIN_NORM_FIBRE_LENGTH == 0.2
+    assert dgf.TENDON_C == ref.DEGROOTE_TENDON_C
+
+
+@pytest.mark.parametrize("name", sorted(CURVES))
+@settings(max_examples=60, deadline=None)
+@given(u=st.floats(0.0, 1.0))
+def test_curves_match_the_oracle(name, u):
+    curve, oracle = CURVES[name]
+    low, high = {"active_force_length": (0.3, 1.9), "passive_fiber_force_length": (0.3, 1.9),
+                 "force_velocity": (-1.1, 1.1), "tendon_force_length": (0.95, 1.1)}[name]
+    x = low + u * (high - low)
+    assert curve(x) == pytest.approx(oracle(x), rel=1e-13, abs=1e-15)
+
+
+@settings(max_examples=60, deadline=None)
+@given(e=st.floats(0, 1), a=st.floats(0, 1), tau_a=st.floats(0.005, 0.05),
+       tau_d=st.floats(0.02, 0.2), b=st.floats(0.1, 50))
+def test_activation_rate_matches_the_oracle(e, a, tau_a, tau_d, b):
+    assert float(activation_rate(e, a, tau_a, tau_d, b)) == pytest.approx(
+        ref.degroote_activation_rate(e, a, tau_a, tau_d, b), rel=1e-13, abs=1e-13)
+
+
+@pytest.mark.parametrize("name", sorted(CURVES))
+def test_curves_equal_opensims_point_by_point(name):
+    """Values (and slopes, by AD) at OpenSim's 101 samples of each curve."""
+    curve, _ = CURVES[name]
+    samples = OPENSIM["curves"][name]
+    assert len(samples) == 101
+    x = np.array([s["x"] for s in samples])
+    np.testing.assert_allclose(curve(x), [s["y"] for s in samples], rtol=1e-13, atol=1e-14)
+    if "dydx" in samples[0]:
+        xs = ca.SX.sym("x")
+        slope = ca.Function("slope", [xs], [ca.jacobian(curve(xs), xs)])
+        np.testing.assert_allclose(np.asarray(slope(x[None, :])).ravel(),
+                                   [s["dydx"] for s in samples], rtol=1e-12, atol=1e-13)
+
+
+def test_opensim_curve_file_used_the_default_parameters():
+    p = OPENSIM["parameters"]
+    assert p["tendon_strain_at_one_norm_force"] == 0.049
+    assert p["passive_fiber_strain_at_one_norm_force"] == 0.6
+    assert p["active_force_width_scale"] == 1.0
 
 
 @settings(max_examples=50, deadline=None)
@@ -38,10 +94,8 @@ def test_inverse_curves(v, lt):
 
 
 def test_force_velocity_is_asinh():
-    d1, d2, d3, d4 = dgf.FORCE_VELOCITY_D
     for v in (-1, -0.3, 0.4, 1):
-        assert dgf.force_velocity(v) == pytest.approx(d1 * math.asinh(d2 * v + d3) + d4,
-                                                      rel=1e-13)
+        assert dgf.force_velocity(v) == pytest.approx(ref.degroote_force_velocity(v), rel=1e-13)
 
 
 def hanging_muscle():

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 import ocp
-from symmuscle.activation import activation_rate
 from symmuscle.materials import (DeGrooteFregly2016AxialMuscle, Millard2012AxialMuscle,
                                  SimpleAxialMuscle)
 from symmuscle.model import ExcitationController, MechModel, Muscle, Particle
 from symmuscle.simulation import simulate
+
+import reference as ref
 
 
 def hanging_mass(material, activation_dynamics=False, excitation=0.5):
@@ -45,7 +46,8 @@ def test_activation_state_follows_first_order_dynamics():
     result = simulate(mech, 0.1, 0.0005, "radau_iia", tol=1e-8)
     # reference: the activation ODE alone, integrated by CVODES
     a = ca.SX.sym("a")
-    integrate = ca.integrator("act", "cvodes", {"x": a, "ode": activation_rate(1.0, a)}, 0.0,
+    ode = ref.degroote_activation_rate(1.0, a, tanh=ca.tanh)
+    integrate = ca.integrator("act", "cvodes", {"x": a, "ode": ode}, 0.0,
                               list(result.t[1:]), {"abstol": 1e-12, "reltol": 1e-12})
     reference = np.asarray(integrate(x0=0.0)["xf"]).ravel()
     simulated = result["mus.activation"][1:]
