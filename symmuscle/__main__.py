@@ -84,10 +84,23 @@ def _run_track(args):
     return 0
 
 
-def _run_verify(args):
-    from .verification import report
+def _add_verify_arguments(parser):
+    parser.add_argument("--report", metavar="DIR", default=None,
+                        help="also write a Markdown report with one figure per comparison "
+                             "into DIR")
 
-    print(report())
+
+def _run_verify(args):
+    from .verification import comparisons, report, write_report
+
+    results = comparisons()
+    print(report(results))
+    if args.report is not None:
+        print(f"wrote {write_report(args.report, results)}")
+    failed = [c.title for c in results if not c.passed]
+    if failed:
+        print(f"{len(failed)} comparison(s) failed: {'; '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -104,8 +117,8 @@ def _run_codegen(args):
 
 
 COMMANDS = {
-    "verify": ("compare with ArtiSynth's demo trace and OpenSim's curves and equilibria",
-               lambda parser: None, _run_verify),
+    "verify": ("compare with ArtiSynth's demo trace and OpenSim's curves and equilibria; "
+               "exit status 1 if a comparison fails", _add_verify_arguments, _run_verify),
     "track": ("excitation tracking: recover muscle excitations from simulated motion and "
               "forces; write plots", _add_track_arguments, _run_track),
     "curves": ("plot every material's curves (manual Figures 4.5, 4.6, 4.9-4.12) to PNG",

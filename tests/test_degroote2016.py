@@ -1,6 +1,6 @@
 """DeGrooteFregly2016 curves and material against the OpenSim constants and
 checks of facts.md section 6, the oracle of tests/reference.py, and the curves
-OpenSim 4.6 itself evaluates (tests/data/opensim_degroote2016_curves.json,
+OpenSim 4.6 itself evaluates (symmuscle/data/opensim_degroote2016_curves.json,
 written by tools/opensim_reference.py)."""
 
 import json
@@ -19,7 +19,7 @@ from symmuscle.curves import degroote2016 as dgf
 
 import reference as ref
 
-OPENSIM = json.loads((Path(__file__).resolve().parent / "data"
+OPENSIM = json.loads((Path(__file__).resolve().parent.parent / "symmuscle" / "data"
                       / "opensim_degroote2016_curves.json").read_text())
 CURVES = {"active_force_length": (dgf.active_force_length, ref.degroote_active),
           "passive_fiber_force_length": (dgf.passive_force_length, ref.degroote_passive),

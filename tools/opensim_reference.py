@@ -9,7 +9,7 @@ same process as the ``casadi`` package that symmuscle uses. Set it up once::
 
 and run, from the repository root::
 
-    /work/opensim-venv/bin/python tools/opensim_reference.py --out tests/data
+    /work/opensim-venv/bin/python tools/opensim_reference.py --out symmuscle/data
     /work/opensim-venv/bin/python tools/opensim_reference.py --out tests/data --time
 
 It writes these JSON files (each with a ``header``: OpenSim version, date,
@@ -639,8 +639,8 @@ def summarize_equilibria(data):
 
 def parse_args():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--out", default="tests/data",
-                        help="output directory (default tests/data)")
+    parser.add_argument("--out", default="symmuscle/data",
+                        help="output directory (default symmuscle/data, the package data)")
     parser.add_argument("--time", action="store_true",
                         help="only time equilibrateMuscles and write "
                              "opensim_timing.json")
