@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..attributes import CheckedAttributes
 from ..model import Controller, Muscle
 
 
@@ -65,7 +66,7 @@ def _as_array(value) -> np.ndarray:
     return array
 
 
-class ModelController(Controller):
+class ModelController(CheckedAttributes, Controller):
     """Base of the model-level controllers (see the module documentation).
 
     Subclasses build :attr:`function` (inputs starting with the state ``x``

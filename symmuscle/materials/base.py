@@ -8,13 +8,14 @@ import warnings
 
 import casadi as ca
 
+from ..attributes import CheckedAttributes
 from ..evaluation import elementwise_derivative, evaluate_numeric, evaluate_symbolic, is_symbolic
 from .properties import Property, Range
 
 ARGUMENT_NAMES = ("l", "ldot", "l0", "excitation")
 
 
-class AxialMaterial:
+class AxialMaterial(CheckedAttributes):
     """Base of all point-to-point materials.
 
     A subclass writes its law once, in :meth:`force`, with CasADi operations;

@@ -28,13 +28,14 @@ from __future__ import annotations
 import casadi as ca
 
 from ..activation import activation_rate
+from ..attributes import CheckedAttributes
 from ..evaluation import is_symbolic
 from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMaterial,
                          SimpleAxialMuscle)
 from ..materials.properties import POSITIVE, Property
 
 
-class AxialSpring:
+class AxialSpring(CheckedAttributes):
     """A spring between two points; default material ``LinearAxialMaterial(1, 0)``.
 
     ``AxialSpring(name=None, rest_length=0)``.  A muscle material assigned to a

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..attributes import CheckedAttributes
+
 from .axial_spring import AxialSpring
 from .points import FrameMarker, Particle, as_vector3
 from .rigid_body import RigidBody
 
 
-class MechModel:
+class MechModel(CheckedAttributes):
     """A mechanical model: ``MechModel(name="mech")``.
 
     ``gravity`` defaults to (0, 0, -9.8).  Components are added with the

@@ -11,6 +11,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..attributes import CheckedAttributes
+
 
 def as_vector3(value, name) -> np.ndarray:
     """``value`` as a float array of shape (3,), or ``ValueError`` naming ``name``."""
@@ -33,7 +35,7 @@ def _as_symbolic_vector3(value, name):
     return ca.reshape(value, 3, 1)
 
 
-class Point:
+class Point(CheckedAttributes):
     """Base of the points springs attach to."""
 
     name: str | None

@@ -27,6 +27,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..attributes import CheckedAttributes
 from .points import as_vector3
 
 
@@ -108,7 +109,7 @@ def _as_inertia(inertia) -> np.ndarray:
     return J
 
 
-class RigidBody:
+class RigidBody(CheckedAttributes):
     """A rigid body: ``RigidBody(name=None, mass=1, inertia=(1, 1, 1))``.
 
     ``inertia`` (about the centre of mass, body coordinates) is 3 principal
