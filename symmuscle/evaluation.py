@@ -10,14 +10,29 @@ whatever they have:
   expression graph;
 * ``casadi.SX`` / ``casadi.MX`` give an expression of the same type, built by
   substituting the arguments into the law.
+
+Bad input never turns into a plausible number:
+
+* a NaN argument gives NaN in every output at that element (numbers and
+  symbols alike; in symbolic and generated code through :func:`propagate_nan`,
+  since ``if_else``, ``fmin`` and ``fmax`` would otherwise swallow it);
+* a number outside the range of a bounded argument (:data:`BOUNDED_ARGUMENTS`:
+  the excitation, in [0, 1]) raises ``ValueError``; symbols are not checked;
+* arguments that are not numbers, or arrays of mismatched shapes, raise
+  ``ValueError`` naming the argument.
 """
 
 from __future__ import annotations
+
+import math
 
 import casadi as ca
 import numpy as np
 
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
+
+#: Arguments with a bounded range, by name: numbers outside it raise ``ValueError``.
+BOUNDED_ARGUMENTS = {"excitation": (0.0, 1.0)}
 
 
 def is_symbolic(value) -> bool:
@@ -37,6 +52,75 @@ def symbol_type(values):
         if isinstance(value, ca.SX):
             found = ca.SX
     return found
+
+
+def defined(*args):
+    """Condition (elementwise): no argument is NaN.  ``x <= inf`` is false only
+    for NaN, and CasADi does not simplify it away (unlike ``x == x``)."""
+    condition = args[0] <= ca.inf
+    for arg in args[1:]:
+        condition = ca.logic_and(condition, arg <= ca.inf)
+    return condition
+
+
+def nan_unless(condition, value):
+    """``value`` where ``condition`` holds, NaN elsewhere (symbolic, code-generable)."""
+    return ca.if_else(condition, value, math.nan)
+
+
+def propagate_nan(outputs, arguments):
+    """``outputs`` (a list of expressions) made NaN wherever an argument is NaN."""
+    condition = defined(*arguments)
+    return [nan_unless(condition, out) for out in outputs]
+
+
+def all_defined(value):
+    """Condition: no entry of the (vector or matrix) expression ``value`` is NaN
+    (the sum of absolute values is NaN exactly then)."""
+    return ca.sum1(ca.fabs(ca.vec(value))) <= ca.inf
+
+
+def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
+    """``function`` with every output NaN unless all inputs are free of NaN and
+    ``valid(inputs)`` (an optional extra condition on the list of MX inputs)
+    holds.  Same name, inputs and outputs; code-generable."""
+    inputs = function.mx_in()
+    condition = all_defined(ca.vertcat(*[ca.vec(i) for i in inputs]))
+    if valid is not None:
+        condition = ca.logic_and(condition, valid(inputs))
+    outputs = [nan_unless(condition, out) for out in function.call(inputs)]
+    return ca.Function(function.name(), inputs, outputs, function.name_in(),
+                       function.name_out())
+
+
+def check_bounded_arguments(args, names):
+    """``ValueError`` when a numeric argument named in :data:`BOUNDED_ARGUMENTS`
+    has a value outside its range (NaN passes: it propagates)."""
+    for arg, name in zip(args, names):
+        bounds = BOUNDED_ARGUMENTS.get(name)
+        if bounds is None or is_symbolic(arg):
+            continue
+        values = _as_float_array(arg, name)
+        low, high = bounds
+        outside = (values < low) | (values > high)
+        if np.any(outside):
+            raise ValueError(f"{name} must be in [{low:g}, {high:g}] (NaN propagates), got "
+                             f"{float(values[outside].flat[0])!r}")
+
+
+def _as_float_array(value, name) -> np.ndarray:
+    """``value`` (float, sequence, NumPy array or DM) as a float array, or a
+    ``ValueError`` naming the argument."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}")
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or an array of numbers, got "
+                         f"{value!r}") from None
+    if array.dtype == object:
+        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}")
+    return array
 
 
 def elementwise_derivative(expr, wrt):
@@ -64,18 +148,25 @@ def evaluate_symbolic(build, args, names, parameters=()):
     promoted to the symbolic type, which is MX if any argument or any of the
     ``parameters`` (symbolic properties used inside ``build``) is MX, else SX.
     """
+    check_bounded_arguments(args, names)
     kind = symbol_type(list(args) + list(parameters)) or ca.SX
     shape = _symbolic_shape(args)
     symbols = [kind.sym(name, *shape) for name in names]
     outputs = build(*symbols)
     values = []
-    for a in args:
+    for a, name in zip(args, names):
+        if not (isinstance(a, (SYMBOLIC_TYPES, ca.DM, np.ndarray))):
+            a = _as_float_array(a, name)
         v = a if isinstance(a, kind) else kind(np.asarray(a, dtype=float).reshape(-1, 1)
                                                 if isinstance(a, np.ndarray) else a)
         if v.shape != shape:
             v = ca.repmat(v, shape[0] // v.shape[0], shape[1] // v.shape[1])
         values.append(v)
-    return ca.substitute(outputs, symbols, values)
+    # NaN guards on the symbolic arguments (and on numbers that are NaN)
+    guarded = [v for a, v in zip(args, values)
+               if is_symbolic(a) or np.isnan(np.asarray(a, dtype=float)).any()]
+    outputs = ca.substitute(outputs, symbols, values)
+    return propagate_nan(outputs, guarded) if guarded else outputs
 
 
 def evaluate_numeric(function, args):
@@ -83,17 +174,49 @@ def evaluate_numeric(function, args):
 
     Returns a list with one result per output: floats for scalar inputs,
     NumPy arrays of the broadcast shape for array inputs, ``DM`` for ``DM``.
+    Every output is NaN where an input is NaN; arguments named in
+    :data:`BOUNDED_ARGUMENTS` are checked; arrays with the same number of
+    elements must have the same shape (a column (n, 1) and a vector (n,)
+    would broadcast to an n x n grid).
     """
     if any(isinstance(a, ca.DM) for a in args):
         plain = [np.asarray(a) if isinstance(a, ca.DM) else a for a in args]
         return [ca.DM(r) for r in evaluate_numeric(function, plain)]
-    arrays = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
+    names = function.name_in()
+    values = [_as_float_array(a, name) for a, name in zip(args, names)]
+    check_bounded_arguments(values, names)
+    _check_broadcast(values, names)
+    arrays = np.broadcast_arrays(*values)
     shape = arrays[0].shape
     results = function(*[a.reshape(1, -1) for a in arrays])
     results = results if isinstance(results, tuple) else (results,)
+    undefined = np.zeros(shape, dtype=bool)
+    for a in arrays:
+        undefined |= np.isnan(a)
     if shape == () and not any(isinstance(a, np.ndarray) for a in args):
-        return [float(r) for r in results]
-    return [np.asarray(r).reshape(shape) for r in results]
+        return [math.nan if undefined else float(r) for r in results]
+    outputs = [np.asarray(r).reshape(shape) for r in results]
+    if undefined.any():
+        for out in outputs:
+            out[undefined] = math.nan
+    return outputs
+
+
+def _check_broadcast(arrays, names):
+    """``ValueError`` for arrays of equal size and different shapes (or shapes
+    NumPy cannot broadcast), naming the arguments."""
+    sized = [(a.shape, n) for a, n in zip(arrays, names) if a.size != 1]
+    for i, (shape, name) in enumerate(sized):
+        for other_shape, other in sized[i + 1:]:
+            if shape != other_shape and math.prod(shape) == math.prod(other_shape):
+                raise ValueError(
+                    f"{name} has shape {shape} and {other} shape {other_shape}: they would "
+                    "broadcast to a grid; give both the same shape")
+    try:
+        np.broadcast_shapes(*[a.shape for a in arrays])
+    except ValueError:
+        raise ValueError("arguments " + ", ".join(f"{n} {s}" for s, n in sized)
+                         + " cannot be broadcast together") from None
 
 
 class Law:

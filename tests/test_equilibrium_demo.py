@@ -133,12 +133,12 @@ def test_casadi_step_agrees_with_python_stepping(cls, ignore_fv):
 
 @pytest.mark.parametrize("column, ignore_fv", [(0, False), (1, True)])
 def test_casadi_step_trajectory_reproduces_the_table(column, ignore_fv):
-    """The whole demo with the CasADi step alone (first call: h = -1 from the
-    static equilibrium, as ArtiSynth's first computeF)."""
+    """The whole demo with the CasADi solves alone (first call: the static
+    equilibrium, which is what ArtiSynth's first computeF with h = -1 from the
+    static equilibrium returns; the step function gives NaN for h <= 0)."""
     m = demo_material(ignore_force_velocity=ignore_fv)
     step = m.step_function()
-    lm = m.compute_lm_with_constant_vm(0.75, 0.0, 1.0)
-    lm, f, _ = (float(v) for v in step(0.75, lm, -1.0, 1.0))
+    lm, f, _ = (float(v) for v in m.static_solve_function()(0.75, 0.0, 1.0))
     forces = {0.0: f}
     for t0, t1 in step_times():
         l, _ = controller(t0, t1)

@@ -14,6 +14,7 @@ same controller runs in Python or in C.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -36,17 +37,38 @@ def muscles_of(model) -> list:
     return [s for s in model.axial_springs() if isinstance(s, Muscle)]
 
 
+def _is_real(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def check_positive(name, value) -> float:
     """``value`` as a float in (0, inf), or ``ValueError`` naming ``name``."""
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+    if not (_is_real(value) and math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be in (0, inf), got {value!r}")
     return float(value)
 
 
 def check_nonnegative(name, value) -> float:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+    """``value`` as a float in [0, inf), or ``ValueError`` naming ``name``."""
+    if not (_is_real(value) and math.isfinite(value) and value >= 0):
         raise ValueError(f"{name} must be in [0, inf), got {value!r}")
     return float(value)
+
+
+def check_count(name, value) -> int:
+    """``value`` as an int in [1, inf) (not a bool), or ``ValueError`` naming ``name``."""
+    if not (isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+            and value >= 1):
+        raise ValueError(f"{name} must be an integer in [1, inf), got {value!r}")
+    return int(value)
+
+
+def check_finite(name, values) -> np.ndarray:
+    """``values`` as a float array without NaN or infinity, or ``ValueError``."""
+    array = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array.tolist()!r}")
+    return array
 
 
 def read_state(dae, model) -> np.ndarray:
@@ -129,11 +151,12 @@ class ModelController(CheckedAttributes, Controller):
         """Raise :class:`ControllerError` when the solve failed (default: never)."""
 
     def apply(self, t0, t1):
+        check_finite("t0 and t1", [t0, t1])
         step = t1 - t0
         if abs(step - self.h) > 1e-9 * self.h:
             raise ValueError(f"{type(self).__name__} plans with h = {self.h!r}; the simulator "
                              f"step t1 - t0 must equal it, got {step!r}")
-        x = self.state()
+        x = check_finite(f"{type(self).__name__}: the model state at t0 = {t0!r}", self.state())
         outputs = self.evaluate(*self.inputs(x, t0, t1))
         self.check(t0, outputs)
         excitations = outputs[0]

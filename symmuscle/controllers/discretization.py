@@ -17,7 +17,8 @@ from __future__ import annotations
 import casadi as ca
 
 from ..simulation.integrators import build_step_function
-from .base import check_positive
+from ..evaluation import nan_guarded
+from .base import check_count, check_positive
 
 #: Maximum Newton iterations of the generated step.
 STEP_ITERATIONS = 20
@@ -34,13 +35,14 @@ def backward_euler_step(dae, tol=1e-10, max_iter=STEP_ITERATIONS, name=None) -> 
 
     Newton stops when the residual's infinity norm is below ``tol`` or after
     ``max_iter`` iterations; ``residual_norm`` tells which (compare with
-    ``tol``).  Quaternions of x1 are normalized as by the simulator.
+    ``tol``).  Quaternions of x1 are normalized as by the simulator.  Both
+    outputs are NaN when h <= 0 or an input is NaN.
     """
     check_positive("tol", tol)
-    if not (isinstance(max_iter, int) and max_iter >= 1):
-        raise ValueError(f"max_iter must be an integer in [1, inf), got {max_iter!r}")
-    return build_step_function(dae.residual, dae.states.size, dae.inputs.size,
+    check_count("max_iter", max_iter)
+    step = build_step_function(dae.residual, dae.states.size, dae.inputs.size,
                                dae.parameters.size, stages=1, tol=float(tol), max_iter=max_iter,
                                project=dae.project,
                                name=name or f"{dae.name}_backward_euler_step",
                                rootfinder="fast_newton")
+    return nan_guarded(step, valid=lambda inputs: inputs[2] > 0)   # inputs[2] is h

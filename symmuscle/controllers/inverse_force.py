@@ -32,14 +32,10 @@ import casadi as ca
 import numpy as np
 
 from ..materials import AxialMaterial, EquilibriumAxialMuscle
-from .base import ModelController, muscles_of
+from .base import ModelController, check_count, check_finite, muscles_of
 from .solve import ITERATIONS, bracketed_newton, is_linear_in
 
 
-def _check_iterations(iterations):
-    if not (isinstance(iterations, int) and iterations >= 1):
-        raise ValueError(f"iterations must be an integer in [1, inf), got {iterations!r}")
-    return iterations
 
 
 def _excitation_solve(law: ca.Function, p, target, iterations):
@@ -85,7 +81,7 @@ class InverseForce:
             raise ValueError("InverseForce needs numeric material properties")
         material.check_properties()
         self.material = material.copy()
-        self.iterations = _check_iterations(iterations)
+        self.iterations = check_count("iterations", iterations)
         self.compliant = isinstance(material, EquilibriumAxialMuscle) and \
             not material.rigid_tendon
         self.name = name or f"{type(material).__name__}_inverse"
@@ -154,6 +150,9 @@ class InverseForceController(ModelController):
         if unknown:
             raise ValueError(f"forces names unknown muscles {sorted(unknown)}; muscles are "
                              f"{self.muscle_names}")
+        for name, value in self.forces.items():
+            if not callable(value):
+                check_finite(f"forces[{name!r}]", value)
         self.inverses = []
         for muscle in self.muscles:     # muscles with equal materials share one function
             same = [i for i in self.inverses if i.material == muscle.material]
@@ -187,8 +186,8 @@ class InverseForceController(ModelController):
         values = []
         for name in self.muscle_names:
             value = self.forces.get(name, 0.0)
-            values.append(float(value(t) if callable(value) else value))
-        return np.array(values)
+            values.append(value(t) if callable(value) else value)
+        return check_finite(f"desired forces {self.muscle_names} at t = {t!r}", values)
 
     def inputs(self, x, t0, t1):
         return [x, t0, self.desired_forces(t1)]

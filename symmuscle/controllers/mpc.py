@@ -33,7 +33,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .base import ControllerError, check_positive
+from .base import ControllerError, check_count, check_positive
 from .discretization import backward_euler_residual
 from .tracking import QRQP_OPTIONS, TargetController
 
@@ -70,9 +70,7 @@ class MPCController(TargetController):
     def __init__(self, model, targets, h=0.01, horizon=HORIZON, iterations=ITERATIONS,
                  weights=None, length_scale=0.01, regularization=1e-3, smoothing=0.0,
                  tolerance=1e-6, sqp_options=None, name=None):
-        for label, value in (("horizon", horizon), ("iterations", iterations)):
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"{label} must be an integer in [1, inf), got {value!r}")
+        horizon, iterations = check_count("horizon", horizon), check_count("iterations", iterations)
         super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
                          name or "mpc")
         self.horizon, self.iterations = horizon, iterations

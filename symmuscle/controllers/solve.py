@@ -24,10 +24,13 @@ ITERATIONS = 40
 
 def is_linear_in(expression, variable) -> bool:
     """True when ``expression`` (SX) is affine in the scalar ``variable``: the
-    second derivative is structurally zero."""
+    second derivative is structurally zero or the constant 0 (a NaN guard
+    such as ``if_else(a <= inf, f, nan)`` keeps a structural entry whose
+    expression is 0)."""
     if not isinstance(expression, ca.SX) or not isinstance(variable, ca.SX):
         raise ValueError("is_linear_in needs SX expressions")
-    return ca.jacobian(ca.jacobian(expression, variable), variable).nnz() == 0
+    second = ca.jacobian(ca.jacobian(expression, variable), variable)
+    return second.nnz() == 0 or second.is_zero()
 
 
 def _iteration(g: ca.Function) -> ca.Function:

@@ -32,7 +32,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .base import ControllerError, ModelController, check_nonnegative, check_positive
+from .base import (ControllerError, ModelController, check_finite, check_nonnegative,
+                   check_positive)
 from .discretization import backward_euler_step
 
 #: Options of qrqp (quiet, and no exception: the residual output reports failure).
@@ -90,8 +91,8 @@ class TargetController(ModelController):
 
     def target(self, t) -> np.ndarray:
         """The stacked target positions at time ``t``."""
-        return np.concatenate([np.asarray(self.targets[n](t), dtype=float).reshape(3)
-                               for n in self.target_names])
+        return check_finite(f"targets {self.target_names} at t = {t!r}", np.concatenate(
+            [np.asarray(self.targets[n](t), dtype=float).reshape(3) for n in self.target_names]))
 
     def previous_excitations(self) -> np.ndarray:
         return np.array([float(m.get_excitation()) for m in self.muscles])

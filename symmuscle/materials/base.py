@@ -9,7 +9,8 @@ import warnings
 import casadi as ca
 
 from ..attributes import CheckedAttributes
-from ..evaluation import elementwise_derivative, evaluate_numeric, evaluate_symbolic, is_symbolic
+from ..evaluation import (elementwise_derivative, evaluate_numeric, evaluate_symbolic,
+                          is_symbolic, propagate_nan)
 from .properties import Property, Range
 
 ARGUMENT_NAMES = ("l", "ldot", "l0", "excitation")
@@ -28,6 +29,12 @@ class AxialMaterial(CheckedAttributes):
     ``l`` is the spring length, ``ldot`` its rate of change, ``l0`` the rest
     length of the spring component, and ``excitation`` the activation in [0, 1].
     The result is the tension: positive pulls the end points together.
+
+    Bad input (see :mod:`symmuscle.evaluation`): a NaN argument gives NaN
+    outputs (also in :meth:`function` and its generated C); a numeric
+    excitation outside [0, 1] raises ``ValueError`` (symbolic excitations are
+    the caller's to bound, as an optimal control problem does); arrays of
+    mismatched shapes raise ``ValueError``.
     """
 
     def __init__(self):
@@ -130,7 +137,7 @@ class AxialMaterial(CheckedAttributes):
             self.check_properties()
             symbols = [ca.SX.sym(n) for n in ARGUMENT_NAMES]
             self._function = ca.Function(
-                type(self).__name__, symbols, self._outputs(*symbols),
+                type(self).__name__, symbols, propagate_nan(self._outputs(*symbols), symbols),
                 list(ARGUMENT_NAMES), ["F", "dFdl", "dFdldot"])
         return self._function
 

@@ -40,7 +40,7 @@ import casadi as ca
 from ..evaluation import evaluate_numeric, evaluate_symbolic, is_symbolic
 from .base import AxialMaterial
 from .equilibrium_solve import (GTOL, CompiledFunction, check_scalar, find_muscle_length,
-                                symbolic_muscle_length)
+                                guard_solve_outputs, symbolic_muscle_length)
 from .equilibrium_stepping import ArtiSynthStepping
 from .properties import Property, Range
 
@@ -383,7 +383,8 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         l_sx, lm_sx = ca.SX.sym("l"), ca.SX.sym("lm")
         tendon = ca.Function("tendon_force", [l_sx, lm_sx],
                              [self.max_iso_force * self._tendon_part(l_sx, lm_sx)])
-        return ca.Function(name, list(inputs), [root, tendon(l, root), g],
+        outputs = guard_solve_outputs(inputs, [root, tendon(l, root), g])
+        return ca.Function(name, list(inputs), outputs,
                            [str(s) for s in inputs], ["lm", "F", "residual"])
 
     def _build_step_function(self, iterations):

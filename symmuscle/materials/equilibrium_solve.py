@@ -11,7 +11,10 @@ Two solvers for the same problem, "find lm in [0, l - T] with G(lm) = 0":
 * :func:`symbolic_muscle_length` - the same fallbacks and a fixed number of
   bracketed (safeguarded) Newton steps written as a CasADi expression with
   ``if_else``, so a step can be embedded in a larger CasADi graph and
-  generated as C.
+  generated as C.  :func:`guard_solve_outputs` makes such a solve return NaN
+  for inputs outside their range (:data:`SOLVE_INPUT_RANGES`: h <= 0, an
+  excitation outside [0, 1], a negative length, any NaN), where the numeric
+  solves raise ``ValueError``.
 
 Brent's method here is the classical algorithm (Brent 1973, "Algorithms for
 minimization without derivatives", ch. 4): inverse quadratic or secant
@@ -26,7 +29,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..evaluation import is_symbolic
+from ..evaluation import defined, is_symbolic, nan_unless
 
 #: Tolerance on the normalized residual G (ArtiSynth's ``GTOL``).
 GTOL = 2.5e-10
@@ -237,6 +240,35 @@ def symbolic_muscle_length(residual: ca.Function, parameters, l, tendon_slack_le
     lm = ca.if_else(ca.logic_or(g0 >= -GTOL, l <= T), 0,
                     ca.if_else(g_top < -GTOL, top, root))
     return lm, residual(lm, parameters)
+
+
+#: Allowed values of the inputs of the symbolic solves, by input name:
+#: (low, high, low end open).
+SOLVE_INPUT_RANGES = {
+    "l": (0.0, math.inf, False),
+    "lm_prev": (0.0, math.inf, False),
+    "h": (0.0, math.inf, True),
+    "excitation": (0.0, 1.0, False),
+}
+
+
+def solve_inputs_valid(inputs):
+    """The condition "every input is defined and inside its range" for the named
+    symbolic ``inputs`` (MX or SX symbols named as in :data:`SOLVE_INPUT_RANGES`)."""
+    condition = defined(*inputs)
+    for symbol in inputs:
+        low, high, low_open = SOLVE_INPUT_RANGES.get(symbol.name(), (-math.inf, math.inf, False))
+        above = symbol > low if low_open else symbol >= low
+        condition = ca.logic_and(condition, ca.logic_and(above, symbol <= high))
+    return condition
+
+
+def guard_solve_outputs(inputs, outputs) -> list:
+    """``outputs`` made NaN unless :func:`solve_inputs_valid` holds for ``inputs``:
+    a symbolic solve given h = 0, an excitation of 2 or a NaN returns NaN, never
+    a plausible force."""
+    condition = solve_inputs_valid(inputs)
+    return [nan_unless(condition, out) for out in outputs]
 
 
 def check_scalar(name, value, low=-math.inf, high=math.inf) -> float:

@@ -35,6 +35,17 @@ from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMater
 from ..materials.properties import POSITIVE, Property
 
 
+def _clamp_unit(name, value) -> float:
+    """A number clamped to [0, 1] (as ArtiSynth does); NaN and non-numbers raise."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number (clamped to [0, 1]), got {value!r}") from None
+    if isinstance(value, (str, bytes)) or number != number:
+        raise ValueError(f"{name} must be a number (clamped to [0, 1]), got {value!r}")
+    return min(max(number, 0.0), 1.0)
+
+
 class AxialSpring(CheckedAttributes):
     """A spring between two points; default material ``LinearAxialMaterial(1, 0)``.
 
@@ -196,7 +207,7 @@ class Muscle(AxialSpring):
     def set_activation(self, activation):
         """Initial activation for ``activation_dynamics`` (clamped to [0, 1]);
         ``None``, the default, means "equal to the excitation"."""
-        self._activation = None if activation is None else min(max(float(activation), 0.0), 1.0)
+        self._activation = None if activation is None else _clamp_unit("activation", activation)
 
     def get_activation(self):
         """The activation state (the excitation without activation dynamics)."""
@@ -216,7 +227,7 @@ class Muscle(AxialSpring):
         if is_symbolic(excitation):
             self._excitation = ca.fmin(ca.fmax(excitation, 0), 1)
         else:
-            self._excitation = min(max(float(excitation), 0.0), 1.0)
+            self._excitation = _clamp_unit("excitation", excitation)
 
     def get_excitation(self):
         return self._excitation
