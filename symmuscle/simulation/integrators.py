@@ -59,12 +59,44 @@ def check_integrator(integrator: str, stages=None) -> int:
     return stages
 
 
+def residual_scale(residual, x, z, u, p, t, operands):
+    """The scale of each residual row (see :func:`build_step_function`):
+    ``1 + |F(0, x)| + |dF/dxdot(0, x)| operands``, where ``F(0, x)`` is the
+    row without its rate terms (the forces, the velocities) and ``operands``
+    the magnitude of the numbers whose difference quotient forms the rate."""
+    rate = ca.SX.sym("rate", x.shape)
+    with_rate = residual(rate, x, z, u, p, t)
+    at_rest = ca.substitute(with_rate, rate, ca.DM.zeros(x.shape))
+    rate_jacobian = ca.substitute(ca.jacobian(with_rate, rate), rate, ca.DM.zeros(x.shape))
+    return 1 + ca.fabs(at_rest) + ca.mtimes(ca.fabs(rate_jacobian), operands)
+
+
+def finite_norm(values):
+    """``norm_inf(values)``, but NaN when any entry is NaN or infinite
+    (``casadi.norm_inf`` skips NaN, which would let a NaN residual pass)."""
+    return ca.if_else(ca.sumsqr(values) < math.inf, ca.norm_inf(values), ca.DM.nan())
+
+
 def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50, project=None,
                         name="implicit_step", rootfinder="newton") -> ca.Function:
     """One ``stages``-stage Radau IIA step (backward Euler for 1 stage) of the
     implicit residual ``residual(xdot, x, z, u, p, t)`` (no algebraics), solved
     by ``casadi.rootfinder(rootfinder)``: ``step(x0, t0, h, u, p0, p1) -> (x1,
     residual_norm)``.  ``project`` (a function of x) is applied to x1.
+
+    The tolerance is relative to each row's scale, taken at the start of the
+    step (stage states equal to ``x0``): row ``i`` of stage ``k`` is divided by
+    ``s_i = 1 + |F_i(0, x0)| + sum_j |dF_i/dxdot_j| 2 |x0_j| w_k / h``
+    with ``w_k = sum_m |D_km|`` (the Radau differentiation weights), i.e. one
+    plus the magnitude of the row's rate-free terms (forces, velocities) plus
+    that of its rate terms as floating point sees them (the operands of the
+    difference quotient).  Rows of unit scale keep the absolute tolerance;
+    a 1000 N force row may be off by 1000 tol N; at small ``h`` the rate
+    terms' rounding (eps |x| / h) is covered.  Newton itself (with its line
+    search) runs on the unscaled residual and stops at ``tol`` on it or when
+    its step falls below 1e-14; ``residual_norm`` is the infinity norm of the
+    scaled residual at the result, NaN if any residual entry is NaN or
+    infinite: compare it with ``tol``.
 
     ``rootfinder="newton"`` (the simulator's) stops at the tolerance;
     ``"fast_newton"`` runs at most ``max_iter`` iterations and, unlike
@@ -76,13 +108,18 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     K = ca.SX.sym("K", n * stages)
     X = [K[i * n:(i + 1) * n] for i in range(stages)]
     z = ca.SX.zeros(0)
-    rows = []
+    rows, scales = [], []
     for i in range(stages):
         rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(stages)) / h
         p = p0 + float(c[i]) * (p1 - p0)
-        rows.append(residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
+        t = t0 + float(c[i]) * h
+        rows.append(residual(rate, X[i], z, u, p, t))
+        weight = float(np.abs(D[i]).sum())
+        scales.append(residual_scale(residual, x0, z, u, p, t,
+                                     2 * weight * ca.fabs(x0) / h))
     parameters = ca.vertcat(x0, t0, h, u, p0, p1)
     equations = ca.Function("stage_residual", [K, parameters], [ca.vertcat(*rows)])
+    row_scale = ca.Function("stage_scale", [parameters], [ca.vertcat(*scales)])
     options = {"abstol": tol, "abstolStep": 1e-14, "max_iter": max_iter}
     if rootfinder == "newton":
         options["error_on_fail"] = False
@@ -91,7 +128,7 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     mx = [ca.MX.sym(label, v.shape) for label, v in zip(names, (x0, t0, h, u, p0, p1))]
     mx_parameters = ca.vertcat(*mx)
     solution = solver(ca.repmat(mx[0], stages, 1), mx_parameters)
-    norm = ca.norm_inf(equations(solution, mx_parameters))
+    norm = finite_norm(equations(solution, mx_parameters) / row_scale(mx_parameters))
     x1 = solution[(stages - 1) * n:]
     if project is not None:
         x1 = project(x1)
@@ -102,9 +139,10 @@ class Stepper:
     """One implicit step of ``dae`` as a compiled CasADi function.
 
     ``Stepper(dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50)``;
-    ``tol`` bounds the infinity norm of the stacked stage residuals (force rows
-    in model force units, kinematic rows in velocity units, muscle rows
-    normalized by the maximum isometric force).
+    ``tol`` bounds the infinity norm of the stacked stage residuals, each row
+    divided by its scale (one plus the magnitude of its terms: forces for
+    force rows, velocities for kinematic rows, normalized forces for muscle
+    rows; see :func:`build_step_function`).
     """
 
     def __init__(self, dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50):

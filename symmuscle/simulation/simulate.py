@@ -21,17 +21,38 @@ from .results import SimulationResult
 
 
 class SimulationError(RuntimeError):
-    """A step whose Newton solve did not converge.
+    """A step whose Newton solve did not converge, or whose residual or
+    result is not finite (NaN or inf).
 
     ``time`` is the start of the failed step, ``state`` the model state there
-    (``name -> value``), ``residual_norm`` the residual left by Newton.
+    (``name -> value``), ``residual_norm`` the scaled residual left by Newton
+    (NaN when it was not finite), ``step`` the failed step's ``(t0, t1)``, and
+    ``result`` a :class:`SimulationResult` with the samples up to ``time``
+    (every step before the failure, outputs included).
     """
 
-    def __init__(self, message, time, state, residual_norm):
+    def __init__(self, message, time, state, residual_norm, step=None, result=None):
         super().__init__(message)
         self.time = time
         self.state = state
         self.residual_norm = residual_norm
+        self.step = step
+        self.result = result
+
+
+class _StepFailure(Exception):
+    """Internal: step ``k`` failed (turned into SimulationError with the results)."""
+
+    def __init__(self, k, reason, norm):
+        super().__init__(reason)
+        self.k, self.reason, self.norm = k, reason, norm
+
+
+def _non_finite(names, values) -> list:
+    """The names whose values are NaN or infinite."""
+    values = np.asarray(values, dtype=float).reshape(-1)
+    return [f"{name} = {value!r}" for name, value in zip(names, values.tolist())
+            if not math.isfinite(value)]
 
 
 def _step_times(t_final, h):
@@ -71,6 +92,12 @@ class Simulator:
         self.x0 = self.dae.x0.copy()
 
     def run(self, t_final, progress=False) -> SimulationResult:
+        """Simulate from :attr:`x0` to ``t_final``.
+
+        Raises ``ValueError`` if the initial state, the inputs or the
+        parameters are not finite, and :class:`SimulationError` (carrying the
+        results up to the failure) if a step fails.
+        """
         times = _step_times(t_final, self.h)
         n = len(times) - 1
         dae, controllers = self.dae, self.model.controllers()
@@ -78,25 +105,59 @@ class Simulator:
         inputs = np.zeros((n + 1, dae.inputs.size))
         parameters = np.zeros((n + 1, dae.parameters.size))
         states[0], inputs[0], parameters[0] = self.x0, dae.read_inputs(), dae.read_parameters()
+        self._require_finite(states[0], inputs[0], parameters[0], "initial")
         report = _Progress(n, times[-1]) if progress else None
         start = time.perf_counter()
-        if controllers:
-            self._run_with_controllers(times, states, inputs, parameters, controllers, report)
-        else:
-            self._run_batched(times, states, inputs, parameters, report)
-        step_time = time.perf_counter() - start
+        try:
+            if controllers:
+                self._run_with_controllers(times, states, inputs, parameters, controllers,
+                                           report)
+            else:
+                self._run_batched(times, states, inputs, parameters, report)
+            step_time = time.perf_counter() - start
+            outputs = self._outputs(times, states, inputs, parameters)
+            self._check_outputs(outputs, times)
+        except _StepFailure as failure:
+            raise self._failure(failure, times, states, inputs, parameters,
+                                time.perf_counter() - start) from None
+        return self._finish(times, states, inputs, parameters, step_time, n, outputs)
+
+    def _finish(self, times, states, inputs, parameters, step_time, n_steps, outputs=None):
+        """Write the last state back, evaluate the outputs (unless given), fill the probes."""
+        dae = self.dae
+        start = time.perf_counter()
         dae.write_state(states[-1])
-        outputs = self._outputs(times, states, inputs, parameters)
+        if outputs is None:
+            outputs = self._outputs(times, states, inputs, parameters)
         self._write_driven_points(outputs)
         stats = {"integrator": self.stepper.integrator, "stages": self.stepper.stages,
-                 "h": self.h, "n_steps": n, "build_time": self.build_time,
-                 "step_time": step_time,
-                 "output_time": time.perf_counter() - start - step_time}
+                 "h": self.h, "n_steps": n_steps, "build_time": self.build_time,
+                 "step_time": step_time, "output_time": time.perf_counter() - start}
         result = SimulationResult(times, states, inputs, outputs, dae.state_names,
                                   dae.input_names, stats)
         for probe in self.model.output_probes():
             probe.record(result)
         return result
+
+    def _require_finite(self, x, u, p, when):
+        dae = self.dae
+        bad = _non_finite(dae.state_names, x) + _non_finite(dae.input_names, u) + \
+            _non_finite(dae.parameter_names, p)
+        if bad:
+            raise ValueError(f"simulate: the {when} state, inputs and parameters must be finite "
+                             f"numbers (in (-inf, inf)); got {', '.join(bad)}")
+
+    def _failure(self, failure, times, states, inputs, parameters, step_time):
+        """The SimulationError for failed step ``k``, with the results of steps 0..k-1."""
+        k = failure.k
+        t0, t1 = times[k], times[k + 1]
+        state = dict(zip(self.dae.state_names, states[k].tolist()))
+        result = self._finish(times[:k + 1], states[:k + 1], inputs[:k + 1],
+                              parameters[:k + 1], step_time, k)
+        message = (f"{self.stepper.integrator} step from t = {t0:.6g} to {t1:.6g} failed: "
+                   f"{failure.reason}; the results up to t = {t0:.6g} are in the error's "
+                   f"'result'; state at t = {t0:.6g}: {state}")
+        return SimulationError(message, t0, state, failure.norm, (t0, t1), result)
 
     # -- the two loops -----------------------------------------------------------
     def _run_with_controllers(self, times, states, inputs, parameters, controllers, report):
@@ -107,9 +168,10 @@ class Simulator:
             for controller in controllers:
                 controller.apply(t0, t1)
             inputs[k + 1], parameters[k + 1] = dae.read_inputs(), dae.read_parameters()
+            self._check_inputs(k, inputs[k + 1], parameters[k + 1])
             x1, norm = self.stepper(states[k], t0, t1 - t0, inputs[k + 1], parameters[k],
                                     parameters[k + 1])
-            self._check(norm, x1, k, times, states)
+            self._check(norm, x1, k)
             states[k + 1] = x1
             if report:
                 report(k + 1, t1)
@@ -128,7 +190,7 @@ class Simulator:
                              p, p)
             x, norms = np.asarray(x).T, np.asarray(norms).reshape(-1)
             for j in range(count):
-                self._check(norms[j], x[j], k + j, times, states)
+                self._check(norms[j], x[j], k + j)
                 states[k + j + 1] = x[j]
             k += count
             if report:
@@ -139,14 +201,45 @@ class Simulator:
             self._batches[count] = self.stepper.function.mapaccum(count)
         return self._batches[count]
 
-    def _check(self, norm, x1, k, times, states):
-        if not (np.isfinite(norm) and norm <= self.stepper.tol and np.all(np.isfinite(x1))):
-            state = dict(zip(self.dae.state_names, states[k].tolist()))
-            raise SimulationError(
-                f"{self.stepper.integrator} step from t = {times[k]:.6g} to {times[k + 1]:.6g} "
-                f"did not converge (residual norm {norm:.3g} > tol {self.stepper.tol:.3g} after "
-                f"at most {self.stepper.max_iter} Newton iterations); state at t = "
-                f"{times[k]:.6g}: {state}", times[k], state, norm)
+    def _check_outputs(self, outputs, times):
+        """Every output must be finite (a NaN driven point, say, can leave the
+        residual finite); the first sample with a non-finite output fails the
+        step that led to it."""
+        bad = np.zeros(len(times), dtype=bool)
+        for values in outputs.values():
+            values = np.asarray(values).reshape(len(times), -1)
+            bad |= ~np.all(np.isfinite(values), axis=1)
+        if not bad.any():
+            return
+        k = int(np.argmax(bad))
+        names = [name for name, values in outputs.items()
+                 if not np.all(np.isfinite(np.asarray(values).reshape(len(times), -1)[k]))]
+        if k == 0:
+            raise ValueError(f"simulate: the initial outputs {names} are not finite "
+                             "(check the initial state, prescribed motions and properties)")
+        raise _StepFailure(k - 1, f"outputs at t = {times[k]:.6g} are not finite "
+                           f"({', '.join(names[:5])}{' ...' if len(names) > 5 else ''})",
+                           math.nan)
+
+    def _check_inputs(self, k, u, p):
+        """Inputs and parameters set by the controllers for step ``k`` must be finite."""
+        bad = _non_finite(self.dae.input_names, u) + _non_finite(self.dae.parameter_names, p)
+        if bad:
+            raise _StepFailure(k, "the controllers set non-finite inputs or parameters "
+                               f"({', '.join(bad)})", math.nan)
+
+    def _check(self, norm, x1, k):
+        """Step ``k`` converged: a finite residual within tolerance and a finite state."""
+        tol, max_iter = self.stepper.tol, self.stepper.max_iter
+        if not math.isfinite(norm):
+            raise _StepFailure(k, "the residual is not finite (NaN or inf: check the inputs, "
+                               "material properties and the state)", math.nan)
+        bad = _non_finite(self.dae.state_names, x1)
+        if bad:
+            raise _StepFailure(k, f"the new state is not finite ({', '.join(bad)})", norm)
+        if not norm <= tol:
+            raise _StepFailure(k, f"Newton did not converge (scaled residual norm {norm:.3g} > "
+                               f"tol {tol:.3g} after at most {max_iter} iterations)", norm)
 
     def _write_driven_points(self, outputs):
         """Leave symbolically driven particles at their final position and velocity."""
@@ -185,7 +278,11 @@ def simulate(model, t_final, h=0.01, integrator="backward_euler", *, stages=None
     ``integrator`` is ``"backward_euler"`` (ArtiSynth's default) or
     ``"radau_iia"`` (``stages`` stages, default 3, order 5).  Each step is one
     Newton solve of the discretized residual; a step that does not reach the
-    residual tolerance ``tol`` raises :class:`SimulationError` with the time and
-    the state.  A last shorter step ends exactly at ``t_final``.
+    residual tolerance ``tol`` (relative to each row's scale, see
+    :func:`~symmuscle.simulation.integrators.build_step_function`), or whose
+    residual or state is NaN or infinite, raises :class:`SimulationError` with
+    the time, the state and the results computed so far (``error.result``).
+    Non-finite initial states, inputs or parameters raise ``ValueError``.  A
+    last shorter step ends exactly at ``t_final``.
     """
     return Simulator(model, h, integrator, stages, tol, max_iter).run(t_final, progress)
