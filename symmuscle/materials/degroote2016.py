@@ -11,9 +11,28 @@ variable, and
 
 which is smooth everywhere and well suited to collocation.  Its first-order
 activation dynamics has per-muscle time constants.
+
+Below slack (``ltn < 1``) OpenSim's tendon curve is negative, down to
+``-c3 = -0.2`` as ``ltn`` falls: the tendon pushes.  This is OpenSim's (and
+Moco's) behaviour and the default here.  With it the curve is smooth and
+increasing, so both formulations determine the state in every state (in the
+tendon-force form ``dR/dft <= -1``) and no slack regularization is applied;
+a slack tendon carries a small negative force only while the muscle force
+is negative (fibre damping while shortening), since at equilibrium ``ft``
+is the muscle force.  ``clip_negative_tendon_force = True`` clips the curve
+at 0 as ArtiSynth's tendons are; then, while slack (``ft <= 0``):
+
+* muscle-length form: the slack regularization of
+  :mod:`symmuscle.materials.equilibrium` (``lm = l - T``, tension 0);
+* tendon-force form: ``lT = T`` (so ``lm = l - T``, ``vm = ldot``), the state
+  ``ft`` equals the (non-positive) muscle force, ``dR/dft = -1``, and the
+  tension is ``Fo max(ft, 0)`` = 0.  The map from ``ft`` to ``lT`` has a
+  kink at ``ft = 0`` (C0; the Jacobian stays non-singular on both sides).
 """
 
 from __future__ import annotations
+
+import casadi as ca
 
 from ..activation import activation_rate
 from ..curves import degroote2016
@@ -45,6 +64,9 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
     activation_dynamics_smoothing = Property(
         0.1, "smoothing b of the switch between activation and deactivation",
         Range(0.0, low_open=True))
+    clip_negative_tendon_force = Property(
+        False, "clip the tendon curve at 0 below slack (OpenSim's is negative there, "
+        "down to -0.2: the tendon pushes)", kind=bool)
     tendon_force_state = Property(
         False, "in a model, use the normalized tendon force as the state (De Groote's "
         "implicit formulation) instead of the muscle length", kind=bool)
@@ -62,7 +84,12 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
         return degroote2016.force_velocity(vn)
 
     def tendon_force_length(self, ltn):
-        return degroote2016.tendon_force_length(ltn, self.tendon_strain_at_one_norm_force)
+        force = degroote2016.tendon_force_length(ltn, self.tendon_strain_at_one_norm_force)
+        return ca.fmax(force, 0) if self.clip_negative_tendon_force else force
+
+    def _slack_regularized(self) -> bool:
+        """Only the clipped curve is flat below slack."""
+        return bool(self.clip_negative_tendon_force) and super()._slack_regularized()
 
     # -- activation dynamics --------------------------------------------------
     def activation_derivative(self, excitation, activation):
@@ -74,9 +101,18 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
 
     # -- implicit tendon-force formulation -------------------------------------
     def tendon_length_from_force(self, ft):
-        """lT = T fT^-1(ft)."""
+        """lT = T fT^-1(ft) (T for ft <= 0 with ``clip_negative_tendon_force``)."""
+        if self.clip_negative_tendon_force:
+            ft = ca.fmax(ft, 0)
         return self.tendon_slack_length * degroote2016.tendon_force_length_inverse(
             ft, self.tendon_strain_at_one_norm_force)
+
+    def tension_from_tendon_force(self, ft):
+        """The tension of the tendon-force state ``ft``: ``Fo ft`` (``Fo max(ft, 0)``
+        with ``clip_negative_tendon_force``)."""
+        if self.clip_negative_tendon_force:
+            ft = ca.fmax(ft, 0)
+        return self.max_iso_force * ft
 
     def muscle_length_from_tendon_force(self, l, ft):
         """lm = l - lT(ft)."""
@@ -84,10 +120,14 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
 
     def muscle_velocity_from_tendon_force_rate(self, l, ldot, ft, dft):
         """vm = ldot - dlT/dt, with dlT/dt = T dft / fT'(lT/T); for this
-        exponential curve fT' = kT (ft + c3)."""
+        exponential curve fT' = kT (ft + c3).  With ``clip_negative_tendon_force``
+        dlT/dt = 0 while ft <= 0 (lT = T)."""
         c3 = degroote2016.TENDON_C[2]
         slope = degroote2016.tendon_shape(self.tendon_strain_at_one_norm_force) * (ft + c3)
-        return ldot - self.tendon_slack_length * dft / slope
+        stretch_rate = self.tendon_slack_length * dft / slope
+        if self.clip_negative_tendon_force:
+            stretch_rate = ca.if_else(ft > 0, stretch_rate, 0)
+        return ldot - stretch_rate
 
     def implicit_tendon_force_residual(self, l, ldot, ft, dft, excitation):
         """ff(lm, vm, a) cos(phi) - ft with lm, vm from (ft, dft): zero at equilibrium."""

@@ -29,6 +29,35 @@ tolerances, first-call initialization and derivative formulas).  For symbolic
 work use :meth:`~EquilibriumAxialMuscle.equilibrium_residual` as an implicit
 constraint, or :meth:`~EquilibriumAxialMuscle.step_function` (one backward-Euler
 step as a code-generable ``casadi.Function``).
+
+Slack tendons in a model DAE.  While the tendon is slack (``l - lm < T``, so
+fT = 0) and the muscle carries no force (no activation, fibre shorter than
+optimal, no fibre damping), ``G`` is 0 for a whole interval of ``lm`` and
+does not depend on ``lm_dot``: the implicit equation leaves the muscle length
+undetermined and Newton's matrix is singular.  ArtiSynth's root finder then
+returns ``lm = l - T`` (the tendon exactly at its slack length; 0 when
+``l <= T``).  The model DAE therefore uses
+:meth:`~EquilibriumAxialMuscle.regularized_residual`
+``R = ff ca - fR(e)``, ``e = (l - lm)/T - 1`` the tendon strain, with the
+tendon curve regularized below ``e0 = slack_transition_strain``:
+
+* ``e >= e0``: ``fR = fT(1 + e)`` (the residual is exactly ``G``);
+* ``0 <= e < e0``: the cubic Hermite from ``(0, 0, slope k)`` to
+  ``(e0, fT(1 + e0), fT'(1 + e0))`` with ``k = fT(1 + e0)/e0`` (C1, and
+  increasing for tendon toes with ``e0 fT' <= 2.8 fT`` at ``e0``: linear to
+  cubic toes, all the curves here);
+* ``e < 0`` (slack): ``fR = -k (lm - max(l - T, 0))/T``, a stiff linear
+  term that holds ``lm`` at ArtiSynth's ``l - T`` whenever the muscle force
+  is 0 and is never active when the muscle pulls (the root is then taut).
+
+``dR/dlm >= k'/T > 0`` in every state (fibre damping 0 included), so the
+Jacobian stays non-singular across the transition.  The tension of the DAE
+is :meth:`~EquilibriumAxialMuscle.regularized_tendon_force`, ``Fo fR`` for
+``e > 0`` and 0 while slack.  Where the tendon strain exceeds ``e0`` the
+trace is ArtiSynth's; inside the band the tendon force differs from
+ArtiSynth's by less than ``Fo fT(1 + e0)`` (1.3e-5 Fo for Millard's curve at
+the default e0 = 1e-4).  ``slack_transition_strain = 0`` gives back the plain
+``G`` (singular while slack).
 """
 
 from __future__ import annotations
@@ -77,6 +106,9 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
     fibre_damping = Property(0.0, "damping beta on the normalized fibre velocity", Range(0.0))
     rigid_tendon = Property(False, "treat the tendon as rigid, of length T", kind=bool)
     ignore_force_velocity = Property(False, "replace the force-velocity curve by 1", kind=bool)
+    slack_transition_strain = Property(
+        1e-4, "tendon strain e0 below which a model DAE's equilibrium residual is "
+        "regularized for slack tendons (0: the plain residual)", Range(0.0, 0.1))
     compute_lm_dot_from_ldot = Property(
         False, "estimate the muscle velocity from ldot and solve with it held constant",
         kind=bool, artisynth="computeLmDotFromLDot")
@@ -171,6 +203,50 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         """G = ff ca - fT((l - lm)/T), eq. (4.11) divided by Fo."""
         return self._muscle_part(lm, vm, a) - self._tendon_part(l, lm)
 
+    # -- slack tendons in a model DAE (see the module documentation) ---------------
+    def _slack_regularized(self) -> bool:
+        """Whether the DAE regularizes this tendon curve below the transition strain
+        (its fT is 0 below slack, and the transition strain is not 0)."""
+        e0 = self.slack_transition_strain
+        return is_symbolic(e0) or e0 > 0
+
+    def _transition_knot(self, like):
+        """(e0, fT(1 + e0), fT'(1 + e0)) as expressions of the kind of ``like``."""
+        kind = ca.MX if isinstance(like, ca.MX) else ca.SX
+        e0 = self.slack_transition_strain
+        s = kind.sym("ltn")
+        curve = self.tendon_force_length(s)
+        slope = ca.jacobian(curve, s)
+        knot = 1 + e0 if is_symbolic(e0) else kind(1 + e0)
+        value, slope = ca.substitute([curve, slope], [s], [knot])
+        return e0, value, slope
+
+    def _regularized_tendon_curve(self, l, lm):
+        """fR(e) of the module documentation: the tendon force / Fo of the DAE,
+        with its slack branch (negative) included."""
+        if not self._slack_regularized():
+            return self._tendon_part(l, lm)
+        T = self.tendon_slack_length
+        strain = (l - lm) / T - 1
+        e0, f0, slope0 = self._transition_knot(strain)
+        k = f0 / e0
+        u = strain / e0
+        band = f0 * ((-u + 1) * u * u + u) + e0 * slope0 * (u - 1) * u * u
+        slack = -k * (lm - ca.fmax(l - T, 0)) / T
+        return ca.if_else(strain >= e0, self._tendon_part(l, lm),
+                          ca.if_else(strain >= 0, band, slack))
+
+    def _regularized_tendon_part(self, l, lm):
+        """The DAE's tension / Fo: fR while taut, 0 while slack."""
+        if not self._slack_regularized():
+            return self._tendon_part(l, lm)
+        strain = (l - lm) / self.tendon_slack_length - 1
+        return ca.if_else(strain > 0, self._regularized_tendon_curve(l, lm), 0)
+
+    def _regularized_residual(self, l, lm, vm, a):
+        """R = ff ca - fR(e): G with the slack regularization."""
+        return self._muscle_part(lm, vm, a) - self._regularized_tendon_curve(l, lm)
+
     #: The named quantities of the public laws, as builders of (l, lm, vm, a).
     _PIECES = {
         "fibre_length": lambda m, l, lm, vm, a: m._fibre_length(lm),
@@ -187,6 +263,10 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         "passive_muscle_force":
             lambda m, l, lm, vm, a: m.max_iso_force * m._passive_part(lm, vm),
         "equilibrium_residual": lambda m, l, lm, vm, a: m._residual(l, lm, vm, a),
+        "regularized_residual":
+            lambda m, l, lm, vm, a: m._regularized_residual(l, lm, vm, a),
+        "regularized_tendon_force":
+            lambda m, l, lm, vm, a: m.max_iso_force * m._regularized_tendon_part(l, lm),
     }
 
     # -- public laws: floats, NumPy arrays, DM or CasADi symbols ------------------
@@ -242,6 +322,18 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
     def equilibrium_residual(self, l, lm, vm, excitation):
         """G = ff ca - fT((l - lm)/T): muscle minus tendon force, divided by Fo."""
         return self._law("equilibrium_residual", l, lm, vm, excitation)
+
+    def regularized_residual(self, l, lm, vm, excitation):
+        """R = ff ca - fR(e): the equilibrium residual of a model DAE, equal to
+        :meth:`equilibrium_residual` where the tendon strain is at least
+        ``slack_transition_strain`` and regularized below it so that a slack
+        tendon holds ``lm = max(l - T, 0)`` (see the module documentation)."""
+        return self._law("regularized_residual", l, lm, vm, excitation)
+
+    def regularized_tendon_force(self, l, lm, vm=0.0, excitation=0.0):
+        """The tension of a model DAE: ``Fo fR(e)`` while the tendon is taut
+        (:meth:`tendon_force` above the transition strain), 0 while slack."""
+        return self._law("regularized_tendon_force", l, lm, vm, excitation)
 
     # -- rigid tendon -----------------------------------------------------------
     def rigid_tendon_force(self, l, ldot, excitation):

@@ -10,8 +10,10 @@ gets ``+F u`` and point 1 gets ``-F u``; ``ldot = u . (v1 - v0)``; zero length
 gives zero force.  A compliant-tendon equilibrium material (Millard2012,
 Thelen2003 with ``rigid_tendon`` off) gives the spring a state, its muscle
 length ``lm``, governed by the implicit equation
-``material.equilibrium_residual(l, lm, lm_dot, a) = 0``; the tension is then
-``material.tendon_force(l, lm)``.  A DeGrooteFregly2016 material with
+``material.regularized_residual(l, lm, lm_dot, a) = 0`` (the equilibrium
+residual, regularized for slack tendons so that it determines ``lm`` in every
+state; see :mod:`symmuscle.materials.equilibrium`); the tension is then
+``material.regularized_tendon_force(l, lm)``.  A DeGrooteFregly2016 material with
 ``tendon_force_state`` uses the normalized tendon force ``ft`` as its state
 instead (De Groote's implicit formulation).  A muscle with
 ``activation_dynamics`` has an activation state ``a`` with
@@ -110,12 +112,12 @@ class AxialSpring:
         kind = self.material_state()
         if kind == "muscle_length":
             lm, lm_dot = states[kind], rates[kind]
-            rows.append(material.equilibrium_residual(l, lm, lm_dot, a))
-            return material.tendon_force(l, lm), rows
+            rows.append(material.regularized_residual(l, lm, lm_dot, a))
+            return material.regularized_tendon_force(l, lm), rows
         if kind == "normalized_tendon_force":
             ft, ft_dot = states[kind], rates[kind]
             rows.append(material.implicit_tendon_force_residual(l, ldot, ft, ft_dot, a))
-            return material.max_iso_force * ft, rows
+            return material.tension_from_tendon_force(ft), rows
         return material.force(l, ldot, self.rest_length, a), rows
 
     def activation_rows(self, excitation, states, rates):
