@@ -143,13 +143,21 @@ def find_muscle_length(g, l, tendon_slack_length, opt_fibre_length, what="muscle
     * l <= T: 0 (slack tendon);
     * G(l - T) < -GTOL: l - T (the muscle cannot balance even a slack tendon);
     * else Brent on [0, l - T] with length tolerance 1e-8 (T + lo).
+
+    A NaN residual at an end of the interval raises :class:`RootSolveError`
+    (NaN compares false, so the fallbacks would otherwise return a length).
     """
     T = tendon_slack_length
     g0 = g(0.0)
+    if math.isnan(g0):
+        raise RootSolveError(f"{what} (residual is NaN at lm = 0)", (0.0, l - T), 0, 0.0, g0)
     if g0 >= -GTOL or l <= T:
         return 0.0
     top = l - T
     g_top = g(top)
+    if math.isnan(g_top):
+        raise RootSolveError(f"{what} (residual is NaN at lm = l - T)", (0.0, top), 0, top,
+                             g_top)
     if g_top < -GTOL:
         return top
     xtol = LENGTH_TOLERANCE * (T + opt_fibre_length)

@@ -14,10 +14,12 @@ with ArtiSynth's first-call initialization, fallbacks and derivative formulas
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 
 from ..evaluation import is_symbolic
-from .equilibrium_solve import check_scalar
+from .equilibrium_solve import RootSolveError, check_scalar
 
 
 class ArtiSynthStepping:
@@ -164,6 +166,12 @@ class ArtiSynthStepping:
             lm = self.compute_lm_with_vm_from_lm(l, ldot, a, self._h)
             vm = (lm - self._muscle_length_prev) / self._h
         self._compute_derivs(l, lm, vm, a)
+        force = self.max_iso_force * self._tendon_norm
+        if not all(math.isfinite(v) for v in (lm, vm, force, self._dm, self._dt)):
+            raise RootSolveError(
+                f"{type(self).__name__} step at l={l!r}, ldot={ldot!r}, a={a!r}: the solved "
+                f"muscle length {lm!r} (velocity {vm!r}) gives a non-finite force or "
+                "derivative", (0.0, l - self.tendon_slack_length), 0, lm, self._tendon_norm)
         self._length, self._muscle_length, self._muscle_vel = l, lm, vm
 
     def _ensure_solved(self, l, ldot, a):
