@@ -471,6 +471,159 @@ def millard_curves_data():
             "undamped_model_curves": undamped_curves}
 
 
+AFL_DEFAULTS = {"min_norm_active_fiber_length": 0.4441,
+                "transition_norm_fiber_length": 0.73,
+                "max_norm_active_fiber_length": 1.8123,
+                "shallow_ascending_slope": 0.8616, "minimum_value": 0.1}
+FV_DEFAULTS = {"concentric_slope_at_vmax": 0.0, "concentric_slope_near_vmax": 0.25,
+               "isometric_slope": 5.0, "eccentric_slope_at_vmax": 0.0,
+               "eccentric_slope_near_vmax": 0.15,
+               "max_eccentric_velocity_force_multiplier": 1.4,
+               "concentric_curviness": 0.6, "eccentric_curviness": 0.9}
+
+# Customised and default curve sets for the Bezier-curve samples: (OpenSim
+# class, constructor arguments by name; a set without the optional arguments
+# is built by the default constructor and setters, as a fitted curve).
+BEZIER_CURVE_SETS = [
+    ("ActiveForceLengthCurve", {}),
+    ("ActiveForceLengthCurve", dict(AFL_DEFAULTS, minimum_value=0.0)),
+    ("ActiveForceLengthCurve", {"min_norm_active_fiber_length": 0.25,
+                                "transition_norm_fiber_length": 0.77,
+                                "max_norm_active_fiber_length": 1.9,
+                                "shallow_ascending_slope": 0.75, "minimum_value": 0.0}),
+    ("ActiveForceLengthCurve", {"min_norm_active_fiber_length": 0.3,
+                                "transition_norm_fiber_length": 0.6,
+                                "max_norm_active_fiber_length": 2.1,
+                                "shallow_ascending_slope": 0.5, "minimum_value": 0.05}),
+    ("FiberForceLengthCurve", {}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.1,
+                               "strain_at_one_norm_force": 0.5}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.040164445253196415,
+                               "strain_at_one_norm_force": 0.76595209754141225,
+                               "stiffness_at_low_force": 0.2,
+                               "stiffness_at_one_norm_force": 2.7556269298527343,
+                               "curviness": 0.75}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": -0.1844453874929782,
+                               "strain_at_one_norm_force": 0.50595953637679147,
+                               "stiffness_at_low_force": 0.2,
+                               "stiffness_at_one_norm_force": 2.8968507188359185,
+                               "curviness": 0.75}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.15063246213625714,
+                               "strain_at_one_norm_force": 0.55063596225627487,
+                               "stiffness_at_low_force": 0.2,
+                               "stiffness_at_one_norm_force": 4.9999562488826141,
+                               "curviness": 0.75}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.1,
+                               "strain_at_one_norm_force": 0.6,
+                               "stiffness_at_low_force": 0.3,
+                               "stiffness_at_one_norm_force": 4.0, "curviness": 0.2}),
+    ("TendonForceLengthCurve", {}),
+    ("TendonForceLengthCurve", {"strain_at_one_norm_force": 0.033}),
+    ("TendonForceLengthCurve", {"strain_at_one_norm_force": 0.06,
+                                "stiffness_at_one_norm_force": 40.0,
+                                "norm_force_at_toe_end": 0.5, "curviness": 0.8}),
+    ("TendonForceLengthCurve", {"strain_at_one_norm_force": 0.1,
+                                "stiffness_at_one_norm_force": 20.0,
+                                "norm_force_at_toe_end": 0.8, "curviness": 0.0}),
+    ("ForceVelocityCurve", {}),
+    ("ForceVelocityCurve", dict(FV_DEFAULTS, concentric_slope_at_vmax=0.125,
+                                eccentric_slope_at_vmax=0.075)),
+    ("ForceVelocityCurve", {"concentric_slope_at_vmax": 0.05,
+                            "concentric_slope_near_vmax": 0.3, "isometric_slope": 4.0,
+                            "eccentric_slope_at_vmax": 0.1,
+                            "eccentric_slope_near_vmax": 0.2,
+                            "max_eccentric_velocity_force_multiplier": 1.8,
+                            "concentric_curviness": 0.2, "eccentric_curviness": 0.5}),
+    ("ForceVelocityInverseCurve", {}),
+    ("ForceVelocityInverseCurve", dict(FV_DEFAULTS, concentric_slope_at_vmax=0.125,
+                                       eccentric_slope_at_vmax=0.075)),
+]
+BEZIER_CURVE_POINTS = 401
+BEZIER_MARGIN = 0.15   # samples reach this fraction of the domain beyond each end
+
+# Constructor argument order of each curve class (names as the properties).
+BEZIER_CONSTRUCTOR_ARGUMENTS = {
+    "ActiveForceLengthCurve": [
+        "min_norm_active_fiber_length", "transition_norm_fiber_length",
+        "max_norm_active_fiber_length", "shallow_ascending_slope", "minimum_value"],
+    "FiberForceLengthCurve": [
+        "strain_at_zero_force", "strain_at_one_norm_force", "stiffness_at_low_force",
+        "stiffness_at_one_norm_force", "curviness"],
+    "TendonForceLengthCurve": [
+        "strain_at_one_norm_force", "stiffness_at_one_norm_force",
+        "norm_force_at_toe_end", "curviness"],
+    "ForceVelocityCurve": [
+        "concentric_slope_at_vmax", "concentric_slope_near_vmax", "isometric_slope",
+        "eccentric_slope_at_vmax", "eccentric_slope_near_vmax",
+        "max_eccentric_velocity_force_multiplier", "concentric_curviness",
+        "eccentric_curviness"],
+}
+BEZIER_CONSTRUCTOR_ARGUMENTS["ForceVelocityInverseCurve"] = \
+    BEZIER_CONSTRUCTOR_ARGUMENTS["ForceVelocityCurve"]
+
+
+def bezier_curve(opensim_class, parameters):
+    """The OpenSim curve object from its full constructor, or, for the fitted
+    fiber and tendon curves (optional parameters absent), from the default
+    object and the strain setters."""
+    names = BEZIER_CONSTRUCTOR_ARGUMENTS[opensim_class]
+    cls = getattr(osim, opensim_class)
+    if all(name in parameters for name in names):
+        return cls(*[parameters[name] for name in names])
+    curve = cls()
+    if opensim_class == "FiberForceLengthCurve":
+        curve.setCurveStrains(parameters["strain_at_zero_force"],
+                              parameters["strain_at_one_norm_force"])
+    elif opensim_class == "TendonForceLengthCurve":
+        curve.setStrainAtOneNormForce(parameters["strain_at_one_norm_force"])
+    else:
+        raise ValueError(f"{opensim_class}: give all of {names}")
+    return curve
+
+
+def bezier_domain(opensim_class, curve):
+    """The x range of the Bezier segments of an OpenSim curve object."""
+    if opensim_class == "ActiveForceLengthCurve":
+        return curve.getMinActiveFiberLength(), curve.getMaxActiveFiberLength()
+    if opensim_class == "FiberForceLengthCurve":
+        return (1 + curve.get_strain_at_zero_force(),
+                1 + curve.get_strain_at_one_norm_force())
+    if opensim_class == "TendonForceLengthCurve":
+        return 1.0, 1 + curve.get_strain_at_one_norm_force()
+    if opensim_class == "ForceVelocityCurve":
+        return -1.0, 1.0
+    return 0.0, curve.getMaxEccentricVelocityForceMultiplier()
+
+
+def millard_bezier_curves_data():
+    records = []
+    for opensim_class, parameters in BEZIER_CURVE_SETS:
+        curve = bezier_curve(opensim_class, parameters) if parameters \
+            else getattr(osim, opensim_class)()
+        low, high = bezier_domain(opensim_class, curve)
+        margin = BEZIER_MARGIN * (high - low)
+        xs = [float(x) for x in np.linspace(low - margin, high + margin,
+                                            BEZIER_CURVE_POINTS)]
+        records.append({
+            "class": opensim_class,
+            "parameters": dict(parameters),
+            "x": xs,
+            "y": [curve.calcValue(x) for x in xs],
+            "dydx": [curve.calcDerivative(x, 1) for x in xs],
+        })
+    description = (
+        "Stand-alone OpenSim Millard2012 curves (quintic Bezier "
+        "SmoothSegmentedFunctions), default and customised, each sampled with "
+        f"calcValue / calcDerivative(x, 1) at {BEZIER_CURVE_POINTS} points from "
+        f"{BEZIER_MARGIN:g} of its domain below it to as much above it. "
+        "A set that omits the optional parameters of FiberForceLengthCurve / "
+        "TendonForceLengthCurve is OpenSim's fitted curve.")
+    fields = {"class": "OpenSim curve class",
+              "parameters": "properties set (the rest at OpenSim 4.6 defaults)",
+              "x": "argument", "y": "calcValue(x)", "dydx": "calcDerivative(x, 1)"}
+    return {"header": header(description, fields), "curves": records}
+
+
 def degroote_curves_data():
     muscle = osim.DeGrooteFregly2016Muscle()
     muscle.finalizeFromProperties()
@@ -637,6 +790,11 @@ def summarize_equilibria(data):
               f"{failed} failed")
 
 
+def write_millard_bezier_files(directory):
+    write_json(directory, "opensim_millard2012_bezier_curves.json",
+               millard_bezier_curves_data())
+
+
 def parse_args():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="tests/data",
@@ -644,6 +802,9 @@ def parse_args():
     parser.add_argument("--time", action="store_true",
                         help="only time equilibrateMuscles and write "
                              "opensim_timing.json")
+    parser.add_argument("--millard-bezier", action="store_true",
+                        help="only write the Bezier-curve files "
+                             "(opensim_millard2012_bezier_*.json)")
     parser.add_argument("--calls", type=int, default=5000,
                         help="timed calls per muscle type (with --time)")
     return parser.parse_args()
@@ -660,6 +821,9 @@ def main():
             print(f"  {variant:40s} {result['median_us']:8.1f} us per "
                   f"equilibrateMuscles call (median of {result['calls']})")
         write_json(args.out, "opensim_timing.json", data)
+        return
+    write_millard_bezier_files(args.out)
+    if args.millard_bezier:
         return
     write_json(args.out, "opensim_millard2012_curves.json",
                millard_curves_data())
