@@ -148,9 +148,23 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         """ff = a fL fV + fP + beta vn, eq. (4.13) divided by Fo."""
         ln = self._fibre_length(lm) / self.opt_fibre_length
         vn = self._normalized_fibre_velocity(lm, vm)
+        a = self._activation(a)
         fv = 1 if self.ignore_force_velocity else self.force_velocity(vn, a)
         return a * self.active_force_length(ln) * fv + self.passive_force_length(ln) \
-            + self.fibre_damping * vn
+            + self._damping() * vn
+
+    # Hooks for subclasses with OpenSim's rules (see Millard2012AxialMuscle).
+    def _activation(self, a):
+        """The activation the fibre uses (the argument here)."""
+        return a
+
+    def _damping(self):
+        """The damping beta in force (``fibre_damping`` here)."""
+        return self.fibre_damping
+
+    def _minimum_muscle_length(self):
+        """The lower end of the muscle-length solves (0 here)."""
+        return 0.0
 
     def _muscle_part(self, lm, vm, a):
         """ff ca: the muscle force along the line of action, divided by Fo."""
@@ -165,7 +179,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         ln = self._fibre_length(lm) / self.opt_fibre_length
         vn = self._normalized_fibre_velocity(lm, vm)
         return self._cos_pennation(lm) * (self.passive_force_length(ln)
-                                          + self.fibre_damping * vn)
+                                          + self._damping() * vn)
 
     def _residual(self, l, lm, vm, a):
         """G = ff ca - fT((l - lm)/T), eq. (4.11) divided by Fo."""
@@ -373,13 +387,15 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
     def _symbolic_solve(self, name, inputs, velocity_of_lm, guess, iterations):
         """Build ``name``: inputs (l, ..., excitation) as MX -> (lm, F, residual)."""
         l = inputs[0]
-        lm, p = ca.SX.sym("lm"), ca.SX.sym("p", len(inputs))
+        low = self._minimum_muscle_length()   # solve for s = lm - low on [0, l - low - T]
+        s, p = ca.SX.sym("s"), ca.SX.sym("p", len(inputs))
         p_values = ca.vertsplit(p)
-        residual = ca.Function("G", [lm, p], [self._residual(
-            p_values[0], lm, velocity_of_lm(lm, *p_values), p_values[-1])])
-        root, g = symbolic_muscle_length(residual, ca.vertcat(*inputs), l,
-                                         self.tendon_slack_length, self.opt_fibre_length,
-                                         guess, iterations)
+        residual = ca.Function("G", [s, p], [self._residual(
+            p_values[0], s + low, velocity_of_lm(s + low, *p_values), p_values[-1])])
+        shifted, g = symbolic_muscle_length(residual, ca.vertcat(*inputs), l - low,
+                                            self.tendon_slack_length, self.opt_fibre_length,
+                                            guess - low, iterations)
+        root = shifted + low
         l_sx, lm_sx = ca.SX.sym("l"), ca.SX.sym("lm")
         tendon = ca.Function("tendon_force", [l_sx, lm_sx],
                              [self.max_iso_force * self._tendon_part(l_sx, lm_sx)])

@@ -1,38 +1,328 @@
-"""Millard2012AxialMuscle (manual 4.5.4.1)."""
+"""Millard2012AxialMuscle (manual 4.5.4.1), with ArtiSynth's cubic Hermite
+curves (the default) or OpenSim's quintic Bezier curves and equilibrium
+(``curves="opensim"``)."""
 
 from __future__ import annotations
 
 import math
 
+import casadi as ca
+
 from ..curves import millard2012
+from ..curves import opensim_millard2012 as bezier
+from ..evaluation import is_symbolic
 from .equilibrium import EquilibriumAxialMuscle
+from .properties import Property, Range
+
+#: OpenSim's defaults of the settings ``curves="opensim"`` applies.
+OPENSIM_SETTINGS = {"minimum_activation": 0.01,
+                    "maximum_pennation_angle": math.acos(0.1),
+                    "fibre_damping": 0.1}
+
+#: Below this damping OpenSim uses its undamped model (and a damping of 0).
+MIN_DAMPING = 0.001
+
+#: OpenSim's floor of the active curve and of the activation in the undamped model.
+UNDAMPED_ACTIVE_FLOOR = 0.1
+UNDAMPED_MIN_ACTIVATION = 0.01
+
+#: Newton steps after the root bracketing with curves="opensim", and their
+#: difference step as a fraction of T + lo.
+POLISH_STEPS = 3
+POLISH_STEP = 1e-7
+
+
+class OptionalProperty(Property):
+    """A property whose value may also be ``None`` ("not set": OpenSim then
+    computes it from the other curve parameters)."""
+
+    def check(self, owner_name, value):
+        return None if value is None else super().check(owner_name, value)
+
+
+def _curve_property(default, doc, allowed=None):
+    return Property(default, doc + " (with curves='opensim')", allowed)
+
+
+def _optional_curve_property(doc, allowed=None):
+    return OptionalProperty(None, doc + "; None: OpenSim's fitted value (with curves='opensim')",
+                            allowed)
 
 
 class Millard2012AxialMuscle(EquilibriumAxialMuscle):
-    """OpenSim's default Millard2012EquilibriumMuscle with ArtiSynth's cubic
-    Hermite curves (:mod:`symmuscle.curves.millard2012`).  No bias activation
-    is needed: excitation 0 is valid, with a rigid or a compliant tendon.
+    """OpenSim's Millard2012EquilibriumMuscle.
 
-    ``Millard2012AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0)``.
-    As ArtiSynth's four-argument constructor, the muscle length starts at
-    lo cos(phi_o) (it only matters until the first ``compute_f``, which
-    initializes the compliant-tendon state from its own arguments).
+    ``Millard2012AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0,
+    curves="artisynth")``.
+
+    ``curves="artisynth"`` (the default, as ArtiSynth): ArtiSynth's cubic
+    Hermite approximations of OpenSim's default curves
+    (:mod:`symmuscle.curves.millard2012`), no activation floor, no pennation
+    limit.  No bias activation is needed: excitation 0 is valid, with a rigid
+    or a compliant tendon.  As ArtiSynth's four-argument constructor, the
+    muscle length starts at lo cos(phi_o) (it only matters until the first
+    ``compute_f``, which initializes the compliant-tendon state).
+
+    ``curves="opensim"`` (property ``opensim_curves``): OpenSim 4.6's quintic
+    Bezier curves (:mod:`symmuscle.curves.opensim_millard2012`) built from the
+    ``active_*``, ``passive_*``, ``tendon_*`` and ``fv_*`` properties (OpenSim's
+    curve properties, prefixed by the curve), and OpenSim's equilibrium:
+
+    * the activation is clamped to [``minimum_activation``, 1];
+    * OpenSim's damped model when ``fibre_damping >= 0.001`` or the tendon is
+      rigid (active floor ``active_minimum_value`` lowered to 0, force-velocity
+      slopes at +-vmax to 0), else its undamped model (damping 0, active floor
+      at least 0.1, slopes at +-vmax at least half the slopes near vmax,
+      ``minimum_activation >= 0.01``): the curves in use are
+      :meth:`curves_in_use`;
+    * the fibre length stays at or above :meth:`minimum_fibre_length`,
+      max(lo ``active_min_norm_fibre_length``, lo sin(phi_o)/sin(``maximum_pennation_angle``)):
+      the muscle length lm is solved for on [lm_min, l - T], and a rigid tendon's
+      fibre gives no force below it.
+
+    This choice also sets OpenSim's defaults ``minimum_activation`` 0.01,
+    ``maximum_pennation_angle`` acos(0.1) and ``fibre_damping`` 0.1.  The
+    curve parameters and these switches must be numbers (not symbols).
     """
 
-    def __init__(self, fmax=1000.0, lopt=0.1, tslack=0.2, opt_pen_ang=0.0):
+    opensim_curves = Property(False, "OpenSim's Bezier curves and equilibrium rules",
+                              kind=bool)
+    minimum_activation = Property(0.0, "activation floor (OpenSim: 0.01)", Range(0.0, 1.0))
+    maximum_pennation_angle = Property(
+        math.pi / 2, "largest pennation angle (rad; with curves='opensim', OpenSim: acos(0.1))",
+        Range(0.0, math.pi / 2, low_open=True))
+
+    active_min_norm_fibre_length = _curve_property(
+        0.4441, "active force-length: normalized fibre length where it starts", Range(0.0))
+    active_transition_norm_fibre_length = _curve_property(
+        0.73, "active force-length: end of the steep ascending limb", Range(0.0))
+    active_max_norm_fibre_length = _curve_property(
+        1.8123, "active force-length: normalized fibre length where it ends", Range(1.0))
+    active_shallow_ascending_slope = _curve_property(
+        0.8616, "active force-length: slope of the shallow ascending limb", Range(0.0))
+    active_minimum_value = _curve_property(
+        0.1, "active force-length: floor (OpenSim lowers it to 0 when damped)", Range(0.0))
+
+    passive_strain_at_zero_force = _curve_property(
+        0.0, "fibre force-length: fibre strain where the passive force starts")
+    passive_strain_at_one_norm_force = _curve_property(
+        0.7, "fibre force-length: fibre strain at passive force Fo")
+    passive_stiffness_at_low_force = _optional_curve_property(
+        "fibre force-length: normalized stiffness near zero force", Range(0.0, low_open=True))
+    passive_stiffness_at_one_norm_force = _optional_curve_property(
+        "fibre force-length: normalized stiffness at Fo", Range(0.0, low_open=True))
+    passive_curviness = _optional_curve_property("fibre force-length: curviness",
+                                                 Range(0.0, 1.0))
+
+    tendon_strain_at_one_norm_force = _curve_property(
+        0.049, "tendon force-length: tendon strain at Fo", Range(0.0, low_open=True))
+    tendon_stiffness_at_one_norm_force = _optional_curve_property(
+        "tendon force-length: normalized stiffness at Fo", Range(0.0, low_open=True))
+    tendon_norm_force_at_toe_end = _optional_curve_property(
+        "tendon force-length: normalized force at the end of the toe region",
+        Range(0.0, 1.0, low_open=True, high_open=True))
+    tendon_curviness = _optional_curve_property("tendon force-length: curviness",
+                                                Range(0.0, 1.0))
+
+    fv_concentric_slope_at_vmax = _curve_property(
+        0.0, "force-velocity: slope at -vmax", Range(0.0, 1.0, high_open=True))
+    fv_concentric_slope_near_vmax = _curve_property(
+        0.25, "force-velocity: slope near -vmax", Range(0.0, 1.0, low_open=True))
+    fv_isometric_slope = _curve_property(5.0, "force-velocity: slope at zero velocity",
+                                         Range(1.0, low_open=True))
+    fv_eccentric_slope_at_vmax = _curve_property(0.0, "force-velocity: slope at +vmax",
+                                                 Range(0.0))
+    fv_eccentric_slope_near_vmax = _curve_property(
+        0.15, "force-velocity: slope near +vmax", Range(0.0, low_open=True))
+    fv_max_eccentric_force_multiplier = _curve_property(
+        1.4, "force-velocity: value at +vmax", Range(1.0, low_open=True))
+    fv_concentric_curviness = _curve_property(0.6, "force-velocity: shortening curviness",
+                                              Range(0.0, 1.0))
+    fv_eccentric_curviness = _curve_property(0.9, "force-velocity: lengthening curviness",
+                                             Range(0.0, 1.0))
+
+    def __init__(self, fmax=1000.0, lopt=0.1, tslack=0.2, opt_pen_ang=0.0, curves="artisynth"):
+        if curves not in ("artisynth", "opensim"):
+            raise ValueError(f"curves must be 'artisynth' or 'opensim', got {curves!r}")
         super().__init__(fmax, lopt, tslack, opt_pen_ang)
+        if curves == "opensim":
+            self.set_properties(opensim_curves=True, **OPENSIM_SETTINGS)
         if not self.has_symbolic_properties():
             initial = self.opt_fibre_length * math.cos(self.opt_pennation_angle)
             self._muscle_length = self._muscle_length_prev = initial
 
+    # -- the curves -------------------------------------------------------------
     def active_force_length(self, ln):
+        if self.opensim_curves:
+            return self.curves_in_use()["active_force_length"](ln)
         return millard2012.active_force_length(ln)
 
     def passive_force_length(self, ln):
+        if self.opensim_curves:
+            return self.curves_in_use()["passive_force_length"](ln)
         return millard2012.passive_force_length(ln)
 
     def force_velocity(self, vn, activation):
+        if self.opensim_curves:
+            return self.curves_in_use()["force_velocity"](vn)
         return millard2012.force_velocity(vn)
 
     def tendon_force_length(self, ltn):
+        if self.opensim_curves:
+            return self.curves_in_use()["tendon_force_length"](ltn)
         return millard2012.tendon_force_length(ltn)
+
+    def is_damped(self) -> bool:
+        """OpenSim's damped model: ``fibre_damping >= 0.001`` or a rigid tendon."""
+        return self.rigid_tendon or self.fibre_damping >= MIN_DAMPING
+
+    def _numeric_opensim_settings(self):
+        names = ["fibre_damping", "minimum_activation", "maximum_pennation_angle"] + [
+            n for n in self.property_descriptors()
+            if n.startswith(("active_", "passive_", "tendon_strain", "tendon_stiffness",
+                             "tendon_norm", "tendon_curviness", "fv_"))]
+        symbolic = [n for n in names if is_symbolic(getattr(self, n))]
+        if symbolic:
+            raise ValueError(f"{type(self).__name__} with curves='opensim' needs numeric "
+                             f"{', '.join(symbolic)}")
+
+    def curve_parameters_in_use(self) -> dict:
+        """OpenSim's curve parameters after its damped/undamped adaptation, by
+        curve: ``active_force_length``, ``passive_force_length``,
+        ``tendon_force_length``, ``force_velocity`` (argument names of the
+        factories in :mod:`symmuscle.curves.opensim_millard2012`)."""
+        self._numeric_opensim_settings()
+        floor = self.active_minimum_value
+        k_conc, k_ecc = self.fv_concentric_slope_at_vmax, self.fv_eccentric_slope_at_vmax
+        if self.is_damped():
+            floor, k_conc, k_ecc = min(floor, 0.0), min(k_conc, 0.0), min(k_ecc, 0.0)
+        else:
+            floor = max(floor, UNDAMPED_ACTIVE_FLOOR)
+            k_conc = max(k_conc, 0.5 * self.fv_concentric_slope_near_vmax)
+            k_ecc = max(k_ecc, 0.5 * self.fv_eccentric_slope_near_vmax)
+        return {
+            "active_force_length": dict(
+                min_norm_active_fiber_length=self.active_min_norm_fibre_length,
+                transition_norm_fiber_length=self.active_transition_norm_fibre_length,
+                max_norm_active_fiber_length=self.active_max_norm_fibre_length,
+                shallow_ascending_slope=self.active_shallow_ascending_slope,
+                minimum_value=floor),
+            "passive_force_length": dict(
+                strain_at_zero_force=self.passive_strain_at_zero_force,
+                strain_at_one_norm_force=self.passive_strain_at_one_norm_force,
+                stiffness_at_low_force=self.passive_stiffness_at_low_force,
+                stiffness_at_one_norm_force=self.passive_stiffness_at_one_norm_force,
+                curviness=self.passive_curviness),
+            "tendon_force_length": dict(
+                strain_at_one_norm_force=self.tendon_strain_at_one_norm_force,
+                stiffness_at_one_norm_force=self.tendon_stiffness_at_one_norm_force,
+                norm_force_at_toe_end=self.tendon_norm_force_at_toe_end,
+                curviness=self.tendon_curviness),
+            "force_velocity": dict(
+                concentric_slope_at_vmax=k_conc,
+                concentric_slope_near_vmax=self.fv_concentric_slope_near_vmax,
+                isometric_slope=self.fv_isometric_slope,
+                eccentric_slope_at_vmax=k_ecc,
+                eccentric_slope_near_vmax=self.fv_eccentric_slope_near_vmax,
+                max_eccentric_velocity_force_multiplier=self.fv_max_eccentric_force_multiplier,
+                concentric_curviness=self.fv_concentric_curviness,
+                eccentric_curviness=self.fv_eccentric_curviness),
+        }
+
+    def curves_in_use(self) -> dict:
+        """The four OpenSim curves this muscle uses (``curves="opensim"``), by
+        the names of :meth:`curve_parameters_in_use`.  ``ValueError`` naming
+        the property for parameters OpenSim would reject."""
+        factories = {"active_force_length": bezier.active_force_length_curve,
+                     "passive_force_length": bezier.fiber_force_length_curve,
+                     "tendon_force_length": bezier.tendon_force_length_curve,
+                     "force_velocity": bezier.force_velocity_curve}
+        prefixes = {"active_force_length": "active_", "passive_force_length": "passive_",
+                    "tendon_force_length": "tendon_", "force_velocity": "fv_"}
+        curves = {}
+        for name, parameters in self.curve_parameters_in_use().items():
+            try:
+                curves[name] = factories[name](**parameters)
+            except ValueError as error:
+                raise ValueError(f"{type(self).__name__} {name} curve (properties "
+                                 f"{prefixes[name]}*): {error}") from None
+        return curves
+
+    def check_properties(self):
+        super().check_properties()
+        if not self.opensim_curves:
+            return
+        self.curves_in_use()
+        if not self.is_damped() and self.minimum_activation < UNDAMPED_MIN_ACTIVATION:
+            raise ValueError(
+                f"{type(self).__name__}.minimum_activation must be in [0.01, 1] in OpenSim's "
+                f"undamped model (fibre_damping < {MIN_DAMPING} with a compliant tendon), "
+                f"got {self.minimum_activation!r}")
+
+    # -- OpenSim's equilibrium rules ------------------------------------------------
+    def _damping(self):
+        if self.opensim_curves and not self.is_damped():
+            return 0.0
+        return self.fibre_damping
+
+    def _activation(self, a):
+        if self.opensim_curves:
+            return ca.fmin(ca.fmax(a, self.minimum_activation), 1)
+        return a
+
+    def minimum_fibre_length(self):
+        """OpenSim's minimum fibre length (``curves="opensim"``; 0 otherwise):
+        max(lo active_min_norm_fibre_length, H / sin(maximum_pennation_angle))."""
+        if not self.opensim_curves:
+            return 0.0
+        lopt = self.opt_fibre_length
+        active = self.active_min_norm_fibre_length * lopt
+        pennation = self.fibre_height / math.sin(self.maximum_pennation_angle)
+        if is_symbolic(lopt) or is_symbolic(self.fibre_height):
+            return ca.fmax(ca.fmax(active, pennation), bezier.SIGNIFICANT_REAL)
+        return max(active, pennation, bezier.SIGNIFICANT_REAL)
+
+    def _minimum_muscle_length(self):
+        """lm at the minimum fibre length: sqrt(lmin^2 - H^2)."""
+        if not self.opensim_curves:
+            return 0.0
+        lmin, H = self.minimum_fibre_length(), self.fibre_height
+        if is_symbolic(lmin) or is_symbolic(H):
+            return ca.sqrt(lmin * lmin - H * H)
+        return math.sqrt(max(lmin * lmin - H * H, 0.0))
+
+    def _find_lm(self, g, l, what):
+        if not self.opensim_curves:
+            return super()._find_lm(g, l, what)
+        low = self._minimum_muscle_length()
+        lm = low + super()._find_lm(lambda s: g(s + low), l - low, what)
+        return self._polish(g, lm, low, l - self.tendon_slack_length)
+
+    def _polish(self, g, lm, low, high, steps=POLISH_STEPS):
+        """A few Newton steps (central-difference slope) on an interior root,
+        each kept only if it lowers |G|: Brent's length tolerance leaves
+        errors of ~1e-7 Fo on a stiff tendon, OpenSim's solver 1e-8 Fo."""
+        if not low < lm < high:
+            return lm
+        h = POLISH_STEP * (self.tendon_slack_length + self.opt_fibre_length)
+        value = g(lm)
+        for _ in range(steps):
+            slope = (g(lm + h) - g(lm - h)) / (2 * h)
+            if slope == 0 or not math.isfinite(slope):
+                break
+            trial = min(max(lm - value / slope, low), high)
+            trial_value = g(trial)
+            if not abs(trial_value) < abs(value):
+                break
+            lm, value = trial, trial_value
+        return lm
+
+    def rigid_tendon_force(self, l, ldot, excitation):
+        """Closed form with lm = l - T, vm = ldot; with ``curves="opensim"`` the
+        fibre gives no force below its minimum length and never pushes."""
+        if not self.opensim_curves:
+            return super().rigid_tendon_force(l, ldot, excitation)
+        low = self._minimum_muscle_length()
+        lm = ca.fmax(l - self.tendon_slack_length, low)
+        fm = self.max_iso_force * self._muscle_part(lm, ldot, excitation)
+        return ca.if_else(l - self.tendon_slack_length < low, 0, ca.fmax(fm, 0))
