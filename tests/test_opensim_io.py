@@ -168,30 +168,40 @@ def test_rigid_tendon_millard_force_equals_opensims(imported):
     assert force == pytest.approx(reference["tendon_force"], rel=1e-12)
 
 
-def test_customised_millard_curves_are_ignored_with_a_warning(imported):
+def test_customised_millard_curves_are_read_without_warnings(imported):
     caught = imported[1]
-    messages = [str(w.message) for w in caught["millard.osim"]]
-    assert len(messages) == 2
-    assert all("'millard_custom_curves'" in m for m in messages)
-    assert any("ActiveForceLengthCurve" in m and "min_norm_active_fiber_length=0.5" in m
-               for m in messages)
-    assert any("TendonForceLengthCurve" in m for m in messages)
+    assert caught["millard.osim"] == []
     custom = muscle(imported, "millard.osim", "millard_custom_curves")
-    assert set(custom.ignored) >= {"ActiveForceLengthCurve", "TendonForceLengthCurve"}
-    assert "ForceVelocityCurve" not in custom.ignored
-    # OpenSim's own damped-model adjustments (active floor 0) are not custom.
-    for name in ("millard_compliant", "millard_rigid"):
+    assert custom.material.opensim_curves
+    assert (custom.material.active_min_norm_fibre_length,
+            custom.material.active_max_norm_fibre_length,
+            custom.material.tendon_strain_at_one_norm_force) == (0.5, 1.7, 0.06)
+    for name in ("millard_compliant", "millard_rigid", "millard_custom_curves"):
         assert not any("Curve" in key for key in muscle(imported, "millard.osim", name).ignored)
     assert caught["thelen_degroote.osim"] == [] and caught["defaults.osim"] == []
 
 
+@pytest.mark.parametrize("file, name", [("millard.osim", "millard_compliant"),
+                                        ("millard.osim", "millard_custom_curves"),
+                                        ("defaults.osim", "millard_default")])
+def test_millard_static_tendon_force_equals_opensims(imported, file, name):
+    reference = EXPECTED[file][name]["equilibrium"]
+    material = muscle(imported, file, name).material
+    lm = material.compute_lm_with_constant_vm(reference["length"], 0.0, reference["activation"])
+    force = material.tendon_force(reference["length"], lm)
+    fo = material.max_iso_force
+    assert abs(force - reference["tendon_force"]) <= 1e-6 * fo
+    assert lm == pytest.approx(reference["fiber_length_along_tendon"], abs=1e-6)
+
+
 def test_ignored_lists_what_the_material_does_not_represent(imported):
     ignored = muscle(imported, "millard.osim", "millard_compliant").ignored
-    assert ignored["minimum_activation"] == "0.02"
-    assert "activation_time_constant" in ignored and "min_control" in ignored
-    assert "max_isometric_force" not in ignored and "fiber_damping" not in ignored
+    assert "min_control" in ignored and "default_activation" not in ignored
+    for used in ("minimum_activation", "activation_time_constant", "max_isometric_force",
+                 "fiber_damping"):
+        assert used not in ignored, used
     degroote = muscle(imported, "thelen_degroote.osim", "degroote_implicit").ignored
-    assert "activation_time_constant" not in degroote     # mapped for De Groote
+    assert "activation_time_constant" not in degroote
 
 
 def test_muscle_from_osim(imported):
@@ -335,8 +345,9 @@ def test_conditional_and_moving_path_points_are_flagged(tmp_path):
         read_osim_muscles(path, strict=True)
 
 
-def test_undamped_curve_adjustments_are_default_but_other_values_warn(tmp_path):
-    undamped = ('<ActiveForceLengthCurve name="a"><minimum_value>0.1</minimum_value>'
+def test_millard_curve_properties_are_read_and_checked(tmp_path):
+    undamped = ('<fiber_damping>0</fiber_damping>'
+                '<ActiveForceLengthCurve name="a"><minimum_value>0.1</minimum_value>'
                 '</ActiveForceLengthCurve><ForceVelocityCurve name="f">'
                 '<concentric_slope_at_vmax>0.125</concentric_slope_at_vmax>'
                 '<eccentric_slope_at_vmax>0.074999999999999997</eccentric_slope_at_vmax>'
@@ -346,15 +357,23 @@ def test_undamped_curve_adjustments_are_default_but_other_values_warn(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         (m,) = read_osim_muscles(path)
-    assert "ForceVelocityCurve" not in m.ignored
+    assert not any("Curve" in key for key in m.ignored)
+    assert (m.material.active_minimum_value, m.material.fv_concentric_slope_at_vmax) == \
+        (0.1, 0.125)
+    assert not m.material.is_damped()
+    # OpenSim demands all three optional passive-curve properties or none.
     custom = ('<FiberForceLengthCurve name="p"><curviness>0.5</curviness>'
               '</FiberForceLengthCurve>')
     path = osim_file(tmp_path, muscle_xml("Millard2012EquilibriumMuscle",
                                           properties=custom), "custom.osim")
-    with pytest.warns(OsimImportWarning, match=r"customised FiberForceLengthCurve "
-                                               r"\(curviness=0.5\)"):
-        (m,) = read_osim_muscles(path)
-    assert m.ignored["FiberForceLengthCurve"] == "curviness=0.5"
+    with pytest.raises(ValueError, match=r"'mus'.*all together"):
+        read_osim_muscles(path)
+    bad = ('<TendonForceLengthCurve name="t"><strain_at_one_norm_force>x'
+           '</strain_at_one_norm_force></TendonForceLengthCurve>')
+    path = osim_file(tmp_path, muscle_xml("Millard2012EquilibriumMuscle",
+                                          properties=bad), "bad.osim")
+    with pytest.raises(ValueError, match=r"TendonForceLengthCurve/strain_at_one_norm_force"):
+        read_osim_muscles(path)
 
 
 def test_opensim_3_path_points_with_a_body_element(tmp_path):

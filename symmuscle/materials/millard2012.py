@@ -11,6 +11,7 @@ import casadi as ca
 from ..curves import millard2012
 from ..curves import opensim_millard2012 as bezier
 from ..evaluation import is_symbolic
+from .activation_floor import ActivationFloor
 from .equilibrium import EquilibriumAxialMuscle
 from .properties import Property, Range
 
@@ -49,7 +50,7 @@ def _optional_curve_property(doc, allowed=None):
                             allowed)
 
 
-class Millard2012AxialMuscle(EquilibriumAxialMuscle):
+class Millard2012AxialMuscle(ActivationFloor, EquilibriumAxialMuscle):
     """OpenSim's Millard2012EquilibriumMuscle.
 
     ``Millard2012AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0,
@@ -68,7 +69,9 @@ class Millard2012AxialMuscle(EquilibriumAxialMuscle):
     ``active_*``, ``passive_*``, ``tendon_*`` and ``fv_*`` properties (OpenSim's
     curve properties, prefixed by the curve), and OpenSim's equilibrium:
 
-    * the activation is clamped to [``minimum_activation``, 1];
+    * the activation is clamped to [``minimum_activation``, 1]
+      (:class:`~symmuscle.materials.activation_floor.ActivationFloor`; with
+      ArtiSynth's curves too when set above its default 0);
     * OpenSim's damped model when ``fibre_damping >= 0.001`` or the tendon is
       rigid (active floor ``active_minimum_value`` lowered to 0, force-velocity
       slopes at +-vmax to 0), else its undamped model (damping 0, active floor
@@ -87,7 +90,6 @@ class Millard2012AxialMuscle(EquilibriumAxialMuscle):
 
     opensim_curves = Property(False, "OpenSim's Bezier curves and equilibrium rules",
                               kind=bool)
-    minimum_activation = Property(0.0, "activation floor (OpenSim: 0.01)", Range(0.0, 1.0))
     maximum_pennation_angle = Property(
         math.pi / 2, "largest pennation angle (rad; with curves='opensim', OpenSim: acos(0.1))",
         Range(0.0, math.pi / 2, low_open=True))
@@ -264,11 +266,6 @@ class Millard2012AxialMuscle(EquilibriumAxialMuscle):
         if self.opensim_curves and not self.is_damped():
             return 0.0
         return self.fibre_damping
-
-    def _activation(self, a):
-        if self.opensim_curves:
-            return ca.fmin(ca.fmax(a, self.minimum_activation), 1)
-        return a
 
     def minimum_fibre_length(self):
         """OpenSim's minimum fibre length (``curves="opensim"``; 0 otherwise):

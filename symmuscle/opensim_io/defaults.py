@@ -24,6 +24,8 @@ OPENSIM_DEFAULTS = {
         "fiber_damping": 0.1,
         "activation_time_constant": 0.01,
         "deactivation_time_constant": 0.04,
+        "minimum_activation": 0.01,
+        "maximum_pennation_angle": 1.4706289056333368,     # acos(0.1)
     },
     "Thelen2003Muscle": {
         **_COMMON_DEFAULTS,
@@ -70,4 +72,14 @@ MILLARD_CURVE_DEFAULTS = {
     "TendonForceLengthCurve": {
         "strain_at_one_norm_force": 0.049, "stiffness_at_one_norm_force": None,
         "norm_force_at_toe_end": None, "curviness": None},
+}
+
+
+#: Defaults of the curve properties the importer reads, per class, by
+#: ``curve/property`` path (the curve objects are child elements of the muscle).
+OPENSIM_CURVE_DEFAULTS = {
+    "Millard2012EquilibriumMuscle": {
+        f"{curve}/{name}": value
+        for curve, properties in MILLARD_CURVE_DEFAULTS.items()
+        for name, value in properties.items()},
 }

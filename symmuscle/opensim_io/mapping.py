@@ -69,9 +69,59 @@ def _floats(pairs):
     return [_Mapping(o, s, parse_float, "a number") for o, s in pairs]
 
 
-#: Per OpenSim class: the symmuscle material class and the property mappings.
+def _curve(curve, pairs):
+    """Properties of a Millard2012 curve element (``curve/property`` paths)."""
+    return _floats([(f"{curve}/{o}", s) for o, s in pairs])
+
+
+#: Millard2012EquilibriumMuscle's curve objects -> the material's curve properties.
+_MILLARD_CURVES = (
+    _curve("ActiveForceLengthCurve", [
+        ("min_norm_active_fiber_length", "active_min_norm_fibre_length"),
+        ("transition_norm_fiber_length", "active_transition_norm_fibre_length"),
+        ("max_norm_active_fiber_length", "active_max_norm_fibre_length"),
+        ("shallow_ascending_slope", "active_shallow_ascending_slope"),
+        ("minimum_value", "active_minimum_value")])
+    + _curve("FiberForceLengthCurve", [
+        ("strain_at_zero_force", "passive_strain_at_zero_force"),
+        ("strain_at_one_norm_force", "passive_strain_at_one_norm_force"),
+        ("stiffness_at_low_force", "passive_stiffness_at_low_force"),
+        ("stiffness_at_one_norm_force", "passive_stiffness_at_one_norm_force"),
+        ("curviness", "passive_curviness")])
+    + _curve("TendonForceLengthCurve", [
+        ("strain_at_one_norm_force", "tendon_strain_at_one_norm_force"),
+        ("stiffness_at_one_norm_force", "tendon_stiffness_at_one_norm_force"),
+        ("norm_force_at_toe_end", "tendon_norm_force_at_toe_end"),
+        ("curviness", "tendon_curviness")])
+    + _curve("ForceVelocityCurve", [
+        ("concentric_slope_at_vmax", "fv_concentric_slope_at_vmax"),
+        ("concentric_slope_near_vmax", "fv_concentric_slope_near_vmax"),
+        ("isometric_slope", "fv_isometric_slope"),
+        ("eccentric_slope_at_vmax", "fv_eccentric_slope_at_vmax"),
+        ("eccentric_slope_near_vmax", "fv_eccentric_slope_near_vmax"),
+        ("max_eccentric_velocity_force_multiplier", "fv_max_eccentric_force_multiplier"),
+        ("concentric_curviness", "fv_concentric_curviness"),
+        ("eccentric_curviness", "fv_eccentric_curviness")])
+)
+
+#: Child elements of a Millard2012EquilibriumMuscle holding its curves.
+MILLARD_CURVE_TAGS = ("ActiveForceLengthCurve", "FiberForceLengthCurve",
+                      "TendonForceLengthCurve", "ForceVelocityCurve")
+
+_OPENSIM_LIMITS = _floats([("minimum_activation", "minimum_activation"),
+                           ("maximum_pennation_angle", "maximum_pennation_angle")])
+
+
+def _opensim_millard():
+    """The material of an imported Millard2012EquilibriumMuscle."""
+    return Millard2012AxialMuscle(curves="opensim")
+
+
+#: Per OpenSim class: the symmuscle material (class or factory) and the
+#: property mappings (``curve/property`` for properties of a curve object).
 SUPPORTED_CLASSES = {
-    "Millard2012EquilibriumMuscle": (Millard2012AxialMuscle, _COMMON_MAPPINGS + [_DAMPING]),
+    "Millard2012EquilibriumMuscle": (
+        _opensim_millard, _COMMON_MAPPINGS + [_DAMPING] + _OPENSIM_LIMITS + _MILLARD_CURVES),
     "Thelen2003Muscle": (Thelen2003AxialMuscle, _COMMON_MAPPINGS + _floats([
         ("FmaxTendonStrain", "fmax_tendon_strain"),
         ("FmaxMuscleStrain", "fmax_muscle_strain"),

@@ -13,8 +13,8 @@ import numpy as np
 
 from ..materials import DeGrooteFregly2016AxialMuscle, EquilibriumAxialMuscle
 from ..model import Muscle
-from .defaults import MILLARD_CURVE_DEFAULTS, OPENSIM_DEFAULTS
-from .mapping import ACTIVATION_MAPPINGS, PATH_TAGS, SUPPORTED_CLASSES, parse_float
+from .defaults import OPENSIM_CURVE_DEFAULTS, OPENSIM_DEFAULTS
+from .mapping import ACTIVATION_MAPPINGS, MILLARD_CURVE_TAGS, PATH_TAGS, SUPPORTED_CLASSES
 
 
 class OsimImportWarning(UserWarning):
@@ -199,7 +199,7 @@ def _read_muscle(element: ET.Element, source: str, strict: bool):
     values, defaulted = _read_properties(element, all_mappings, where)
     material = _build_material(material_class, mappings, values, where)
     path_points, unsupported_path = _read_path(element, where, strict)
-    ignored, messages = _ignored_properties(element, mappings, where)
+    ignored, messages = _ignored_properties(element, all_mappings, where)
     muscle = OsimMuscle(
         name=element.get("name"), opensim_class=opensim_class, material=material,
         path_points=path_points, ignored=ignored, unsupported_path=unsupported_path,
@@ -213,7 +213,7 @@ def _read_muscle(element: ET.Element, source: str, strict: bool):
 
 def _read_properties(element, mappings, where):
     """OpenSim values of ``mappings`` (file text parsed, else the default)."""
-    defaults = OPENSIM_DEFAULTS[element.tag]
+    defaults = {**OPENSIM_DEFAULTS[element.tag], **OPENSIM_CURVE_DEFAULTS.get(element.tag, {})}
     values, defaulted = {}, []
     for mapping in mappings:
         child = element.find(mapping.opensim)
@@ -249,69 +249,31 @@ def _build_material(material_class, mappings, values, where):
     return material
 
 
-# -- ignored properties and Millard curves ---------------------------------------
+# -- ignored properties ---------------------------------------------------------------
 
 def _ignored_properties(element, mappings, where):
     """(name -> text of the child elements the material does not represent,
-    warning messages for customised Millard curves)."""
+    warning messages).  A property of a Millard curve object is named
+    ``curve/property``."""
     used = {m.opensim for m in mappings} | set(PATH_TAGS)
-    ignored, messages = {}, []
+    ignored = {}
     for child in element:
         if child.tag in used:
             continue
-        if child.tag in MILLARD_CURVE_DEFAULTS and element.tag == "Millard2012EquilibriumMuscle":
-            custom = _custom_curve_properties(child, where)
-            if custom:
-                summary = ", ".join(f"{k}={v}" for k, v in custom.items())
-                ignored[child.tag] = summary
-                messages.append(
-                    f"{where}: customised {child.tag} ({summary}) cannot be represented; "
-                    "the material uses ArtiSynth's default Millard2012 curves")
+        if child.tag in MILLARD_CURVE_TAGS and element.tag == "Millard2012EquilibriumMuscle":
+            for part in child:
+                path = f"{child.tag}/{part.tag}"
+                if path not in used and isinstance(part.tag, str):
+                    ignored[path] = _element_text(part)
             continue
         ignored[child.tag] = _element_text(child)
-    return ignored, messages
+    return ignored, []
 
 
 def _element_text(child) -> str:
     if len(child):
         return f"<{child.tag}> with {len(child)} child element(s)"
     return (child.text or "").strip()
-
-
-def _custom_curve_properties(curve, where) -> dict:
-    """Properties of a Millard curve element that differ from OpenSim's defaults
-    (the values OpenSim itself writes for the damped/undamped models count as
-    default).  Returns name -> text as written."""
-    defaults = MILLARD_CURVE_DEFAULTS[curve.tag]
-    written = {child.tag: (child.text or "").strip() for child in curve}
-    custom = {}
-    for name, text in written.items():
-        if name not in defaults:
-            custom[name] = text or _element_text(curve.find(name))
-            continue
-        try:
-            value = parse_float(text)
-        except ValueError:
-            raise ValueError(f"{where}: {curve.tag} property <{name}> must be a number, "
-                             f"got {text!r}") from None
-        if not _is_default_curve_value(curve.tag, name, value, written):
-            custom[name] = text
-    return custom
-
-
-def _is_default_curve_value(curve, name, value, written) -> bool:
-    default = MILLARD_CURVE_DEFAULTS[curve][name]
-    accepted = [] if default is None else [default]
-    if curve == "ActiveForceLengthCurve" and name == "minimum_value":
-        accepted.append(0.0)                       # the damped model's floor
-    if curve == "ForceVelocityCurve" and name.endswith("_slope_at_vmax"):
-        near = name.replace("_at_vmax", "_near_vmax")
-        try:
-            near_value = parse_float(written.get(near, ""))
-        except ValueError:
-            near_value = MILLARD_CURVE_DEFAULTS[curve][near]
-        accepted.append(0.5 * near_value)          # the undamped model's slopes
-    return any(math.isclose(value, a, rel_tol=1e-12, abs_tol=1e-15) for a in accepted)
 
 
 # -- the path -----------------------------------------------------------------------
