@@ -22,6 +22,13 @@ script, description and the meaning of every field):
     undamped model (fiber_damping 0).
 ``opensim_degroote2016_curves.json``
     Samples of the DeGrooteFregly2016Muscle curves (default parameters).
+``opensim_millard2012_bezier_curves.json``
+    Dense samples of stand-alone Millard2012 curves (default and customised),
+    beyond their domains.
+``opensim_millard2012_bezier_equilibrium.json``
+    ``equilibrateMuscles`` results of Millard2012EquilibriumMuscles with
+    default and customised curves (written, with the previous file, by
+    ``--millard-bezier`` alone).
 ``opensim_equilibrium.json``
     Static (zero-velocity) equilibria from ``Model.equilibrateMuscles`` for
     Millard2012EquilibriumMuscle (damped and undamped) and Thelen2003Muscle
@@ -624,6 +631,132 @@ def millard_bezier_curves_data():
     return {"header": header(description, fields), "curves": records}
 
 
+# Millard2012EquilibriumMuscle configurations for the Bezier-curve equilibria:
+# name -> (muscle parameters, muscle settings, curve sets by OpenSim class).
+RAJAGOPAL_ACTIVE = dict(min_norm_active_fiber_length=0.25, transition_norm_fiber_length=0.77,
+                        max_norm_active_fiber_length=1.9, shallow_ascending_slope=0.75,
+                        minimum_value=0.0)
+RAJAGOPAL_2023_PASSIVE = {
+    "soleus": (0.040164445253196415, 0.76595209754141225, 2.7556269298527343),
+    "addbrev": (-0.1844453874929782, 0.50595953637679147, 2.8968507188359185),
+    "gasmed": (0.15063246213625714, 0.55063596225627487, 4.9999562488826141),
+    "recfem": (0.19979433902826457, 0.89974647186619794, 2.8573382466756185),
+}
+
+
+def rajagopal_2023_passive(name):
+    e0, e1, k_iso = RAJAGOPAL_2023_PASSIVE[name]
+    return dict(strain_at_zero_force=e0, strain_at_one_norm_force=e1,
+                stiffness_at_low_force=0.2, stiffness_at_one_norm_force=k_iso,
+                curviness=0.75)
+
+
+RAJAGOPAL_SETTINGS = {"fiber_damping": 0.1, "minimum_activation": 0.01}
+MILLARD_BEZIER_CASES = {
+    "default_damped": (PARAMETER_SETS[0], {}, {}),
+    "default_damped_pennated": (PARAMETER_SETS[1], {}, {}),
+    "default_undamped": (PARAMETER_SETS[2], {"fiber_damping": 0.0}, {}),
+    "rajagopal2016": (
+        {"max_isometric_force": 1500.0, "optimal_fiber_length": 0.1,
+         "tendon_slack_length": 0.35, "pennation_angle_at_optimal": 0.2},
+        RAJAGOPAL_SETTINGS, {"ActiveForceLengthCurve": RAJAGOPAL_ACTIVE}),
+    **{f"rajagopal2023_{name}": (
+        {"max_isometric_force": 800.0 + 300.0 * i, "optimal_fiber_length": 0.06 + 0.02 * i,
+         "tendon_slack_length": 0.1 + 0.08 * i, "pennation_angle_at_optimal": 0.1 * i},
+        RAJAGOPAL_SETTINGS,
+        {"ActiveForceLengthCurve": RAJAGOPAL_ACTIVE,
+         "FiberForceLengthCurve": rajagopal_2023_passive(name)})
+       for i, name in enumerate(RAJAGOPAL_2023_PASSIVE)},
+    "custom_tendon_and_large_pennation": (
+        {"max_isometric_force": 300.0, "optimal_fiber_length": 0.05,
+         "tendon_slack_length": 0.12, "pennation_angle_at_optimal": 0.6},
+        {"fiber_damping": 0.05, "minimum_activation": 0.02,
+         "maximum_pennation_angle": 1.3},
+        {"TendonForceLengthCurve": {"strain_at_one_norm_force": 0.06,
+                                    "stiffness_at_one_norm_force": 40.0,
+                                    "norm_force_at_toe_end": 0.5, "curviness": 0.8},
+         "FiberForceLengthCurve": {"strain_at_zero_force": 0.1,
+                                   "strain_at_one_norm_force": 0.5}}),
+    "custom_undamped_fitted_tendon": (
+        {"max_isometric_force": 50.0, "optimal_fiber_length": 0.2,
+         "tendon_slack_length": 0.1, "pennation_angle_at_optimal": 0.05},
+        {"fiber_damping": 0.0005, "minimum_activation": 0.03},
+        {"TendonForceLengthCurve": {"strain_at_one_norm_force": 0.033},
+         "ActiveForceLengthCurve": dict(AFL_DEFAULTS, minimum_value=0.05)}),
+}
+BEZIER_ACTIVATIONS = [0.0, 0.01, 0.05, 0.3, 1.0]
+BEZIER_TENDON_FACTORS = [0.99, 1.0, 1.01, 1.03, 1.05]
+
+
+def make_bezier_millard(params, settings, curves):
+    muscle = osim.Millard2012EquilibriumMuscle(
+        "muscle", params["max_isometric_force"], params["optimal_fiber_length"],
+        params["tendon_slack_length"], params["pennation_angle_at_optimal"])
+    for name, value in settings.items():
+        getattr(muscle, "set_" + name)(value)
+    if "minimum_activation" in settings:
+        muscle.setMinControl(settings["minimum_activation"])
+    setters = {"ActiveForceLengthCurve": muscle.setActiveForceLengthCurve,
+               "FiberForceLengthCurve": muscle.setFiberForceLengthCurve,
+               "TendonForceLengthCurve": muscle.setTendonForceLengthCurve,
+               "ForceVelocityCurve": muscle.setForceVelocityCurve}
+    for opensim_class, parameters in curves.items():
+        setters[opensim_class](bezier_curve(opensim_class, parameters))
+    return muscle
+
+
+def millard_bezier_equilibrium_data():
+    cases = []
+    for name, (params, settings, curves) in MILLARD_BEZIER_CASES.items():
+        sm = SingleMuscleModel(make_bezier_millard(params, settings, curves))
+        T, lo = params["tendon_slack_length"], params["optimal_fiber_length"]
+        records = []
+        for tendon in BEZIER_TENDON_FACTORS:
+            for s in LENGTH_FACTORS:
+                for a in BEZIER_ACTIVATIONS:
+                    sm.set_length_and_activation(T * tendon + s * lo, a)
+                    record = {"l": T * tendon + s * lo, "activation": a}
+                    try:
+                        sm.equilibrate()
+                    except RuntimeError as error:
+                        record.update({"converged": False, "error": failure_summary(error)})
+                        records.append(record)
+                        continue
+                    m = sm.muscle
+                    record.update({
+                        "converged": True,
+                        "tendon_force": m.getTendonForce(sm.state),
+                        "fiber_length": m.getFiberLength(sm.state),
+                        "lm": m.getFiberLengthAlongTendon(sm.state),
+                        "static_residual": static_residual(sm, m.getActivation(sm.state)),
+                        "fiber_at_lower_bound": bool(
+                            m.getFiberLength(sm.state)
+                            <= m.getMinimumFiberLength() * (1 + 1e-12))})
+                    records.append(record)
+        cases.append({"name": name, "parameters": dict(params), "settings": dict(settings),
+                      "curves": {k: dict(v) for k, v in curves.items()},
+                      "opensim_settings": opensim_settings(sm.muscle), "records": records})
+    description = (
+        "Static equilibria (zero path speed) of single Millard2012EquilibriumMuscles "
+        "with default and customised curves (Rajagopal2016/2023-style active and "
+        "passive curves, custom tendon curves, undamped models), straight from "
+        "Model.equilibrateMuscles (OpenSim's tolerance: 1e-8 Fo on the force error). "
+        f"Path lengths l = T f + s lo for f in {BEZIER_TENDON_FACTORS} and s in "
+        f"{LENGTH_FACTORS}; activations {BEZIER_ACTIVATIONS} (the state value set; "
+        "OpenSim clamps it to minimum_activation).")
+    fields = {"cases[].parameters": "Fo N, lo m, T m, pennation at lo rad",
+              "cases[].settings": "Millard2012EquilibriumMuscle properties set",
+              "cases[].curves": "curve objects set, by class (OpenSim property names; "
+                                "absent properties at OpenSim 4.6 defaults)",
+              "cases[].opensim_settings": "settings in force after finalize",
+              "l": "path length, m", "activation": "activation state set",
+              "tendon_force": "N", "fiber_length": "m", "lm": "fiber length along the "
+              "tendon, m", "static_residual": "Fo (a fL + fP) cos(phi) - Ft with the "
+              "clamped activation, N",
+              "fiber_at_lower_bound": "fiber at OpenSim's minimum fiber length"}
+    return {"header": header(description, fields), "cases": cases}
+
+
 def degroote_curves_data():
     muscle = osim.DeGrooteFregly2016Muscle()
     muscle.finalizeFromProperties()
@@ -793,6 +926,8 @@ def summarize_equilibria(data):
 def write_millard_bezier_files(directory):
     write_json(directory, "opensim_millard2012_bezier_curves.json",
                millard_bezier_curves_data())
+    write_json(directory, "opensim_millard2012_bezier_equilibrium.json",
+               millard_bezier_equilibrium_data())
 
 
 def parse_args():
