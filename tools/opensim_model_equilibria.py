@@ -1,0 +1,142 @@
+"""Static muscle equilibria of whole OpenSim models, as OpenSim computes them.
+
+Runs only in OpenSim's own virtual environment (see tools/opensim_reference.py)::
+
+    /work/osim-venv/bin/python tools/opensim_model_equilibria.py MODELS_DIR --out eq.json
+
+For every ``.osim`` file under MODELS_DIR (or each file given) with
+Millard2012EquilibriumMuscle or Thelen2003Muscle muscles, and for a few poses
+(the default pose and seeded random poses inside the coordinate ranges) and
+activations, each such muscle is equilibrated on its own with
+``Muscle.computeEquilibrium`` (what ``Model.equilibrateMuscles`` calls per
+muscle, path speed 0). The JSON holds, per model, file and muscle: the path
+length, the activation state set, and OpenSim's tendon force and fibre length
+(or the error message), and the normalized static residual of OpenSim's
+answer (OpenSim's Thelen2003 solver can report success far from an equilibrium). tools/check_opensim_models.py compares symmuscle's
+imported materials with it.
+"""
+
+import argparse
+import json
+import os
+import random
+
+import opensim as osim
+
+CLASSES = ("Millard2012EquilibriumMuscle", "Thelen2003Muscle")
+ACTIVATIONS = [0.0, 0.05, 0.5, 1.0]
+RANDOM_POSES = 2
+SEED = 20261215
+
+
+def model_files(paths):
+    for path in paths:
+        if os.path.isdir(path):
+            for root, _, files in sorted(os.walk(path)):
+                for name in sorted(files):
+                    if name.endswith(".osim"):
+                        yield os.path.join(root, name)
+        else:
+            yield path
+
+
+def has_supported_muscles(path):
+    with open(path, errors="replace") as f:
+        text = f.read()
+    return any(f"<{cls} " in text for cls in CLASSES)
+
+
+def poses(model, state, rng):
+    """Default pose, then random poses inside each unlocked coordinate's range."""
+    yield "default"
+    coordinates = model.getCoordinateSet()
+    for index in range(RANDOM_POSES):
+        for i in range(coordinates.getSize()):
+            c = coordinates.get(i)
+            if c.getLocked(state) or c.isConstrained(state):
+                continue
+            low, high = c.getRangeMin(), c.getRangeMax()
+            if not (abs(low) < 1e3 and abs(high) < 1e3 and high > low):
+                continue
+            c.setValue(state, low + (high - low) * rng.random(), False)
+        try:
+            model.assemble(state)
+        except RuntimeError:
+            continue
+        yield f"random{index}"
+
+
+def static_residual(muscle, state):
+    """Fo (a fL + fP) cos(phi) - Ft / Fo at OpenSim's solution (a clamped as
+    OpenSim uses it): how far the reported state is from an equilibrium."""
+    fo = muscle.getMaxIsometricForce()
+    fiber = muscle.getActivation(state) * muscle.getActiveForceLengthMultiplier(state) \
+        + muscle.getPassiveForceMultiplier(state)
+    return fiber * muscle.getCosPennationAngle(state) - muscle.getTendonForce(state) / fo
+
+
+def muscle_records(model, state, muscle, pose):
+    records = []
+    for activation in ACTIVATIONS:
+        muscle.setActivation(state, activation)
+        record = {"pose": pose, "activation": activation}
+        try:
+            model.realizePosition(state)
+            record["l"] = muscle.getLength(state)
+            muscle.computeEquilibrium(state)
+            model.realizeDynamics(state)
+            record.update({"converged": True,
+                           "tendon_force": muscle.getTendonForce(state),
+                           "fiber_length": muscle.getFiberLength(state),
+                           "lm": muscle.getFiberLengthAlongTendon(state),
+                           "static_residual": static_residual(muscle, state),
+                           "fiber_at_lower_bound": bool(
+                               muscle.getFiberLength(state)
+                               <= muscle.getMinimumFiberLength() * (1 + 1e-12))})
+        except RuntimeError as error:
+            record.update({"converged": False, "error": str(error).splitlines()[0][:300]})
+        records.append(record)
+    return records
+
+
+def model_data(path, rng):
+    model = osim.Model(path)
+    state = model.initSystem()
+    muscles = {}
+    for i in range(model.getMuscles().getSize()):
+        generic = model.getMuscles().get(i)
+        cls = generic.getConcreteClassName()
+        if cls in CLASSES:
+            muscles[generic.getName()] = (cls, getattr(osim, cls).safeDownCast(generic))
+    result = {name: {"class": cls, "records": []} for name, (cls, _) in muscles.items()}
+    for pose in poses(model, state, rng):
+        for name, (_, muscle) in muscles.items():
+            result[name]["records"] += muscle_records(model, state, muscle, pose)
+    return result
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("paths", nargs="+", help=".osim files or directories")
+    parser.add_argument("--out", required=True, help="JSON file to write")
+    args = parser.parse_args()
+    osim.Logger.removeFileSink()
+    osim.Logger.setLevelString("error")
+    rng = random.Random(SEED)
+    models = {}
+    for path in model_files(args.paths):
+        if not has_supported_muscles(path):
+            continue
+        try:
+            models[os.path.abspath(path)] = model_data(path, rng)
+        except RuntimeError as error:
+            models[os.path.abspath(path)] = {"error": str(error).splitlines()[0][:300]}
+        print(f"  {path}: {len(models[os.path.abspath(path)])} muscles")
+    with open(args.out, "w") as f:
+        json.dump({"opensim_version": osim.GetVersion(), "activations": ACTIVATIONS,
+                   "models": models}, f, indent=1)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
