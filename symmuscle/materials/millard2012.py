@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import math
 
-import casadi as ca
 
 from ..curves import millard2012
 from ..curves import opensim_millard2012 as bezier
 from ..evaluation import is_symbolic
-from .activation_floor import ActivationFloor
 from .equilibrium import EquilibriumAxialMuscle
+from .opensim_rules import OpenSimRules
 from .properties import Property, Range
 
 #: OpenSim's defaults of the settings ``curves="opensim"`` applies.
@@ -26,11 +25,6 @@ MIN_DAMPING = 0.001
 #: OpenSim's floor of the active curve and of the activation in the undamped model.
 UNDAMPED_ACTIVE_FLOOR = 0.1
 UNDAMPED_MIN_ACTIVATION = 0.01
-
-#: Newton steps after the root bracketing with curves="opensim", and their
-#: difference step as a fraction of T + lo.
-POLISH_STEPS = 3
-POLISH_STEP = 1e-7
 
 
 class OptionalProperty(Property):
@@ -50,7 +44,7 @@ def _optional_curve_property(doc, allowed=None):
                             allowed)
 
 
-class Millard2012AxialMuscle(ActivationFloor, EquilibriumAxialMuscle):
+class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
     """OpenSim's Millard2012EquilibriumMuscle.
 
     ``Millard2012AxialMuscle(fmax=1000, lopt=0.1, tslack=0.2, opt_pen_ang=0,
@@ -69,8 +63,7 @@ class Millard2012AxialMuscle(ActivationFloor, EquilibriumAxialMuscle):
     ``active_*``, ``passive_*``, ``tendon_*`` and ``fv_*`` properties (OpenSim's
     curve properties, prefixed by the curve), and OpenSim's equilibrium:
 
-    * the activation is clamped to [``minimum_activation``, 1]
-      (:class:`~symmuscle.materials.activation_floor.ActivationFloor`; with
+    * the activation is clamped to [``minimum_activation``, 1] (with
       ArtiSynth's curves too when set above its default 0);
     * OpenSim's damped model when ``fibre_damping >= 0.001`` or the tendon is
       rigid (active floor ``active_minimum_value`` lowered to 0, force-velocity
@@ -81,7 +74,7 @@ class Millard2012AxialMuscle(ActivationFloor, EquilibriumAxialMuscle):
     * the fibre length stays at or above :meth:`minimum_fibre_length`,
       max(lo ``active_min_norm_fibre_length``, lo sin(phi_o)/sin(``maximum_pennation_angle``)):
       the muscle length lm is solved for on [lm_min, l - T], and a rigid tendon's
-      fibre gives no force below it.
+      fibre gives no force below it (:class:`~symmuscle.materials.opensim_rules.OpenSimRules`).
 
     This choice also sets OpenSim's defaults ``minimum_activation`` 0.01,
     ``maximum_pennation_angle`` acos(0.1) and ``fibre_damping`` 0.1.  The
@@ -90,10 +83,6 @@ class Millard2012AxialMuscle(ActivationFloor, EquilibriumAxialMuscle):
 
     opensim_curves = Property(False, "OpenSim's Bezier curves and equilibrium rules",
                               kind=bool)
-    maximum_pennation_angle = Property(
-        math.pi / 2, "largest pennation angle (rad; with curves='opensim', OpenSim: acos(0.1))",
-        Range(0.0, math.pi / 2, low_open=True))
-
     active_min_norm_fibre_length = _curve_property(
         0.4441, "active force-length: normalized fibre length where it starts", Range(0.0))
     active_transition_norm_fibre_length = _curve_property(
@@ -267,59 +256,8 @@ class Millard2012AxialMuscle(ActivationFloor, EquilibriumAxialMuscle):
             return 0.0
         return self.fibre_damping
 
-    def minimum_fibre_length(self):
-        """OpenSim's minimum fibre length (``curves="opensim"``; 0 otherwise):
-        max(lo active_min_norm_fibre_length, H / sin(maximum_pennation_angle))."""
-        if not self.opensim_curves:
-            return 0.0
-        lopt = self.opt_fibre_length
-        active = self.active_min_norm_fibre_length * lopt
-        pennation = self.fibre_height / math.sin(self.maximum_pennation_angle)
-        if is_symbolic(lopt) or is_symbolic(self.fibre_height):
-            return ca.fmax(ca.fmax(active, pennation), bezier.SIGNIFICANT_REAL)
-        return max(active, pennation, bezier.SIGNIFICANT_REAL)
+    def _follows_opensim(self) -> bool:
+        return self.opensim_curves
 
-    def _minimum_muscle_length(self):
-        """lm at the minimum fibre length: sqrt(lmin^2 - H^2)."""
-        if not self.opensim_curves:
-            return 0.0
-        lmin, H = self.minimum_fibre_length(), self.fibre_height
-        if is_symbolic(lmin) or is_symbolic(H):
-            return ca.sqrt(lmin * lmin - H * H)
-        return math.sqrt(max(lmin * lmin - H * H, 0.0))
-
-    def _find_lm(self, g, l, what):
-        if not self.opensim_curves:
-            return super()._find_lm(g, l, what)
-        low = self._minimum_muscle_length()
-        lm = low + super()._find_lm(lambda s: g(s + low), l - low, what)
-        return self._polish(g, lm, low, l - self.tendon_slack_length)
-
-    def _polish(self, g, lm, low, high, steps=POLISH_STEPS):
-        """A few Newton steps (central-difference slope) on an interior root,
-        each kept only if it lowers |G|: Brent's length tolerance leaves
-        errors of ~1e-7 Fo on a stiff tendon, OpenSim's solver 1e-8 Fo."""
-        if not low < lm < high:
-            return lm
-        h = POLISH_STEP * (self.tendon_slack_length + self.opt_fibre_length)
-        value = g(lm)
-        for _ in range(steps):
-            slope = (g(lm + h) - g(lm - h)) / (2 * h)
-            if slope == 0 or not math.isfinite(slope):
-                break
-            trial = min(max(lm - value / slope, low), high)
-            trial_value = g(trial)
-            if not abs(trial_value) < abs(value):
-                break
-            lm, value = trial, trial_value
-        return lm
-
-    def rigid_tendon_force(self, l, ldot, excitation):
-        """Closed form with lm = l - T, vm = ldot; with ``curves="opensim"`` the
-        fibre gives no force below its minimum length and never pushes."""
-        if not self.opensim_curves:
-            return super().rigid_tendon_force(l, ldot, excitation)
-        low = self._minimum_muscle_length()
-        lm = ca.fmax(l - self.tendon_slack_length, low)
-        fm = self.max_iso_force * self._muscle_part(lm, ldot, excitation)
-        return ca.if_else(l - self.tendon_slack_length < low, 0, ca.fmax(fm, 0))
+    def _minimum_active_fibre_length(self):
+        return self.active_min_norm_fibre_length * self.opt_fibre_length
