@@ -22,6 +22,13 @@ script, description and the meaning of every field):
     undamped model (fiber_damping 0).
 ``opensim_degroote2016_curves.json``
     Samples of the DeGrooteFregly2016Muscle curves (default parameters).
+``opensim_millard2012_bezier_curves.json``
+    Dense samples of stand-alone Millard2012 curves (default and customised),
+    beyond their domains.
+``opensim_millard2012_bezier_equilibrium.json``
+    ``equilibrateMuscles`` results of Millard2012EquilibriumMuscles with
+    default and customised curves (written, with the previous file, by
+    ``--millard-bezier`` alone).
 ``opensim_equilibrium.json``
     Static (zero-velocity) equilibria from ``Model.equilibrateMuscles`` for
     Millard2012EquilibriumMuscle (damped and undamped) and Thelen2003Muscle
@@ -471,6 +478,285 @@ def millard_curves_data():
             "undamped_model_curves": undamped_curves}
 
 
+AFL_DEFAULTS = {"min_norm_active_fiber_length": 0.4441,
+                "transition_norm_fiber_length": 0.73,
+                "max_norm_active_fiber_length": 1.8123,
+                "shallow_ascending_slope": 0.8616, "minimum_value": 0.1}
+FV_DEFAULTS = {"concentric_slope_at_vmax": 0.0, "concentric_slope_near_vmax": 0.25,
+               "isometric_slope": 5.0, "eccentric_slope_at_vmax": 0.0,
+               "eccentric_slope_near_vmax": 0.15,
+               "max_eccentric_velocity_force_multiplier": 1.4,
+               "concentric_curviness": 0.6, "eccentric_curviness": 0.9}
+
+# Customised and default curve sets for the Bezier-curve samples: (OpenSim
+# class, constructor arguments by name; a set without the optional arguments
+# is built by the default constructor and setters, as a fitted curve).
+BEZIER_CURVE_SETS = [
+    ("ActiveForceLengthCurve", {}),
+    ("ActiveForceLengthCurve", dict(AFL_DEFAULTS, minimum_value=0.0)),
+    ("ActiveForceLengthCurve", {"min_norm_active_fiber_length": 0.25,
+                                "transition_norm_fiber_length": 0.77,
+                                "max_norm_active_fiber_length": 1.9,
+                                "shallow_ascending_slope": 0.75, "minimum_value": 0.0}),
+    ("ActiveForceLengthCurve", {"min_norm_active_fiber_length": 0.3,
+                                "transition_norm_fiber_length": 0.6,
+                                "max_norm_active_fiber_length": 2.1,
+                                "shallow_ascending_slope": 0.5, "minimum_value": 0.05}),
+    ("FiberForceLengthCurve", {}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.1,
+                               "strain_at_one_norm_force": 0.5}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.040164445253196415,
+                               "strain_at_one_norm_force": 0.76595209754141225,
+                               "stiffness_at_low_force": 0.2,
+                               "stiffness_at_one_norm_force": 2.7556269298527343,
+                               "curviness": 0.75}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": -0.1844453874929782,
+                               "strain_at_one_norm_force": 0.50595953637679147,
+                               "stiffness_at_low_force": 0.2,
+                               "stiffness_at_one_norm_force": 2.8968507188359185,
+                               "curviness": 0.75}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.15063246213625714,
+                               "strain_at_one_norm_force": 0.55063596225627487,
+                               "stiffness_at_low_force": 0.2,
+                               "stiffness_at_one_norm_force": 4.9999562488826141,
+                               "curviness": 0.75}),
+    ("FiberForceLengthCurve", {"strain_at_zero_force": 0.1,
+                               "strain_at_one_norm_force": 0.6,
+                               "stiffness_at_low_force": 0.3,
+                               "stiffness_at_one_norm_force": 4.0, "curviness": 0.2}),
+    ("TendonForceLengthCurve", {}),
+    ("TendonForceLengthCurve", {"strain_at_one_norm_force": 0.033}),
+    ("TendonForceLengthCurve", {"strain_at_one_norm_force": 0.06,
+                                "stiffness_at_one_norm_force": 40.0,
+                                "norm_force_at_toe_end": 0.5, "curviness": 0.8}),
+    ("TendonForceLengthCurve", {"strain_at_one_norm_force": 0.1,
+                                "stiffness_at_one_norm_force": 20.0,
+                                "norm_force_at_toe_end": 0.8, "curviness": 0.0}),
+    ("ForceVelocityCurve", {}),
+    ("ForceVelocityCurve", dict(FV_DEFAULTS, concentric_slope_at_vmax=0.125,
+                                eccentric_slope_at_vmax=0.075)),
+    ("ForceVelocityCurve", {"concentric_slope_at_vmax": 0.05,
+                            "concentric_slope_near_vmax": 0.3, "isometric_slope": 4.0,
+                            "eccentric_slope_at_vmax": 0.1,
+                            "eccentric_slope_near_vmax": 0.2,
+                            "max_eccentric_velocity_force_multiplier": 1.8,
+                            "concentric_curviness": 0.2, "eccentric_curviness": 0.5}),
+    ("ForceVelocityInverseCurve", {}),
+    ("ForceVelocityInverseCurve", dict(FV_DEFAULTS, concentric_slope_at_vmax=0.125,
+                                       eccentric_slope_at_vmax=0.075)),
+]
+BEZIER_CURVE_POINTS = 401
+BEZIER_MARGIN = 0.15   # samples reach this fraction of the domain beyond each end
+
+# Constructor argument order of each curve class (names as the properties).
+BEZIER_CONSTRUCTOR_ARGUMENTS = {
+    "ActiveForceLengthCurve": [
+        "min_norm_active_fiber_length", "transition_norm_fiber_length",
+        "max_norm_active_fiber_length", "shallow_ascending_slope", "minimum_value"],
+    "FiberForceLengthCurve": [
+        "strain_at_zero_force", "strain_at_one_norm_force", "stiffness_at_low_force",
+        "stiffness_at_one_norm_force", "curviness"],
+    "TendonForceLengthCurve": [
+        "strain_at_one_norm_force", "stiffness_at_one_norm_force",
+        "norm_force_at_toe_end", "curviness"],
+    "ForceVelocityCurve": [
+        "concentric_slope_at_vmax", "concentric_slope_near_vmax", "isometric_slope",
+        "eccentric_slope_at_vmax", "eccentric_slope_near_vmax",
+        "max_eccentric_velocity_force_multiplier", "concentric_curviness",
+        "eccentric_curviness"],
+}
+BEZIER_CONSTRUCTOR_ARGUMENTS["ForceVelocityInverseCurve"] = \
+    BEZIER_CONSTRUCTOR_ARGUMENTS["ForceVelocityCurve"]
+
+
+def bezier_curve(opensim_class, parameters):
+    """The OpenSim curve object from its full constructor, or, for the fitted
+    fiber and tendon curves (optional parameters absent), from the default
+    object and the strain setters."""
+    names = BEZIER_CONSTRUCTOR_ARGUMENTS[opensim_class]
+    cls = getattr(osim, opensim_class)
+    if all(name in parameters for name in names):
+        return cls(*[parameters[name] for name in names])
+    curve = cls()
+    if opensim_class == "FiberForceLengthCurve":
+        curve.setCurveStrains(parameters["strain_at_zero_force"],
+                              parameters["strain_at_one_norm_force"])
+    elif opensim_class == "TendonForceLengthCurve":
+        curve.setStrainAtOneNormForce(parameters["strain_at_one_norm_force"])
+    else:
+        raise ValueError(f"{opensim_class}: give all of {names}")
+    return curve
+
+
+def bezier_domain(opensim_class, curve):
+    """The x range of the Bezier segments of an OpenSim curve object."""
+    if opensim_class == "ActiveForceLengthCurve":
+        return curve.getMinActiveFiberLength(), curve.getMaxActiveFiberLength()
+    if opensim_class == "FiberForceLengthCurve":
+        return (1 + curve.get_strain_at_zero_force(),
+                1 + curve.get_strain_at_one_norm_force())
+    if opensim_class == "TendonForceLengthCurve":
+        return 1.0, 1 + curve.get_strain_at_one_norm_force()
+    if opensim_class == "ForceVelocityCurve":
+        return -1.0, 1.0
+    return 0.0, curve.getMaxEccentricVelocityForceMultiplier()
+
+
+def millard_bezier_curves_data():
+    records = []
+    for opensim_class, parameters in BEZIER_CURVE_SETS:
+        curve = bezier_curve(opensim_class, parameters) if parameters \
+            else getattr(osim, opensim_class)()
+        low, high = bezier_domain(opensim_class, curve)
+        margin = BEZIER_MARGIN * (high - low)
+        xs = [float(x) for x in np.linspace(low - margin, high + margin,
+                                            BEZIER_CURVE_POINTS)]
+        records.append({
+            "class": opensim_class,
+            "parameters": dict(parameters),
+            "x": xs,
+            "y": [curve.calcValue(x) for x in xs],
+            "dydx": [curve.calcDerivative(x, 1) for x in xs],
+        })
+    description = (
+        "Stand-alone OpenSim Millard2012 curves (quintic Bezier "
+        "SmoothSegmentedFunctions), default and customised, each sampled with "
+        f"calcValue / calcDerivative(x, 1) at {BEZIER_CURVE_POINTS} points from "
+        f"{BEZIER_MARGIN:g} of its domain below it to as much above it. "
+        "A set that omits the optional parameters of FiberForceLengthCurve / "
+        "TendonForceLengthCurve is OpenSim's fitted curve.")
+    fields = {"class": "OpenSim curve class",
+              "parameters": "properties set (the rest at OpenSim 4.6 defaults)",
+              "x": "argument", "y": "calcValue(x)", "dydx": "calcDerivative(x, 1)"}
+    return {"header": header(description, fields), "curves": records}
+
+
+# Millard2012EquilibriumMuscle configurations for the Bezier-curve equilibria:
+# name -> (muscle parameters, muscle settings, curve sets by OpenSim class).
+RAJAGOPAL_ACTIVE = dict(min_norm_active_fiber_length=0.25, transition_norm_fiber_length=0.77,
+                        max_norm_active_fiber_length=1.9, shallow_ascending_slope=0.75,
+                        minimum_value=0.0)
+RAJAGOPAL_2023_PASSIVE = {
+    "soleus": (0.040164445253196415, 0.76595209754141225, 2.7556269298527343),
+    "addbrev": (-0.1844453874929782, 0.50595953637679147, 2.8968507188359185),
+    "gasmed": (0.15063246213625714, 0.55063596225627487, 4.9999562488826141),
+    "recfem": (0.19979433902826457, 0.89974647186619794, 2.8573382466756185),
+}
+
+
+def rajagopal_2023_passive(name):
+    e0, e1, k_iso = RAJAGOPAL_2023_PASSIVE[name]
+    return dict(strain_at_zero_force=e0, strain_at_one_norm_force=e1,
+                stiffness_at_low_force=0.2, stiffness_at_one_norm_force=k_iso,
+                curviness=0.75)
+
+
+RAJAGOPAL_SETTINGS = {"fiber_damping": 0.1, "minimum_activation": 0.01}
+MILLARD_BEZIER_CASES = {
+    "default_damped": (PARAMETER_SETS[0], {}, {}),
+    "default_damped_pennated": (PARAMETER_SETS[1], {}, {}),
+    "default_undamped": (PARAMETER_SETS[2], {"fiber_damping": 0.0}, {}),
+    "rajagopal2016": (
+        {"max_isometric_force": 1500.0, "optimal_fiber_length": 0.1,
+         "tendon_slack_length": 0.35, "pennation_angle_at_optimal": 0.2},
+        RAJAGOPAL_SETTINGS, {"ActiveForceLengthCurve": RAJAGOPAL_ACTIVE}),
+    **{f"rajagopal2023_{name}": (
+        {"max_isometric_force": 800.0 + 300.0 * i, "optimal_fiber_length": 0.06 + 0.02 * i,
+         "tendon_slack_length": 0.1 + 0.08 * i, "pennation_angle_at_optimal": 0.1 * i},
+        RAJAGOPAL_SETTINGS,
+        {"ActiveForceLengthCurve": RAJAGOPAL_ACTIVE,
+         "FiberForceLengthCurve": rajagopal_2023_passive(name)})
+       for i, name in enumerate(RAJAGOPAL_2023_PASSIVE)},
+    "custom_tendon_and_large_pennation": (
+        {"max_isometric_force": 300.0, "optimal_fiber_length": 0.05,
+         "tendon_slack_length": 0.12, "pennation_angle_at_optimal": 0.6},
+        {"fiber_damping": 0.05, "minimum_activation": 0.02,
+         "maximum_pennation_angle": 1.3},
+        {"TendonForceLengthCurve": {"strain_at_one_norm_force": 0.06,
+                                    "stiffness_at_one_norm_force": 40.0,
+                                    "norm_force_at_toe_end": 0.5, "curviness": 0.8},
+         "FiberForceLengthCurve": {"strain_at_zero_force": 0.1,
+                                   "strain_at_one_norm_force": 0.5}}),
+    "custom_undamped_fitted_tendon": (
+        {"max_isometric_force": 50.0, "optimal_fiber_length": 0.2,
+         "tendon_slack_length": 0.1, "pennation_angle_at_optimal": 0.05},
+        {"fiber_damping": 0.0005, "minimum_activation": 0.03},
+        {"TendonForceLengthCurve": {"strain_at_one_norm_force": 0.033},
+         "ActiveForceLengthCurve": dict(AFL_DEFAULTS, minimum_value=0.05)}),
+}
+BEZIER_ACTIVATIONS = [0.0, 0.01, 0.05, 0.3, 1.0]
+BEZIER_TENDON_FACTORS = [0.99, 1.0, 1.01, 1.03, 1.05]
+
+
+def make_bezier_millard(params, settings, curves):
+    muscle = osim.Millard2012EquilibriumMuscle(
+        "muscle", params["max_isometric_force"], params["optimal_fiber_length"],
+        params["tendon_slack_length"], params["pennation_angle_at_optimal"])
+    for name, value in settings.items():
+        getattr(muscle, "set_" + name)(value)
+    if "minimum_activation" in settings:
+        muscle.setMinControl(settings["minimum_activation"])
+    setters = {"ActiveForceLengthCurve": muscle.setActiveForceLengthCurve,
+               "FiberForceLengthCurve": muscle.setFiberForceLengthCurve,
+               "TendonForceLengthCurve": muscle.setTendonForceLengthCurve,
+               "ForceVelocityCurve": muscle.setForceVelocityCurve}
+    for opensim_class, parameters in curves.items():
+        setters[opensim_class](bezier_curve(opensim_class, parameters))
+    return muscle
+
+
+def millard_bezier_equilibrium_data():
+    cases = []
+    for name, (params, settings, curves) in MILLARD_BEZIER_CASES.items():
+        sm = SingleMuscleModel(make_bezier_millard(params, settings, curves))
+        T, lo = params["tendon_slack_length"], params["optimal_fiber_length"]
+        records = []
+        for tendon in BEZIER_TENDON_FACTORS:
+            for s in LENGTH_FACTORS:
+                for a in BEZIER_ACTIVATIONS:
+                    sm.set_length_and_activation(T * tendon + s * lo, a)
+                    record = {"l": T * tendon + s * lo, "activation": a}
+                    try:
+                        sm.equilibrate()
+                    except RuntimeError as error:
+                        record.update({"converged": False, "error": failure_summary(error)})
+                        records.append(record)
+                        continue
+                    m = sm.muscle
+                    record.update({
+                        "converged": True,
+                        "tendon_force": m.getTendonForce(sm.state),
+                        "fiber_length": m.getFiberLength(sm.state),
+                        "lm": m.getFiberLengthAlongTendon(sm.state),
+                        "static_residual": static_residual(sm, m.getActivation(sm.state)),
+                        "fiber_at_lower_bound": bool(
+                            m.getFiberLength(sm.state)
+                            <= m.getMinimumFiberLength() * (1 + 1e-12))})
+                    records.append(record)
+        cases.append({"name": name, "parameters": dict(params), "settings": dict(settings),
+                      "curves": {k: dict(v) for k, v in curves.items()},
+                      "opensim_settings": opensim_settings(sm.muscle), "records": records})
+    description = (
+        "Static equilibria (zero path speed) of single Millard2012EquilibriumMuscles "
+        "with default and customised curves (Rajagopal2016/2023-style active and "
+        "passive curves, custom tendon curves, undamped models), straight from "
+        "Model.equilibrateMuscles (OpenSim's tolerance: 1e-8 Fo on the force error). "
+        f"Path lengths l = T f + s lo for f in {BEZIER_TENDON_FACTORS} and s in "
+        f"{LENGTH_FACTORS}; activations {BEZIER_ACTIVATIONS} (the state value set; "
+        "OpenSim clamps it to minimum_activation).")
+    fields = {"cases[].parameters": "Fo N, lo m, T m, pennation at lo rad",
+              "cases[].settings": "Millard2012EquilibriumMuscle properties set",
+              "cases[].curves": "curve objects set, by class (OpenSim property names; "
+                                "absent properties at OpenSim 4.6 defaults)",
+              "cases[].opensim_settings": "settings in force after finalize",
+              "l": "path length, m", "activation": "activation state set",
+              "tendon_force": "N", "fiber_length": "m", "lm": "fiber length along the "
+              "tendon, m", "static_residual": "Fo (a fL + fP) cos(phi) - Ft with the "
+              "clamped activation, N",
+              "fiber_at_lower_bound": "fiber at OpenSim's minimum fiber length"}
+    return {"header": header(description, fields), "cases": cases}
+
+
 def degroote_curves_data():
     muscle = osim.DeGrooteFregly2016Muscle()
     muscle.finalizeFromProperties()
@@ -637,6 +923,13 @@ def summarize_equilibria(data):
               f"{failed} failed")
 
 
+def write_millard_bezier_files(directory):
+    write_json(directory, "opensim_millard2012_bezier_curves.json",
+               millard_bezier_curves_data())
+    write_json(directory, "opensim_millard2012_bezier_equilibrium.json",
+               millard_bezier_equilibrium_data())
+
+
 def parse_args():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="symmuscle/data",
@@ -644,6 +937,9 @@ def parse_args():
     parser.add_argument("--time", action="store_true",
                         help="only time equilibrateMuscles and write "
                              "opensim_timing.json")
+    parser.add_argument("--millard-bezier", action="store_true",
+                        help="only write the Bezier-curve files "
+                             "(opensim_millard2012_bezier_*.json)")
     parser.add_argument("--calls", type=int, default=5000,
                         help="timed calls per muscle type (with --time)")
     return parser.parse_args()
@@ -660,6 +956,9 @@ def main():
             print(f"  {variant:40s} {result['median_us']:8.1f} us per "
                   f"equilibrateMuscles call (median of {result['calls']})")
         write_json(args.out, "opensim_timing.json", data)
+        return
+    write_millard_bezier_files(args.out)
+    if args.millard_bezier:
         return
     write_json(args.out, "opensim_millard2012_curves.json",
                millard_curves_data())
