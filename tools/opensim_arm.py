@@ -50,6 +50,7 @@ Output ``tests/data/opensim_arm.json`` (format)::
     simulations     {name: {
         "description", "excitations": {muscle: constant excitation},
         "initial_q", "initial_qdot", "integrator", "accuracy",
+        "q_error_estimate" (max |q - q of a run at accuracy/1000|, rad),
         "t": [...], "q": {coordinate: [...]}, "qdot": {coordinate: [...]},
         "muscle_force": {muscle: [...]} (tendon force, N),
         "length": {muscle: [...]}}}
@@ -83,9 +84,13 @@ ELBOW_VALUES = [0.0, 0.15, 0.29, 0.31, 0.6, 1.0, 1.27, 1.29, 1.32, 1.5, 2.0, 2.6
 MUSCLE_OPTIONS = {"ignore_tendon_compliance": True, "ignore_activation_dynamics": True}
 
 SIMULATIONS = [
+    # Flexors against moderately excited triceps: the elbow flexes from 0.5 to
+    # about 2.46 rad (inside its range; the triceps wrap engages above 1.28)
+    # and the shoulder extends to about -1.24 rad. Stronger flexors (e.g.
+    # 0.3/0.2/0.4 with triceps 0.1) take the elbow past 3.1 rad.
     ("excited", "constant excitations from the default pose; activation = excitation "
                 "(ignore_activation_dynamics), rigid tendon",
-     {"BIClong": 0.3, "BICshort": 0.2, "BRA": 0.4, "TRIlong": 0.1, "TRIlat": 0.1}),
+     {"BIClong": 0.2, "BICshort": 0.15, "BRA": 0.25, "TRIlong": 0.2, "TRIlat": 0.2}),
     ("passive", "all excitations 0 (no active force: activation 0 exactly, as DGF has "
                 "no minimum activation), passive fibre force only, from the default pose",
      {"BIClong": 0.0, "BICshort": 0.0, "BRA": 0.0, "TRIlong": 0.0, "TRIlat": 0.0}),
@@ -350,7 +355,7 @@ def controlled_model(description, excitations):
     return model
 
 
-def simulate(description, excitations):
+def simulate(description, excitations, accuracy=ACCURACY):
     model = controlled_model(description, excitations)
     state = model.initSystem()
     coordinates = coordinates_of(model)
@@ -358,7 +363,7 @@ def simulate(description, excitations):
     model.equilibrateMuscles(state)
     manager = osim.Manager(model)
     manager.setIntegratorMethod(osim.Manager.IntegratorMethod_RungeKuttaMerson)
-    manager.setIntegratorAccuracy(ACCURACY)
+    manager.setIntegratorAccuracy(accuracy)
     manager.initialize(state)
     steps = int(round(DURATION / SAMPLE_INTERVAL))
     record = {"t": [], "q": {c.getName(): [] for c in coordinates},
@@ -389,16 +394,20 @@ def simulations(description, names):
                 for j in description["joints"] for c in j["coordinates"]}
     for name, text, excitations in SIMULATIONS:
         run = simulate(description, excitations)
+        tight = simulate(description, excitations, ACCURACY * 1e-3)
+        error = max(abs(a - b) for n in names for a, b in zip(run["q"][n], tight["q"][n]))
         result[name] = {
             "description": text, "excitations": excitations,
             "initial_q": {n: defaults[n][0] for n in names},
             "initial_qdot": {n: defaults[n][1] for n in names},
             "integrator": "RungeKuttaMerson", "accuracy": ACCURACY,
+            "q_error_estimate": error,
             **run}
         final = {n: round(run["q"][n][-1], 4) for n in names}
         span = {n: (round(min(run["q"][n]), 3), round(max(run["q"][n]), 3)) for n in names}
         print(f"simulation {name}: final q {final}, q ranges {span}, "
-              f"max |force| {max(max(map(abs, f)) for f in run['muscle_force'].values()):.1f} N")
+              f"max |force| {max(max(map(abs, f)) for f in run['muscle_force'].values()):.1f} N, "
+              f"max |q - q(accuracy {ACCURACY * 1e-3:g})| {error:.1e} rad")
     return result
 
 
@@ -424,7 +433,16 @@ FIELDS = {
                                     "wrap tangent point)",
     "simulations": "forward simulations with OpenSim's Manager from the default pose: "
                    "t (s), q (rad), qdot (rad/s), muscle_force = tendon force (N), "
-                   "length = path length (m), sampled every sample_interval",
+                   "length = path length (m), sampled every sample_interval; constant "
+                   "excitations by a PrescribedController (Constant functions); "
+                   "muscles as in header.muscle_options (rigid tendon, activation = "
+                   "excitation, DGF has no minimum activation); initial state = "
+                   "the coordinates' default values and speeds; q_error_estimate = "
+                   "max |q - q of the same run at accuracy/1000| (rad)",
+    "note": "computeMomentArm skips path segments whose two points are on one body, "
+            "so for TRIlat (origin and MovingPathPoint both on the humerus) it differs "
+            "from -dL/dq at the elbow by the rate of change of that segment's length "
+            "(up to 6.8e-4 m without wrapping, 1.4e-3 m with)",
 }
 
 
