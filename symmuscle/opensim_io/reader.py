@@ -15,6 +15,7 @@ from ..materials import DeGrooteFregly2016AxialMuscle, EquilibriumAxialMuscle
 from ..model import Muscle
 from .defaults import MILLARD_CURVE_DEFAULTS, OPENSIM_DEFAULTS
 from .mapping import ACTIVATION_MAPPINGS, PATH_TAGS, SUPPORTED_CLASSES, parse_float
+from .xml import parse_xml
 
 
 class OsimImportWarning(UserWarning):
@@ -124,10 +125,7 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
 
 def _parse_model(source: str) -> ET.Element:
     """The Model element of the file (ValueError if there is none)."""
-    try:
-        root = ET.parse(source).getroot()
-    except ET.ParseError as error:
-        raise ValueError(f"{source}: not readable as XML: {error}") from None
+    root = parse_xml(source)
     model = root if root.tag == "Model" else root.find("Model")
     if model is None:
         raise ValueError(f"{source}: not an OpenSim model file (no <Model> element; "
@@ -217,7 +215,7 @@ def _read_properties(element, mappings, where):
     values, defaulted = {}, []
     for mapping in mappings:
         child = element.find(mapping.opensim)
-        if child is None:
+        if child is None or not (child.text or "").strip():     # OpenSim: empty = default
             values[mapping.opensim] = defaults[mapping.opensim]
             defaulted.append(mapping.opensim)
             continue
@@ -283,7 +281,8 @@ def _custom_curve_properties(curve, where) -> dict:
     (the values OpenSim itself writes for the damped/undamped models count as
     default).  Returns name -> text as written."""
     defaults = MILLARD_CURVE_DEFAULTS[curve.tag]
-    written = {child.tag: (child.text or "").strip() for child in curve}
+    written = {child.tag: (child.text or "").strip() for child in curve
+               if len(child) or (child.text or "").strip()}   # empty = unset (default)
     custom = {}
     for name, text in written.items():
         if name not in defaults:
