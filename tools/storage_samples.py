@@ -1,0 +1,97 @@
+"""Write small .sto/.mot files with symmuscle's writer, for OpenSim to read
+back (tools/opensim_storage.py) in the round-trip test.
+
+Run from the repository root with symmuscle's environment, before
+tools/opensim_storage.py::
+
+    python tools/storage_samples.py [--out tests/data/storage]
+
+Files:
+
+``symmuscle_table.sto``
+    ``write_storage`` TimeSeriesTable style, ``inDegrees=yes``, coordinate
+    paths of the ``leg`` model that tools/opensim_storage.py builds (two
+    slider coordinates ``pelvis_tx``, ``height`` and the hinge
+    ``hip_flexion_r``) plus a muscle activation and a control; the rotational
+    columns (from the model's kinds) are written in degrees.
+``symmuscle_storage.mot``
+    ``write_storage`` Storage style (version=1), plain coordinate labels in
+    degrees, as an IK result.
+``symmuscle_solution.sto``
+    ``write_solution_sto`` of the hanging-muscle optimal control problem
+    (ocp.reference_problems), its states and control renamed to Moco's paths.
+``symmuscle_simulation.sto``
+    ``write_simulation_sto`` of the equilibrium-muscle demo simulation: the
+    excitations become controls ``/forceset/mus0`` and ``/forceset/mus1``, the
+    particle's x position and speed a slider coordinate.
+"""
+
+import argparse
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from symmuscle import demos, simulate  # noqa: E402
+from symmuscle.opensim_io.storage import (write_simulation_sto, write_solution_sto,  # noqa: E402
+                                          write_storage)
+
+LEG_COORDINATES = {"pelvis_tx": "slider_x", "height": "slider_y", "hip_flexion_r": "hip"}
+LEG_ROTATIONAL = ["hip_flexion_r"]
+
+
+def leg_columns(t):
+    """Values in radians / metres with many significant digits."""
+    return {
+        "/jointset/slider_x/pelvis_tx/value": 0.1 + 0.05 * np.sin(3.0 * t),
+        "/jointset/slider_x/pelvis_tx/speed": 0.15 * np.cos(3.0 * t),
+        "/jointset/slider_y/height/value": 0.9 + 0.01 * t ** 2,
+        "/jointset/slider_y/height/speed": 0.02 * t,
+        "/jointset/hip/hip_flexion_r/value": 0.7 * np.sin(2.0 * t) - 1.0 / 3.0,
+        "/jointset/hip/hip_flexion_r/speed": 1.4 * np.cos(2.0 * t),
+        "/forceset/soleus_r/activation": 0.5 + 0.4 * np.sin(t) / math.e,
+        "/forceset/soleus_r": 0.5 + 0.4 * np.cos(t) / math.pi,
+    }
+
+
+def write_samples(out):
+    out = pathlib.Path(out)
+    t = np.linspace(0.0, 1.0, 7) ** 1.5
+    write_storage(out / "symmuscle_table.sto", t, leg_columns(t), in_degrees=True,
+                  rotational=LEG_ROTATIONAL)
+    plain = {c: leg_columns(t)[f"/jointset/{j}/{c}/value"] for c, j in LEG_COORDINATES.items()}
+    write_storage(out / "symmuscle_storage.mot", t, plain, style="storage", name="Coordinates",
+                  in_degrees=True, rotational=LEG_ROTATIONAL,
+                  description=["Units are S.I. units (second, meters, Newtons, ...)",
+                               "Angles are in degrees."])
+
+    from ocp.reference_problems import hanging_muscle_problem
+    solution = hanging_muscle_problem(intervals=8).solve(quiet=True)
+    rename = {"height": "/jointset/slider/height/value",
+              "speed": "/jointset/slider/height/speed",
+              "activation": "/forceset/muscle/activation",
+              "normalized_tendon_force": "/forceset/muscle/normalized_tendon_force",
+              "excitation": "/forceset/muscle"}
+    write_solution_sto(out / "symmuscle_solution.sto", solution, rename=rename,
+                       unmapped="error")
+
+    model = demos.build_equilibrium_muscle_demo()
+    result = simulate(model, 0.05, h=0.01)
+    write_simulation_sto(out / "symmuscle_simulation.sto", result,
+                         rename={"pc0.position.x": "/jointset/slider/pc0_x/value",
+                                 "pc0.velocity.x": "/jointset/slider/pc0_x/speed"})
+    for path in sorted(out.glob("symmuscle_*")):
+        print(f"wrote {path}")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", default="tests/data/storage")
+    write_samples(parser.parse_args().out)
+
+
+if __name__ == "__main__":
+    main()
