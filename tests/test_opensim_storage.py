@@ -187,6 +187,22 @@ def test_moco_trajectory_reads_our_solution_with_states_and_controls():
     assert simulation["control_names"] == ["/forceset/mus0", "/forceset/mus1"]
 
 
+def test_moco_accepts_our_arm_simulation_for_the_arm_model():
+    """symmuscle_arm.sto: OpenSim's own arm simulation written by
+    write_simulation_sto from symmuscle names; Moco finds it compatible with
+    the arm model, and the path lengths at its states are the ones OpenSim
+    recorded during the simulation (so every column went to the right state)."""
+    check = OPENSIM["symmuscle_arm.sto"]["arm_model_check"]
+    arm = json.loads((DATA.parent / "opensim_arm.json").read_text())["simulations"]["excited"]
+    assert check["compatible"] and check["num_states_trajectory"] == len(arm["t"])
+    for coordinate, values in check["coordinate_values"].items():
+        assert values == arm["q"][coordinate]
+    for muscle, lengths in check["lengths"].items():
+        assert lengths == arm["length"][muscle]
+    assert OPENSIM["symmuscle_arm.sto"]["moco_trajectory"]["control_names"] == [
+        f"/forceset/{m}" for m in arm["excitations"]]
+
+
 def test_solution_writer_on_a_fresh_solve(tmp_path):
     from ocp.reference_problems import hanging_muscle_problem
     solution = hanging_muscle_problem(intervals=8).solve(quiet=True)

@@ -32,7 +32,9 @@ metadata; for files with inDegrees=yes, the columns in radians after
 OpenSim's own conversion with the leg model (``TableProcessor`` with
 ``TabOpConvertDegreesToRadians``, which uses the coordinates' motion types);
 for files with MocoTrajectory counts, ``MocoTrajectory(file)``'s state and
-control names, times and values. NaN is written as null.
+control names, times and values; for ``symmuscle_arm.sto`` (the arm's
+forward simulation written by symmuscle) a check against the arm model
+(``arm_model_check``). NaN is written as null.
 """
 
 import argparse
@@ -197,6 +199,33 @@ def read_back(path, model):
     return record
 
 
+def arm_check(path, arm_file):
+    """MocoTrajectory(file) checked against the arm model: compatible with a
+    MocoProblem of the model (every state and control named), exported to a
+    StatesTrajectory, and the muscle path lengths at its states."""
+    model = osim.Model(arm_file)
+    model.initSystem()
+    study = osim.MocoStudy()
+    study.updProblem().setModel(model)
+    rep = study.updProblem().createRep()
+    trajectory = osim.MocoTrajectory(path)
+    compatible = trajectory.isCompatible(rep, False, True)
+    states = trajectory.exportToStatesTrajectory(rep.getModelBase())
+    model = rep.getModelBase()
+    muscles = model.getMuscles()
+    lengths = {muscles.get(i).getName(): [] for i in range(muscles.getSize())}
+    values = {c: [] for c in ("r_shoulder_elev", "r_elbow_flex")}
+    for k in range(states.getSize()):
+        state = states.get(k)
+        model.realizePosition(state)
+        for i in range(muscles.getSize()):
+            lengths[muscles.get(i).getName()].append(muscles.get(i).getLength(state))
+        for c in values:
+            values[c].append(model.getCoordinateSet().get(c).getValue(state))
+    return {"compatible": bool(compatible), "num_states_trajectory": states.getSize(),
+            "coordinate_values": values, "lengths": lengths}
+
+
 FIELDS = {
     "files.<name>.time, labels, columns": "TimeSeriesTable(file): times, column labels and "
                                           "values as in the file (no unit conversion); "
@@ -207,12 +236,18 @@ FIELDS = {
                             "TableProcessor + TabOpConvertDegreesToRadians with leg.osim",
     "files.<name>.moco_trajectory": "files with num_states: MocoTrajectory(file) state and "
                                     "control names, times and values",
+    "files.symmuscle_arm.sto.arm_model_check": "MocoTrajectory(file).isCompatible with a "
+        "MocoProblem of tests/data/osim/arm.osim (requireAccelerations false, "
+        "throwOnError true), exportToStatesTrajectory, and at each of its states the "
+        "coordinate values and the muscle path lengths (getLength)",
 }
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="tests/data/storage")
+    parser.add_argument("--arm", default="tests/data/osim/arm.osim",
+                        help="the arm model (tools/opensim_arm.py) for symmuscle_arm.sto")
     args = parser.parse_args()
     osim.Logger.removeFileSink()
     osim.Logger.setLevelString("error")
@@ -228,6 +263,11 @@ def main():
     for name in sorted(os.listdir(args.out)):
         if name.startswith(("opensim_", "symmuscle_")) and name.endswith((".sto", ".mot")):
             files[name] = read_back(os.path.join(args.out, name), model)
+            if name == "symmuscle_arm.sto":
+                files[name]["arm_model_check"] = arm_check(os.path.join(args.out, name),
+                                                           args.arm)
+                print(f"  {name} against {args.arm}: compatible "
+                      f"{files[name]['arm_model_check']['compatible']}")
             print(f"read {name}: {len(files[name]['time'])} rows, "
                   f"{len(files[name]['labels'])} columns, metadata {files[name]['metadata']}")
     output = {"header": provenance_header(

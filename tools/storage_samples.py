@@ -24,9 +24,15 @@ Files:
     ``write_simulation_sto`` of the equilibrium-muscle demo simulation: the
     excitations become controls ``/forceset/mus0`` and ``/forceset/mus1``, the
     particle's x position and speed a slider coordinate.
+``symmuscle_arm.sto``
+    ``write_simulation_sto`` of the arm's forward simulation that OpenSim ran
+    (tests/data/opensim_arm.json, ``excited``), as a SimulationResult with
+    symmuscle's names (``r_elbow_flex.value``, ``BIClong.excitation``, ...)
+    and the arm's {coordinate: joint}: OpenSim checks it against the arm model.
 """
 
 import argparse
+import json
 import math
 import pathlib
 import sys
@@ -36,6 +42,7 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from symmuscle import demos, simulate  # noqa: E402
+from symmuscle.simulation.results import SimulationResult  # noqa: E402
 from symmuscle.opensim_io.storage import (write_simulation_sto, write_solution_sto,  # noqa: E402
                                           write_storage)
 
@@ -83,8 +90,27 @@ def write_samples(out):
     write_simulation_sto(out / "symmuscle_simulation.sto", result,
                          rename={"pc0.position.x": "/jointset/slider/pc0_x/value",
                                  "pc0.velocity.x": "/jointset/slider/pc0_x/speed"})
+    write_arm_simulation(out / "symmuscle_arm.sto")
     for path in sorted(out.glob("symmuscle_*")):
         print(f"wrote {path}")
+
+
+def write_arm_simulation(path):
+    """OpenSim's own forward simulation of the arm (tests/data/opensim_arm.json,
+    "excited"), as a symmuscle SimulationResult with symmuscle's names."""
+    root = pathlib.Path(__file__).resolve().parents[1]
+    reference = json.loads((root / "tests" / "data" / "opensim_arm.json").read_text())
+    run = reference["simulations"]["excited"]
+    joints = {c["name"]: j["name"] for j in reference["model"]["joints"]
+              for c in j["coordinates"]}
+    names = [f"{c}.{kind}" for kind in ("value", "speed") for c in joints]
+    states = np.column_stack([run["q" if n.endswith(".value") else "qdot"][n.split(".")[0]]
+                              for n in names])
+    muscles = list(run["excitations"])
+    inputs = np.column_stack([np.full(len(run["t"]), run["excitations"][m]) for m in muscles])
+    result = SimulationResult(run["t"], states, inputs, {}, names,
+                              [f"{m}.excitation" for m in muscles], {})
+    write_simulation_sto(path, result, joints, unmapped="error")
 
 
 def main():
