@@ -29,7 +29,8 @@ import os
 import xml.etree.ElementTree as ET
 from pyexpat import ExpatError, ParserCreate, errors
 
-MAX_BYTES = 512 * 2**20          # OpenSim's largest public models are a few MB
+MAX_BYTES = 64 * 2**20           # 70 times the largest public OpenSim model (0.9 MB);
+                                 # a parsed tree takes about 5 times the file size
 MAX_DEPTH = 200                  # OpenSim files nest about 15 elements deep
 CHUNK_BYTES = 2**20
 
