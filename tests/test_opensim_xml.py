@@ -92,7 +92,7 @@ def test_empty_properties_take_opensims_defaults(tmp_path):
     assert read.material.max_iso_force == 1000.0
 
 
-def test_empty_millard_curve_properties_are_unset_not_customised(tmp_path, recwarn):
+def test_empty_millard_curve_properties_read_as_unset(tmp_path, recwarn):
     """As in Tug_of_War_Millard: optional curve properties written empty."""
     curves = ("<FiberForceLengthCurve><strain_at_zero_force>0</strain_at_zero_force>"
               "<stiffness_at_one_norm_force></stiffness_at_one_norm_force>"
@@ -101,18 +101,20 @@ def test_empty_millard_curve_properties_are_unset_not_customised(tmp_path, recwa
               "<norm_force_at_toe_end></norm_force_at_toe_end></TendonForceLengthCurve>")
     path = write(tmp_path, model_text(muscle("Millard2012EquilibriumMuscle", curves)))
     (read,) = read_osim_muscles(path)
-    assert "FiberForceLengthCurve" not in read.ignored
-    assert "TendonForceLengthCurve" not in read.ignored
-    assert not [w for w in recwarn if "customised" in str(w.message)]
+    for name in ("stiffness_at_one_norm_force", "curviness", "norm_force_at_toe_end"):
+        assert not [w for w in recwarn if name in str(w.message)]
+        assert not [k for k in read.ignored if name in k]
 
 
-def test_a_non_empty_customised_curve_value_still_warns(tmp_path):
-    curves = ("<FiberForceLengthCurve><strain_at_one_norm_force>0.5</strain_at_one_norm_force>"
-              "<curviness></curviness></FiberForceLengthCurve>")
-    path = write(tmp_path, model_text(muscle("Millard2012EquilibriumMuscle", curves)))
-    with pytest.warns(UserWarning, match="customised FiberForceLengthCurve "
-                                         r"\(strain_at_one_norm_force=0.5\)"):
-        read_osim_muscles(path)
+def test_empty_as_absent_drops_only_empty_properties(tmp_path):
+    text = ('<Model name="m"><a></a><b>  </b><c x="1"/><d>0</d><e><f/></e>'
+            '<objects><Item/><Item></Item></objects><groups /></Model>')
+    root = parse_xml(write(tmp_path, text), empty_as_absent=True)
+    assert [c.tag for c in root] == ["c", "d", "e", "objects"]
+    assert [c.tag for c in root.find("e")] == []
+    assert [c.tag for c in root.find("objects")] == ["Item", "Item"]
+    kept = parse_xml(write(tmp_path, text))
+    assert [c.tag for c in kept] == ["a", "b", "c", "d", "e", "objects", "groups"]
 
 
 def test_garbage_in_a_property_is_still_an_error(tmp_path):

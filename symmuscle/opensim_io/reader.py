@@ -11,11 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .xml import parse_xml
 from ..materials import DeGrooteFregly2016AxialMuscle, EquilibriumAxialMuscle
 from ..model import Muscle
 from .defaults import MILLARD_CURVE_DEFAULTS, OPENSIM_DEFAULTS
 from .mapping import ACTIVATION_MAPPINGS, PATH_TAGS, SUPPORTED_CLASSES, parse_float
-from .xml import parse_xml
 
 
 class OsimImportWarning(UserWarning):
@@ -125,7 +125,7 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
 
 def _parse_model(source: str) -> ET.Element:
     """The Model element of the file (ValueError if there is none)."""
-    root = parse_xml(source)
+    root = parse_xml(source, empty_as_absent=True)   # OpenSim: an empty property = default
     model = root if root.tag == "Model" else root.find("Model")
     if model is None:
         raise ValueError(f"{source}: not an OpenSim model file (no <Model> element; "
@@ -215,7 +215,7 @@ def _read_properties(element, mappings, where):
     values, defaulted = {}, []
     for mapping in mappings:
         child = element.find(mapping.opensim)
-        if child is None or not (child.text or "").strip():     # OpenSim: empty = default
+        if child is None:
             values[mapping.opensim] = defaults[mapping.opensim]
             defaulted.append(mapping.opensim)
             continue
@@ -281,8 +281,7 @@ def _custom_curve_properties(curve, where) -> dict:
     (the values OpenSim itself writes for the damped/undamped models count as
     default).  Returns name -> text as written."""
     defaults = MILLARD_CURVE_DEFAULTS[curve.tag]
-    written = {child.tag: (child.text or "").strip() for child in curve
-               if len(child) or (child.text or "").strip()}   # empty = unset (default)
+    written = {child.tag: (child.text or "").strip() for child in curve}
     custom = {}
     for name, text in written.items():
         if name not in defaults:

@@ -39,31 +39,54 @@ class XmlReadError(ValueError):
     """An XML file that cannot be read: malformed, refused or too large."""
 
 
-def parse_xml(source, max_bytes: int = MAX_BYTES, max_depth: int = MAX_DEPTH) -> ET.Element:
+def parse_xml(source, max_bytes: int = MAX_BYTES, max_depth: int = MAX_DEPTH,
+              empty_as_absent: bool = False) -> ET.Element:
     """The root element of the XML file ``source`` (a path), read without
     namespace processing and within the bounds described in the module.
 
     ``max_bytes``: largest accepted file size (bytes, >= 1); ``max_depth``:
-    deepest accepted element nesting (>= 1).  Raises :class:`XmlReadError`
-    (a ``ValueError``) for malformed XML, entity declarations, too deep
-    nesting or a too large file; ``OSError`` if the file cannot be opened.
+    deepest accepted element nesting (>= 1).  ``empty_as_absent``: drop
+    empty properties, i.e. elements without attributes, children or
+    non-blank text (``<fiber_damping></fiber_damping>``, ``<curviness/>``),
+    except the items of an ``<objects>`` list: OpenSim 4.6 reads an empty
+    property as its default, as if it were absent.  Raises
+    :class:`XmlReadError` (a ``ValueError``) for malformed XML, entity
+    declarations, too deep nesting or a too large file; ``OSError`` if the
+    file cannot be opened.
     """
     _check_limit("max_bytes", max_bytes)
     _check_limit("max_depth", max_depth)
     name = os.fspath(source)
     with open(name, "rb") as stream:
-        return _parse_stream(stream, name, max_bytes, max_depth)
+        root = _parse_stream(stream, name, max_bytes, max_depth)
+    return _drop_empty_properties(root) if empty_as_absent else root
 
 
 def parse_xml_bytes(data: bytes, source: str = "<bytes>", max_bytes: int = MAX_BYTES,
-                    max_depth: int = MAX_DEPTH) -> ET.Element:
+                    max_depth: int = MAX_DEPTH, empty_as_absent: bool = False) -> ET.Element:
     """:func:`parse_xml` for a document held in memory (``source`` names it in
     error messages)."""
     _check_limit("max_bytes", max_bytes)
     _check_limit("max_depth", max_depth)
     if len(data) > max_bytes:
         raise XmlReadError(f"{source}: larger than max_bytes = {max_bytes} bytes")
-    return _Builder(source, max_depth).feed_all([bytes(data)])
+    root = _Builder(source, max_depth).feed_all([bytes(data)])
+    return _drop_empty_properties(root) if empty_as_absent else root
+
+
+def _is_empty_property(element: ET.Element) -> bool:
+    return not len(element) and not element.attrib and not (element.text or "").strip()
+
+
+def _drop_empty_properties(root: ET.Element) -> ET.Element:
+    stack = [root]
+    while stack:
+        parent = stack.pop()
+        if parent.tag != "objects":
+            for child in [c for c in parent if _is_empty_property(c)]:
+                parent.remove(child)
+        stack.extend(parent)
+    return root
 
 
 def _check_limit(name, value):
