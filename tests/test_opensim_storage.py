@@ -1,4 +1,4 @@
-"""OpenSim .sto/.mot files (symmuscle.opensim_io.storage), checked against
+"""OpenSim .sto/.mot files (symmuscle.opensim_io.storage and .trajectory), checked against
 OpenSim 4.6: tests/data/storage holds files OpenSim wrote (opensim_*), files
 symmuscle wrote (symmuscle_*, tools/storage_samples.py) and, in
 opensim_storage.json, what OpenSim reads from all of them
@@ -16,10 +16,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symmuscle.opensim_io.storage import (StorageTable, opensim_paths, parse_storage,
-                                          read_storage, read_tracking_reference,
-                                          symmuscle_names, write_simulation_sto,
-                                          write_solution_sto, write_storage)
+from symmuscle.opensim_io.storage import StorageTable, parse_storage, read_storage, write_storage
+from symmuscle.opensim_io.trajectory import (opensim_paths, read_tracking_reference,
+                                             symmuscle_names, write_simulation_sto,
+                                             write_solution_sto)
 from symmuscle.simulation.results import SimulationResult
 
 DATA = Path(__file__).resolve().parent / "data" / "storage"

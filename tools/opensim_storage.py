@@ -178,7 +178,8 @@ def moco_record(path):
     trajectory = osim.MocoTrajectory(path)
     states = trajectory.getStatesTrajectoryMat()
     controls = trajectory.getControlsTrajectoryMat()
-    state_names, control_names = list(trajectory.getStateNames()), list(trajectory.getControlNames())
+    state_names = list(trajectory.getStateNames())
+    control_names = list(trajectory.getControlNames())
     return {
         "time": [float(v) for v in trajectory.getTimeMat()],
         "state_names": state_names, "control_names": control_names,

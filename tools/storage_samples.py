@@ -43,8 +43,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from symmuscle import demos, simulate  # noqa: E402
 from symmuscle.simulation.results import SimulationResult  # noqa: E402
-from symmuscle.opensim_io.storage import (write_simulation_sto, write_solution_sto,  # noqa: E402
-                                          write_storage)
+from symmuscle.opensim_io.storage import write_storage  # noqa: E402
+from symmuscle.opensim_io.trajectory import write_simulation_sto, write_solution_sto  # noqa: E402
 
 LEG_COORDINATES = {"pelvis_tx": "slider_x", "height": "slider_y", "hip_flexion_r": "hip"}
 LEG_ROTATIONAL = ["hip_flexion_r"]

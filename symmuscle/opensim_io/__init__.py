@@ -99,9 +99,9 @@ from .defaults import OPENSIM_DEFAULTS
 from .mapping import SUPPORTED_CLASSES
 from .reader import (OsimImportWarning, OsimMuscle, OsimPathPoint, muscle_from_osim,
                      read_osim_muscles)
-from .storage import (StorageTable, opensim_paths, read_storage, read_tracking_reference,
-                      symmuscle_names, write_simulation_sto, write_solution_sto,
-                      write_storage)
+from .storage import StorageTable, read_storage, write_storage
+from .trajectory import (opensim_paths, read_tracking_reference, symmuscle_names,
+                         write_simulation_sto, write_solution_sto)
 from .xml import XmlReadError, parse_xml
 
 __all__ = ["OsimMuscle", "OsimPathPoint", "OsimImportWarning", "read_osim_muscles",
