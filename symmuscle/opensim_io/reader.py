@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .xml import parse_xml
 from ..materials import DeGrooteFregly2016AxialMuscle, EquilibriumAxialMuscle
 from ..model import Muscle
 from .defaults import OPENSIM_CURVE_DEFAULTS, OPENSIM_DEFAULTS
@@ -124,10 +125,7 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
 
 def _parse_model(source: str) -> ET.Element:
     """The Model element of the file (ValueError if there is none)."""
-    try:
-        root = ET.parse(source).getroot()
-    except ET.ParseError as error:
-        raise ValueError(f"{source}: not readable as XML: {error}") from None
+    root = parse_xml(source, empty_as_absent=True)   # OpenSim: an empty property = default
     model = root if root.tag == "Model" else root.find("Model")
     if model is None:
         raise ValueError(f"{source}: not an OpenSim model file (no <Model> element; "
