@@ -8,13 +8,20 @@ residual (:mod:`symmuscle.model.residual`).
 from .axial_spring import AxialSpring, Muscle
 from .controllers import Controller, ExcitationController
 from .mech_model import MechModel
+from .path_functions import Constant, LinearFunction, PolynomialFunction
+from .paths import (ConditionalPathPoint, MovingPathPoint, MultiPointMuscle, MultiPointSpring,
+                    PathPoint, moment_arms)
 from .points import FrameMarker, Particle, Point
 from .residual import ModelDAE, build_dae, equilibrium_muscle_length
 from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
+from .wrapping import RigidCylinder, RigidSphere
 
 __all__ = [
     "AxialSpring", "Muscle", "MechModel", "Point", "Particle", "FrameMarker", "RigidBody",
     "Controller", "ExcitationController", "ModelDAE", "build_dae",
     "equilibrium_muscle_length",
     "rotation_matrix", "quaternion_from_rotation",
+    "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",
+    "MovingPathPoint", "moment_arms", "Constant", "LinearFunction", "PolynomialFunction",
+    "RigidCylinder", "RigidSphere",
 ]

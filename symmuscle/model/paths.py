@@ -1,0 +1,359 @@
+"""Multi-point paths: :class:`MultiPointSpring` and :class:`MultiPointMuscle`.
+
+A path is an ordered list of points (ArtiSynth's ``MultiPointSpring``; OpenSim's
+``GeometryPath``), optionally wrapping over surfaces
+(:mod:`symmuscle.model.wrapping`).  Its length is the sum of the distances
+between consecutive *active* points, where a wrapped segment is replaced by
+its path over the surface.  Any material of the project acts along the path:
+the tension is ``material.compute_f(length, lengthening_speed, ...)`` exactly
+as for a two-point :class:`~symmuscle.model.AxialSpring`.
+
+Points:
+
+* a :class:`~symmuscle.model.Particle` or :class:`~symmuscle.model.FrameMarker`;
+* :class:`PathPoint` ``(frame, location)``: fixed in a rigid body (``None`` = ground);
+* :class:`ConditionalPathPoint` ``(frame, location, coordinate, range)``: part of the
+  path only while ``lo - 1e-5 <= q <= hi + 1e-5`` (OpenSim's ConditionalPathPoint,
+  the coordinate value itself, not clamped);
+* :class:`MovingPathPoint` ``(frame, coordinate, fx, fy, fz)``: local position
+  ``(fx(qc), fy(qc), fz(qc))`` with ``qc`` the coordinate value clamped to the
+  coordinate's range (OpenSim's MovingPathPoint).
+
+Geometry comes from a *kinematics* object, so a path can be evaluated on any
+symbolic model: ``kinematics.frame_pose(frame) -> (p, R)`` (3x1 world position
+of the frame origin and 3x3 rotation; ``frame=None`` is ground),
+``kinematics.coordinate_value(coordinate)`` and
+``kinematics.point_position(point)`` (for Particles and FrameMarkers).
+:meth:`MultiPointSpring.path_length` returns one CasADi SX expression; the
+lengthening speed is its time derivative (forward AD) and the moment arms are
+``-dl/dq`` (:func:`moment_arms`).  Switches (conditional points, wrap / no
+wrap) are ``casadi.if_else``, so the expression has no Python branch on values
+and generates C code.
+
+Wrapping follows OpenSim's PathWrap: ``add_wrappable(surface, range)`` with
+``range`` 1-based indices into the point list (inactive points count), a value
+< 1 meaning the first / last point.  Among the segments between the first
+active point at or after ``range[0]`` and the last active point at or before
+``range[1]``, the first whose straight line crosses the surface is wrapped;
+if none does, the one with the smallest length increase among those that the
+quadrant forces the long way round; a segment with an end point inside the
+surface is skipped.  Each surface wraps at most one segment of a path.
+Several surfaces on one path are supported when their ranges share no
+segment; a segment over two surfaces at once (OpenSim's iterated multi-wrap)
+is not implemented and raises ``NotImplementedError``.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .axial_spring import AxialSpring, Muscle
+from .path_functions import as_path_function
+from .points import Point, as_vector3
+from .wrapping import WrapSurface
+
+#: OpenSim's tolerance on a ConditionalPathPoint's range (radians or metres).
+CONDITIONAL_RANGE_TOLERANCE = 1e-5
+
+
+def _coordinate_range(coordinate, owner):
+    try:
+        lo, hi = (float(v) for v in coordinate.range)
+    except (AttributeError, TypeError, ValueError):
+        raise ValueError(f"{owner}.coordinate must have a range (lo, hi), got "
+                         f"{coordinate!r}") from None
+    if not lo <= hi:
+        raise ValueError(f"{owner}.coordinate range must have lo <= hi, got ({lo}, {hi})")
+    return lo, hi
+
+
+class PathPoint:
+    """A point fixed in ``frame`` (a RigidBody, ``None`` = ground) at ``location``
+    (frame coordinates): ``PathPoint(frame, location, name=None)``."""
+
+    def __init__(self, frame=None, location=(0.0, 0.0, 0.0), name=None):
+        self.name = name
+        self.frame = frame
+        self.location = as_vector3(location, f"{type(self).__name__}.location")
+
+    def local_location(self, kinematics):
+        """Location in the frame (3x1)."""
+        return ca.DM(self.location)
+
+    def position(self, kinematics):
+        """World position as a 3x1 SX."""
+        p, R = kinematics.frame_pose(self.frame)
+        return p + R @ self.local_location(kinematics)
+
+    def active(self, kinematics):
+        """``None`` (always part of the path) or a symbolic condition."""
+        return None
+
+    def __repr__(self):
+        frame = getattr(self.frame, "name", self.frame)
+        return f"{type(self).__name__}(frame={frame!r}, location={self.location.tolist()})"
+
+
+class ConditionalPathPoint(PathPoint):
+    """A fixed point that is part of the path only while its coordinate is in ``range``:
+    ``ConditionalPathPoint(frame, location, coordinate, range, name=None)``.
+
+    Active iff ``range[0] - 1e-5 <= q <= range[1] + 1e-5`` (as OpenSim).  The
+    path length jumps where the point switches, as in OpenSim.
+    """
+
+    def __init__(self, frame, location, coordinate, range, name=None):
+        super().__init__(frame, location, name)
+        try:
+            lo, hi = (float(v) for v in range)
+        except (TypeError, ValueError):
+            raise ValueError(f"ConditionalPathPoint.range must be two numbers (lo, hi), "
+                             f"got {range!r}") from None
+        if not lo <= hi:
+            raise ValueError(f"ConditionalPathPoint.range must have lo <= hi, got {range!r}")
+        self.coordinate = coordinate
+        self.range = (lo, hi)
+
+    def active(self, kinematics):
+        q = kinematics.coordinate_value(self.coordinate)
+        lo, hi = self.range
+        return ca.logic_and(q >= lo - CONDITIONAL_RANGE_TOLERANCE,
+                            q <= hi + CONDITIONAL_RANGE_TOLERANCE)
+
+
+class MovingPathPoint(PathPoint):
+    """A point whose frame coordinates are functions of one coordinate:
+    ``MovingPathPoint(frame, coordinate, fx, fy, fz, name=None)``.
+
+    ``fx``, ``fy``, ``fz`` are numbers (constants) or CasADi-expressible
+    callables of the coordinate value (:mod:`symmuscle.model.path_functions`).
+    As in OpenSim they are evaluated at the coordinate value clamped to the
+    coordinate's ``range``, so the point stops at the range ends.
+    """
+
+    def __init__(self, frame, coordinate, fx, fy, fz, name=None):
+        self.name = name
+        self.frame = frame
+        self.coordinate = coordinate
+        self.coordinate_range = _coordinate_range(coordinate, "MovingPathPoint")
+        self.functions = tuple(as_path_function(f, f"MovingPathPoint.f{axis}")
+                               for f, axis in zip((fx, fy, fz), "xyz"))
+
+    @property
+    def location(self):
+        raise AttributeError("a MovingPathPoint's location depends on its coordinate; "
+                             "use local_location(kinematics)")
+
+    def local_location(self, kinematics):
+        lo, hi = self.coordinate_range
+        q = ca.fmin(ca.fmax(kinematics.coordinate_value(self.coordinate), lo), hi)
+        return ca.vertcat(*(f(q) for f in self.functions))
+
+    def __repr__(self):
+        frame = getattr(self.frame, "name", self.frame)
+        return f"MovingPathPoint(frame={frame!r}, functions={list(self.functions)!r})"
+
+
+def point_position(point, kinematics):
+    """World position (3x1 SX) of any path point."""
+    if isinstance(point, PathPoint):
+        return point.position(kinematics)
+    position = kinematics.point_position(point)
+    if not isinstance(position, (ca.SX, ca.MX)):
+        position = ca.SX(ca.DM(position))
+    return ca.reshape(position, 3, 1)
+
+
+def _all(conditions):
+    """AND of symbolic conditions; ``None`` entries are "always true"."""
+    conditions = [c for c in conditions if c is not None]
+    if not conditions:
+        return None
+    result = conditions[0]
+    for c in conditions[1:]:
+        result = ca.logic_and(result, c)
+    return result
+
+
+def _where(condition, value, otherwise):
+    return value if condition is None else ca.if_else(condition, value, otherwise)
+
+
+class PathWrap:
+    """A surface a path may wrap over, restricted to the points in ``range``
+    (1-based, inclusive; a value < 1 means the first / last point)."""
+
+    def __init__(self, surface: WrapSurface, range=(-1, -1)):
+        if not isinstance(surface, WrapSurface):
+            raise ValueError(f"wrap surface must be a RigidCylinder or RigidSphere, "
+                             f"got {surface!r}")
+        try:
+            start, end = (int(v) for v in range)
+        except (TypeError, ValueError):
+            raise ValueError(f"wrap range must be two integers, got {range!r}") from None
+        self.surface = surface
+        self.range = (start, end)
+
+    def point_indices(self, num_points, path_name):
+        """0-based first and last point index of the range."""
+        start, end = self.range
+        first = 0 if start < 1 else start - 1
+        last = num_points - 1 if end < 1 else end - 1
+        if first >= num_points or last >= num_points or first > last:
+            raise ValueError(f"path {path_name!r}: wrap range {self.range} over "
+                             f"{self.surface.name!r} must lie in 1..{num_points} "
+                             f"(values < 1 mean first / last) with start <= end")
+        return first, last
+
+    def __repr__(self):
+        return f"PathWrap({self.surface!r}, range={self.range})"
+
+
+class MultiPointSpring(AxialSpring):
+    """A spring acting along a path of any number of points, with wrapping.
+
+    ``MultiPointSpring(name=None, rest_length=0, material=None, points=(), wraps=())``;
+    ``points`` in path order (see the module docstring for the point kinds),
+    ``wraps`` surfaces or ``(surface, range)`` pairs.  Build ArtiSynth-style
+    with :meth:`add_point` and :meth:`add_wrappable`.
+    """
+
+    def __init__(self, name=None, rest_length=0.0, material=None, points=(), wraps=()):
+        self._path_points = []
+        self._wraps = []
+        super().__init__(name, rest_length, material)
+        for point in points:
+            self.add_point(point)
+        for wrap in wraps:
+            if isinstance(wrap, (tuple, list)):
+                self.add_wrappable(*wrap)
+            else:
+                self.add_wrappable(wrap)
+
+    # -- points ------------------------------------------------------------------
+    def add_point(self, point):
+        """Append a point (Particle, FrameMarker, PathPoint, ConditionalPathPoint,
+        MovingPathPoint) to the path."""
+        if not isinstance(point, (Point, PathPoint)):
+            raise ValueError(f"path {self.name!r}: a path point must be a Particle, "
+                             f"FrameMarker or PathPoint, got {point!r}")
+        if any(point is p for p in self._path_points):
+            raise ValueError(f"path {self.name!r}: point {point!r} is already on the path")
+        self._path_points.append(point)
+
+    def set_points(self, p0, p1):
+        """Make the path the two points ``p0``, ``p1`` (as AxialSpring)."""
+        if p0 is None or p1 is None or p0 is p1:
+            raise ValueError("set_points needs two distinct points")
+        self._path_points = []
+        self.add_point(p0)
+        self.add_point(p1)
+
+    def num_points(self) -> int:
+        return len(self._path_points)
+
+    def get_point(self, index):
+        return self._path_points[index]
+
+    @property
+    def points(self) -> tuple:
+        return tuple(self._path_points)
+
+    def get_first_point(self):
+        return self._path_points[0] if self._path_points else None
+
+    def get_second_point(self):
+        return self._path_points[-1] if len(self._path_points) > 1 else None
+
+    # -- wrapping --------------------------------------------------------------------
+    def add_wrappable(self, surface, range=(-1, -1)):
+        """Let the path wrap over ``surface`` between the points of ``range``
+        (OpenSim's PathWrap range: 1-based, < 1 = first / last)."""
+        self._wraps.append(PathWrap(surface, range))
+
+    @property
+    def wraps(self) -> tuple:
+        return tuple(self._wraps)
+
+    # -- geometry ---------------------------------------------------------------------
+    def _segments(self, kinematics):
+        """Possible consecutive pairs (i, j) of active points with the condition
+        that they are consecutive (``None`` = always)."""
+        active = [p.active(kinematics) if isinstance(p, PathPoint) else None
+                  for p in self._path_points]
+        segments = []
+        n = len(active)
+        for i in range(n):
+            for j in range(i + 1, n):
+                skipped = active[i + 1:j]
+                segments.append((i, j, _all([active[i], active[j]] +
+                                            [ca.logic_not(c) for c in skipped])))
+                if active[j] is None:
+                    break
+        return segments
+
+    def path_length(self, kinematics):
+        """Path length as a CasADi SX expression of the kinematics' variables."""
+        if len(self._path_points) < 2:
+            raise ValueError(f"path {self.name!r} needs at least 2 points, has "
+                             f"{len(self._path_points)}")
+        positions = [point_position(p, kinematics) for p in self._path_points]
+        segments = self._segments(kinematics)
+        length = 0
+        for i, j, consecutive in segments:
+            length += _where(consecutive, ca.norm_2(positions[j] - positions[i]), 0)
+        claimed = {}
+        for wrap in self._wraps:
+            first, last = wrap.point_indices(len(positions), self.name)
+            own = [(i, j, c) for i, j, c in segments if first <= i and j <= last]
+            for i, j, _ in own:
+                if (i, j) in claimed:
+                    raise NotImplementedError(
+                        f"path {self.name!r}: the segment between points {i + 1} and {j + 1} "
+                        f"may wrap over both {claimed[(i, j)]!r} and {wrap.surface.name!r}; "
+                        f"a segment over two surfaces is not supported")
+                claimed[(i, j)] = wrap.surface.name
+            length += self._wrap_increase(wrap.surface, kinematics, positions, own)
+        return length
+
+    @staticmethod
+    def _wrap_increase(surface, kinematics, positions, segments):
+        """Length added by wrapping one segment over ``surface`` (OpenSim's choice:
+        the first crossing segment, else the smallest forced increase)."""
+        results = []
+        for i, j, consecutive in segments:
+            result = surface.wrap_segment(kinematics, positions[i], positions[j])
+            mandatory, forced = result.mandatory, result.forced
+            if consecutive is not None:
+                mandatory = ca.logic_and(consecutive, mandatory)
+                forced = ca.logic_and(consecutive, forced)
+            results.append((mandatory, forced, result.wrapped - result.straight))
+        first_mandatory, any_mandatory = 0, 0
+        for mandatory, _, increase in reversed(results):
+            first_mandatory = ca.if_else(mandatory, increase, first_mandatory)
+            any_mandatory = ca.logic_or(any_mandatory, mandatory)
+        smallest_forced, any_forced = 0, 0
+        for _, forced, increase in results:
+            better = ca.logic_and(forced, ca.logic_or(ca.logic_not(any_forced),
+                                                      increase < smallest_forced))
+            smallest_forced = ca.if_else(better, increase, smallest_forced)
+            any_forced = ca.logic_or(any_forced, forced)
+        return ca.if_else(any_mandatory, first_mandatory,
+                          ca.if_else(any_forced, smallest_forced, 0))
+
+    def __repr__(self):
+        return f"{type(self).__name__}(name={self.name!r}, points={len(self._path_points)}, " \
+               f"wraps={len(self._wraps)}, material={self.material!r})"
+
+
+class MultiPointMuscle(MultiPointSpring, Muscle):
+    """A muscle acting along a multi-point path; default material
+    ``SimpleAxialMuscle(1, 0, 1)``.  ``MultiPointMuscle(name=None, rest_length=0,
+    material=None, points=(), wraps=())``; excitation and activation as
+    :class:`~symmuscle.model.Muscle`."""
+
+
+def moment_arms(length, coordinates):
+    """Moment arms ``-dl/dq`` (a row per length entry) of a symbolic length with
+    respect to the symbolic coordinate values ``coordinates``."""
+    return -ca.jacobian(length, coordinates)
