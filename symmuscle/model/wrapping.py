@@ -94,23 +94,27 @@ def _positive(value, name) -> float:
     return value
 
 
-def circle_wrap_lengths(d1, d2, delta, chord, radius):
-    """Planar path lengths between two points outside a circle (centre at the origin).
+class CircleWrap:
+    """Planar paths between two points outside a circle of ``radius`` at the origin.
 
     ``d1``, ``d2``: distances of the end points from the centre (> radius);
     ``delta``: angle between them seen from the centre, in [0, pi]; ``chord``:
-    their distance.  Returns ``(short, long, crosses)``: the shortest length
-    passing the short way round (the chord unless the chord crosses the circle),
-    the length forced the long way round, and whether the chord crosses.
+    their distance.  Attributes (CasADi expressions): ``t1``, ``t2`` tangent
+    lengths, ``alpha1``, ``alpha2`` tangent angles, ``crosses`` (the chord
+    crosses the circle), ``short`` (the shortest length passing the short way
+    round: the chord unless it crosses) and ``long`` (forced the long way round).
     """
-    t1 = ca.sqrt(d1 * d1 - radius * radius)
-    t2 = ca.sqrt(d2 * d2 - radius * radius)
-    tangent_angles = ca.atan2(t1, radius) + ca.atan2(t2, radius)
-    theta = delta - tangent_angles
-    crosses = theta > 0
-    short = ca.if_else(crosses, t1 + t2 + radius * theta, chord)
-    long = t1 + t2 + radius * (2 * math.pi - delta - tangent_angles)
-    return short, long, crosses
+
+    def __init__(self, d1, d2, delta, chord, radius):
+        self.t1 = ca.sqrt(d1 * d1 - radius * radius)
+        self.t2 = ca.sqrt(d2 * d2 - radius * radius)
+        self.alpha1 = ca.atan2(self.t1, radius)
+        self.alpha2 = ca.atan2(self.t2, radius)
+        tangents = self.t1 + self.t2
+        theta = delta - self.alpha1 - self.alpha2
+        self.crosses = theta > 0
+        self.short = ca.if_else(self.crosses, tangents + radius * theta, chord)
+        self.long = tangents + radius * (2 * math.pi - delta - self.alpha1 - self.alpha2)
 
 
 class SegmentWrap:
@@ -163,12 +167,10 @@ class WrapSurface:
         R_w = R @ ca.DM(self.rotation)
         return [R_w.T @ (x - origin) for x in points]
 
-    def _pass_long_way(self, u_sum):
-        """True where the quadrant forces the path the long way round."""
-        if self.quadrant is None:
-            return ca.SX(0)
+    def _on_inactive_side(self, v):
+        """sgn(v_a) != s (OpenSim's sign test: 0 counts as +)."""
         axis, sign = self.quadrant
-        return sign * u_sum[axis] < 0
+        return ca.if_else(v[axis] >= 0, 1, -1) != sign
 
     def wrap_segment(self, kinematics, x1, x2) -> SegmentWrap:
         """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX)."""
@@ -178,8 +180,10 @@ class WrapSurface:
         raise NotImplementedError
 
 
-def _unit(v, length):
-    return v / ca.if_else(length > 0, length, 1)
+def _rotate(v, angle):
+    """A planar vector rotated by ``angle`` (counter-clockwise)."""
+    c, s = ca.cos(angle), ca.sin(angle)
+    return ca.vertcat(c * v[0] - s * v[1], s * v[0] + c * v[1])
 
 
 class RigidCylinder(WrapSurface):
@@ -211,22 +215,35 @@ class RigidCylinder(WrapSurface):
         # keep every branch finite where it is not selected
         d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
         cross = a[0] * b[1] - a[1] * b[0]
-        delta = ca.atan2(ca.fabs(cross), ca.dot(a, b))
-        short, long, crosses = circle_wrap_lengths(d1s, d2s, delta, chord, R)
-        long_way = self._pass_long_way(_unit(a, d1s) + _unit(b, d2s))
-        planar = ca.if_else(long_way, long, short)
+        circle = CircleWrap(d1s, d2s, ca.atan2(ca.fabs(cross), ca.dot(a, b)), chord, R)
+        long_way = self._long_way(a, b, d1s, d2s, cross, circle)
+        planar = ca.if_else(long_way, circle.long, circle.short)
         wrapped = ca.sqrt(planar * planar + dz * dz)
-        # tangent-point heights of the helix (straight line when unrolled)
-        t1 = ca.sqrt(d1s * d1s - R * R)
-        t2 = ca.sqrt(d2s * d2s - R * R)
-        z1 = p1[2] + dz * t1 / planar
-        z2 = p2[2] - dz * t2 / planar
+        # tangent-point heights of the helix (a straight line when unrolled)
+        z1 = p1[2] + dz * circle.t1 / planar
+        z2 = p2[2] - dz * circle.t2 / planar
         half = self.length / 2
         beyond_ends = ca.logic_and(ca.fabs(z1) > half, ca.fabs(z2) > half)
         valid = ca.logic_not(ca.logic_or(inside, beyond_ends))
         forced = ca.logic_and(valid, long_way)
-        mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), crosses))
+        mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), circle.crosses))
         return SegmentWrap(straight, wrapped, mandatory, forced)
+
+    def _long_way(self, a, b, d1, d2, cross, circle):
+        """Whether the quadrant forces the long way round: the short-way path (its arc
+        midpoint if it wraps, else the segment's point nearest to the axis) would pass
+        on the inactive side."""
+        if self.quadrant is None:
+            return ca.SX(0)
+        R = self.radius
+        turn = ca.if_else(cross >= 0, 1, -1)   # direction of the short way round
+        r1 = R * _rotate(a / d1, turn * circle.alpha1)
+        r2 = R * _rotate(b / d2, -turn * circle.alpha2)
+        ab = b - a
+        ab2 = ca.dot(ab, ab)
+        t = ca.fmin(ca.fmax(-ca.dot(a, ab) / ca.if_else(ab2 > 0, ab2, 1), 0), 1)
+        passing = ca.if_else(circle.crosses, r1 + r2, a + t * ab)
+        return self._on_inactive_side(passing)
 
     def __repr__(self):
         return f"RigidCylinder({self.name!r}, radius={self.radius!r}, length={self.length!r})"
@@ -246,14 +263,30 @@ class RigidSphere(WrapSurface):
         straight = ca.norm_2(p2 - p1)
         inside = ca.logic_or(d1 < R, d2 < R)
         d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
-        delta = ca.atan2(ca.norm_2(ca.cross(p1, p2)), ca.dot(p1, p2))
-        short, long, crosses = circle_wrap_lengths(d1s, d2s, delta, straight, R)
-        long_way = self._pass_long_way(_unit(p1, d1s) + _unit(p2, d2s))
-        wrapped = ca.if_else(long_way, long, short)
-        valid = ca.logic_not(inside)
-        forced = ca.logic_and(valid, long_way)
-        mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), crosses))
+        normal = ca.cross(p1, p2)
+        delta = ca.atan2(ca.norm_2(normal), ca.dot(p1, p2))
+        circle = CircleWrap(d1s, d2s, delta, straight, R)
+        long_way = self._long_way(p1, p2, d1s, delta, normal, circle)
+        wrapped = ca.if_else(long_way, circle.long, circle.short)
+        crosses = ca.logic_and(ca.logic_not(inside), circle.crosses)
+        forced = ca.logic_and(crosses, long_way)
+        mandatory = ca.logic_and(crosses, ca.logic_not(long_way))
         return SegmentWrap(straight, wrapped, mandatory, forced)
+
+    def _long_way(self, p1, p2, d1, delta, normal, circle):
+        """OpenSim's side choice when an end point is on the inactive side: the long way
+        round iff its two tangent directions, summed, point into the active half-space."""
+        if self.quadrant is None:
+            return ca.SX(0)
+        R = self.radius
+        e1 = p1 / d1
+        e2 = ca.cross(normal / ca.fmax(ca.norm_2(normal), 1e-300), e1)
+        r1 = R * (ca.cos(circle.alpha1) * e1 - ca.sin(circle.alpha1) * e2)
+        angle2 = delta + circle.alpha2
+        r2 = R * (ca.cos(angle2) * e1 + ca.sin(angle2) * e2)
+        an_end_inactive = ca.logic_or(self._on_inactive_side(p1), self._on_inactive_side(p2))
+        return ca.logic_and(an_end_inactive,
+                            ca.logic_not(self._on_inactive_side((r1 - p1) + (r2 - p2))))
 
     def __repr__(self):
         return f"RigidSphere({self.name!r}, radius={self.radius!r})"
