@@ -201,7 +201,7 @@ def test_finite_cylinder_and_inside_points_do_not_wrap():
     assert float(sphere(inside)) == pytest.approx(straight(inside), abs=1e-15)
 
 
-# -- continuity across the wrap / no-wrap transition --------------------------------------------------
+# -- continuity across the wrap / no-wrap transition ------------------------------------------
 def transition(surface, p1, p2_of):
     """Length and its derivative along a one-parameter family p2(s), and the s
     where the straight segment starts to touch (found by bisection)."""

@@ -5,8 +5,7 @@ shortest path over it: straight to a tangent point, along the surface, straight
 from a second tangent point.  On a cylinder that is a helix (unrolled, the whole
 wrapped segment is a straight line); on a sphere a great-circle arc in the plane
 through the centre and both end points.  Both reduce to one planar problem, a
-path around a circle of radius R (:func:`circle_wrap_lengths`), solved in closed
-form:
+path around a circle of radius R (:class:`CircleWrap`), solved in closed form:
 
 * end point i at distance d_i > R from the centre: tangent length
   t_i = sqrt(d_i^2 - R^2), tangent angle alpha_i = atan2(t_i, R);
@@ -14,37 +13,51 @@ form:
 * the path passing the short way round wraps through theta = delta - alpha_1 - alpha_2
   (it wraps iff theta > 0, i.e. iff the straight segment crosses the circle) and has
   length t_1 + t_2 + R theta, else the chord; the path forced the long way round has
-  t_1 + t_2 + R (2 pi - delta - alpha_1 - alpha_2).
+  t_1 + t_2 + R (2 pi - delta - alpha_1 - alpha_2);
+* cylinder: with S that planar length and dz the rise between the end points, the
+  length is sqrt(S^2 + dz^2) (the helix unrolled); the tangent points sit at the
+  heights z_1 + dz t_1/S and z_2 - dz t_2/S.
 
 At theta = 0 the straight segment is tangent, both formulas give the same length
 and the same slope (the difference grows like theta^3), so the length is C1
 across the wrap / no-wrap transition; the choice is a ``casadi.if_else``.
 
 **Quadrants** (OpenSim's ``quadrant``: ``"x"``, ``"-y"``, ...; ``"all"`` =
-unconstrained) restrict the side the path may pass: the half-space where
-sign(v_a) = s of the surface frame.  The path passes the short way round if the
-bisector of the end-point directions, u_1 + u_2, lies in the active half-space
-(sign((u_1 + u_2)_a) = s, the same direction test OpenSim uses for spheres,
-q = -(p_1 + p_2)), otherwise it is forced the long way round, over the active
-side, whether or not the straight segment touches the surface.  With both end
-points on the active side this is exactly OpenSim's rule (wrap iff the segment
-crosses); with both on the inactive side the path always wraps over the active
-side, as OpenSim's cylinder does.  The length jumps only where the bisector
-crosses the plane v_a = 0 (the path flips to the other side of the surface).
+unconstrained) restrict the side the path may pass: the active half-space
+sign(v_a) = s of the surface frame (sign(0) = +1, as OpenSim).
+
+* Cylinder: the path takes the short way round if the short-way path passes the
+  axis on the active side, judged at its *passing point* (the arc midpoint if it
+  wraps, else the point of the straight segment nearest to the axis); otherwise
+  it is forced the long way round, over the active side, whether or not the
+  straight segment touches the cylinder (OpenSim's WRAPPED status).  At the
+  wrap / no-wrap transition the passing point is the tangent point in both
+  cases, so the choice does not switch there and the length stays C1; it jumps
+  only where the passing point crosses the plane v_a = 0 (the path flips to the
+  other side).  With both end points on the active side this is OpenSim's rule
+  (wrap iff the segment crosses); with both on the inactive side the path always
+  wraps over the active side, as in OpenSim; with one on each side OpenSim
+  decides by the sign of the line's closest point to the axis (no crossing) or
+  by sign tests of its tangent points (crossing), which agree with the passing
+  point except near the flip.
+* Sphere (as OpenSim): a wrap happens only if the straight segment crosses the
+  sphere (a path outside a ball can always be moved round it, so no side is
+  forced); if an end point is on the inactive side the path goes the long way
+  round iff the sum of the two long-way tangent directions (r_1 - p_1) +
+  (r_2 - p_2) points into the active half-space.
 
 Differences from OpenSim 4.6, by choice (consistent, differentiable geometry):
 
 * Cylinder: OpenSim puts the tangent points at the end points' heights and then
   slides them axially with a plane heuristic; here the tangent points are those
   of the true helix geodesic (equal slope on both straight parts), so the length
-  is the exact shortest path and the moment arm is exactly -dL/dq.  With end
-  points on opposite sides of the quadrant plane OpenSim decides "wrap the long
-  way" from the sign of the line's closest point to the axis; here the bisector
-  decides (both agree except near the flip).
-* Sphere: OpenSim wraps only if the straight segment crosses the sphere, even
-  when the quadrant excludes the side the segment passes on, and its far-side
-  (long way round) arcs are negative; here the long-way wrap is forced as for the
-  cylinder, with its true (positive) length.
+  is the exact shortest path (never longer than OpenSim's; 0.3 mm shorter at
+  most in the reference cases, more for OpenSim's long-way wraps, which can even
+  exceed a full turn) and the moment arm is exactly -dL/dq.
+* Sphere: OpenSim's far-side (long way round) arc is negative; here it has its
+  true, positive length.  OpenSim's reuse of the previous tangent points when the
+  end points are nearly collinear with the centre (a state-dependent rule) is not
+  reproduced.
 * Finite cylinder length: as OpenSim, no wrap if both tangent points lie beyond
   the ends (|z| > length/2); this is a jump in length inherent to a finite
   surface.  An end point inside the surface (closer to the axis / centre than R)
