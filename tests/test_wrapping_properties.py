@@ -68,23 +68,24 @@ def test_unconstrained_lengths_are_invariant_about_and_along_the_axis(c1, c2, tu
 
 @settings(max_examples=40, deadline=None)
 @given(coordinates, coordinates,
-       st.lists(st.tuples(st.floats(-0.4, 0.4), st.floats(-0.05, 0.05), st.floats(-0.4, 0.4),
+       st.lists(st.tuples(st.floats(0, 1), st.floats(-0.05, 0.05), st.floats(0, 1),
                           st.floats(-0.05, 0.05)), min_size=5, max_size=5))
 def test_cylinder_geodesic_is_shorter_than_any_other_path_over_the_surface(c1, c2, changes):
-    """Paths p1 -> r1 -> helix -> r2 -> p2 through other surface points, winding the
-    same way round, are never shorter than the closed-form wrap."""
+    """Paths p1 -> r1 -> helix -> r2 -> p2 through other surface points that each end
+    point sees (angle within its tangent angle), winding the same way round, are never
+    shorter than the closed-form wrap."""
     p1, p2 = outside_point(*c1), outside_point(*c2)
     ours = CYLINDERS["all"](p1, p2)
     assume(ours > np.linalg.norm(p2 - p1) + 1e-9)          # the segment wraps
     a, b = p1[:2], p2[:2]
     turn = 1.0 if a[0] * b[1] - a[1] * b[0] > 0 else -1.0
-    d1, d2 = np.linalg.norm(a), np.linalg.norm(b)
-    psi1 = math.atan2(a[1], a[0]) + turn * math.acos(RADIUS / d1)
-    psi2 = math.atan2(b[1], b[0]) - turn * math.acos(RADIUS / d2)
+    alpha1, alpha2 = math.acos(RADIUS / np.linalg.norm(a)), math.acos(RADIUS / np.linalg.norm(b))
+    psi1 = math.atan2(a[1], a[0]) + turn * alpha1
+    psi2 = math.atan2(b[1], b[0]) - turn * alpha2
     wrap = (turn * (psi2 - psi1)) % (2 * math.pi)
-    for dpsi1, dz1, dpsi2, dz2 in changes:
-        start, sweep = psi1 + dpsi1, wrap - turn * dpsi1 + turn * dpsi2
-        assume(sweep > 0)
+    for back1, dz1, back2, dz2 in changes:
+        # move the tangent points back towards their end points, still on the surface
+        start, sweep = psi1 - turn * back1 * alpha1, wrap + back1 * alpha1 + back2 * alpha2
         r1 = outside_point(RADIUS, start, p1[2] + dz1)
         r2 = outside_point(RADIUS, start + turn * sweep, p2[2] + dz2)
         other = np.linalg.norm(r1 - p1) + math.hypot(RADIUS * sweep, r2[2] - r1[2]) + \
