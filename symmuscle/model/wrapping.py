@@ -137,13 +137,21 @@ class SegmentWrap:
     ``mandatory``: the straight segment crosses the surface (OpenSim's
     MANDATORY); ``forced``: the quadrant forces the path the long way round
     (OpenSim's WRAPPED).  The path uses ``wrapped`` where either holds.
+    ``r1``, ``r2``: the tangent points (3x1, in the frame the end points were
+    given in) and ``arc`` the length over the surface between them, meaningful
+    where the segment wraps.
     """
 
-    def __init__(self, straight, wrapped, mandatory, forced):
+    def __init__(self, straight, wrapped, mandatory, forced, r1, r2, arc):
         self.straight = straight
         self.wrapped = wrapped
         self.mandatory = mandatory
         self.forced = forced
+        self.r1, self.r2, self.arc = r1, r2, arc
+
+    @property
+    def wraps(self):
+        return ca.logic_or(self.mandatory, self.forced)
 
 
 class WrapSurface:
@@ -173,11 +181,14 @@ class WrapSurface:
             self.rotation = body_xyz_rotation(xyz_body_rotation)
         self.quadrant = parse_quadrant(quadrant)
 
+    def pose(self, kinematics):
+        """(origin, rotation) of the surface frame W in the world."""
+        p, R = kinematics.frame_pose(self.frame)
+        return p + R @ ca.DM(self.translation), R @ ca.DM(self.rotation)
+
     def to_local(self, kinematics, points):
         """World points (3x1 SX each) expressed in the surface frame W."""
-        p, R = kinematics.frame_pose(self.frame)
-        origin = p + R @ ca.DM(self.translation)
-        R_w = R @ ca.DM(self.rotation)
+        origin, R_w = self.pose(kinematics)
         return [R_w.T @ (x - origin) for x in points]
 
     def _on_inactive_side(self, v):
@@ -186,8 +197,12 @@ class WrapSurface:
         return ca.if_else(v[axis] >= 0, 1, -1) != sign
 
     def wrap_segment(self, kinematics, x1, x2) -> SegmentWrap:
-        """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX)."""
-        return self.wrap_local(*self.to_local(kinematics, [x1, x2]))
+        """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX); the
+        tangent points of the result are world points."""
+        origin, R_w = self.pose(kinematics)
+        result = self.wrap_local(R_w.T @ (x1 - origin), R_w.T @ (x2 - origin))
+        result.r1, result.r2 = origin + R_w @ result.r1, origin + R_w @ result.r2
+        return result
 
     def wrap_local(self, p1, p2) -> SegmentWrap:
         raise NotImplementedError
@@ -228,34 +243,41 @@ class RigidCylinder(WrapSurface):
         # keep every branch finite where it is not selected
         d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
         cross = a[0] * b[1] - a[1] * b[0]
-        circle = CircleWrap(d1s, d2s, ca.atan2(ca.fabs(cross), ca.dot(a, b)), chord, R)
-        long_way = self._long_way(a, b, d1s, d2s, cross, circle)
+        delta = ca.atan2(ca.fabs(cross), ca.dot(a, b))
+        circle = CircleWrap(d1s, d2s, delta, chord, R)
+        u1, u2 = a / d1s, b / d2s
+        short_turn = ca.if_else(cross >= 0, 1, -1)   # direction of the short way round
+        long_way = self._long_way(a, b, circle, R * _rotate(u1, short_turn * circle.alpha1)
+                                  + R * _rotate(u2, -short_turn * circle.alpha2))
         planar = ca.if_else(long_way, circle.long, circle.short)
         wrapped = ca.sqrt(planar * planar + dz * dz)
-        # tangent-point heights of the helix (a straight line when unrolled)
+        # tangent points of the helix (a straight line when unrolled)
+        turn = ca.if_else(long_way, -short_turn, short_turn)
         z1 = p1[2] + dz * circle.t1 / planar
         z2 = p2[2] - dz * circle.t2 / planar
+        r1 = ca.vertcat(R * _rotate(u1, turn * circle.alpha1), z1)
+        r2 = ca.vertcat(R * _rotate(u2, -turn * circle.alpha2), z2)
+        angle = ca.if_else(long_way, 2 * math.pi - delta, delta) - circle.alpha1 - circle.alpha2
+        arc = ca.sqrt((R * angle) ** 2 + (z2 - z1) ** 2)
         half = self.length / 2
         beyond_ends = ca.logic_and(ca.fabs(z1) > half, ca.fabs(z2) > half)
         valid = ca.logic_not(ca.logic_or(inside, beyond_ends))
         forced = ca.logic_and(valid, long_way)
         mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), circle.crosses))
-        return SegmentWrap(straight, wrapped, mandatory, forced)
+        return SegmentWrap(straight, wrapped, mandatory, forced, r1, r2, arc)
 
-    def _long_way(self, a, b, d1, d2, cross, circle):
-        """Whether the quadrant forces the long way round: the short-way path (its arc
-        midpoint if it wraps, else the segment's point nearest to the axis) would pass
-        on the inactive side."""
+    def _long_way(self, a, b, circle, short_tangents):
+        """Whether the quadrant forces the long way round: the short-way path would
+        pass the axis on the inactive side, judged at its passing point: the arc
+        midpoint (along ``short_tangents``, the sum of its two tangent points) if it
+        wraps, else the segment's point nearest to the axis."""
         if self.quadrant is None:
             return ca.SX(0)
-        R = self.radius
-        turn = ca.if_else(cross >= 0, 1, -1)   # direction of the short way round
-        r1 = R * _rotate(a / d1, turn * circle.alpha1)
-        r2 = R * _rotate(b / d2, -turn * circle.alpha2)
         ab = b - a
         ab2 = ca.dot(ab, ab)
-        t = ca.fmin(ca.fmax(-ca.dot(a, ab) / ca.if_else(ab2 > 0, ab2, 1), 0), 1)
-        passing = ca.if_else(circle.crosses, r1 + r2, a + t * ab)
+        t = -ca.dot(a, ab) / ca.if_else(ab2 > 0, ab2, 1)
+        nearest = ca.if_else(t <= 0, a, ca.if_else(t >= 1, b, a + t * ab))
+        passing = ca.if_else(circle.crosses, short_tangents, nearest)
         return self._on_inactive_side(passing)
 
     def __repr__(self):
@@ -279,27 +301,29 @@ class RigidSphere(WrapSurface):
         normal = ca.cross(p1, p2)
         delta = ca.atan2(ca.norm_2(normal), ca.dot(p1, p2))
         circle = CircleWrap(d1s, d2s, delta, straight, R)
-        long_way = self._long_way(p1, p2, d1s, delta, normal, circle)
+        # orthonormal basis of the plane through the centre and both end points
+        e1 = p1 / d1s
+        e2 = ca.cross(normal / ca.fmax(ca.norm_2(normal), 1e-300), e1)
+        in_plane = lambda angle: R * (ca.cos(angle) * e1 + ca.sin(angle) * e2)
+        long_r1, long_r2 = in_plane(-circle.alpha1), in_plane(delta + circle.alpha2)
+        long_way = self._long_way(p1, p2, long_r1, long_r2)
         wrapped = ca.if_else(long_way, circle.long, circle.short)
+        r1 = ca.if_else(long_way, long_r1, in_plane(circle.alpha1))
+        r2 = ca.if_else(long_way, long_r2, in_plane(delta - circle.alpha2))
+        angle = ca.if_else(long_way, 2 * math.pi - delta, delta) - circle.alpha1 - circle.alpha2
         crosses = ca.logic_and(ca.logic_not(inside), circle.crosses)
         forced = ca.logic_and(crosses, long_way)
         mandatory = ca.logic_and(crosses, ca.logic_not(long_way))
-        return SegmentWrap(straight, wrapped, mandatory, forced)
+        return SegmentWrap(straight, wrapped, mandatory, forced, r1, r2, R * angle)
 
-    def _long_way(self, p1, p2, d1, delta, normal, circle):
+    def _long_way(self, p1, p2, long_r1, long_r2):
         """OpenSim's side choice when an end point is on the inactive side: the long way
         round iff its two tangent directions, summed, point into the active half-space."""
         if self.quadrant is None:
             return ca.SX(0)
-        R = self.radius
-        e1 = p1 / d1
-        e2 = ca.cross(normal / ca.fmax(ca.norm_2(normal), 1e-300), e1)
-        r1 = R * (ca.cos(circle.alpha1) * e1 - ca.sin(circle.alpha1) * e2)
-        angle2 = delta + circle.alpha2
-        r2 = R * (ca.cos(angle2) * e1 + ca.sin(angle2) * e2)
         an_end_inactive = ca.logic_or(self._on_inactive_side(p1), self._on_inactive_side(p2))
-        return ca.logic_and(an_end_inactive,
-                            ca.logic_not(self._on_inactive_side((r1 - p1) + (r2 - p2))))
+        directions = (long_r1 - p1) + (long_r2 - p2)
+        return ca.logic_and(an_end_inactive, ca.logic_not(self._on_inactive_side(directions)))
 
     def __repr__(self):
         return f"RigidSphere({self.name!r}, radius={self.radius!r})"
