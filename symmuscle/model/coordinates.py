@@ -1,0 +1,167 @@
+"""Generalized coordinates of joints.
+
+A :class:`Coordinate` is one scalar degree of freedom of a joint (an angle of
+a hinge, a displacement of a slider).  In a model's DAE a free coordinate
+``c`` has the states ``c.value`` and ``c.speed`` (OpenSim's names, so that
+``/jointset/elbow/r_elbow_flex/value`` maps to ``r_elbow_flex.value``).
+
+* ``default_value`` / ``default_speed``: the initial state;
+* ``range`` ``(min, max)``: the bounds an optimal control problem puts on the
+  value.  As in OpenSim, the dynamics know no limit force; ``clamped`` makes
+  :meth:`Coordinate.set_value` clamp a value into the range;
+* ``locked``: the coordinate keeps its current value, has no state and no
+  residual row (its joint acts as a weld in that direction);
+* prescribed motion: the value is a symbolic function of time
+  (:meth:`Coordinate.set_prescribed_motion`); speed and acceleration are its
+  exact time derivatives unless given.  The coordinate has no state, and its
+  equation of motion is dropped; the generalized force the motion needs is an
+  output (``c.prescribed_force``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+ROTATIONAL, TRANSLATIONAL = "rotational", "translational"
+
+
+def _finite(value, name) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return value
+
+
+def _as_symbolic_scalar(value, name):
+    value = ca.SX(value)
+    if value.numel() != 1:
+        raise ValueError(f"{name} must return a scalar, got shape {value.shape}")
+    return value
+
+
+class Coordinate:
+    """A joint coordinate: ``Coordinate(name, kind="rotational", default_value=0,
+    default_speed=0, range=(-inf, inf), clamped=False, locked=False)``.
+
+    ``kind`` is ``"rotational"`` (radians) or ``"translational"`` (metres).
+    The joint that owns the coordinate is :attr:`joint` (set by the joint).
+    The current value and speed (:meth:`get_value`, :meth:`get_speed`) start
+    at the defaults; a simulation writes its final state back into them.
+    """
+
+    def __init__(self, name, kind=ROTATIONAL, default_value=0.0, default_speed=0.0,
+                 range=(-math.inf, math.inf), clamped=False, locked=False):
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"Coordinate.name must be a non-empty string, got {name!r}")
+        if kind not in (ROTATIONAL, TRANSLATIONAL):
+            raise ValueError(f"Coordinate {name!r}: kind must be {ROTATIONAL!r} or "
+                             f"{TRANSLATIONAL!r}, got {kind!r}")
+        self.name = name
+        self.kind = kind
+        self.joint = None
+        self._range = (-math.inf, math.inf)
+        self.set_range(range)
+        self.set_default_value(default_value)
+        self.set_default_speed(default_speed)
+        self.clamped = bool(clamped)
+        self.locked = bool(locked)
+        self._motion = None
+
+    # -- defaults and current state ------------------------------------------------
+    def set_default_value(self, value):
+        """Initial value (also resets the current value)."""
+        self.default_value = _finite(value, f"Coordinate {self.name!r} default_value")
+        self._value = self.default_value
+
+    def set_default_speed(self, speed):
+        """Initial speed (also resets the current speed)."""
+        self.default_speed = _finite(speed, f"Coordinate {self.name!r} default_speed")
+        self._speed = self.default_speed
+
+    def set_value(self, value):
+        """The current value (clamped into the range when ``clamped``)."""
+        value = _finite(value, f"Coordinate {self.name!r} value")
+        if self.clamped:
+            value = min(max(value, self._range[0]), self._range[1])
+        self._value = value
+
+    def get_value(self) -> float:
+        return self._value
+
+    def set_speed(self, speed):
+        self._speed = _finite(speed, f"Coordinate {self.name!r} speed")
+
+    def get_speed(self) -> float:
+        return self._speed
+
+    # -- range, clamping, locking ----------------------------------------------------
+    def set_range(self, range):
+        """``(min, max)`` with ``min <= max`` (either may be infinite)."""
+        try:
+            low, high = (float(v) for v in range)
+        except (TypeError, ValueError):
+            raise ValueError(f"Coordinate {self.name!r}: range must be (min, max), "
+                             f"got {range!r}") from None
+        if math.isnan(low) or math.isnan(high) or low > high:
+            raise ValueError(f"Coordinate {self.name!r}: range must be (min, max) with "
+                             f"min <= max, got {range!r}")
+        self._range = (low, high)
+
+    @property
+    def range(self) -> tuple:
+        return self._range
+
+    def set_clamped(self, clamped: bool):
+        self.clamped = bool(clamped)
+
+    def set_locked(self, locked: bool):
+        """Locked: constant at the current value (no state)."""
+        self.locked = bool(locked)
+
+    # -- prescribed motion -----------------------------------------------------------
+    def set_prescribed_motion(self, value, speed=None, acceleration=None):
+        """Drive the coordinate along ``value(t)``.
+
+        The callables take the time as a CasADi symbol and return a scalar
+        written with CasADi operations.  Missing ``speed`` / ``acceleration``
+        are the exact time derivatives of ``value`` / ``speed``.  ``None``
+        removes the motion.
+        """
+        if value is None:
+            self._motion = None
+            return
+        functions = (value, speed, acceleration)
+        if not callable(value) or any(f is not None and not callable(f) for f in functions):
+            raise ValueError(f"Coordinate {self.name!r}: prescribed motion value, speed and "
+                             "acceleration must be callables of t")
+        self._motion = functions
+        self.prescribed_motion(ca.SX.sym("t"))  # checks the shapes now
+
+    def has_prescribed_motion(self) -> bool:
+        return self._motion is not None
+
+    @property
+    def is_free(self) -> bool:
+        """True when the coordinate is a state (neither locked nor prescribed)."""
+        return not self.locked and self._motion is None
+
+    def prescribed_motion(self, t):
+        """(value, speed, acceleration) of the prescribed motion at ``t`` (SX scalars)."""
+        value_fn, speed_fn, acceleration_fn = self._motion
+        value = _as_symbolic_scalar(value_fn(t), f"{self.name} prescribed value(t)")
+        speed = ca.jacobian(value, t) if speed_fn is None else \
+            _as_symbolic_scalar(speed_fn(t), f"{self.name} prescribed speed(t)")
+        acceleration = ca.jacobian(speed, t) if acceleration_fn is None else \
+            _as_symbolic_scalar(acceleration_fn(t), f"{self.name} prescribed acceleration(t)")
+        return value, speed, acceleration
+
+    def __repr__(self):
+        state = "locked" if self.locked else "prescribed" if self._motion else "free"
+        joint = getattr(self.joint, "name", None)
+        return f"Coordinate({self.name!r}, {self.kind}, value={self._value!r}, " \
+               f"range={list(self._range)}, {state}, joint={joint!r})"
