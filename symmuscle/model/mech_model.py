@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .axial_spring import AxialSpring
+from .joints import Joint
 from .points import FrameMarker, Particle, as_vector3
 from .rigid_body import RigidBody
 
@@ -23,7 +24,8 @@ class MechModel:
     def __init__(self, name="mech"):
         self.name = name
         self.gravity = np.array([0.0, 0.0, -9.8])
-        self._components = {"particle": [], "body": [], "marker": [], "spring": []}
+        self._components = {"particle": [], "body": [], "marker": [], "spring": [],
+                            "joint": [], "actuator": []}
         self._controllers = []
         self._output_probes = []
         self._parameters = {}
@@ -74,6 +76,24 @@ class MechModel:
         spring.set_points(p0, p1)
         return self.add_axial_spring(spring)
 
+    def add_joint(self, joint: Joint) -> Joint:
+        """Add a joint (:mod:`symmuscle.model.joints`); its bodies must be in the
+        model when :meth:`dae` is called, and its coordinates' names must be
+        unique among all component and coordinate names."""
+        for coordinate in getattr(joint, "coordinates", []):
+            if self.find(coordinate.name) is not None or \
+                    any(coordinate.name == c.name for c in self.coordinates()):
+                raise ValueError(f"model {self.name!r} already has a component or coordinate "
+                                 f"named {coordinate.name!r}; names must be unique")
+        return self._add("joint", joint, Joint)
+
+    def add_actuator(self, actuator):
+        """Add a :class:`~symmuscle.model.actuators.CoordinateActuator` or
+        :class:`~symmuscle.model.actuators.PointToPointActuator`."""
+        from .actuators import Actuator
+
+        return self._add("actuator", actuator, Actuator)
+
     def add_controller(self, controller):
         """Add an object with ``apply(t0, t1)``, called at the start of each step."""
         if not callable(getattr(controller, "apply", None)):
@@ -98,6 +118,26 @@ class MechModel:
 
     def axial_springs(self) -> list:
         return list(self._components["spring"])
+
+    def joints(self) -> list:
+        return list(self._components["joint"])
+
+    def actuators(self) -> list:
+        return list(self._components["actuator"])
+
+    def coordinates(self) -> list:
+        """The scalar coordinates of all joints, in joint order."""
+        return [c for joint in self._components["joint"] for c in joint.coordinates]
+
+    def coordinate(self, name):
+        """The joint coordinate called ``name`` (``KeyError`` if there is none)."""
+        for coordinate in self.coordinates():
+            if coordinate.name == name:
+                return coordinate
+        raise KeyError(f"model {self.name!r} has no coordinate {name!r}")
+
+    def joint(self, name) -> Joint:
+        return self._typed("joint", name)
 
     def controllers(self) -> list:
         return list(self._controllers)

@@ -48,9 +48,11 @@ import casadi as ca
 import numpy as np
 
 from ..evaluation import is_symbolic
+from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import Muscle
+from .multibody import TreeDynamics
 from .points import Particle
-from .rigid_body import rotation_matrix
+from .rigid_body import quaternion_rate, rotation_matrix
 
 VECTOR_LABELS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
 
@@ -124,6 +126,7 @@ class ModelDAE:
     expressions: dict = field(repr=False)
     _readers: list = field(repr=False)
     _writers: list = field(repr=False)
+    input_bounds: dict = field(default_factory=dict)
 
     @property
     def state_names(self):
@@ -194,7 +197,8 @@ class ModelDAE:
 
     def to_implicit_dae(self):
         """The same residual as a :class:`symmuscle.dae.ImplicitDAE` (the
-        optimal-control layer's container); excitations are bounded to [0, 1]."""
+        optimal-control layer's container); excitations are bounded to [0, 1],
+        actuator controls to their ``control_bounds``."""
         from ..dae import ImplicitDAE
 
         s = self.symbols
@@ -204,7 +208,8 @@ class ModelDAE:
             control_names=self.input_names, parameter_names=self.parameter_names,
             outputs=dict(self.expressions["outputs"]), initial_state=self.x0,
             parameter_values=self.read_parameters(),
-            control_bounds={name: (0.0, 1.0) for name in self.input_names})
+            control_bounds={name: self.input_bounds.get(name, (0.0, 1.0))
+                            for name in self.input_names})
 
 
 class _Builder:
@@ -216,7 +221,11 @@ class _Builder:
         self.bodies = model.rigid_bodies()
         self.markers = model.frame_markers()
         self.springs = model.axial_springs()
+        self.actuators = model.actuators()
+        self.tree = TreeDynamics(model, model.joints())
+        self.free_bodies = [b for b in self.bodies if id(b) not in self.tree.children]
         self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
+        self.input_bounds = {}
         self.readers, self.writers = [], []
         self.outputs = {}
         self.property_symbols = {}      # symbol name -> SX symbol (material properties)
@@ -231,8 +240,21 @@ class _Builder:
             if frame is None or id(frame) not in bodies:
                 raise ValueError(f"frame marker {marker.name!r} must be attached to a rigid body "
                                  f"of model {self.model.name!r}")
+        for actuator in self.actuators:
+            ends = actuator.points if isinstance(actuator, PointToPointActuator) else ()
+            if any(id(p) not in points for p in ends):
+                raise ValueError(f"actuator {actuator.name!r}: both points must be particles or "
+                                 f"frame markers added to model {self.model.name!r}")
+            if isinstance(actuator, CoordinateActuator) and \
+                    actuator.coordinate not in self.tree.coordinates:
+                raise ValueError(f"actuator {actuator.name!r}: coordinate "
+                                 f"{actuator.coordinate.name!r} belongs to no joint of model "
+                                 f"{self.model.name!r}")
         for spring in self.springs:
             ends = (spring.get_first_point(), spring.get_second_point())
+            if is_path(spring):
+                self.numeric_materials[id(spring)] = self.numeric_material(spring)
+                continue
             if any(p is None or id(p) not in points for p in ends):
                 raise ValueError(f"spring {spring.name!r}: both end points must be particles or "
                                  f"frame markers added to model {self.model.name!r}")
@@ -279,7 +301,7 @@ class _Builder:
             elif not particle.has_prescribed_motion():
                 self._parameter_block(particle, "position", 3, particle.get_position)
                 self._parameter_block(particle, "velocity", 3, particle.get_velocity)
-        for body in self.bodies:
+        for body in self.free_bodies:
             if body.is_dynamic():
                 self._state_block(body, "position", 3, body.get_position, body.set_position)
                 self._state_block(body, "orientation", 4, body.get_orientation,
@@ -295,6 +317,7 @@ class _Builder:
                                      ("velocity", body.get_velocity),
                                      ("angular_velocity", body.get_angular_velocity)):
                     self._parameter_block(body, name, 4 if name == "orientation" else 3, getter)
+        self.tree.allocate(self)
         for spring in self.springs:
             for name in spring.internal_states():
                 write = {"muscle_length": lambda v, s=spring: s.set_muscle_length(float(v[0])),
@@ -306,6 +329,11 @@ class _Builder:
             if isinstance(spring, Muscle):
                 block = self.inputs.add(spring.name, "excitation", 1)
                 self.readers.append(("u", block, lambda s=spring: float(s.get_excitation())))
+                self.input_bounds[f"{spring.name}.excitation"] = (0.0, 1.0)
+        for actuator in self.actuators:
+            block = self.inputs.add(actuator.name, "control", 1)
+            self.readers.append(("u", block, actuator.get_control))
+            self.input_bounds[f"{actuator.name}.control"] = actuator.control_bounds
         for name in self.property_symbols:
             if name in self.parameters.names:
                 raise ValueError(f"the symbol name {name!r} is already a parameter of the "
@@ -334,6 +362,40 @@ class _Builder:
             ca.SX.sym("p", self.parameters.size - self.property_vector.numel()),
             self.property_vector)
         self.t = ca.SX.sym("t")
+        self.tree.symbols()
+        positions, accelerations = self.state_rates()
+        self.tree.set_rates(self.x, positions, accelerations, self.p, self.parameter_rates(),
+                            self.t)
+
+    def state_rates(self):
+        """Rates of the states for time derivatives of kinematic expressions:
+        (kinematic rates of the position-level states, and the same plus
+        ``xdot`` of the velocity-level states)."""
+        positions, accelerations = ca.SX.zeros(self.states.size), ca.SX.zeros(self.states.size)
+        for particle in (p for p in self.particles if p.is_dynamic()):
+            position = self.states.slice(particle.name, "position")
+            velocity = self.states.slice(particle.name, "velocity")
+            positions[position] = self.x[velocity]
+            accelerations[velocity] = self.xdot[velocity]
+        for body in (b for b in self.free_bodies if b.is_dynamic()):
+            q, w = self.state(body, "orientation"), self.state(body, "angular_velocity")
+            positions[self.states.slice(body.name, "position")] = self.state(body, "velocity")
+            positions[self.states.slice(body.name, "orientation")] = quaternion_rate(q, w)
+            for name in ("velocity", "angular_velocity"):
+                block = self.states.slice(body.name, name)
+                accelerations[block] = self.xdot[block]
+        return positions, positions + accelerations
+
+    def parameter_rates(self):
+        """Rates of the parameters: the set velocity of fixed or driven points."""
+        rates = ca.SX.zeros(self.p.numel())
+        for particle in self.particles:
+            if not particle.is_dynamic() and not particle.has_prescribed_motion():
+                rates[self.parameters.slice(particle.name, "position")] = \
+                    self.parameter(particle, "velocity")
+        for body in (b for b in self.bodies if not b.is_dynamic()):
+            rates[self.parameters.slice(body.name, "position")] = self.parameter(body, "velocity")
+        return rates
 
     def state(self, owner, field, rate=False):
         return (self.xdot if rate else self.x)[self.states.slice(owner.name, field)]
@@ -345,7 +407,7 @@ class _Builder:
     def kinematics(self):
         """Symbolic position and velocity of every point, pose of every body."""
         self.pose = {}
-        for body in self.bodies:
+        for body in self.free_bodies:
             source = self.state if body.is_dynamic() else self.parameter
             p, q, v = (source(body, f) for f in ("position", "orientation", "velocity"))
             R = rotation_matrix(q)
@@ -354,6 +416,13 @@ class _Builder:
             self.pose[id(body)] = (p, R, v, w_world)
             self._add_outputs(body, position=p, orientation=q, velocity=v,
                               angular_velocity=w_world)
+        self.tree.kinematics(self.pose)
+        for joint in self.tree.joints:
+            p, R, v, w_world = self.pose[id(joint.child)]
+            self._add_outputs(joint.child, position=p, rotation=ca.reshape(R.T, 9, 1),
+                              velocity=v,
+                              angular_velocity=w_world)
+        self.coordinate_outputs()
         self.point = {}
         for particle in self.particles:
             if particle.is_dynamic():
@@ -371,6 +440,34 @@ class _Builder:
             position, velocity = self.point[id(point)]
             self._add_outputs(point, position=position, velocity=velocity)
 
+    def coordinate_outputs(self):
+        for c in self.tree.coordinates:
+            q, u, _ = self.tree._coordinate_symbols(c)
+            self._add_outputs(c, value=q, speed=u)
+        for joint in (j for j in self.tree.joints if j.HAS_QUATERNION):
+            self._add_outputs(joint, orientation=self.state(joint, "orientation"),
+                              angular_velocity=self.state(joint, "angular_velocity"))
+
+    def frame_pose(self, frame):
+        """World position of ``frame``'s origin and its rotation (``None``: ground);
+        with :meth:`point_position` and :meth:`coordinate_value` this is the
+        kinematics a path's ``path_length`` reads."""
+        if frame is None:
+            return ca.SX.zeros(3), ca.SX.eye(3)
+        if id(frame) not in self.pose:
+            raise ValueError(f"frame {getattr(frame, 'name', frame)!r} is not a rigid body of "
+                             f"model {self.model.name!r}")
+        return self.pose[id(frame)][:2]
+
+    def point_position(self, point):
+        if id(point) not in self.point:
+            raise ValueError(f"point {getattr(point, 'name', point)!r} is not a particle or "
+                             f"frame marker of model {self.model.name!r}")
+        return self.point[id(point)][0]
+
+    def coordinate_value(self, coordinate):
+        return self.tree.coordinate_value(coordinate)
+
     def _add_outputs(self, owner, **values):
         for name, value in values.items():
             self.outputs[f"{owner.name}.{name}"] = value
@@ -381,20 +478,59 @@ class _Builder:
         self.torque = {id(b): ca.SX.zeros(3) for b in self.bodies}
         self.muscle_rows = {}
         self.elastic_energy = 0
+        self.path_powers = []           # (ldot, tension) of forces that act by virtual power
         for spring in self.springs:
             self.spring_forces(spring)
+        for actuator in self.actuators:
+            self.actuator_forces(actuator)
         g = ca.DM(self.model.get_gravity())
         for component in self.particles + self.bodies:
             self.force[id(component)] += component.mass * g
+        self.generalized_forces()
+
+    def actuator_forces(self, actuator):
+        control = self.u[self.inputs.slice(actuator.name, "control")]
+        force = actuator.force(control)
+        self._add_outputs(actuator, control=control, force=force)
+        if isinstance(actuator, CoordinateActuator):
+            _, speed, _ = self.tree._coordinate_symbols(actuator.coordinate)
+            self.path_powers.append((speed, -force))
+            return
+        (x0, _), (x1, _) = (self.point[id(p)] for p in actuator.points)
+        length = ca.norm_2(x1 - x0)
+        self.path_powers.append((self.tree.velocity(length), force))
+        self._add_outputs(actuator, length=length)
+
+    def generalized_forces(self):
+        """Inverse dynamics of the jointed bodies, and the forces that act by
+        virtual power (paths, actuators, reactions on free parents)
+        (:meth:`TreeDynamics.generalized_forces`)."""
+        per_speed, on_states = self.tree.generalized_forces(self.pose, self.force, self.torque,
+                                                            self.path_powers)
+        self.joint_speed_rows = per_speed
+        for particle in (p for p in self.particles if p.is_dynamic()):
+            self.force[id(particle)] -= on_states[self.states.slice(particle.name, "velocity")]
+        for body in (b for b in self.free_bodies if b.is_dynamic()):
+            R = self.pose[id(body)][1]
+            self.force[id(body)] -= on_states[self.states.slice(body.name, "velocity")]
+            self.torque[id(body)] -= ca.mtimes(
+                R, on_states[self.states.slice(body.name, "angular_velocity")])
+        for joint, coordinate, block in self.tree.speed_slices():
+            if coordinate is not None and not coordinate.is_free:
+                self.outputs[f"{coordinate.name}.constraint_force"] = per_speed[block]
 
     def spring_forces(self, spring):
-        p0, p1 = spring.get_first_point(), spring.get_second_point()
-        (x0, v0), (x1, v1) = self.point[id(p0)], self.point[id(p1)]
-        d = x1 - x0
-        l = ca.norm_2(d)
-        positive = l > 0
-        direction = ca.if_else(positive, d / ca.if_else(positive, l, 1), ca.SX.zeros(3))
-        ldot = ca.dot(direction, v1 - v0)
+        if is_path(spring):
+            l = ca.SX(spring.path_length(self))
+            ldot = self.tree.velocity(l)
+        else:
+            p0, p1 = spring.get_first_point(), spring.get_second_point()
+            (x0, v0), (x1, v1) = self.point[id(p0)], self.point[id(p1)]
+            d = x1 - x0
+            l = ca.norm_2(d)
+            positive = l > 0
+            direction = ca.if_else(positive, d / ca.if_else(positive, l, 1), ca.SX.zeros(3))
+            ldot = ca.dot(direction, v1 - v0)
         excitation = self.u[self.inputs.slice(spring.name, "excitation")] \
             if isinstance(spring, Muscle) else 0
         names = spring.internal_states()
@@ -411,12 +547,21 @@ class _Builder:
         if spring.material_state() is None:
             self.elastic_energy += self._elastic_potential(spring, l, excitation,
                                                            self.property_vector)
-        tension = ca.if_else(positive, tension, 0)
-        self.apply_force(p0, tension * direction)
-        self.apply_force(p1, -tension * direction)
+        if is_path(spring):
+            self.path_powers.append((ldot, tension))
+        else:
+            tension = ca.if_else(positive, tension, 0)
+            self.apply_force(p0, tension * direction)
+            self.apply_force(p1, -tension * direction)
         scaling = spring.force_scaling()
         self._add_outputs(spring, length=l, length_rate=ldot, force=tension,
                           force_norm=ca.fabs(tension) / scaling)
+        if is_path(spring) or self.tree.coordinates:
+            self.outputs[f"{spring.name}.lengthening_speed"] = ldot
+            for c in self.tree.coordinates:
+                q = self.tree.coordinate_value(c)
+                if ca.depends_on(l, q):
+                    self.outputs[f"{spring.name}.moment_arm.{c.name}"] = -ca.jacobian(l, q)
         if isinstance(spring, Muscle):
             self.outputs[f"{spring.name}.excitation"] = excitation
 
@@ -451,15 +596,30 @@ class _Builder:
             rows += [self.state(particle, "position", True) - v,
                      particle.mass * self.state(particle, "velocity", True)
                      - self.force[id(particle)]]
-        for body in (b for b in self.bodies if b.is_dynamic()):
+        for body in (b for b in self.free_bodies if b.is_dynamic()):
             fields = ("position", "orientation", "velocity", "angular_velocity")
             rows.append(body.newton_euler_residual(
                 tuple(self.state(body, f, True) for f in fields),
                 tuple(self.state(body, f) for f in fields),
                 self.force[id(body)], self.torque[id(body)]))
+        rows += self.joint_rows()
         for spring in self.springs:
             rows += self.muscle_rows[spring.name]
         return ca.vertcat(*rows) if rows else ca.SX.zeros(0)
+
+    def joint_rows(self):
+        """Per free coordinate ``qdot - u`` and its inverse-dynamics row; per
+        quaternion joint the quaternion kinematics and three rows."""
+        rows = []
+        for joint, coordinate, block in self.tree.speed_slices():
+            if coordinate is None:
+                q, w = self.state(joint, "orientation"), self.state(joint, "angular_velocity")
+                rows += [self.state(joint, "orientation", True) - quaternion_rate(q, w),
+                         self.joint_speed_rows[block]]
+            elif coordinate.is_free:
+                rows += [self.state(coordinate, "value", True) - self.state(coordinate, "speed"),
+                         self.joint_speed_rows[block]]
+        return rows
 
     def energy_outputs(self):
         kinetic, potential = 0, self.elastic_energy
@@ -468,10 +628,13 @@ class _Builder:
             v = self.state(particle, "velocity")
             kinetic += 0.5 * particle.mass * ca.dot(v, v)
             potential -= particle.mass * ca.dot(g, self.state(particle, "position"))
-        for body in (b for b in self.bodies if b.is_dynamic()):
+        for body in (b for b in self.free_bodies if b.is_dynamic()):
             kinetic += body.kinetic_energy(self.state(body, "velocity"),
                                            self.state(body, "angular_velocity"))
             potential -= body.mass * ca.dot(g, self.state(body, "position"))
+        kinetic += self.tree.kinetic_energy(self.pose)
+        for joint in self.tree.joints:
+            potential -= joint.child.mass * ca.dot(g, self.pose[id(joint.child)][0])
         name = self.model.name
         self.outputs[f"{name}.kinetic_energy"] = kinetic
         self.outputs[f"{name}.potential_energy"] = potential
@@ -486,6 +649,7 @@ class _Builder:
         self.forces()
         residual = self.residual_rows()
         self.energy_outputs()
+        residual = self.substitute_coordinates(residual)
         x, xdot, z, u, p, t = self.x, self.xdot, self.z, self.u, self.p, self.t
         residual_fn = ca.Function(f"{self.model.name}_residual", [xdot, x, z, u, p, t],
                                   [residual], ["xdot", "x", "z", "u", "p", "t"], ["F"])
@@ -502,9 +666,21 @@ class _Builder:
                        "outputs": {name: ca.SX(v) for name, v in self.outputs.items()}}
         dae = ModelDAE(self.model.name, residual_fn, outputs_fn, self.projection(), self.states,
                        self.inputs, self.parameters, slices, np.zeros(self.states.size),
-                       symbols, expressions, self.readers, self.writers)
+                       symbols, expressions, self.readers, self.writers, self.input_bounds)
         dae.x0 = self.initial_state(dae)
         return dae
+
+    def substitute_coordinates(self, residual):
+        """Replace the coordinate symbols of the kinematics by states, prescribed
+        functions of time or locked values, in the residual and all outputs."""
+        symbols, values = self.tree.substitution(self)
+        if not symbols:
+            return residual
+        names = list(self.outputs)
+        expressions = ca.substitute([ca.SX(residual)] + [ca.SX(self.outputs[n]) for n in names],
+                                    symbols, values)
+        self.outputs = dict(zip(names, expressions[1:]))
+        return expressions[0]
 
     def projection(self) -> ca.Function:
         x = self.x
@@ -530,6 +706,11 @@ class _Builder:
                         self.numeric_materials[id(spring)]).items():
                     x0[self.states.slice(spring.name, name)] = value
         return x0
+
+
+def is_path(spring) -> bool:
+    """True for springs whose length comes from a path (``path_length(kinematics)``)."""
+    return callable(getattr(spring, "path_length", None))
 
 
 def build_dae(model) -> ModelDAE:

@@ -1,0 +1,278 @@
+"""Tree-shaped jointed bodies in generalized coordinates, as inverse dynamics.
+
+The residual of a joint's speeds is ``ID(q, u, udot) - Q``: the generalized
+force the motion needs minus the applied one, so neither a simulation step nor
+a collocation point forms or inverts a mass matrix.  It is the recursive
+Newton-Euler algorithm with both sweeps done by algorithmic differentiation
+of the forward kinematics:
+
+* forward sweep: each body's world pose composed from its parent's and its
+  joint's transform (one pass over the tree, in topological order); world
+  velocities ``v, omega`` and accelerations are forward-mode directional
+  derivatives (``casadi.jtimes``) of the poses along ``qdot(q, u)`` and
+  ``udot`` - one pass over the same expression graph;
+* backward sweep: with ``V`` the stacked body velocities (linear in the
+  speeds ``u``) and ``W`` each body's Newton-Euler wrench
+  ``(m a - f, I alpha + omega x I omega - tau)``, the generalized forces are
+  ``(dV/du)^T W``, one reverse-mode product (``casadi.jtimes(..., True)``):
+  each joint gets ``S_j^T`` times the wrench transmitted through it.
+
+Both sweeps cost one pass over the tree, so the residual grows linearly with
+the number of bodies (``benchmarks/bench_multibody.py`` measures it).  Forces
+of paths (lengths ``l(q)``) enter by virtual power: ``ldot`` is also a
+directional derivative and is linear in ``u``, so a tension ``T`` adds
+``T d(ldot)/du`` to the same reverse-mode product.  The reaction of a jointed
+child on a free (unjointed) parent body, and path forces on particles and free
+bodies, come from that product too.
+
+The kinematics are written with one symbol per coordinate (value, speed,
+acceleration); at the end each symbol is replaced by its state, its
+prescribed function of time, or its locked value.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+class TreeDynamics:
+    """The jointed part of a model (used by the residual builder).
+
+    ``joints`` in any order; they must form a forest (each body the child of
+    at most one joint, no cycles), else ``ValueError``.
+    """
+
+    def __init__(self, model, joints):
+        self.model = model
+        self.joints = self._topological(joints)
+        self.children = {id(j.child) for j in self.joints}
+        self.coordinates = [c for j in self.joints for c in j.coordinates]
+
+    def _topological(self, joints):
+        bodies = {id(b) for b in self.model.rigid_bodies()}
+        by_child = {}
+        for joint in joints:
+            kind = type(joint).__name__
+            if id(joint.child) not in bodies:
+                raise ValueError(f"{kind} {joint.name!r}: child {joint.child.name!r} is not a "
+                                 f"rigid body of model {self.model.name!r}")
+            if joint.parent is not None and id(joint.parent) not in bodies:
+                raise ValueError(f"{kind} {joint.name!r}: parent {joint.parent.name!r} is not a "
+                                 f"rigid body of model {self.model.name!r}")
+            if not joint.child.is_dynamic():
+                raise ValueError(f"{kind} {joint.name!r}: child {joint.child.name!r} must be "
+                                 "dynamic (set_dynamic(True)); a fixed body needs no joint")
+            if id(joint.child) in by_child:
+                raise ValueError(
+                    f"body {joint.child.name!r} is the child of two joints "
+                    f"({by_child[id(joint.child)].name!r} and {joint.name!r}): closed kinematic "
+                    "loops are not supported; models must be trees")
+            by_child[id(joint.child)] = joint
+        ordered, placed, pending = [], set(), list(joints)
+        while pending:
+            ready = [j for j in pending if j.parent is None or id(j.parent) not in by_child
+                     or id(j.parent) in placed]
+            if not ready:
+                names = [j.name for j in pending]
+                raise ValueError(f"joints {names} form a closed kinematic loop (a cycle of "
+                                 "parents); models must be trees")
+            for joint in ready:
+                ordered.append(joint)
+                placed.add(id(joint.child))
+                pending.remove(joint)
+        return ordered
+
+    # -- states ----------------------------------------------------------------------
+    def allocate(self, builder):
+        """State blocks: ``c.value``, ``c.speed`` of each free coordinate, and
+        ``JOINT.orientation``, ``JOINT.angular_velocity`` of quaternion joints."""
+        for joint in self.joints:
+            for c in joint.coordinates:
+                if c.is_free:
+                    builder._state_block(c, "value", 1, lambda c=c: c.get_value(),
+                                         lambda v, c=c: c.set_value(float(v[0])))
+                    builder._state_block(c, "speed", 1, lambda c=c: c.get_speed(),
+                                         lambda v, c=c: c.set_speed(float(v[0])))
+            if joint.HAS_QUATERNION:
+                builder._state_block(joint, "orientation", 4, joint.get_orientation,
+                                     joint.set_orientation)
+                builder._state_block(joint, "angular_velocity", 3, joint.get_angular_velocity,
+                                     joint.set_angular_velocity)
+
+    def symbols(self):
+        """One symbol per coordinate value, speed and acceleration (and a
+        4-vector / 3-vector for a quaternion and its angular velocity)."""
+        self.q, self.qdot, self.u, self.udot = [], [], [], []
+        self.joint_values, self._index = {}, {}
+        for joint in self.joints:
+            values = []
+            for c in joint.coordinates:
+                self._index[id(c)] = len(self.q)
+                values.append(ca.SX.sym(f"{c.name}_q"))
+                speed = ca.SX.sym(f"{c.name}_u")
+                self.q.append(values[-1])
+                self.qdot.append(speed)
+                self.u.append(speed)
+                self.udot.append(ca.SX.sym(f"{c.name}_udot"))
+            quaternion = None
+            if joint.HAS_QUATERNION:
+                self._index[id(joint)] = len(self.q)
+                quaternion = ca.SX.sym(f"{joint.name}_quaternion", 4)
+                omega = ca.SX.sym(f"{joint.name}_omega", 3)
+                self.q.append(quaternion)
+                self.qdot.append(joint.quaternion_rate(quaternion, omega))
+                self.u.append(omega)
+                self.udot.append(ca.SX.sym(f"{joint.name}_omegadot", 3))
+            self.joint_values[id(joint)] = (values, quaternion)
+        self.q_vector = ca.vertcat(ca.SX(0, 1), *self.q)
+        self.u_vector = ca.vertcat(ca.SX(0, 1), *self.u)
+        self.qdot_vector = ca.vertcat(ca.SX(0, 1), *self.qdot)
+        self.udot_vector = ca.vertcat(ca.SX(0, 1), *self.udot)
+
+    def coordinate_value(self, coordinate):
+        """The symbol of a coordinate's value (replaced at the end, see :meth:`substitution`)."""
+        try:
+            return self.q[self._index[id(coordinate)]]
+        except KeyError:
+            raise ValueError(f"coordinate {getattr(coordinate, 'name', coordinate)!r} belongs "
+                             "to no joint of the model") from None
+
+    # -- time derivatives ------------------------------------------------------------
+    def set_rates(self, x, position_rates, acceleration_rates, p, parameter_rates, t):
+        """The rates used by :meth:`velocity` and :meth:`acceleration`: of the
+        model's states (kinematic rates of the positions; for accelerations also
+        ``xdot`` of the velocities) and of its parameters (set point velocities)."""
+        self.x, self.p, self.t = x, p, t
+        self._position_rates, self._acceleration_rates = position_rates, acceleration_rates
+        self._parameter_rates = parameter_rates
+
+    def velocity(self, expression):
+        """d/dt of an expression of positions (q, x, p, t): a function of (q, u, x, p, t)."""
+        return ca.jtimes(expression, ca.vertcat(self.q_vector, self.x, self.p, self.t),
+                         ca.vertcat(self.qdot_vector, self._position_rates,
+                                    self._parameter_rates, 1))
+
+    def acceleration(self, expression):
+        """d/dt of an expression of (q, u, x, p, t), with ``udot`` and ``xdot``."""
+        return ca.jtimes(expression,
+                         ca.vertcat(self.q_vector, self.u_vector, self.x, self.p, self.t),
+                         ca.vertcat(self.qdot_vector, self.udot_vector,
+                                    self._acceleration_rates, self._parameter_rates, 1))
+
+    # -- forward sweep -----------------------------------------------------------------
+    def kinematics(self, pose):
+        """Fill ``pose[id(child)] = (p, R, v, omega_world)`` for every jointed
+        body; ``pose`` already holds the free and fixed bodies."""
+        self.world = {}
+        for joint in self.joints:
+            if joint.parent is None:
+                p_parent, R_parent = ca.SX.zeros(3), ca.SX.eye(3)
+            else:
+                p_parent, R_parent = pose[id(joint.parent)][:2]
+            values, quaternion = self.joint_values[id(joint)]
+            p_FM, R_FM = joint.transform(values, quaternion)
+            R_F = ca.mtimes(R_parent, ca.DM(joint.rotation_in_parent))
+            p_F = p_parent + ca.mtimes(R_parent, ca.DM(joint.location_in_parent))
+            R = ca.mtimes(ca.mtimes(R_F, R_FM), ca.DM(joint.rotation_in_child.T))
+            p = p_F + ca.mtimes(R_F, p_FM) - ca.mtimes(R, ca.DM(joint.location_in_child))
+            self.world[id(joint.child)] = (p, R)
+            pose[id(joint.child)] = (p, R, None, None)
+        # velocities of all jointed bodies in one forward-mode pass
+        stacked = ca.vertcat(*[ca.vertcat(p, ca.reshape(R, 9, 1))
+                               for p, R in self.world.values()])
+        rates = self.velocity(stacked)
+        for k, joint in enumerate(self.joints):
+            p, R = self.world[id(joint.child)]
+            block = rates[12 * k:12 * (k + 1)]
+            v, Rdot = block[:3], ca.reshape(block[3:], 3, 3)
+            W = ca.mtimes(Rdot, R.T)            # skew(omega_world)
+            omega = 0.5 * ca.vertcat(W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1])
+            pose[id(joint.child)] = (p, R, v, omega)
+
+    # -- backward sweep ----------------------------------------------------------------
+    def generalized_forces(self, pose, force, torque, path_powers):
+        """``(dV/du)^T W`` and the same product's components on the model's
+        states (see the module docstring).
+
+        ``force``/``torque``: applied world force and torque (about the centre
+        of mass) of every jointed body; ``path_powers``: ``(ldot, T)`` pairs of
+        path forces.  Returns ``(per_speed, on_states)``: the generalized
+        forces of the joint speeds (one SX column, order of :attr:`u`) and the
+        gradient with respect to the state vector ``x`` (path and reaction
+        forces on particles and free bodies, to be subtracted from their
+        applied forces).
+        """
+        velocities, wrenches = [], []
+        for joint in self.joints:
+            body = joint.child
+            p, R, v, omega = pose[id(body)]
+            inertia = ca.mtimes(ca.mtimes(R, ca.DM(body.inertia)), R.T)
+            a, alpha = self.acceleration(v), self.acceleration(omega)
+            velocities += [v, omega]
+            wrenches += [body.mass * a - force[id(body)],
+                         ca.mtimes(inertia, alpha) + ca.cross(omega, ca.mtimes(inertia, omega))
+                         - torque[id(body)]]
+        for ldot, tension in path_powers:
+            velocities.append(ldot)
+            wrenches.append(tension)
+        if not velocities:
+            return ca.SX.zeros(self.u_vector.numel()), ca.SX.zeros(self.x.numel())
+        gradient = ca.jtimes(ca.vertcat(*velocities), ca.vertcat(self.u_vector, self.x),
+                             ca.vertcat(*wrenches), True)
+        n = self.u_vector.numel()
+        return gradient[:n], gradient[n:]
+
+    def kinetic_energy(self, pose):
+        total = 0
+        for joint in self.joints:
+            body = joint.child
+            p, R, v, omega = pose[id(body)]
+            omega_body = ca.mtimes(R.T, omega)
+            total += body.kinetic_energy(v, omega_body)
+        return total
+
+    # -- substitution of the coordinate symbols ----------------------------------------
+    def substitution(self, builder):
+        """``(symbols, values)``: each coordinate symbol and its state, its
+        prescribed function of time, or its locked value."""
+        symbols, values = [], []
+        for joint in self.joints:
+            for c in joint.coordinates:
+                q, u, udot = (s for s in self._coordinate_symbols(c))
+                if c.is_free:
+                    value, speed = builder.state(c, "value"), builder.state(c, "speed")
+                    acceleration = builder.state(c, "speed", rate=True)
+                elif c.locked:
+                    value, speed, acceleration = ca.SX(c.get_value()), ca.SX(0), ca.SX(0)
+                else:
+                    value, speed, acceleration = c.prescribed_motion(builder.t)
+                symbols += [q, u, udot]
+                values += [value, speed, acceleration]
+            if joint.HAS_QUATERNION:
+                k = self._quaternion_index(joint)
+                symbols += [self.q[k], self.u[k], self.udot[k]]
+                values += [builder.state(joint, "orientation"),
+                           builder.state(joint, "angular_velocity"),
+                           builder.state(joint, "angular_velocity", rate=True)]
+        return symbols, values
+
+    def _coordinate_symbols(self, coordinate):
+        k = self._index[id(coordinate)]
+        return self.q[k], self.u[k], self.udot[k]
+
+    def _quaternion_index(self, joint):
+        return self._index[id(joint)]
+
+    def speed_slices(self):
+        """``(joint, coordinate or None, slice into u_vector)`` per speed symbol."""
+        out, start = [], 0
+        for joint in self.joints:
+            for c in joint.coordinates:
+                out.append((joint, c, slice(start, start + 1)))
+                start += 1
+            if joint.HAS_QUATERNION:
+                out.append((joint, None, slice(start, start + 3)))
+                start += 3
+        return out
+
