@@ -420,8 +420,7 @@ class _Builder:
         for joint in self.tree.joints:
             p, R, v, w_world = self.pose[id(joint.child)]
             self._add_outputs(joint.child, position=p, rotation=ca.reshape(R.T, 9, 1),
-                              velocity=v,
-                              angular_velocity=w_world)
+                              velocity=v, angular_velocity=w_world)
         self.coordinate_outputs()
         self.point = {}
         for particle in self.particles:
