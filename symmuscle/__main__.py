@@ -23,17 +23,22 @@ def _run_curves(args):
     return 0
 
 
-DEMO_NAMES = ("rigid_body_spring", "simple_muscle", "equilibrium_muscle")
+DEMO_NAMES = ("rigid_body_spring", "simple_muscle", "equilibrium_muscle", "double_pendulum",
+              "arm")
 
 
 def _add_demo_arguments(parser):
     parser.add_argument("name", choices=DEMO_NAMES, help="which demo to run")
     parser.add_argument("--out", default="demo_output", help="output directory (CSV, PNG)")
     parser.add_argument("--t-final", type=float, default=None,
-                        help="simulated time in s (default: 5, or 2 for equilibrium_muscle)")
-    parser.add_argument("--h", type=float, default=0.01, help="time step in s (default 0.01)")
-    parser.add_argument("--integrator", default="backward_euler",
-                        choices=("backward_euler", "radau_iia"), help="implicit integrator")
+                        help="simulated time in s (default: 5, or 2 for equilibrium_muscle, "
+                             "1.5 for arm)")
+    parser.add_argument("--h", type=float, default=None,
+                        help="time step in s (default 0.01, 0.005 for arm)")
+    parser.add_argument("--integrator", default=None,
+                        choices=("backward_euler", "radau_iia"),
+                        help="implicit integrator (default backward_euler, radau_iia for the "
+                             "jointed demos)")
     parser.add_argument("--excitation", default="ramp",
                         help="simple_muscle: a constant in [0, 1], or 'ramp' (0 -> 0.6 over 1-2 s)")
     parser.add_argument("--progress", action="store_true", help="print progress to stderr")
@@ -42,10 +47,10 @@ def _add_demo_arguments(parser):
 def _run_demo(args):
     from . import demos
 
-    options = {"out_dir": args.out, "h": args.h, "integrator": args.integrator,
-               "progress": args.progress}
-    if args.t_final is not None:
-        options["t_final"] = args.t_final
+    options = {"out_dir": args.out, "progress": args.progress}
+    for name in ("t_final", "h", "integrator"):
+        if getattr(args, name) is not None:
+            options[name] = getattr(args, name)
     if args.name == "simple_muscle":
         if args.excitation == "ramp":
             options["excitation"] = demos.ramp_excitation

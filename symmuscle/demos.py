@@ -1,6 +1,7 @@
-"""The seed's demos: ArtiSynth's tutorial models RigidBodySpring, SimpleMuscle
-(manual 4.5.2) and EquilibriumMuscleDemo (manual 4.5.6), built with
-:mod:`symmuscle.model` and run with :mod:`symmuscle.simulation`.
+"""The demos: ArtiSynth's tutorial models RigidBodySpring, SimpleMuscle
+(manual 4.5.2) and EquilibriumMuscleDemo (manual 4.5.6), and two jointed
+models, a double pendulum and the two-segment arm (``symmuscle/data/arm.json``),
+built with :mod:`symmuscle.model` and run with :mod:`symmuscle.simulation`.
 
 ``build_*`` functions return the model; ``run_*`` functions simulate it and
 write CSV and PNG files.  ``python -m symmuscle demo NAME`` runs one
@@ -17,8 +18,9 @@ import numpy as np
 
 from .materials import (LinearAxialMaterial, Millard2012AxialMuscle, Millard2012AxialTendon,
                         SimpleAxialMuscle)
-from .model import (AxialSpring, Controller, ExcitationController, FrameMarker, MechModel,
-                    Muscle, Particle, RigidBody, equilibrium_muscle_length)
+from .model import (AxialSpring, Controller, ExcitationController, FrameMarker, HingeJoint,
+                    MechModel, Muscle, Particle, RigidBody, build_model,
+                    equilibrium_muscle_length)
 from .simulation import OutputProbe, simulate
 from .simulation.results import write_csv
 
@@ -178,6 +180,50 @@ def build_equilibrium_muscle_demo(ignore_force_velocity=False, excitation=1.0,
     return mech
 
 
+# -- jointed models ------------------------------------------------------------------
+def build_double_pendulum(length=1.0, mass=1.0, angles=(2.0, -1.0)) -> MechModel:
+    """Two uniform rods (``length``, ``mass``, thin: I = m L^2 / 12 about the
+    centre) on hinges about z, gravity -9.81 along y; coordinates
+    ``shoulder_theta`` (from hanging straight down) and ``elbow_theta``
+    (relative), starting at ``angles`` (rad) at rest."""
+    model = MechModel("double_pendulum")
+    model.set_gravity(0, -9.81, 0)
+    inertia = mass * length ** 2 / 12
+    upper = model.add_rigid_body(RigidBody("upper", mass, (inertia, 1e-3 * inertia, inertia)))
+    lower = model.add_rigid_body(RigidBody("lower", mass, (inertia, 1e-3 * inertia, inertia)))
+    half = (0, length / 2, 0)
+    joints = (model.add_joint(HingeJoint("shoulder", None, upper, location_in_child=half)),
+              model.add_joint(HingeJoint("elbow", upper, lower,
+                                         location_in_parent=(0, -length / 2, 0),
+                                         location_in_child=half)))
+    for joint, angle in zip(joints, angles):
+        joint.coordinates[0].set_default_value(angle)
+    return model
+
+
+def arm_excitation(t):
+    """The arm demo's excitations: co-contraction 0.2 (the arm has no joint-limit
+    forces, so the muscles keep the elbow in its range), a flexor pulse at
+    0.2-0.6 s, then a triceps pulse at 0.8-1.2 s."""
+    flex = 0.2 + 0.1 * (ca.tanh(20 * (t - 0.2)) - ca.tanh(20 * (t - 0.6))) / 2
+    extend = 0.2 + 0.15 * (ca.tanh(20 * (t - 0.8)) - ca.tanh(20 * (t - 1.2))) / 2
+    return {"BIClong": flex, "BICshort": flex, "BRA": flex, "TRIlong": extend,
+            "TRIlat": extend}
+
+
+def build_arm(excitations=arm_excitation, lock_shoulder=True) -> MechModel:
+    """The packaged arm (:func:`symmuscle.model.build_model`), excited by
+    ``excitations(t) -> {muscle: value}`` through an ExcitationController;
+    the shoulder is locked at 0 (upper arm hanging) unless ``lock_shoulder`` is off."""
+    model = build_model("arm")
+    model.coordinate("r_shoulder_elev").set_locked(lock_shoulder)
+    for name in ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat"):
+        muscle = model.axial_spring(name)
+        model.add_controller(ExcitationController(
+            muscle, lambda t, n=name: float(excitations(t)[n])))
+    return model
+
+
 # -- runners ------------------------------------------------------------------------
 def _out(out_dir, name) -> Path:
     path = Path(out_dir)
@@ -286,6 +332,34 @@ def _plot_equilibrium(path, t, results, integrator, h):
     plt.close(fig)
 
 
+def run_double_pendulum(out_dir="demo_output", t_final=5.0, h=0.01,
+                        integrator="radau_iia", progress=False) -> dict:
+    """Simulate the double pendulum; write double_pendulum.csv and .png (angles and
+    the energy, which an undamped pendulum keeps)."""
+    result = simulate(build_double_pendulum(), t_final, h, integrator, progress=progress)
+    names = ["shoulder_theta.value", "elbow_theta.value", "double_pendulum.energy"]
+    csv = result.to_csv(_out(out_dir, "double_pendulum.csv"), names + ["lower.position"])
+    png = _out(out_dir, "double_pendulum.png")
+    result.plot(png, [names[:2], names[2:]], title=f"Double pendulum ({integrator}, h = {h:g})")
+    return {"result": result, "files": [csv, png]}
+
+
+def run_arm(out_dir="demo_output", t_final=1.5, h=0.005, integrator="radau_iia",
+            progress=False) -> dict:
+    """Simulate the arm under :func:`arm_excitation`; write arm.csv and arm.png
+    (joint angles, excitations, muscle forces, elbow moment arms)."""
+    result = simulate(build_arm(), t_final, h, integrator, progress=progress)
+    muscles = ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat")
+    groups = [["r_shoulder_elev.value", "r_elbow_flex.value"],
+              [f"{m}.excitation" for m in muscles], [f"{m}.force" for m in muscles],
+              [f"{m}.moment_arm.r_elbow_flex" for m in muscles]]
+    csv = result.to_csv(_out(out_dir, "arm.csv"), [n for g in groups for n in g])
+    png = _out(out_dir, "arm.png")
+    result.plot(png, groups, title=f"Arm: elbow flexion, then extension ({integrator}, "
+                                   f"h = {h:g})")
+    return {"result": result, "files": [csv, png]}
+
+
 #: name -> (description, runner)
 DEMOS = {
     "rigid_body_spring": ("box on a spring falls and sways (RigidBodySpring)",
@@ -294,9 +368,13 @@ DEMOS = {
                       run_simple_muscle),
     "equilibrium_muscle": ("separate muscle/tendon vs equilibrium Millard muscle "
                            "(EquilibriumMuscleDemo, Figure 4.14)", run_equilibrium_muscle),
+    "double_pendulum": ("two rods on hinges swing under gravity", run_double_pendulum),
+    "arm": ("two-segment arm with five muscles on via points and a wrap cylinder",
+            run_arm),
 }
 
 __all__ = ["DEMOS", "build_rigid_body_spring", "build_simple_muscle",
            "build_equilibrium_muscle_demo", "LengthController", "end_point_x",
            "ramp_excitation", "run_rigid_body_spring", "run_simple_muscle",
-           "run_equilibrium_muscle"]
+           "run_equilibrium_muscle", "build_double_pendulum", "build_arm", "arm_excitation",
+           "run_double_pendulum", "run_arm"]

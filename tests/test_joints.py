@@ -347,8 +347,25 @@ def test_locked_and_prescribed_coordinates_have_no_state():
     assert outputs["elbow_theta.value"] == pytest.approx(q[1], rel=1e-14)
     assert outputs["elbow_theta.speed"] == pytest.approx(u[1], rel=1e-14)
     # the generalized forces that hold the lock and drive the motion
-    assert outputs["shoulder_theta.constraint_force"] == pytest.approx(expected[0], rel=1e-12)
-    assert outputs["elbow_theta.constraint_force"] == pytest.approx(expected[1], rel=1e-12)
+    assert dae.constraint_force_names == ["shoulder_theta.constraint_force",
+                                          "elbow_theta.constraint_force"]
+    forces = np.asarray(dae.constraint_forces([], [], [], [], dae.p0, t)).ravel()
+    np.testing.assert_allclose(forces, expected, rtol=1e-12)
+
+
+def test_constraint_force_of_a_locked_shoulder_under_a_swinging_elbow():
+    model = double_pendulum()
+    shoulder, elbow = model.coordinates()
+    shoulder.set_value(0.3)
+    shoulder.set_locked(True)
+    dae = model.dae()
+    assert dae.state_names == ["elbow_theta.value", "elbow_theta.speed"]
+    q, u, a = [0.3, -0.7], [0.0, 1.1], [0.0, 2.5]
+    expected, _, _ = double_pendulum_lagrange(q, u, a)
+    residual = _residual(dae, np.array([q[1], u[1]]), np.array([u[1], a[1]]))
+    assert residual[1] == pytest.approx(expected[1], rel=1e-12)
+    force = dae.constraint_forces([u[1], a[1]], [q[1], u[1]], [], [], dae.p0, 0.0)
+    assert float(force) == pytest.approx(expected[0], rel=1e-12)
 
 
 def test_coordinate_actuator_holds_the_pendulum_against_gravity():

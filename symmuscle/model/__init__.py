@@ -1,11 +1,16 @@
 """Mechanical components and the model residual.
 
-``MechModel`` holds particles, rigid bodies, frame markers, axial springs and
-muscles, and controllers; ``MechModel.dae()`` turns it into one implicit DAE
-residual (:mod:`symmuscle.model.residual`).
+``MechModel`` holds particles, rigid bodies, joints with named coordinates,
+frame markers, axial springs, multi-point springs and muscles, actuators and
+controllers; ``MechModel.dae()`` turns it into one implicit DAE residual
+(:mod:`symmuscle.model.residual`; jointed bodies: :mod:`symmuscle.model.multibody`).
 """
 
+from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import AxialSpring, Muscle
+from .coordinates import Coordinate
+from .joints import (FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint, SolidJoint,
+                     SphericalJoint, UniversalJoint)
 from .controllers import Controller, ExcitationController
 from .mech_model import MechModel
 from .path_functions import Constant, LinearFunction, PolynomialFunction
@@ -15,6 +20,7 @@ from .points import FrameMarker, Particle, Point
 from .residual import ModelDAE, build_dae, equilibrium_muscle_length
 from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
 from .wrapping import RigidCylinder, RigidSphere
+from .description import build_model  # noqa: E402  (needs the classes above)
 
 __all__ = [
     "AxialSpring", "Muscle", "MechModel", "Point", "Particle", "FrameMarker", "RigidBody",
@@ -24,4 +30,7 @@ __all__ = [
     "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",
     "MovingPathPoint", "moment_arms", "Constant", "LinearFunction", "PolynomialFunction",
     "RigidCylinder", "RigidSphere",
+    "Coordinate", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
+    "SphericalJoint", "FreeJoint", "SolidJoint", "CoordinateActuator", "PointToPointActuator",
+    "build_model",
 ]

@@ -104,7 +104,11 @@ class ModelDAE:
     * ``residual(xdot, x, z, u, p, t) -> F``;
     * ``outputs(x, u, p, t) -> y``, the named outputs stacked
       (``output_slices[name]`` locates each, e.g. ``"mus1.force_norm"``);
-    * ``project(x) -> x`` with each quaternion normalized.
+    * ``project(x) -> x`` with each quaternion normalized;
+    * ``constraint_forces(xdot, x, z, u, p, t) -> Q``: the generalized force
+      each locked or prescribed coordinate needs (``constraint_force_names``,
+      ``COORD.constraint_force``); it depends on accelerations, so it is not
+      among the outputs.
 
     ``x0`` is the initial state (muscle lengths at their zero-velocity
     equilibrium unless set), ``u0`` / ``p0`` the current inputs and
@@ -127,6 +131,8 @@ class ModelDAE:
     _readers: list = field(repr=False)
     _writers: list = field(repr=False)
     input_bounds: dict = field(default_factory=dict)
+    constraint_forces: ca.Function | None = field(default=None, repr=False)
+    constraint_force_names: list = field(default_factory=list)
 
     @property
     def state_names(self):
@@ -514,9 +520,10 @@ class _Builder:
             self.force[id(body)] -= on_states[self.states.slice(body.name, "velocity")]
             self.torque[id(body)] -= ca.mtimes(
                 R, on_states[self.states.slice(body.name, "angular_velocity")])
-        for joint, coordinate, block in self.tree.speed_slices():
-            if coordinate is not None and not coordinate.is_free:
-                self.outputs[f"{coordinate.name}.constraint_force"] = per_speed[block]
+        self.constraint_forces = {
+            f"{coordinate.name}.constraint_force": per_speed[block]
+            for _, coordinate, block in self.tree.speed_slices()
+            if coordinate is not None and not coordinate.is_free}
 
     def spring_forces(self, spring):
         if is_path(spring):
@@ -661,11 +668,17 @@ class _Builder:
         outputs_fn = ca.Function(f"{self.model.name}_outputs", [x, u, p, t],
                                  [ca.vertcat(*columns)], ["x", "u", "p", "t"], ["y"])
         symbols = {"xdot": xdot, "x": x, "z": z, "u": u, "p": p, "t": t}
+        forces = [ca.SX(v) for v in self.constraint_forces.values()]
+        constraint_fn = ca.Function(f"{self.model.name}_constraint_forces",
+                                    [xdot, x, z, u, p, t],
+                                    [ca.vertcat(ca.SX(0, 1), *forces)],
+                                    ["xdot", "x", "z", "u", "p", "t"], ["Q"])
         expressions = {"residual": residual,
                        "outputs": {name: ca.SX(v) for name, v in self.outputs.items()}}
         dae = ModelDAE(self.model.name, residual_fn, outputs_fn, self.projection(), self.states,
                        self.inputs, self.parameters, slices, np.zeros(self.states.size),
-                       symbols, expressions, self.readers, self.writers, self.input_bounds)
+                       symbols, expressions, self.readers, self.writers, self.input_bounds,
+                       constraint_fn, list(self.constraint_forces))
         dae.x0 = self.initial_state(dae)
         return dae
 
@@ -675,10 +688,12 @@ class _Builder:
         symbols, values = self.tree.substitution(self)
         if not symbols:
             return residual
-        names = list(self.outputs)
-        expressions = ca.substitute([ca.SX(residual)] + [ca.SX(self.outputs[n]) for n in names],
-                                    symbols, values)
-        self.outputs = dict(zip(names, expressions[1:]))
+        names, forces = list(self.outputs), list(self.constraint_forces)
+        expressions = ca.substitute(
+            [ca.SX(residual)] + [ca.SX(self.outputs[n]) for n in names]
+            + [ca.SX(self.constraint_forces[n]) for n in forces], symbols, values)
+        self.outputs = dict(zip(names, expressions[1:1 + len(names)]))
+        self.constraint_forces = dict(zip(forces, expressions[1 + len(names):]))
         return expressions[0]
 
     def projection(self) -> ca.Function:
