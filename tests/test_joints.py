@@ -124,7 +124,8 @@ def _axis_frame(axis):
 
 def test_pendulum_on_an_offset_tilted_hinge():
     # axis through (0.3, 0.2, 1) tilted by beta from the horizontal x axis towards z;
-    # centre of mass at distance d from the axis: (I_nn + m d^2) theta'' + m g cos(beta) d sin(theta) = 0
+    # centre of mass at distance d from the axis:
+    # (I_nn + m d^2) theta'' + m g cos(beta) d sin(theta) = 0
     beta, d, m = 0.5, 0.25, 2.0
     inertia = np.array([[0.05, 0.01, 0.0], [0.01, 0.07, 0.02], [0.0, 0.02, 0.09]])
     R_F = _axis_frame([math.cos(beta), 0.0, math.sin(beta)])

@@ -33,7 +33,6 @@ prescribed function of time, or its locked value.
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 
 class TreeDynamics:
