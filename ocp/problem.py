@@ -168,6 +168,8 @@ class OptimalControlProblem:
         self.constraints = []     # (where, function, lower, upper)
         for name, (lo, hi) in getattr(self.dae, "control_bounds", {}).items():
             self.set_bounds(name, lo, hi)
+        for name, (lo, hi) in getattr(self.dae, "state_bounds", {}).items():
+            self.set_bounds(name, lo, hi)
 
     # -- bounds and guesses -------------------------------------------------------
     def _check_variable(self, name):

@@ -52,6 +52,8 @@ class ImplicitDAE:
     initial_algebraic: np.ndarray = None
     parameter_values: np.ndarray = None
     control_bounds: dict = field(default_factory=dict)
+    #: name -> (lower, upper) of states (e.g. joint coordinate ranges)
+    state_bounds: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.state_names = list(self.state_names or _names("x", self.nx))

@@ -133,6 +133,7 @@ class ModelDAE:
     input_bounds: dict = field(default_factory=dict)
     constraint_forces: ca.Function | None = field(default=None, repr=False)
     constraint_force_names: list = field(default_factory=list)
+    state_bounds: dict = field(default_factory=dict)
 
     @property
     def state_names(self):
@@ -204,7 +205,8 @@ class ModelDAE:
     def to_implicit_dae(self):
         """The same residual as a :class:`symmuscle.dae.ImplicitDAE` (the
         optimal-control layer's container); excitations are bounded to [0, 1],
-        actuator controls to their ``control_bounds``."""
+        actuator controls to their ``control_bounds``, coordinate values to
+        their ranges."""
         from ..dae import ImplicitDAE
 
         s = self.symbols
@@ -215,7 +217,8 @@ class ModelDAE:
             outputs=dict(self.expressions["outputs"]), initial_state=self.x0,
             parameter_values=self.read_parameters(),
             control_bounds={name: self.input_bounds.get(name, (0.0, 1.0))
-                            for name in self.input_names})
+                            for name in self.input_names},
+            state_bounds=dict(self.state_bounds))
 
 
 class _Builder:
@@ -678,7 +681,9 @@ class _Builder:
         dae = ModelDAE(self.model.name, residual_fn, outputs_fn, self.projection(), self.states,
                        self.inputs, self.parameters, slices, np.zeros(self.states.size),
                        symbols, expressions, self.readers, self.writers, self.input_bounds,
-                       constraint_fn, list(self.constraint_forces))
+                       constraint_fn, list(self.constraint_forces),
+                       {f"{c.name}.value": c.range for c in self.tree.coordinates
+                        if c.is_free and c.range != (-np.inf, np.inf)})
         dae.x0 = self.initial_state(dae)
         return dae
 
