@@ -27,6 +27,11 @@ class Goal:
         """The goal's unweighted value as an expression of the decision variables."""
         raise NotImplementedError
 
+    def structure_key(self):
+        """What the goal's expression depends on besides NLP parameters (a
+        change means the NLP must be built again)."""
+        return (self.weight,)
+
 
 class FinalTime(Goal):
     """The duration of the motion, ``t_f - t_0``."""
@@ -73,11 +78,21 @@ class Tracking(Integral):
     """Integral of ``(y(t) - y_ref(t))^2`` for a state, control or output ``y``
     against reference samples (linear interpolation between samples; the
     reference is held constant outside them).  With ``average`` (default),
-    divided by the duration: a mean squared error."""
+    divided by the duration: a mean squared error.
+
+    The sample values enter the NLP as parameters: :meth:`set_reference` with
+    the same times changes them without rebuilding the problem."""
 
     name = "tracking"
 
     def __init__(self, variable, times, values, weight=1.0, name=None, average=True):
+        self.variable = variable
+        self.set_reference(times, values)
+        super().__init__(self._integrand, weight, name or f"track_{variable}", average)
+        self._reference_symbol = None
+
+    def set_reference(self, times, values):
+        """New reference samples (strictly increasing ``times``, finite ``values``)."""
         times = np.asarray(times, dtype=float).reshape(-1)
         values = np.asarray(values, dtype=float).reshape(-1)
         if times.size != values.size or times.size < 2:
@@ -85,29 +100,31 @@ class Tracking(Integral):
         if np.any(np.diff(times) <= 0):
             raise ValueError("tracking times must be strictly increasing")
         if not np.all(np.isfinite(values)):
-            raise ValueError(f"tracking values for {variable!r} must be finite")
-        self.variable, self.times, self.values = variable, times, values
-        super().__init__(self._integrand, weight, name or f"track_{variable}", average)
+            raise ValueError(f"tracking values for {self.variable!r} must be finite")
+        self.times, self.values = times, values
 
-    def reference(self, t):
-        """The interpolated reference at time ``t`` (number or SX)."""
+    def structure_key(self):
+        return (self.weight, self.average, self.variable, self.times.tobytes())
+
+    def reference(self, t, values=None):
+        """The interpolated reference at time ``t`` (number, SX or MX);
+        ``values`` (default the samples) may be a symbol of their size."""
+        values = self.values if values is None else values
         if isinstance(t, (ca.SX, ca.MX)):
-            return _interpolate_symbolic(t, self.times, self.values)
-        return float(np.interp(t, self.times, self.values))
+            return _interpolate_symbolic(t, self.times, values)
+        k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0,
+                        len(self.times) - 2))
+        share = float(np.clip((t - self.times[k]) / (self.times[k + 1] - self.times[k]), 0, 1))
+        return (1 - share) * values[k] + share * values[k + 1]
+
+    def value(self, trajectory):
+        self._reference_symbol = trajectory.parameter(f"reference_{self.name}",
+                                                      lambda: self.values)
+        return super().value(trajectory)
 
     def _integrand(self, values):
-        return (values[self.variable] - self.reference(values.t)) ** 2
-
-
-def _interpolate_symbolic(t, times, values):
-    """Piecewise-linear interpolation of samples at a symbolic time (constant
-    outside the samples); reduces to a number when ``t`` is constant."""
-    result = values[0] + 0 * t
-    for k in range(len(times) - 1):
-        slope = (values[k + 1] - values[k]) / (times[k + 1] - times[k])
-        segment = values[k] + slope * (t - times[k])
-        result = ca.if_else(t >= times[k], segment, result)
-    return ca.if_else(t >= times[-1], values[-1], result)
+        reference = self.reference(values.t, self._reference_symbol)
+        return (values[self.variable] - reference) ** 2
 
 
 class Endpoint(Goal):

@@ -10,20 +10,39 @@ import casadi as ca
 import numpy as np
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
+from .nlp import TranscribedNLP
+from .settings import SolverSettings
 from .solution import Solution, SolveError
 from .transcriptions import make_transcription, map_over_points
 
 
 class FreeTime:
-    """A free final time ``t_f`` in ``[lower, upper]`` with an initial ``guess``."""
+    """A free final time ``t_f`` in ``[lower, upper]`` with an initial ``guess``.
+
+    A lower bound equal to the start time (``FreeTime(0, 5)`` from t = 0)
+    means ``t_f > t_0``: the duration is kept above ``MIN_DURATION_FRACTION``
+    of the longest allowed one."""
+
+    #: The shortest duration allowed when ``lower`` is the start time, as a
+    #: fraction of ``upper - t_initial``.
+    MIN_DURATION_FRACTION = 1e-6
 
     def __init__(self, lower, upper, guess=None):
+        lower, upper = float(lower), float(upper)
         if not (0 <= lower < upper < math.inf):
             raise ValueError(f"FreeTime needs 0 <= lower < upper < inf, got [{lower}, {upper}]")
-        self.lower, self.upper = float(lower), float(upper)
+        self.lower, self.upper = lower, upper
         self.guess = float(guess) if guess is not None else 0.5 * (lower + upper)
         if not lower <= self.guess <= upper:
             raise ValueError(f"FreeTime guess {self.guess} is outside [{lower}, {upper}]")
+
+    def bounds(self, t_initial):
+        """NLP bounds of ``t_f`` for a horizon starting at ``t_initial``."""
+        floor = t_initial + self.MIN_DURATION_FRACTION * (self.upper - t_initial)
+        return max(self.lower, floor), self.upper
+
+    def __repr__(self):
+        return f"FreeTime({self.lower!r}, {self.upper!r}, guess={self.guess!r})"
 
 
 class PointValues:
@@ -63,6 +82,16 @@ class Trajectory:
     def __init__(self, dae, disc, duration, p):
         self.dae, self.disc, self.duration, self.p = dae, disc, duration, p
         self._output_columns = None
+        self.parameters = []        # [(MX symbol, function returning its current value)]
+
+    def parameter(self, name, value):
+        """A symbol of the NLP's parameter vector whose numeric value,
+        ``value()``, is read at each solve: what changes between solves
+        without rebuilding (tracking references, say)."""
+        size = np.asarray(value(), dtype=float).size
+        symbol = ca.MX.sym(name, size)
+        self.parameters.append((symbol, value))
+        return symbol
 
     def _complete(self, point):
         """``point`` with rate, algebraics and controls (from the next point
@@ -137,37 +166,49 @@ class OptimalControlProblem:
     intervals : int
         Number of mesh intervals.
     transcription : str or Transcription
-        'hermite_simpson' (default), 'trapezoidal', 'radau' (degree 3).
+        'hermite_simpson' (default), 'trapezoidal', 'radau' (degree 3),
+        'multiple_shooting', or Moco's 'hermite-simpson' and
+        'legendre-gauss-radau-N'.
     t_initial : float
         Start time.
+
+    The transcribed NLP and its solver are kept: solving again after changing
+    only numbers (bounds, initial and final values, guesses, tracking
+    references of the same sample times, fixed parameter values, the free
+    final time's bounds) reuses them; adding goals or constraints, estimating
+    a parameter or changing the mesh builds anew.
     """
 
     def __init__(self, model, t_final=1.0, intervals=50, transcription="hermite_simpson",
                  t_initial=0.0):
         self.dae = as_implicit_dae(model)
-        if int(intervals) != intervals or intervals < 1:
+        if isinstance(intervals, bool) or int(intervals) != intervals or intervals < 1:
             raise ValueError(f"intervals must be an integer >= 1, got {intervals!r}")
         self.intervals = int(intervals)
         self.transcription = make_transcription(transcription)
         self.t_initial = float(t_initial)
         if isinstance(t_final, FreeTime):
-            if t_final.lower <= self.t_initial:
-                raise ValueError("FreeTime lower bound must exceed t_initial")
+            if t_final.lower < self.t_initial:
+                raise ValueError(f"FreeTime lower bound {t_final.lower} is before t_initial "
+                                 f"({self.t_initial})")
             self.t_final = t_final
         else:
             if not float(t_final) > self.t_initial:
                 raise ValueError(f"t_final must be greater than t_initial ({self.t_initial}), "
                                  f"got {t_final!r}")
             self.t_final = float(t_final)
+        self.physical_bounds = {name: self._interval(bounds, f"physical range of {name!r}")
+                                for name, bounds in getattr(self.dae, "control_bounds",
+                                                            {}).items()}
         self.bounds = {}
         self.initial_bounds = {}
         self.final_bounds = {}
         self.guesses = {}
+        self.parameter_values = np.array(self.dae.parameter_values, dtype=float)
         self.estimated = {}       # parameter name -> (lower, upper, guess)
         self.goals = []
         self.constraints = []     # (where, function, lower, upper)
-        for name, (lo, hi) in getattr(self.dae, "control_bounds", {}).items():
-            self.set_bounds(name, lo, hi)
+        self._nlp = None
 
     # -- bounds and guesses -------------------------------------------------------
     def _check_variable(self, name):
@@ -185,22 +226,40 @@ class OptimalControlProblem:
             raise ValueError(f"{what}: lower bound {lo} exceeds upper bound {hi}")
         return lo, hi
 
+    def _within_physical_range(self, name, interval, what):
+        """``interval`` intersected with the physical range of ``name`` (an
+        excitation's [0, 1]); a disjoint one raises."""
+        if name not in self.physical_bounds:
+            return interval
+        low, high = self.physical_bounds[name]
+        lo, hi = max(interval[0], low), min(interval[1], high)
+        if lo > hi:
+            raise ValueError(f"{what} [{interval[0]}, {interval[1]}] lies outside the physical "
+                             f"range [{low}, {high}] of {name!r}")
+        return lo, hi
+
     def set_bounds(self, name, lower=None, upper=None):
-        """Bounds on a state, algebraic or control over the whole horizon."""
+        """Bounds on a state, algebraic or control over the whole horizon
+        (a control's bounds are intersected with its physical range)."""
         self._check_variable(name)
-        self.bounds[name] = self._interval((lower, upper), f"bounds of {name!r}")
+        interval = self._interval((lower, upper), f"bounds of {name!r}")
+        self.bounds[name] = self._within_physical_range(name, interval, f"bounds of {name!r}")
         return self
 
     def set_initial(self, name, value):
         """Initial value (a number) or bounds ``(lower, upper)`` of a variable."""
         self._check_variable(name)
-        self.initial_bounds[name] = self._interval(value, f"initial value of {name!r}")
+        interval = self._interval(value, f"initial value of {name!r}")
+        self.initial_bounds[name] = self._within_physical_range(
+            name, interval, f"initial value of {name!r}")
         return self
 
     def set_final(self, name, value):
         """Final value (a number) or bounds ``(lower, upper)`` of a variable."""
         self._check_variable(name)
-        self.final_bounds[name] = self._interval(value, f"final value of {name!r}")
+        interval = self._interval(value, f"final value of {name!r}")
+        self.final_bounds[name] = self._within_physical_range(
+            name, interval, f"final value of {name!r}")
         return self
 
     def set_guess(self, name, value, times=None):
@@ -215,6 +274,18 @@ class OptimalControlProblem:
         self.guesses[name] = (np.asarray(times, dtype=float).reshape(-1), values)
         return self
 
+    def set_parameter(self, name, value):
+        """The value of a fixed DAE parameter (a fixed point's coordinate, a
+        material property symbol not estimated); no rebuild is needed."""
+        names = self.dae.parameter_names
+        if name not in names:
+            raise ValueError(f"unknown parameter {name!r}; parameters are {names}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"parameter {name!r} must be finite, got {value!r}")
+        self.parameter_values[names.index(name)] = value
+        return self
+
     def estimate_parameter(self, name, lower, upper, guess=None):
         """Make the DAE parameter ``name`` (e.g. a material property symbol) a
         decision variable in ``[lower, upper]``; ``guess`` defaults to the
@@ -225,7 +296,7 @@ class OptimalControlProblem:
             raise ValueError(f"unknown parameter {name!r}; parameters are {names}")
         lo, hi = self._interval((lower, upper), f"bounds of parameter {name!r}")
         if guess is None:
-            guess = min(max(float(self.dae.parameter_values[names.index(name)]), lo), hi)
+            guess = min(max(float(self.parameter_values[names.index(name)]), lo), hi)
         elif not lo <= float(guess) <= hi:
             raise ValueError(f"guess {guess!r} of parameter {name!r} is outside [{lo}, {hi}]")
         self.estimated[name] = (lo, hi, float(guess))
@@ -245,9 +316,22 @@ class OptimalControlProblem:
         return self.add_goal(Effort(controls, weight))
 
     def track(self, name, times, values, weight=1.0):
-        """Track a state, control (e.g. an excitation from EMG) or output."""
+        """Track a state, control (e.g. an excitation from EMG) or output;
+        :meth:`set_reference` changes the values later without a rebuild."""
         self.dae.index(name)
         return self.add_goal(Tracking(name, times, values, weight))
+
+    def set_reference(self, name, values, times=None):
+        """New reference ``values`` of the tracking goal of ``name`` (or the
+        goal itself): at the same sample times, no rebuild is needed; with
+        other ``times`` the next solve rebuilds."""
+        goals = [g for g in self.goals if isinstance(g, Tracking) and (g is name or
+                                                                       g.variable == name)]
+        if len(goals) != 1:
+            tracked = [g.variable for g in self.goals if isinstance(g, Tracking)]
+            raise ValueError(f"{len(goals)} tracking goals of {name!r}; tracked are {tracked}")
+        goals[0].set_reference(goals[0].times if times is None else times, values)
+        return goals[0]
 
     def add_integral_cost(self, integrand, weight=1.0, name="integral"):
         """``integrand(values)`` integrated over the horizon."""
@@ -257,7 +341,9 @@ class OptimalControlProblem:
         return self.add_goal(Endpoint(function, at, weight, name))
 
     def add_path_constraint(self, function, lower=0.0, upper=0.0):
-        """``lower <= function(values) <= upper`` at every point."""
+        """``lower <= function(values) <= upper`` at every point that has
+        controls (all but Radau's initial point).  An exception raised by
+        ``function`` (a misspelled name, say) propagates."""
         self.constraints.append(("path", function, lower, upper))
 
     def add_initial_constraint(self, function, lower=0.0, upper=0.0):
@@ -270,23 +356,72 @@ class OptimalControlProblem:
     def _final_time_guess(self):
         return self.t_final.guess if isinstance(self.t_final, FreeTime) else self.t_final
 
+    def _structure_key(self):
+        """What the symbolic NLP depends on; numbers that are only bounds,
+        guesses or parameter values are not part of it."""
+        fixed_time = None if isinstance(self.t_final, FreeTime) else self.t_final
+        return (self.intervals, id(self.transcription), repr(self.transcription),
+                self.t_initial, fixed_time, tuple(self.estimated),
+                tuple((id(goal), goal.structure_key()) for goal in self.goals),
+                tuple((where, id(function), np.asarray(lower).tobytes(),
+                       np.asarray(upper).tobytes())
+                      for where, function, lower, upper in self.constraints))
+
     def _transcribe(self):
-        """The discretization; ``p`` holds the fixed parameter values and a
-        symbol for each estimated parameter (``self._parameter_symbols``)."""
+        """The discretization; ``p`` holds the estimated parameters' symbols
+        and, for the fixed ones, entries of the NLP's parameter vector."""
         self._parameter_symbols = {name: ca.MX.sym(name) for name in self.estimated}
-        p = ca.MX(ca.DM(self.dae.parameter_values))
-        if self.estimated:
-            p = ca.vertcat(*[self._parameter_symbols.get(name, value) for name, value in
-                             zip(self.dae.parameter_names, self.dae.parameter_values)])
         if isinstance(self.t_final, FreeTime):
             tf = ca.MX.sym("t_final")
             duration = tf - self.t_initial
         else:
             tf = None
             duration = self.t_final - self.t_initial
+        trajectory = Trajectory(self.dae, None, duration, None)
+        fixed = trajectory.parameter("dae_parameters", lambda: self.parameter_values)
+        p = ca.vertcat(ca.MX(0, 1), *[self._parameter_symbols.get(name, fixed[i])
+                                      for i, name in enumerate(self.dae.parameter_names)])
+        trajectory.p = p
         disc = self.transcription.discretize(self.dae, self.intervals, self.t_initial, duration, p)
         disc.residual_constraints(self.dae, p)
-        return disc, tf, Trajectory(self.dae, disc, duration, p)
+        trajectory.disc = disc
+        return disc, tf, trajectory
+
+    def _symbolic_nlp(self) -> TranscribedNLP:
+        """The transcribed NLP, rebuilt only when its structure changed."""
+        key = self._structure_key()
+        if self._nlp is not None and self._nlp.structure_key == key:
+            return self._nlp
+        disc, tf, trajectory = self._transcribe()
+        blocks = list(disc.variables)
+        w = [b[1] for b in blocks]
+        if tf is not None:
+            w.append(tf)
+        w += list(self._parameter_symbols.values())
+        g = list(disc.constraints)
+        lbg = [np.zeros(c.numel()) for c in g]
+        ubg = [np.zeros(c.numel()) for c in g]
+        for where, function, lower, upper in self.constraints:
+            if where == "initial":
+                places = [trajectory.initial()]
+            elif where == "final":
+                places = [trajectory.final()]
+            else:
+                places = [trajectory.at(pt) for pt in disc.points if pt.u is not None]
+            for values in places:
+                expr = ca.MX(function(values))
+                g.append(expr)
+                lbg.append(np.full(expr.numel(), lower, dtype=float))
+                ubg.append(np.full(expr.numel(), upper, dtype=float))
+        goal_values = [ca.MX(goal.value(trajectory)) for goal in self.goals]
+        objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
+                        ca.MX(0))
+        self._nlp = TranscribedNLP(
+            disc=disc, trajectory=trajectory, tf=tf, w=ca.vertcat(*w), g=ca.vertcat(*g),
+            f=objective, lbg=np.concatenate(lbg) if lbg else np.zeros(0),
+            ubg=np.concatenate(ubg) if ubg else np.zeros(0), goal_values=goal_values,
+            blocks=blocks, parameters=dict(self._parameter_symbols), structure_key=key)
+        return self._nlp
 
     def _variable_bounds(self, kind, tau, n):
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
@@ -295,7 +430,8 @@ class OptimalControlProblem:
         if names is None:
             return lower, upper
         for i, name in enumerate(names):
-            for table, applies in ((self.bounds, True), (self.initial_bounds, tau == 0.0),
+            for table, applies in ((self.physical_bounds, True), (self.bounds, True),
+                                   (self.initial_bounds, tau == 0.0),
                                    (self.final_bounds, tau == 1.0)):
                 if applies and name in table:
                     lower[i] = max(lower[i], table[name][0])
@@ -314,6 +450,7 @@ class OptimalControlProblem:
                     "u": np.zeros(self.dae.nu)}[kind]
         t = self.t_initial + tau * (self._final_time_guess() - self.t_initial)
         guess = np.array(defaults, dtype=float)
+        lower, upper = self._variable_bounds(kind, tau, n)
         for i, name in enumerate(names):
             if name in self.guesses:
                 times, values = self.guesses[name]
@@ -325,56 +462,37 @@ class OptimalControlProblem:
                 guess[i] = start[0] + tau * (end[0] - start[0])
             elif start and start[0] == start[1]:
                 guess[i] = start[0]
-            elif kind == "u" and name in self.bounds and all(map(math.isfinite,
-                                                                 self.bounds[name])):
-                guess[i] = 0.5 * sum(self.bounds[name])     # mid-range control
-        lower, upper = self._variable_bounds(kind, tau, n)
+            elif kind == "u" and np.isfinite(lower[i]) and np.isfinite(upper[i]):
+                guess[i] = 0.5 * (lower[i] + upper[i])      # mid-range control
         return np.minimum(np.maximum(guess, lower), upper)
 
-    def build(self):
-        """Transcribe the problem into an NLP; returns the pieces solve() uses."""
-        disc, tf, trajectory = self._transcribe()
-        blocks = list(disc.variables)
-        w = [b[1] for b in blocks]
+    def _numeric(self, nlp):
+        """Bounds and default guess of the decision variables, from the
+        problem's current numbers."""
         lbw, ubw, w0 = [], [], []
-        for kind, symbol, tau in blocks:
+        for kind, symbol, tau in nlp.blocks:
             lo, hi = self._variable_bounds(kind, tau, symbol.numel())
-            lbw.append(lo), ubw.append(hi), w0.append(self._default_guess(kind, tau,
-                                                                          symbol.numel()))
-        if tf is not None:
-            w.append(tf)
-            lbw.append([self.t_final.lower]), ubw.append([self.t_final.upper])
-            w0.append([self.t_final.guess])
-        for name, symbol in self._parameter_symbols.items():
+            lbw.append(lo), ubw.append(hi)
+            w0.append(self._default_guess(kind, tau, symbol.numel()))
+        if nlp.tf is not None:
+            lo, hi = self.t_final.bounds(self.t_initial)
+            lbw.append([lo]), ubw.append([hi])
+            w0.append([min(max(self.t_final.guess, lo), hi)])
+        for name in nlp.parameters:
             lo, hi, guess = self.estimated[name]
-            w.append(symbol)
             lbw.append([lo]), ubw.append([hi]), w0.append([guess])
-        g = list(disc.constraints)
-        lbg = [np.zeros(c.numel()) for c in g]
-        ubg = [np.zeros(c.numel()) for c in g]
-        for where, function, lower, upper in self.constraints:
-            points = {"path": disc.points, "initial": [None], "final": [None]}[where]
-            for point in points:
-                values = trajectory.initial() if where == "initial" else \
-                    trajectory.final() if where == "final" else trajectory.at(point)
-                try:
-                    expr = ca.MX(function(values))
-                except ValueError:
-                    if where == "path":
-                        continue    # a point without controls (Radau's start)
-                    raise
-                g.append(expr)
-                lbg.append(np.full(expr.numel(), lower, dtype=float))
-                ubg.append(np.full(expr.numel(), upper, dtype=float))
-        goal_values = [ca.MX(goal.value(trajectory)) for goal in self.goals]
-        objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
-                        ca.MX(0))
-        return dict(disc=disc, trajectory=trajectory, tf=tf, w=ca.vertcat(*w), g=ca.vertcat(*g),
-                    lbw=np.concatenate(lbw), ubw=np.concatenate(ubw), w0=np.concatenate(w0),
-                    lbg=np.concatenate(lbg) if lbg else np.zeros(0),
-                    ubg=np.concatenate(ubg) if ubg else np.zeros(0), f=objective,
-                    goal_values=goal_values, blocks=blocks,
-                    parameters=dict(self._parameter_symbols))
+        return np.concatenate(lbw), np.concatenate(ubw), np.concatenate(w0)
+
+    def build(self) -> dict:
+        """Transcribe the problem into an NLP (or reuse the kept one); returns
+        the symbolic pieces with the current bounds (``lbw``, ``ubw``,
+        ``lbg``, ``ubg``), default guess ``w0`` and parameter values ``p``."""
+        nlp = self._symbolic_nlp()
+        lbw, ubw, w0 = self._numeric(nlp)
+        return dict(nlp=nlp, disc=nlp.disc, trajectory=nlp.trajectory, tf=nlp.tf, w=nlp.w,
+                    g=nlp.g, f=nlp.f, lbw=lbw, ubw=ubw, w0=w0, lbg=nlp.lbg, ubg=nlp.ubg,
+                    p=nlp.parameter_values(), goal_values=nlp.goal_values, blocks=nlp.blocks,
+                    parameters=dict(nlp.parameters))
 
     # -- solving ---------------------------------------------------------------
     def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
@@ -382,60 +500,52 @@ class OptimalControlProblem:
               raise_on_failure=True, expand=False) -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
+        ``tolerance`` is the optimality tolerance; ``constraint_tolerance``
+        (default ``min(tolerance, 1e-6)``) the largest constraint or bound
+        violation a solution may have: both must be in (0, inf)
+        (:class:`~ocp.settings.SolverSettings`).  A solve counts as a success
+        only when the solver reports success *and* the final iterate satisfies
+        every constraint within ``constraint_tolerance``; otherwise
+        :class:`SolveError` is raised with the status and the last iterate
+        (``raise_on_failure=False`` returns it instead).
+
         ``initial_guess`` may be an earlier solution, also on another mesh or
         with another transcription: its trajectories are interpolated onto this
         mesh in normalized time.  Unless ``quiet``, Ipopt prints each iteration.
-        A solve that does not converge raises :class:`SolveError` carrying
-        Ipopt's status and the last iterate (``raise_on_failure=False`` returns
-        it instead).  ``expand=True`` turns the problem's MX graph (calls of
-        the DAE's functions) into one SX graph before solving; that is slower to
-        build and, on the problems measured so far, not faster overall.
+        The NLP and the solver are kept for the next solve (see the class);
+        ``stats['build_time']`` is 0 when nothing had to be built.
+        ``expand=True`` turns the problem's MX graph into one SX graph before
+        solving; slower to build and, on the problems measured so far, not
+        faster overall.
         """
+        settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
+                                  expand, options or {})
         start = time.perf_counter()
-        nlp = self.build()
-        w0 = nlp["w0"]
+        nlp = self._symbolic_nlp()
+        solver_fn, _ = nlp.solver(settings)
+        build_time = time.perf_counter() - start
+        lbw, ubw, w0 = self._numeric(nlp)
         if initial_guess is not None:
             w0 = self._guess_from(initial_guess, nlp)
-        opts = self._solver_options(solver, quiet, tolerance, constraint_tolerance,
-                                    max_iterations, options)
-        opts.setdefault("expand", expand)
-        solver_fn = ca.nlpsol("ocp", solver, {"x": nlp["w"], "f": nlp["f"], "g": nlp["g"]}, opts)
-        build_time = time.perf_counter() - start
-        result = solver_fn(x0=w0, lbx=nlp["lbw"], ubx=nlp["ubw"], lbg=nlp["lbg"], ubg=nlp["ubg"])
+        parameters = nlp.parameter_values()
+        result = solver_fn(x0=w0, p=parameters, lbx=lbw, ubx=ubw, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = dict(solver_fn.stats())
-        stats["build_time"] = build_time
+        w_opt = np.asarray(result["x"]).ravel()
+        violation = TranscribedNLP.violation(w_opt, np.asarray(result["g"]).ravel(), lbw, ubw,
+                                             nlp.lbg, nlp.ubg)
+        stats.update(build_time=build_time, constraint_violation=violation,
+                     constraint_tolerance=settings.constraint_tolerance,
+                     solver_success=bool(stats.get("success", False)))
+        if stats["solver_success"] and not violation <= settings.constraint_tolerance:
+            stats["success"] = False
+            stats["return_status"] = (f"{stats.get('return_status', 'unknown')}, but the "
+                                      f"constraint violation {violation:.3g} exceeds "
+                                      f"constraint_tolerance {settings.constraint_tolerance:.3g}")
         stats["wall_time"] = time.perf_counter() - start
-        solution = Solution.from_nlp(self, nlp, np.asarray(result["x"]).ravel(),
-                                     float(result["f"]), stats)
+        solution = Solution.from_nlp(self, nlp, w_opt, parameters, float(result["f"]), stats)
         if not stats.get("success", False) and raise_on_failure:
             raise SolveError(stats.get("return_status", "unknown"), solution)
         return solution
-
-    @staticmethod
-    def _solver_options(solver, quiet, tolerance, constraint_tolerance, max_iterations, options):
-        """Ipopt options: ``tolerance`` bounds the overall, dual and
-        complementarity errors and ``constraint_tolerance`` the constraint
-        violation (the acceptable-level tolerances equal them, as in Moco);
-        adaptive barrier updates, which end close to the true optimum."""
-        opts = {}
-        if solver == "ipopt":
-            constraint_tolerance = tolerance if constraint_tolerance is None else \
-                constraint_tolerance
-            ipopt = {"max_iter": max_iterations, "print_level": 0 if quiet else 5,
-                     "mu_strategy": "adaptive", "constr_viol_tol": constraint_tolerance,
-                     "acceptable_constr_viol_tol": constraint_tolerance}
-            for name in ("tol", "dual_inf_tol", "compl_inf_tol", "acceptable_tol",
-                         "acceptable_dual_inf_tol", "acceptable_compl_inf_tol"):
-                ipopt[name] = tolerance
-            opts = {"ipopt": ipopt, "print_time": not quiet}
-        elif quiet:
-            opts = {"print_time": False}
-        for key, value in (options or {}).items():
-            if isinstance(value, dict) and isinstance(opts.get(key), dict):
-                opts[key].update(value)
-            else:
-                opts[key] = value
-        return opts
 
     def _guess_from(self, solution, nlp):
         """Interpolate an earlier solution onto this problem's variables."""
@@ -450,7 +560,8 @@ class OptimalControlProblem:
             guess.append(np.array([np.interp(tau, taus, series[:, i])
                                    for i in range(series.shape[1])]))
         if nlp["tf"] is not None:
-            guess.append([min(max(tf_guess, self.t_final.lower), self.t_final.upper)])
+            lo, hi = self.t_final.bounds(self.t_initial)
+            guess.append([min(max(tf_guess, lo), hi)])
         for name in nlp["parameters"]:
             lo, hi, default = self.estimated[name]
             value = getattr(solution, "parameters", {}).get(name, default)

@@ -55,7 +55,7 @@ def hanging_muscle_dae(muscle=None, mass=0.5, gravity=9.81):
         x=x, xdot=xdot, u=e, residual=residual,
         state_names=["height", "speed", "activation", "normalized_tendon_force"],
         control_names=["excitation"], outputs=outputs,
-        initial_state=[0.15, 0.0, 0.5, 0.5])
+        initial_state=[0.15, 0.0, 0.5, 0.5], control_bounds={"excitation": (0.0, 1.0)})
 
 
 def linearized_equilibrium_rate(muscle):

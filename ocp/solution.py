@@ -12,17 +12,20 @@ from .transcriptions import map_over_points
 
 
 class SolveError(RuntimeError):
-    """The solver did not converge.  ``status`` is Ipopt's return status and
-    ``solution`` the last iterate (a :class:`Solution`)."""
+    """The solve did not succeed: the solver did not converge, or its final
+    iterate violates the constraints by more than the constraint tolerance.
+    ``status`` is the solver's return status (with the violation where that
+    is the reason) and ``solution`` the last iterate (a :class:`Solution`)."""
 
     def __init__(self, status, solution):
         self.status = status
         self.solution = solution
         stats = solution.stats
+        violation = stats.get("constraint_violation", float("nan"))
         super().__init__(
-            f"the optimal control solve did not converge: {status} after "
-            f"{stats.get('iter_count', '?')} iterations (objective {solution.objective:.6g}); "
-            "the last iterate is in .solution")
+            f"the optimal control solve did not succeed: {status} after "
+            f"{stats.get('iter_count', '?')} iterations (objective {solution.objective:.6g}, "
+            f"constraint violation {violation:.3g}); the last iterate is in .solution")
 
 
 class Solution:
@@ -52,10 +55,36 @@ class Solution:
 
     # -- construction --------------------------------------------------------------
     @classmethod
-    def from_nlp(cls, problem, nlp, w_opt, objective, stats):
-        disc, traj = nlp["disc"], nlp["trajectory"]
-        points = disc.points
-        pending = []          # (key, expression) evaluated in one function call
+    def from_nlp(cls, problem, nlp, w_opt, p_values, objective, stats):
+        """The solution at decision variables ``w_opt`` and NLP parameters
+        ``p_values`` of a :class:`~ocp.nlp.TranscribedNLP`."""
+        keys, evaluate = nlp.cached("solution_layout", lambda: cls._layout(problem, nlp))
+        values = np.asarray(evaluate(w_opt, p_values)).ravel()
+        results, offset = {}, 0
+        for key, size in keys:
+            results[key] = values[offset:offset + size]
+            offset += size
+        points = nlp.disc.points
+        time = np.array([results[("t", k)][0] for k in range(len(points))])
+        tau = np.array([pt.tau for pt in points])
+        is_node = np.array([pt.is_node for pt in points])
+        series = {}
+        for kind in ("x", "xdot", "z", "u", "output"):
+            mask = np.array([(kind, k) in results for k in range(len(points))])
+            rows = [results[(kind, k)] for k in range(len(points)) if (kind, k) in results]
+            series[kind] = (mask, np.array(rows).reshape(len(rows), -1) if rows
+                            else np.zeros((0, 0)))
+        goals = {goal.name: float(results[("goal", k)][0])
+                 for k, goal in enumerate(problem.goals)}
+        parameters = {name: float(results[("parameter", name)][0]) for name in nlp.parameters}
+        return cls(problem, time, tau, is_node, series, goals, objective, stats, parameters)
+
+    @staticmethod
+    def _layout(problem, nlp):
+        """Which values a solution reads (keys and sizes) and one function of
+        ``(w, P)`` computing them all; built once per NLP."""
+        points = nlp.disc.points
+        pending = []          # (key, expression)
 
         def request(key, expr):
             pending.append((key, ca.MX(expr)))
@@ -69,32 +98,17 @@ class Solution:
                          if pt.u is not None and pt.xdot is not None]
         if problem.dae.outputs and output_points:
             rows = ca.vertcat(*map_over_points(problem.dae.output_function(),
-                                               [points[k] for k in output_points], traj.p))
+                                               [points[k] for k in output_points],
+                                               nlp.trajectory.p))
             for column, k in enumerate(output_points):
                 request(("output", k), rows[:, column])
-        for goal, value in zip(problem.goals, nlp["goal_values"]):
-            request(("goal", goal.name), value)
-        for name, symbol in nlp.get("parameters", {}).items():
+        for k, value in enumerate(nlp.goal_values):
+            request(("goal", k), value)
+        for name, symbol in nlp.parameters.items():
             request(("parameter", name), symbol)
-        values = np.asarray(ca.Function("evaluate", [nlp["w"]],
-                                        [ca.vertcat(*[e for _, e in pending])])(w_opt)).ravel()
-        results, offset = {}, 0
-        for key, expr in pending:
-            results[key] = values[offset:offset + expr.numel()]
-            offset += expr.numel()
-        time = np.array([results[("t", k)][0] for k in range(len(points))])
-        tau = np.array([pt.tau for pt in points])
-        is_node = np.array([pt.is_node for pt in points])
-        series = {}
-        for kind in ("x", "xdot", "z", "u", "output"):
-            mask = np.array([(kind, k) in results for k in range(len(points))])
-            rows = [results[(kind, k)] for k in range(len(points)) if (kind, k) in results]
-            series[kind] = (mask, np.array(rows).reshape(len(rows), -1) if rows
-                            else np.zeros((0, 0)))
-        goals = {goal.name: float(results[("goal", goal.name)][0]) for goal in problem.goals}
-        parameters = {name: float(results[("parameter", name)][0])
-                      for name in nlp.get("parameters", {})}
-        return cls(problem, time, tau, is_node, series, goals, objective, stats, parameters)
+        evaluate = ca.Function("evaluate", [nlp.w, nlp.P],
+                               [ca.vertcat(ca.MX(0, 1), *[e for _, e in pending])])
+        return [(key, expr.numel()) for key, expr in pending], evaluate
 
     # -- access ----------------------------------------------------------------------
     def series(self, kind):

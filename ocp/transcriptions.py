@@ -173,7 +173,8 @@ class Radau(Transcription):
     Each interval has collocation points at the Radau roots tau_1 < ... <
     tau_d = 1; the state polynomial passes through the interval's start and
     the collocation states, and F = 0 holds at the collocation points.  The
-    initial point carries only a state.
+    initial point carries a state and, for endpoint goals, the polynomial's
+    slope there as its rate (no controls, no residual).
     """
 
     name = "radau"
@@ -201,6 +202,10 @@ class Radau(Transcription):
             weights[i] = np.polyint(basis)(1.0)
         return derivative, weights
 
+    def _slope(self, states, j):
+        """d x / d tau of the interval's state polynomial at its j-th point."""
+        return sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
+
     def discretize(self, dae, intervals, t0, duration, p):
         disc = Discretization()
         h = duration / intervals
@@ -210,6 +215,7 @@ class Radau(Transcription):
         for k in range(intervals):
             states = [start.x]
             points = []
+            first_interval = k == 0
             for j in range(1, self.degree + 1):
                 tau = (k + self.tau[j]) / intervals
                 label = f"{k}_{j}"
@@ -218,9 +224,10 @@ class Radau(Transcription):
                 states.append(point.x)
                 points.append(point)
             for j, point in enumerate(points, start=1):
-                slope = sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
-                disc.equal(h * point.xdot - slope)
+                disc.equal(h * point.xdot - self._slope(states, j))
                 self._residual(disc, dae, point, p)
+            if first_interval:     # the initial rate: the state polynomial's slope at t0
+                disc.points[0].xdot = self._slope(states, 0) / h
             disc.points += points
             start = points[-1]
         return disc
@@ -292,13 +299,30 @@ TRANSCRIPTIONS = {
     "multiple_shooting": MultipleShooting,
 }
 
+#: Moco's spellings (``MocoCasADiSolver.set_optim_transcription_scheme``).
+MOCO_ALIASES = {"hermite-simpson": "hermite_simpson", "trapezoidal": "trapezoidal"}
+_MOCO_RADAU_PREFIX = "legendre-gauss-radau-"
+
 
 def make_transcription(spec) -> Transcription:
-    """A transcription from a name ('trapezoidal', 'hermite_simpson', 'radau',
-    'multiple_shooting') or an instance."""
+    """A transcription from a name or an instance.
+
+    Names: 'trapezoidal', 'hermite_simpson', 'radau' (degree 3),
+    'multiple_shooting', and Moco's spellings 'hermite-simpson' and
+    'legendre-gauss-radau-N' (Radau collocation of degree N); case and
+    surrounding spaces do not matter."""
     if isinstance(spec, Transcription):
         return spec
-    if spec not in TRANSCRIPTIONS:
-        raise ValueError(f"unknown transcription {spec!r}; choose one of "
-                         f"{sorted(TRANSCRIPTIONS)} or pass a Transcription")
-    return TRANSCRIPTIONS[spec]()
+    choices = sorted(TRANSCRIPTIONS) + sorted(set(MOCO_ALIASES) - set(TRANSCRIPTIONS)) + \
+        [_MOCO_RADAU_PREFIX + "N"]
+    if not isinstance(spec, str):
+        raise ValueError(f"unknown transcription {spec!r}; choose one of {choices} or pass a "
+                         "Transcription")
+    key = spec.strip().lower()
+    key = MOCO_ALIASES.get(key, key)
+    if key.startswith(_MOCO_RADAU_PREFIX) and key[len(_MOCO_RADAU_PREFIX):].isdigit():
+        return Radau(int(key[len(_MOCO_RADAU_PREFIX):]))
+    if key not in TRANSCRIPTIONS:
+        raise ValueError(f"unknown transcription {spec!r}; choose one of {choices} or pass a "
+                         "Transcription")
+    return TRANSCRIPTIONS[key]()

@@ -1,0 +1,69 @@
+"""The transcribed NLP of an optimal control problem, kept for solving again.
+
+Everything symbolic is built once: decision variables ``w``, constraints
+``g``, objective ``f`` and a parameter vector ``P`` (the DAE's fixed
+parameter values, tracking references).  Bounds, guesses and the values of
+``P`` are numbers supplied at each solve, so a new reference, parameter
+value, bound or initial state needs no new NLP and no new solver.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+class TranscribedNLP:
+    """The symbolic NLP and the solvers built for it (one per set of options)."""
+
+    def __init__(self, *, disc, trajectory, tf, w, g, f, lbg, ubg, goal_values, blocks,
+                 parameters, structure_key):
+        self.disc, self.trajectory, self.tf = disc, trajectory, tf
+        self.w, self.g, self.f = w, g, f
+        self.lbg, self.ubg = lbg, ubg
+        self.goal_values, self.blocks = goal_values, blocks
+        self.parameters = parameters            # estimated parameter name -> MX symbol
+        self.structure_key = structure_key
+        self.P = ca.vertcat(ca.MX(0, 1), *[symbol for symbol, _ in trajectory.parameters])
+        self._solvers = {}
+        self._evaluators = {}
+
+    def __getitem__(self, key):
+        """Dictionary-style access to the attributes (``nlp["w"]``)."""
+        return getattr(self, key)
+
+    def parameter_values(self) -> np.ndarray:
+        """The current numeric value of ``P``."""
+        values = [np.asarray(value(), dtype=float).reshape(-1)
+                  for _, value in self.trajectory.parameters]
+        return np.concatenate(values) if values else np.zeros(0)
+
+    def solver(self, settings):
+        """A ``casadi.nlpsol`` for these settings, built on first use; returns
+        ``(solver, seconds spent building it now)``."""
+        import time
+
+        key = settings.key()
+        if key in self._solvers:
+            return self._solvers[key], 0.0
+        start = time.perf_counter()
+        solver = ca.nlpsol("ocp", settings.solver,
+                           {"x": self.w, "p": self.P, "f": self.f, "g": self.g},
+                           settings.nlpsol_options())
+        self._solvers[key] = solver
+        return solver, time.perf_counter() - start
+
+    def cached(self, name, make):
+        """``make()`` on first use, the same object after (evaluation
+        functions of the solution, say)."""
+        if name not in self._evaluators:
+            self._evaluators[name] = make()
+        return self._evaluators[name]
+
+    @staticmethod
+    def violation(w, g, lbw, ubw, lbg, ubg) -> float:
+        """The largest violation of a variable bound or constraint at ``w``."""
+        parts = [np.maximum(lbw - w, 0), np.maximum(w - ubw, 0),
+                 np.maximum(lbg - g, 0), np.maximum(g - ubg, 0)]
+        worst = max((float(np.max(part)) for part in parts if part.size), default=0.0)
+        return worst if np.all(np.isfinite(g)) and np.all(np.isfinite(w)) else float("inf")
