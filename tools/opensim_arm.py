@@ -442,7 +442,10 @@ FIELDS = {
     "note": "computeMomentArm skips path segments whose two points are on one body, "
             "so for TRIlat (origin and MovingPathPoint both on the humerus) it differs "
             "from -dL/dq at the elbow by the rate of change of that segment's length "
-            "(up to 6.8e-4 m without wrapping, 1.4e-3 m with)",
+            "(up to 6.8e-4 m without wrapping, 1.4e-3 m with). TRIlat's MovingPathPoint "
+            "is clamped to the elbow's range, so at elbow 0 (the range minimum) "
+            "minus_dl_dq is a central difference across the clamp (the mean of the "
+            "one-sided slopes) while lengthening_speed uses the unclamped f'(q)",
 }
 
 
