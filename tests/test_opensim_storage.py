@@ -138,6 +138,17 @@ def test_opensim_reads_our_files_to_the_numbers_we_read(name):
         assert nan_list(table[label]) == OPENSIM[name]["columns"][label]
 
 
+@pytest.mark.parametrize("name", sorted(OPENSIM))
+def test_the_storage_class_reads_every_file(name):
+    """osim.Storage, which the GUI loads motions with, reads our files too."""
+    storage = OPENSIM[name]["storage"]
+    table = read_storage(DATA / name, to_radians=False)
+    assert storage["labels"] == ["time"] + table.labels
+    assert storage["size"] == len(table)
+    assert storage["in_degrees"] == table.in_degrees
+    assert storage["time"] == table.time.tolist()
+
+
 @pytest.mark.parametrize("name", SYMMUSCLE)
 def test_writing_opensims_numbers_reproduces_our_file_byte_for_byte(name, tmp_path):
     """The writer is unchanged since OpenSim read its output, and the text

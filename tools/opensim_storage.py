@@ -28,7 +28,8 @@ coordinate ``hip_flexion_r``) and writes with OpenSim:
 and ``opensim_storage.json``: for every ``opensim_*`` and ``symmuscle_*``
 file in the directory, what OpenSim reads from it: ``TimeSeriesTable(file)``
 times, labels, columns (values as in the file, no unit conversion) and
-metadata; for files with inDegrees=yes, the columns in radians after
+metadata; ``Storage(file)`` labels, size, inDegrees and times (the class the
+GUI loads motions with); for files with inDegrees=yes, the columns in radians after
 OpenSim's own conversion with the leg model (``TableProcessor`` with
 ``TabOpConvertDegreesToRadians``, which uses the coordinates' motion types);
 for files with MocoTrajectory counts, ``MocoTrajectory(file)``'s state and
@@ -190,9 +191,21 @@ def moco_record(path):
     }
 
 
+def storage_record(path):
+    """What the older Storage class (used by the GUI to load motions) reads."""
+    storage = osim.Storage(path)
+    labels = storage.getColumnLabels()
+    time = osim.ArrayDouble()
+    storage.getTimeColumn(time)
+    return {"labels": [labels.get(i) for i in range(labels.getSize())],
+            "size": storage.getSize(), "in_degrees": bool(storage.isInDegrees()),
+            "time": [time.get(i) for i in range(time.getSize())]}
+
+
 def read_back(path, model):
     table = osim.TimeSeriesTable(path)
-    record = {**table_record(table), "metadata": metadata(table)}
+    record = {**table_record(table), "metadata": metadata(table),
+              "storage": storage_record(path)}
     if record["metadata"].get("inDegrees", "no") == "yes":
         record["radians"] = radians(path, model)
     if "num_states" in record["metadata"]:
@@ -233,6 +246,8 @@ FIELDS = {
                                           "null = NaN",
     "files.<name>.metadata": "the table's metadata as strings (header = the name line of "
                              "a version=1 Storage file)",
+    "files.<name>.storage": "osim.Storage(file) (the class the GUI loads motions with): "
+                            "column labels (with time), number of rows, isInDegrees, times",
     "files.<name>.radians": "inDegrees=yes files only: the columns after OpenSim's "
                             "TableProcessor + TabOpConvertDegreesToRadians with leg.osim",
     "files.<name>.moco_trajectory": "files with num_states: MocoTrajectory(file) state and "
