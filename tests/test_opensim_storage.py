@@ -364,6 +364,13 @@ def test_trailing_tabs_blank_lines_and_simm_counts():
     assert table.labels == ["fx", "fy"] and table["fy"].tolist() == [2.0, 4.0]
 
 
+def test_byte_order_mark_crlf_and_an_empty_table():
+    table = parse_storage("\ufeffversion=3\r\nendheader\r\ntime\ta\r\n0\t1\r\n")
+    assert table.metadata == {"version": "3"} and table["a"].tolist() == [1.0]
+    empty = parse_storage("nRows=0\nendheader\ntime\ta\tb\n")
+    assert len(empty) == 0 and empty.labels == ["a", "b"]
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"time": [0.0, 0.2, 0.1]}, "nondecreasing"),
     ({"columns": {"a\tb": [1, 2, 3]}}, "without tabs"),

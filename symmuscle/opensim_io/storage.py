@@ -175,8 +175,9 @@ def read_storage(path, rotational=None, to_radians: bool = True) -> StorageTable
 
 def parse_storage(text: str, source: str = "<text>", rotational=None,
                   to_radians: bool = True) -> StorageTable:
-    """:func:`read_storage` for the text of a file."""
-    lines = text.splitlines()
+    """:func:`read_storage` for the text of a file.  The first column is the
+    time, whatever its label."""
+    lines = text.lstrip("\ufeff").splitlines()
     end = next((i for i, line in enumerate(lines)
                 if line.strip().lower() == "endheader"), None)
     if end is None:
