@@ -138,6 +138,17 @@ def test_opensim_reads_our_files_to_the_numbers_we_read(name):
         assert nan_list(table[label]) == OPENSIM[name]["columns"][label]
 
 
+@pytest.mark.parametrize("name", sorted(OPENSIM))
+def test_the_storage_class_reads_every_file(name):
+    """osim.Storage, which the GUI loads motions with, reads our files too."""
+    storage = OPENSIM[name]["storage"]
+    table = read_storage(DATA / name, to_radians=False)
+    assert storage["labels"] == ["time"] + table.labels
+    assert storage["size"] == len(table)
+    assert storage["in_degrees"] == table.in_degrees
+    assert storage["time"] == table.time.tolist()
+
+
 @pytest.mark.parametrize("name", SYMMUSCLE)
 def test_writing_opensims_numbers_reproduces_our_file_byte_for_byte(name, tmp_path):
     """The writer is unchanged since OpenSim read its output, and the text
@@ -351,6 +362,13 @@ def test_trailing_tabs_blank_lines_and_simm_counts():
     table = parse_storage(text)
     assert table.name == "grf.mot" and table.in_degrees and table.converted == []
     assert table.labels == ["fx", "fy"] and table["fy"].tolist() == [2.0, 4.0]
+
+
+def test_byte_order_mark_crlf_and_an_empty_table():
+    table = parse_storage("\ufeffversion=3\r\nendheader\r\ntime\ta\r\n0\t1\r\n")
+    assert table.metadata == {"version": "3"} and table["a"].tolist() == [1.0]
+    empty = parse_storage("nRows=0\nendheader\ntime\ta\tb\n")
+    assert len(empty) == 0 and empty.labels == ["a", "b"]
 
 
 @pytest.mark.parametrize("kwargs, message", [
