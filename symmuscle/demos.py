@@ -240,16 +240,20 @@ def _plot_simple_muscle(path, t, results):
 
 def run_equilibrium_muscle(out_dir="demo_output", t_final=2.0, h=0.01,
                            integrator="backward_euler", controller="prescribed",
-                           progress=False) -> dict:
+                           progress=False, excitation=1.0) -> dict:
     """Simulate EquilibriumMuscleDemo with force-velocity on and off; write
     equilibrium_muscle.csv and the Figure 4.14 equivalent equilibrium_muscle.png.
 
-    Returns the results, the files and the largest |muscle/tendon -
-    equilibrium| force difference for each setting.
+    ``excitation`` (ArtiSynth's demo: 1) is that of both muscles; at 0 the
+    tendons are slack (force 0, muscle length l - T) except while the fibre
+    is stretched beyond its optimal length.  Returns the results, the files
+    and the largest |muscle/tendon - equilibrium| force difference for each
+    setting.
     """
     results, difference = {}, {}
     for label, ignore in (("ignore_fv", True), ("fv", False)):
-        mech = build_equilibrium_muscle_demo(ignore_force_velocity=ignore, controller=controller)
+        mech = build_equilibrium_muscle_demo(ignore_force_velocity=ignore, excitation=excitation,
+                                             controller=controller)
         results[label] = simulate(mech, t_final, h, integrator, progress=progress)
         r = results[label]
         difference[label] = float(np.max(np.abs(r["mus0.force_norm"] - r["mus1.force_norm"])))

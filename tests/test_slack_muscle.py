@@ -90,6 +90,16 @@ def test_slack_demo_follows_artisynth(slack_demo):
                                atol=1e-8)
 
 
+def test_demo_runner_at_excitation_zero(tmp_path):
+    from symmuscle.demos import run_equilibrium_muscle
+    from symmuscle.simulation import read_csv
+
+    outcome = run_equilibrium_muscle(tmp_path, excitation=0.0)
+    table = read_csv(outcome["files"][0])
+    assert table["t"][-1] == 2.0 and table["fv.mus1.force_norm"][-1] == 0.0
+    assert max(outcome["max_difference"].values()) < 1e-3
+
+
 def test_separate_muscle_and_tendon_agree_while_slack(slack_demo):
     _, r = slack_demo
     assert np.max(np.abs(r["mus0.force_norm"] - r["mus1.force_norm"])) < 1e-3

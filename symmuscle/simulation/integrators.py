@@ -95,8 +95,9 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     terms' rounding (eps |x| / h) is covered.  Newton itself (with its line
     search) runs on the unscaled residual and stops at ``tol`` on it or when
     its step falls below 1e-14; ``residual_norm`` is the infinity norm of the
-    scaled residual at the result, NaN if any residual entry is NaN or
-    infinite: compare it with ``tol``.
+    scaled residual at the result (or of the plain one when that is already
+    within ``tol``: an upper bound, and the scales are then not evaluated),
+    NaN if any residual entry is NaN or infinite: compare it with ``tol``.
 
     ``rootfinder="newton"`` (the simulator's) stops at the tolerance;
     ``"fast_newton"`` runs at most ``max_iter`` iterations and, unlike
@@ -128,7 +129,14 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     mx = [ca.MX.sym(label, v.shape) for label, v in zip(names, (x0, t0, h, u, p0, p1))]
     mx_parameters = ca.vertcat(*mx)
     solution = solver(ca.repmat(mx[0], stages, 1), mx_parameters)
-    norm = finite_norm(equations(solution, mx_parameters) / row_scale(mx_parameters))
+    residual_at_solution = equations(solution, mx_parameters)
+    plain_norm = finite_norm(residual_at_solution)
+    scaled = ca.MX.sym("residual", residual_at_solution.shape)
+    scaled_norm = ca.Function("scaled_norm", [scaled, mx_parameters],
+                              [finite_norm(scaled / row_scale(mx_parameters))])
+    # the scales (s >= 1) are only evaluated when the plain norm exceeds tol
+    norm = ca.if_else(plain_norm <= tol, plain_norm,
+                      scaled_norm(residual_at_solution, mx_parameters), True)
     x1 = solution[(stages - 1) * n:]
     if project is not None:
         x1 = project(x1)

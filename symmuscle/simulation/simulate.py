@@ -120,9 +120,11 @@ class Simulator:
         except _StepFailure as failure:
             raise self._failure(failure, times, states, inputs, parameters,
                                 time.perf_counter() - start) from None
-        return self._finish(times, states, inputs, parameters, step_time, n, outputs)
+        return self._finish(times, states, inputs, parameters, step_time, n, outputs,
+                            time.perf_counter() - start - step_time)
 
-    def _finish(self, times, states, inputs, parameters, step_time, n_steps, outputs=None):
+    def _finish(self, times, states, inputs, parameters, step_time, n_steps, outputs=None,
+                output_time=0.0):
         """Write the last state back, evaluate the outputs (unless given), fill the probes."""
         dae = self.dae
         start = time.perf_counter()
@@ -132,7 +134,8 @@ class Simulator:
         self._write_driven_points(outputs)
         stats = {"integrator": self.stepper.integrator, "stages": self.stepper.stages,
                  "h": self.h, "n_steps": n_steps, "build_time": self.build_time,
-                 "step_time": step_time, "output_time": time.perf_counter() - start}
+                 "step_time": step_time,
+                 "output_time": output_time + time.perf_counter() - start}
         result = SimulationResult(times, states, inputs, outputs, dae.state_names,
                                   dae.input_names, stats)
         for probe in self.model.output_probes():
