@@ -294,3 +294,17 @@ def test_transition_strain_range():
         with pytest.raises(ValueError, match="slack_transition_strain"):
             material.slack_transition_strain = bad
     assert material.slack_transition_strain == 1e-4
+
+
+@settings(max_examples=60, deadline=None)
+@given(name=st.sampled_from(["millard", "thelen"]), l=st.floats(0.3, 1.6),
+       fraction=st.floats(0.0, 1.0), vm=st.floats(-5, 5))
+def test_unexcited_muscle_row_is_non_singular_in_every_state(name, l, fraction, vm):
+    """Excitation 0, fibre damping 0: dR/dlm >= 2/3 k / T for any total length,
+    muscle length in [0, l] and muscle velocity (G's own derivative is 0
+    wherever the tendon is slack and the fibre shorter than optimal)."""
+    material = CURVES[name]()
+    e0 = material.slack_transition_strain
+    k = float(material.tendon_force_length(1 + e0)) / e0
+    regularized, _ = muscle_row_jacobian(material)(l, fraction * l, vm, 0.0)
+    assert float(regularized) >= 0.66 * k / T

@@ -230,8 +230,11 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         strain = (l - lm) / T - 1
         e0, f0, slope0 = self._transition_knot(strain)
         k = f0 / e0
+        # cubic Hermite in u = e / e0 from (0, value 0, slope k e0 = f0) to
+        # (1, value f0, slope e0 fT'(1 + e0))
         u = strain / e0
-        band = f0 * ((-u + 1) * u * u + u) + e0 * slope0 * (u - 1) * u * u
+        start_slope, end_value, end_slope = u * (1 - u) ** 2, u * u * (3 - 2 * u), u * u * (u - 1)
+        band = f0 * start_slope + f0 * end_value + e0 * slope0 * end_slope
         slack = -k * (lm - ca.fmax(l - T, 0)) / T
         return ca.if_else(strain >= e0, self._tendon_part(l, lm),
                           ca.if_else(strain >= 0, band, slack))
