@@ -227,7 +227,8 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         if not self._slack_regularized():
             return self._tendon_part(l, lm)
         T = self.tendon_slack_length
-        strain = (l - lm) / T - 1
+        ltn = (l - lm) / T
+        strain = ltn - 1
         e0, f0, slope0 = self._transition_knot(strain)
         k = f0 / e0
         # cubic Hermite in u = e / e0 from (0, value 0, slope k e0 = f0) to
@@ -236,19 +237,23 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         start_slope, end_value, end_slope = u * (1 - u) ** 2, u * u * (3 - 2 * u), u * u * (u - 1)
         band = f0 * start_slope + f0 * end_value + e0 * slope0 * end_slope
         slack = -k * (lm - ca.fmax(l - T, 0)) / T
-        return ca.if_else(strain >= e0, self._tendon_part(l, lm),
+        return ca.if_else(strain >= e0, self.tendon_force_length(ltn),
                           ca.if_else(strain >= 0, band, slack))
+
+    def _regularized_pair(self, l, lm, vm, a):
+        """(R, tension / Fo) of the DAE from one evaluation of fR: the tension is
+        fR while taut and 0 while slack (fR < 0 exactly there)."""
+        curve = self._regularized_tendon_curve(l, lm)
+        tension = ca.fmax(curve, 0) if self._slack_regularized() else curve
+        return self._muscle_part(lm, vm, a) - curve, tension
 
     def _regularized_tendon_part(self, l, lm):
         """The DAE's tension / Fo: fR while taut, 0 while slack."""
-        if not self._slack_regularized():
-            return self._tendon_part(l, lm)
-        strain = (l - lm) / self.tendon_slack_length - 1
-        return ca.if_else(strain > 0, self._regularized_tendon_curve(l, lm), 0)
+        return self._regularized_pair(l, lm, 0, 0)[1]
 
     def _regularized_residual(self, l, lm, vm, a):
         """R = ff ca - fR(e): G with the slack regularization."""
-        return self._muscle_part(lm, vm, a) - self._regularized_tendon_curve(l, lm)
+        return self._regularized_pair(l, lm, vm, a)[0]
 
     #: The named quantities of the public laws, as builders of (l, lm, vm, a).
     _PIECES = {
@@ -338,6 +343,18 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         (:meth:`tendon_force` above the transition strain), 0 while slack."""
         return self._law("regularized_tendon_force", l, lm, vm, excitation)
 
+    def regularized_equilibrium(self, l, lm, vm, excitation):
+        """``(regularized_residual, regularized_tendon_force)`` from one
+        evaluation of the regularized tendon curve (what a model DAE uses)."""
+        args = (l, lm, vm, excitation)
+        if self.has_symbolic_properties() or any(is_symbolic(v) for v in args):
+            def build(l, lm, vm, a):
+                residual, tension = self._regularized_pair(l, lm, vm, a)
+                return [residual, self.max_iso_force * tension]
+            return tuple(evaluate_symbolic(build, args, RESIDUAL_ARGUMENTS,
+                                           self.properties().values()))
+        return tuple(evaluate_numeric(self._compiled_function(("regularized_pair",)), args))
+
     # -- rigid tendon -----------------------------------------------------------
     def rigid_tendon_force(self, l, ldot, excitation):
         """Closed form with lm = l - T, vm = ldot; 0 when ca < 0."""
@@ -380,6 +397,12 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
             symbols = [ca.SX.sym(n) for n in RESIDUAL_ARGUMENTS]
             return ca.Function(rest[0], symbols, [self._PIECES[rest[0]](self, *symbols)],
                                list(RESIDUAL_ARGUMENTS), [rest[0]])
+        if kind == "regularized_pair":
+            symbols = [ca.SX.sym(n) for n in RESIDUAL_ARGUMENTS]
+            residual, tension = self._regularized_pair(*symbols)
+            return ca.Function("regularized_equilibrium", symbols,
+                               [residual, self.max_iso_force * tension],
+                               list(RESIDUAL_ARGUMENTS), ["residual", "tension"])
         self._require_compliant_tendon()
         if kind == "residual":
             x = ca.SX.sym("x", 4)

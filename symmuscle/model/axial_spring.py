@@ -112,8 +112,9 @@ class AxialSpring:
         kind = self.material_state()
         if kind == "muscle_length":
             lm, lm_dot = states[kind], rates[kind]
-            rows.append(material.regularized_residual(l, lm, lm_dot, a))
-            return material.regularized_tendon_force(l, lm), rows
+            residual, tension = material.regularized_equilibrium(l, lm, lm_dot, a)
+            rows.append(residual)
+            return tension, rows
         if kind == "normalized_tendon_force":
             ft, ft_dot = states[kind], rates[kind]
             rows.append(material.implicit_tendon_force_residual(l, ldot, ft, ft_dot, a))

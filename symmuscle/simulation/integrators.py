@@ -59,16 +59,15 @@ def check_integrator(integrator: str, stages=None) -> int:
     return stages
 
 
-def residual_scale(residual, x, z, u, p, t, operands):
-    """The scale of each residual row (see :func:`build_step_function`):
-    ``1 + |F(0, x)| + |dF/dxdot(0, x)| operands``, where ``F(0, x)`` is the
-    row without its rate terms (the forces, the velocities) and ``operands``
-    the magnitude of the numbers whose difference quotient forms the rate."""
+def residual_scale_terms(residual, x, z, u, p, t):
+    """The magnitudes behind each residual row's scale (see
+    :func:`build_step_function`): ``|F(0, x)|``, the row without its rate
+    terms (the forces, the velocities), and ``|dF/dxdot(0, x)|``."""
     rate = ca.SX.sym("rate", x.shape)
     with_rate = residual(rate, x, z, u, p, t)
     at_rest = ca.substitute(with_rate, rate, ca.DM.zeros(x.shape))
     rate_jacobian = ca.substitute(ca.jacobian(with_rate, rate), rate, ca.DM.zeros(x.shape))
-    return 1 + ca.fabs(at_rest) + ca.mtimes(ca.fabs(rate_jacobian), operands)
+    return ca.fabs(at_rest), ca.fabs(rate_jacobian)
 
 
 def finite_norm(values):
@@ -84,8 +83,9 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     by ``casadi.rootfinder(rootfinder)``: ``step(x0, t0, h, u, p0, p1) -> (x1,
     residual_norm)``.  ``project`` (a function of x) is applied to x1.
 
-    The tolerance is relative to each row's scale, taken at the start of the
-    step (stage states equal to ``x0``): row ``i`` of stage ``k`` is divided by
+    The tolerance is relative to each row's scale, taken at the start state
+    ``x0`` with the end-of-step inputs (one residual evaluation per step):
+    row ``i`` of stage ``k`` is divided by
     ``s_i = 1 + |F_i(0, x0)| + sum_j |dF_i/dxdot_j| 2 |x0_j| w_k / h``
     with ``w_k = sum_m |D_km|`` (the Radau differentiation weights), i.e. one
     plus the magnitude of the row's rate-free terms (forces, velocities) plus
@@ -95,9 +95,8 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     terms' rounding (eps |x| / h) is covered.  Newton itself (with its line
     search) runs on the unscaled residual and stops at ``tol`` on it or when
     its step falls below 1e-14; ``residual_norm`` is the infinity norm of the
-    scaled residual at the result (or of the plain one when that is already
-    within ``tol``: an upper bound, and the scales are then not evaluated),
-    NaN if any residual entry is NaN or infinite: compare it with ``tol``.
+    scaled residual at the result, NaN if any residual entry is NaN or
+    infinite: compare it with ``tol``.
 
     ``rootfinder="newton"`` (the simulator's) stops at the tolerance;
     ``"fast_newton"`` runs at most ``max_iter`` iterations and, unlike
@@ -110,14 +109,13 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     X = [K[i * n:(i + 1) * n] for i in range(stages)]
     z = ca.SX.zeros(0)
     rows, scales = [], []
+    forces, rate_weights = residual_scale_terms(residual, x0, z, u, p1, t0 + h)
+    rate_terms = ca.mtimes(rate_weights, 2 * ca.fabs(x0) / h)
     for i in range(stages):
         rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(stages)) / h
         p = p0 + float(c[i]) * (p1 - p0)
-        t = t0 + float(c[i]) * h
-        rows.append(residual(rate, X[i], z, u, p, t))
-        weight = float(np.abs(D[i]).sum())
-        scales.append(residual_scale(residual, x0, z, u, p, t,
-                                     2 * weight * ca.fabs(x0) / h))
+        rows.append(residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
+        scales.append(1 + forces + float(np.abs(D[i]).sum()) * rate_terms)
     parameters = ca.vertcat(x0, t0, h, u, p0, p1)
     equations = ca.Function("stage_residual", [K, parameters], [ca.vertcat(*rows)])
     row_scale = ca.Function("stage_scale", [parameters], [ca.vertcat(*scales)])
@@ -129,14 +127,9 @@ def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50,
     mx = [ca.MX.sym(label, v.shape) for label, v in zip(names, (x0, t0, h, u, p0, p1))]
     mx_parameters = ca.vertcat(*mx)
     solution = solver(ca.repmat(mx[0], stages, 1), mx_parameters)
-    residual_at_solution = equations(solution, mx_parameters)
-    plain_norm = finite_norm(residual_at_solution)
-    scaled = ca.MX.sym("residual", residual_at_solution.shape)
-    scaled_norm = ca.Function("scaled_norm", [scaled, mx_parameters],
-                              [finite_norm(scaled / row_scale(mx_parameters))])
-    # the scales (s >= 1) are only evaluated when the plain norm exceeds tol
-    norm = ca.if_else(plain_norm <= tol, plain_norm,
-                      scaled_norm(residual_at_solution, mx_parameters), True)
+    # (a short-circuit if_else skipping the scales when the plain norm is within
+    # tol would cost more than the scales: they are one residual evaluation)
+    norm = finite_norm(equations(solution, mx_parameters) / row_scale(mx_parameters))
     x1 = solution[(stages - 1) * n:]
     if project is not None:
         x1 = project(x1)
