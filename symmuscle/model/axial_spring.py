@@ -13,7 +13,8 @@ length ``lm``, governed by the implicit equation
 ``material.regularized_residual(l, lm, lm_dot, a) = 0`` (the equilibrium
 residual, regularized for slack tendons so that it determines ``lm`` in every
 state; see :mod:`symmuscle.materials.equilibrium`); the tension is then
-``material.regularized_tendon_force(l, lm)``.  A DeGrooteFregly2016 material with
+``material.regularized_tendon_force(l, lm)`` (both from one
+``material.regularized_equilibrium``).  A DeGrooteFregly2016 material with
 ``tendon_force_state`` uses the normalized tendon force ``ft`` as its state
 instead (De Groote's implicit formulation).  A muscle with
 ``activation_dynamics`` has an activation state ``a`` with
