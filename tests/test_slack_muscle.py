@@ -308,3 +308,19 @@ def test_unexcited_muscle_row_is_non_singular_in_every_state(name, l, fraction, 
     k = float(material.tendon_force_length(1 + e0)) / e0
     regularized, _ = muscle_row_jacobian(material)(l, fraction * l, vm, 0.0)
     assert float(regularized) >= 0.66 * k / T
+
+
+@pytest.mark.parametrize("strain", [-0.02, 0.0, 0.3e-4, 0.7e-4, 0.01])
+def test_equilibrium_pair_is_the_two_laws(strain):
+    """What the DAE uses (one evaluation) equals the two public laws, on numbers
+    and on symbols."""
+    material = demo_material(fibre_damping=0.05)
+    l = 1.05
+    lm = l - T * (1 + strain)
+    residual, tension = material.regularized_equilibrium(l, lm, -0.3, 0.4)
+    assert residual == material.regularized_residual(l, lm, -0.3, 0.4)
+    assert tension == material.regularized_tendon_force(l, lm)
+    x = ca.SX.sym("lm")
+    pair = ca.Function("pair", [x], list(material.regularized_equilibrium(l, x, -0.3, 0.4)))
+    assert [float(v) for v in pair(lm)] == pytest.approx([residual, tension], rel=1e-14,
+                                                         abs=1e-16)
