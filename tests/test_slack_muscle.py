@@ -90,6 +90,16 @@ def test_slack_demo_follows_artisynth(slack_demo):
                                atol=1e-8)
 
 
+def test_demo_runner_at_excitation_zero(tmp_path):
+    from symmuscle.demos import run_equilibrium_muscle
+    from symmuscle.simulation import read_csv
+
+    outcome = run_equilibrium_muscle(tmp_path, excitation=0.0)
+    table = read_csv(outcome["files"][0])
+    assert table["t"][-1] == 2.0 and table["fv.mus1.force_norm"][-1] == 0.0
+    assert max(outcome["max_difference"].values()) < 1e-3
+
+
 def test_separate_muscle_and_tendon_agree_while_slack(slack_demo):
     _, r = slack_demo
     assert np.max(np.abs(r["mus0.force_norm"] - r["mus1.force_norm"])) < 1e-3
@@ -284,3 +294,33 @@ def test_transition_strain_range():
         with pytest.raises(ValueError, match="slack_transition_strain"):
             material.slack_transition_strain = bad
     assert material.slack_transition_strain == 1e-4
+
+
+@settings(max_examples=60, deadline=None)
+@given(name=st.sampled_from(["millard", "thelen"]), l=st.floats(0.3, 1.6),
+       fraction=st.floats(0.0, 1.0), vm=st.floats(-5, 5))
+def test_unexcited_muscle_row_is_non_singular_in_every_state(name, l, fraction, vm):
+    """Excitation 0, fibre damping 0: dR/dlm >= 2/3 k / T for any total length,
+    muscle length in [0, l] and muscle velocity (G's own derivative is 0
+    wherever the tendon is slack and the fibre shorter than optimal)."""
+    material = CURVES[name]()
+    e0 = material.slack_transition_strain
+    k = float(material.tendon_force_length(1 + e0)) / e0
+    regularized, _ = muscle_row_jacobian(material)(l, fraction * l, vm, 0.0)
+    assert float(regularized) >= 0.66 * k / T
+
+
+@pytest.mark.parametrize("strain", [-0.02, 0.0, 0.3e-4, 0.7e-4, 0.01])
+def test_equilibrium_pair_is_the_two_laws(strain):
+    """What the DAE uses (one evaluation) equals the two public laws, on numbers
+    and on symbols."""
+    material = demo_material(fibre_damping=0.05)
+    l = 1.05
+    lm = l - T * (1 + strain)
+    residual, tension = material.regularized_equilibrium(l, lm, -0.3, 0.4)
+    assert residual == material.regularized_residual(l, lm, -0.3, 0.4)
+    assert tension == material.regularized_tendon_force(l, lm)
+    x = ca.SX.sym("lm")
+    pair = ca.Function("pair", [x], list(material.regularized_equilibrium(l, x, -0.3, 0.4)))
+    assert [float(v) for v in pair(lm)] == pytest.approx([residual, tension], rel=1e-14,
+                                                         abs=1e-16)
