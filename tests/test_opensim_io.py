@@ -214,12 +214,16 @@ def test_muscle_from_osim(imported):
             implicit.activation_smoothing) == (0.02, 0.07, 0.2)
     explicit = muscle_from_osim(muscle(imported, "thelen_degroote.osim", "degroote_explicit"))
     assert explicit.internal_states() == ["muscle_length"]
+    # Millard2012 and Thelen2003: OpenSim's own activation law, as the file has it.
     millard = muscle(imported, "millard.osim", "millard_compliant")
-    assert muscle_from_osim(millard).internal_states() == ["muscle_length"]
-    forced = muscle_from_osim(millard, activation_dynamics=True)
-    assert forced.internal_states() == ["activation", "muscle_length"]
-    assert (forced.activation_time_constant, forced.deactivation_time_constant) == \
-        (0.012, 0.05)
+    imported_millard = muscle_from_osim(millard)
+    assert imported_millard.internal_states() == ["activation", "muscle_length"]
+    assert imported_millard.opensim_activation
+    assert (imported_millard.activation_time_constant,
+            imported_millard.deactivation_time_constant,
+            imported_millard.minimum_activation) == (0.012, 0.05, 0.02)
+    off = muscle_from_osim(millard, activation_dynamics=False)
+    assert off.internal_states() == ["muscle_length"]
     rigid = muscle_from_osim(muscle(imported, "millard.osim", "millard_rigid"))
     rigid.set_excitation(0.6)
     assert rigid.compute_f(0.18) == pytest.approx(150.0, rel=1e-12)

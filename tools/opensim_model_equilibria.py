@@ -81,11 +81,10 @@ def muscle_records(model, state, muscle, pose):
         muscle.setActivation(state, activation)
         record = {"pose": pose, "activation": activation}
         try:
-            model.realizePosition(state)
-            record["l"] = muscle.getLength(state)
             muscle.computeEquilibrium(state)
             model.realizeDynamics(state)
-            record.update({"converged": True,
+            # the path length of the state the forces belong to
+            record.update({"l": muscle.getLength(state), "converged": True,
                            "tendon_force": muscle.getTendonForce(state),
                            "fiber_length": muscle.getFiberLength(state),
                            "lm": muscle.getFiberLengthAlongTendon(state),

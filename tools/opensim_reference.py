@@ -27,8 +27,13 @@ script, description and the meaning of every field):
     beyond their domains.
 ``opensim_millard2012_bezier_equilibrium.json``
     ``equilibrateMuscles`` results of Millard2012EquilibriumMuscles with
-    default and customised curves (written, with the previous file, by
-    ``--millard-bezier`` alone).
+    default and customised curves.
+``opensim_thelen2003_force_velocity.json``
+    Thelen2003Muscle fibre velocities and force-velocity multipliers as OpenSim
+    solves them.
+``opensim_activation_rates.json``
+    Activation rates of Millard2012EquilibriumMuscle and Thelen2003Muscle
+    (these four files are written by ``--millard-bezier`` alone).
 ``opensim_equilibrium.json``
     Static (zero-velocity) equilibria from ``Model.equilibrateMuscles`` for
     Millard2012EquilibriumMuscle (damped and undamped) and Thelen2003Muscle
@@ -757,6 +762,105 @@ def millard_bezier_equilibrium_data():
     return {"header": header(description, fields), "cases": cases}
 
 
+# Thelen2003Muscle force-velocity samples: the fibre velocity OpenSim solves
+# for from the tendon force (its inverse force-velocity law), and the
+# multiplier it reports, over grids of fibre and tendon stretch.
+THELEN_FV_PARAMETERS = [
+    dict(PARAMETER_SETS[0], Af=0.25, Flen=1.4, fv_linear_extrap_threshold=0.95),
+    dict(PARAMETER_SETS[1], Af=0.3, Flen=1.6, fv_linear_extrap_threshold=0.9),
+]
+THELEN_FV_ACTIVATIONS = [0.05, 0.3, 1.0]
+THELEN_FV_FIBER_FACTORS = [0.8, 1.0, 1.2]
+THELEN_FV_TENDON_STRAINS = [0.001, 0.005, 0.01, 0.02, 0.03, 0.045, 0.06, 0.08]
+
+
+def thelen_force_velocity_data():
+    cases = []
+    for params in THELEN_FV_PARAMETERS:
+        muscle = osim.Thelen2003Muscle(
+            "muscle", params["max_isometric_force"], params["optimal_fiber_length"],
+            params["tendon_slack_length"], params["pennation_angle_at_optimal"])
+        for name in ("Af", "Flen", "fv_linear_extrap_threshold"):
+            getattr(muscle, "set_" + name)(params[name])
+        sm = SingleMuscleModel(muscle)
+        m = sm.muscle
+        lo, T = params["optimal_fiber_length"], params["tendon_slack_length"]
+        height = lo * math.sin(params["pennation_angle_at_optimal"])
+        records = []
+        for a in THELEN_FV_ACTIVATIONS:
+            for factor in THELEN_FV_FIBER_FACTORS:
+                fiber = factor * lo
+                along = math.sqrt(fiber ** 2 - height ** 2)
+                for strain in THELEN_FV_TENDON_STRAINS:
+                    sm.set_length_and_activation(along + T * (1 + strain), a)
+                    sm.set_fiber_length(fiber)
+                    records.append({
+                        "activation": a, "fiber_length": fiber,
+                        "tendon_strain": strain,
+                        "normalized_fiber_velocity": m.getFiberVelocity(sm.state)
+                        / (lo * m.getMaxContractionVelocity()),
+                        "force_velocity_multiplier": m.getForceVelocityMultiplier(sm.state),
+                        "active_force_length_multiplier":
+                            m.getActiveForceLengthMultiplier(sm.state)})
+        cases.append({"parameters": dict(params), "records": records})
+    description = (
+        "Thelen2003Muscle force-velocity as OpenSim 4.6 applies it: with the fibre "
+        "length and the path length set (tendon strain given), OpenSim solves its "
+        "inverse force-velocity law for the fibre velocity; recorded with the "
+        "multiplier it reports (getForceVelocityMultiplier).")
+    fields = {"parameters": "Fo N, lo m, T m, pennation rad, Af, Flen, threshold",
+              "activation": "activation state", "fiber_length": "m",
+              "tendon_strain": "(lT - T)/T",
+              "normalized_fiber_velocity": "fibre velocity / (lo vmax)",
+              "force_velocity_multiplier": "fV reported by OpenSim",
+              "active_force_length_multiplier": "fL reported by OpenSim"}
+    return {"header": header(description, fields), "cases": cases}
+
+
+# Activation rates of Millard2012EquilibriumMuscle and Thelen2003Muscle:
+# (activation state, control) pairs, inside and outside the bounds.
+ACTIVATION_RATE_POINTS = [(0.5, 0.8), (0.5, 0.2), (0.005, 0.0), (0.005, 0.01), (0.3, 1.0),
+                          (0.3, 0.0), (1.2, 0.5), (0.02, 0.02), (0.9, 0.95), (0.7, 0.1)]
+ACTIVATION_RATE_MUSCLES = {
+    "Millard2012EquilibriumMuscle": {"minimum_activation": 0.02,
+                                     "activation_time_constant": 0.012,
+                                     "deactivation_time_constant": 0.05},
+    "Thelen2003Muscle": {"minimum_activation": 0.03, "activation_time_constant": 0.02,
+                         "deactivation_time_constant": 0.06},
+}
+
+
+def activation_rate_data():
+    cases = []
+    for cls, settings in ACTIVATION_RATE_MUSCLES.items():
+        muscle = getattr(osim, cls)("muscle", 1000.0, 0.1, 0.2, 0.0)
+        for name, value in settings.items():
+            getattr(muscle, "set_" + name)(value)
+        muscle.setMinControl(settings["minimum_activation"])
+        sm = SingleMuscleModel(muscle)
+        m, model, state = sm.muscle, sm.model, sm.state
+        records = []
+        for activation, control in ACTIVATION_RATE_POINTS:
+            sm.set_length_and_activation(0.3, activation)
+            model.realizeVelocity(state)
+            controls = model.updControls(state)
+            m.setControls(osim.Vector(1, control), controls)
+            model.setControls(state, controls)
+            model.realizeAcceleration(state)
+            records.append({"activation": activation, "control": control,
+                            "activation_in_use": m.getActivation(state),
+                            "rate": m.getStateVariableDerivativeValue(state, "activation")})
+        cases.append({"muscle": cls, "settings": dict(settings), "records": records})
+    description = ("d(activation)/dt of Millard2012EquilibriumMuscle and Thelen2003Muscle "
+                   "at activation states and controls (excitations) inside and outside "
+                   "their bounds.")
+    fields = {"settings": "properties set", "activation": "activation state set",
+              "control": "the muscle's control (excitation)",
+              "activation_in_use": "getActivation (clamped)",
+              "rate": "derivative of the activation state, 1/s"}
+    return {"header": header(description, fields), "cases": cases}
+
+
 def degroote_curves_data():
     muscle = osim.DeGrooteFregly2016Muscle()
     muscle.finalizeFromProperties()
@@ -928,6 +1032,9 @@ def write_millard_bezier_files(directory):
                millard_bezier_curves_data())
     write_json(directory, "opensim_millard2012_bezier_equilibrium.json",
                millard_bezier_equilibrium_data())
+    write_json(directory, "opensim_thelen2003_force_velocity.json",
+               thelen_force_velocity_data())
+    write_json(directory, "opensim_activation_rates.json", activation_rate_data())
 
 
 def parse_args():
@@ -938,8 +1045,9 @@ def parse_args():
                         help="only time equilibrateMuscles and write "
                              "opensim_timing.json")
     parser.add_argument("--millard-bezier", action="store_true",
-                        help="only write the Bezier-curve files "
-                             "(opensim_millard2012_bezier_*.json)")
+                        help="only write opensim_millard2012_bezier_*.json, "
+                             "opensim_thelen2003_force_velocity.json and "
+                             "opensim_activation_rates.json")
     parser.add_argument("--calls", type=int, default=5000,
                         help="timed calls per muscle type (with --time)")
     return parser.parse_args()

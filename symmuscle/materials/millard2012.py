@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 
 from ..curves import millard2012
 from ..curves import opensim_millard2012 as bezier
@@ -81,8 +82,6 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
     curve parameters and these switches must be numbers (not symbols).
     """
 
-    opensim_curves = Property(False, "OpenSim's Bezier curves and equilibrium rules",
-                              kind=bool)
     active_min_norm_fibre_length = _curve_property(
         0.4441, "active force-length: normalized fibre length where it starts", Range(0.0))
     active_transition_norm_fibre_length = _curve_property(
@@ -133,11 +132,8 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
                                              Range(0.0, 1.0))
 
     def __init__(self, fmax=1000.0, lopt=0.1, tslack=0.2, opt_pen_ang=0.0, curves="artisynth"):
-        if curves not in ("artisynth", "opensim"):
-            raise ValueError(f"curves must be 'artisynth' or 'opensim', got {curves!r}")
         super().__init__(fmax, lopt, tslack, opt_pen_ang)
-        if curves == "opensim":
-            self.set_properties(opensim_curves=True, **OPENSIM_SETTINGS)
+        self._set_curves(curves, OPENSIM_SETTINGS)
         if not self.has_symbolic_properties():
             initial = self.opt_fibre_length * math.cos(self.opt_pennation_angle)
             self._muscle_length = self._muscle_length_prev = initial
@@ -256,8 +252,9 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
             return 0.0
         return self.fibre_damping
 
-    def _follows_opensim(self) -> bool:
-        return self.opensim_curves
-
     def _minimum_active_fibre_length(self):
-        return self.active_min_norm_fibre_length * self.opt_fibre_length
+        """lo active_min_norm_fibre_length, at least SimTK's SignificantReal."""
+        length = self.active_min_norm_fibre_length * self.opt_fibre_length
+        if is_symbolic(length):
+            return ca.fmax(length, bezier.SIGNIFICANT_REAL)
+        return max(length, bezier.SIGNIFICANT_REAL)

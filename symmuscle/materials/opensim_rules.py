@@ -4,8 +4,9 @@ minimum fibre length it implies.
 
 Mixed into an :class:`~symmuscle.materials.equilibrium.EquilibriumAxialMuscle`.
 With the defaults (``minimum_activation`` 0, ``maximum_pennation_angle`` pi/2)
-nothing changes: ArtiSynth has neither limit.  A subclass says with
-:meth:`OpenSimRules._follows_opensim` when OpenSim's rules are in force.
+nothing changes: ArtiSynth has neither limit.  The switch
+``opensim_curves`` (a material's ``curves="opensim"``) puts OpenSim's
+curves and these rules in force.
 """
 
 from __future__ import annotations
@@ -16,9 +17,6 @@ import casadi as ca
 
 from ..evaluation import is_symbolic
 from .properties import Property, Range
-
-#: SimTK's SignificantReal, OpenSim's smallest fibre length.
-SIGNIFICANT_REAL = 2.220446049250313e-16 ** 0.875
 
 #: Newton steps after the bracketing solve when OpenSim's rules are in force,
 #: and their difference step as a fraction of T + lo.
@@ -37,6 +35,7 @@ class OpenSimRules:
       (and never pushes).
     """
 
+    opensim_curves = Property(False, "OpenSim's curves and equilibrium rules", kind=bool)
     minimum_activation = Property(0.0, "activation floor (OpenSim: 0.01)", Range(0.0, 1.0))
     maximum_pennation_angle = Property(
         math.pi / 2, "largest pennation angle, rad (OpenSim: acos(0.1))",
@@ -44,7 +43,15 @@ class OpenSimRules:
 
     def _follows_opensim(self) -> bool:
         """True when OpenSim's rules (minimum fibre length, rigid-tendon clamp) apply."""
-        return False
+        return self.opensim_curves
+
+    def _set_curves(self, curves, opensim_settings):
+        """The constructors' ``curves`` argument: "opensim" switches
+        ``opensim_curves`` on and sets OpenSim's defaults ``opensim_settings``."""
+        if curves not in ("artisynth", "opensim"):
+            raise ValueError(f"curves must be 'artisynth' or 'opensim', got {curves!r}")
+        if curves == "opensim":
+            self.set_properties(opensim_curves=True, **opensim_settings)
 
     def _minimum_active_fibre_length(self):
         """A lower bound of the fibre length besides the pennation limit (0 here)."""
@@ -58,7 +65,7 @@ class OpenSimRules:
 
     def minimum_fibre_length(self):
         """OpenSim's minimum fibre length when its rules apply (else 0):
-        max(lo sin(phi_o)/sin(maximum_pennation_angle), active minimum, 2e-14)."""
+        max(lo sin(phi_o)/sin(maximum_pennation_angle), the active minimum)."""
         if not self._follows_opensim():
             return 0.0
         active = self._minimum_active_fibre_length()
@@ -66,8 +73,8 @@ class OpenSimRules:
             if is_symbolic(self.maximum_pennation_angle) \
             else self.fibre_height / math.sin(self.maximum_pennation_angle)
         if any(is_symbolic(v) for v in (active, pennation)):
-            return ca.fmax(ca.fmax(active, pennation), SIGNIFICANT_REAL)
-        return max(active, pennation, SIGNIFICANT_REAL)
+            return ca.fmax(active, pennation)
+        return max(active, pennation)
 
     def _minimum_muscle_length(self):
         """lm at the minimum fibre length, sqrt(lmin^2 - H^2) (0 without OpenSim's rules)."""

@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..activation import activation_rate
+from ..activation import activation_rate, opensim_activation_rate
 from ..evaluation import is_symbolic
 from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMaterial,
                          SimpleAxialMuscle)
-from ..materials.properties import POSITIVE, Property
+from ..materials.properties import POSITIVE, Property, Range
 
 
 class AxialSpring:
@@ -177,7 +177,9 @@ class Muscle(AxialSpring):
     As in ArtiSynth there is no activation dynamics by default: the excitation
     is passed to the material as its activation.  ``activation_dynamics=True``
     adds first-order activation dynamics with the time constants below (a
-    state of the model, see :mod:`symmuscle.activation`).
+    state of the model, see :mod:`symmuscle.activation`): De Groote's smooth
+    law, or with ``opensim_activation`` the law of OpenSim's Millard2012 and
+    Thelen2003 muscles with the floor ``minimum_activation``.
     """
 
     activation_dynamics = Property(False, "first-order activation dynamics", kind=bool)
@@ -186,6 +188,10 @@ class Muscle(AxialSpring):
                                           POSITIVE)
     activation_smoothing = Property(0.1, "smoothing b of the activation/deactivation switch",
                                     POSITIVE)
+    opensim_activation = Property(
+        False, "OpenSim's Millard2012/Thelen2003 law instead (sharp switch, floor)", kind=bool)
+    minimum_activation = Property(0.0, "activation floor of the OpenSim law",
+                                  Range(0.0, 1.0))
 
     def __init__(self, name=None, rest_length=0.0, material=None):
         self._excitation = 0.0
@@ -230,6 +236,10 @@ class Muscle(AxialSpring):
         if not self.activation_dynamics:
             return []
         a = states["activation"]
+        if self.opensim_activation:
+            return [rates["activation"] - opensim_activation_rate(
+                excitation, a, self.activation_time_constant,
+                self.deactivation_time_constant, self.minimum_activation)]
         return [rates["activation"] - activation_rate(
             excitation, a, self.activation_time_constant, self.deactivation_time_constant,
             self.activation_smoothing)]

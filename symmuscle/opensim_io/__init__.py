@@ -24,7 +24,7 @@ CasADi and cannot share a process with symmuscle)::
     # the insertion is given in the slider body's frame, at x = 0.05 in that model
     mass = model.add_particle(sm.Particle("mass", 1.0, insertion[0] + 0.05, *insertion[1:]))
     model.attach_axial_spring(fixed, mass, muscle_from_osim(thelen))
-    result = sm.simulate(model, 0.05, h=0.01)
+    result = sm.simulate(model, 0.05, h=0.005)
 
 Property mapping (OpenSim -> symmuscle material):
 

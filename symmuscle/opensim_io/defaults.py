@@ -38,6 +38,8 @@ OPENSIM_DEFAULTS = {
         "fv_linear_extrap_threshold": 0.95,
         "activation_time_constant": 0.015,
         "deactivation_time_constant": 0.05,
+        "minimum_activation": 0.01,
+        "maximum_pennation_angle": 1.4706289056333368,     # acos(0.1)
     },
     "DeGrooteFregly2016Muscle": {
         **_COMMON_DEFAULTS,

@@ -129,12 +129,17 @@ def _opensim_millard():
     return Millard2012AxialMuscle(curves="opensim")
 
 
+def _opensim_thelen():
+    """The material of an imported Thelen2003Muscle."""
+    return Thelen2003AxialMuscle(curves="opensim")
+
+
 #: Per OpenSim class: the symmuscle material (class or factory) and the
 #: property mappings (``curve/property`` for properties of a curve object).
 SUPPORTED_CLASSES = {
     "Millard2012EquilibriumMuscle": (
         _opensim_millard, _COMMON_MAPPINGS + [_DAMPING] + _OPENSIM_LIMITS + _MILLARD_CURVES),
-    "Thelen2003Muscle": (Thelen2003AxialMuscle, _COMMON_MAPPINGS + _floats([
+    "Thelen2003Muscle": (_opensim_thelen, _COMMON_MAPPINGS + _OPENSIM_LIMITS + _floats([
         ("FmaxTendonStrain", "fmax_tendon_strain"),
         ("FmaxMuscleStrain", "fmax_muscle_strain"),
         ("KshapeActive", "k_shape_active"),

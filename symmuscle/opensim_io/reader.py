@@ -339,20 +339,21 @@ def _read_path_point(point, where) -> OsimPathPoint:
 def muscle_from_osim(osim_muscle: OsimMuscle, activation_dynamics: bool | None = None,
                      rest_length: float = 0.0) -> Muscle:
     """A :class:`symmuscle.model.Muscle` named as the OpenSim muscle, carrying a
-    copy of its material.
+    copy of its material, with the activation dynamics of the file.
 
-    ``activation_dynamics``: ``None`` (default) follows the file for a
-    DeGrooteFregly2016 muscle, whose activation law (with its time constants
-    and smoothing) is symmuscle's, and is off for Millard2012 and Thelen2003,
-    whose OpenSim activation models differ (ArtiSynth has none).  ``True``
-    turns symmuscle's first-order activation dynamics on with the file's time
-    constants; ``False`` off.
+    ``activation_dynamics``: ``None`` (default) follows the file
+    (``not ignore_activation_dynamics``); ``True`` or ``False`` turn them on or
+    off.  The law is the OpenSim class's own: for DeGrooteFregly2016 De
+    Groote's smooth switch with the file's smoothing, for Millard2012 and
+    Thelen2003 OpenSim's first-order law with the material's
+    ``minimum_activation`` (``Muscle.opensim_activation``); the time constants
+    are the file's.
     """
     material = osim_muscle.material
     is_degroote = isinstance(material, DeGrooteFregly2016AxialMuscle)
     muscle = Muscle(osim_muscle.name, rest_length=rest_length, material=material)
     if activation_dynamics is None:
-        activation_dynamics = is_degroote and osim_muscle.activation_dynamics
+        activation_dynamics = osim_muscle.activation_dynamics
     muscle.activation_dynamics = bool(activation_dynamics)
     if is_degroote:
         muscle.activation_time_constant = material.activation_time_constant
@@ -361,4 +362,6 @@ def muscle_from_osim(osim_muscle: OsimMuscle, activation_dynamics: bool | None =
     else:
         muscle.activation_time_constant = osim_muscle.activation_time_constant
         muscle.deactivation_time_constant = osim_muscle.deactivation_time_constant
+        muscle.opensim_activation = True
+        muscle.minimum_activation = material.minimum_activation
     return muscle
