@@ -36,9 +36,10 @@ from ..evaluation import Law
 SQRT_EPS = math.sqrt(2.220446049250313e-16)
 SIGNIFICANT_REAL = 2.220446049250313e-16 ** 0.875
 
-#: Newton steps for the Bezier parameter (8 reach roundoff on every OpenSim
-#: curve set checked; the rest is margin for custom parameters).
-NEWTON_ITERATIONS = 12
+#: Newton steps for the Bezier parameter from the chord guess: 7 reach
+#: roundoff on the 19 OpenSim curve sets of the tests (20001 points each),
+#: 6 leave 4e-8; one more for margin (random custom sets are tested too).
+NEWTON_ITERATIONS = 8
 
 _BINOMIAL5 = (1, 5, 10, 10, 5, 1)
 
