@@ -186,3 +186,19 @@ def test_ad_derivatives_of_the_residual_match_finite_differences():
         step[i] = h
         fd = (float(f(point + step)[0]) - float(f(point - step)[0])) / (2 * h)
         assert jac[i] == pytest.approx(fd, rel=1e-6, abs=1e-6)
+
+
+def test_symbolic_properties_and_code_generation():
+    m = sm.Millard2012AxialMuscle(curves="opensim")
+    lopt = ca.SX.sym("lopt")
+    m.opt_fibre_length = lopt
+    g = m.equilibrium_residual(0.3, 0.1, 0.0, 0.5)
+    assert isinstance(g, ca.SX) and ca.depends_on(g, lopt)
+    numeric = sm.Millard2012AxialMuscle(curves="opensim")
+    assert float(ca.substitute(g, lopt, 0.1)) == pytest.approx(
+        numeric.equilibrium_residual(0.3, 0.1, 0.0, 0.5), rel=1e-14)
+    solve = numeric.static_solve_function()
+    assert not solve.has_free()
+    generator = ca.CodeGenerator("millard_opensim.c")
+    generator.add(solve)
+    assert "Millard2012AxialMuscle_static_solve" in generator.dump()

@@ -36,6 +36,17 @@ all three classes                       ``max_isometric_force`` -> ``max_iso_for
                                         ``max_contraction_velocity``,
                                         ``ignore_tendon_compliance`` -> ``rigid_tendon``
 Millard2012, DeGrooteFregly2016         ``fiber_damping`` -> ``fibre_damping``
+Millard2012, Thelen2003                 ``minimum_activation``,
+                                        ``maximum_pennation_angle``; the material
+                                        is built with ``curves="opensim"``
+Millard2012 curve objects               ``ActiveForceLengthCurve/P`` ->
+                                        ``active_P`` (``fiber`` -> ``fibre`` in P),
+                                        ``FiberForceLengthCurve/P`` -> ``passive_P``,
+                                        ``TendonForceLengthCurve/P`` -> ``tendon_P``,
+                                        ``ForceVelocityCurve/P`` -> ``fv_P``
+                                        (``max_eccentric_velocity_force_multiplier``
+                                        -> ``fv_max_eccentric_force_multiplier``);
+                                        an empty optional property is unset
 Thelen2003                              ``FmaxTendonStrain``, ``FmaxMuscleStrain``,
                                         ``KshapeActive``, ``KshapePassive``, ``Af``,
                                         ``Flen``, ``fv_linear_extrap_threshold`` ->
@@ -61,31 +72,23 @@ not ArtiSynth's: a Millard muscle without ``fiber_damping`` gets 0.1 (ArtiSynth:
 0), a Thelen muscle without ``fv_linear_extrap_threshold`` gets 0.95
 (ArtiSynth: 0.99).  Every value written in the file is imported as written.
 
+Millard2012 and Thelen2003 muscles are OpenSim's own (``curves="opensim"``):
+Millard's quintic Bezier curves built from the file's curve objects
+(customised ones included), OpenSim's damped/undamped adaptation of them
+(``fiber_damping`` below 0.001 is OpenSim's undamped model), Thelen's
+force-velocity with beta from 2 + 2/Af, the activation floor
+``minimum_activation``, the pennation limit ``maximum_pennation_angle`` and
+the minimum fibre length they imply.  Their static equilibria match
+``equilibrateMuscles`` to OpenSim's own tolerance (1e-8 Fo).
+:func:`muscle_from_osim` gives them OpenSim's activation dynamics as the file
+has them (``ignore_activation_dynamics``, the time constants).
+
 Deliberate differences (what the imported material does not reproduce):
 
-* ``minimum_activation`` (0.01 by default in Millard and Thelen),
-  ``maximum_pennation_angle`` (acos(0.1)), the minimum fibre length they imply,
-  ``min_control`` / ``max_control``, ``default_activation``,
-  ``default_fiber_length``: ArtiSynth's materials have no activation floor and
-  no pennation clamp.  Written in the file, they are listed in
-  :attr:`OsimMuscle.ignored`.
-* Millard2012 curves: ArtiSynth's materials use fixed cubic Hermite
-  approximations of OpenSim's *default* quintic Bezier curves (they differ by
-  up to 0.094).  A curve object customised in the file (any property other
-  than OpenSim's defaults) cannot be represented: it is listed in
-  ``ignored`` and a :class:`OsimImportWarning` is issued.  The values OpenSim
-  writes itself when it adapts the curves to the damped or undamped model
-  (active force-length ``minimum_value`` 0 or 0.1, force-velocity slopes at
-  +-vmax 0 or half the slopes near vmax) count as default.
-* Millard2012 ``fiber_damping``: OpenSim treats a value below 0.001 as 0 (its
-  undamped model, with an active floor of 0.1); the imported value is the
-  file's.
-* Thelen2003 force-velocity: ArtiSynth's curve (and so the imported
-  material) differs from OpenSim's in the eccentric ``beta``; the static
-  (zero-velocity) equilibria agree.
-* Activation dynamics: only the DeGrooteFregly2016 law is symmuscle's (see
-  :func:`muscle_from_osim`).  Millard's and Thelen's activation models and
-  time constants are listed in ``ignored``.
+* ``min_control`` / ``max_control``, ``default_activation``,
+  ``default_fiber_length``: listed in :attr:`OsimMuscle.ignored`.
+* With ``ignore_activation_dynamics`` true, OpenSim floors the activation at
+  its activation model's 0.01; the material floors it at ``minimum_activation``.
 * ``tendon_compliance_dynamics_mode`` ``explicit`` gives a muscle-length state
   in a symmuscle model (the equilibrium residual is the same).
 * The path: plain ``PathPoint`` elements are read; ``ConditionalPathPoint``,
