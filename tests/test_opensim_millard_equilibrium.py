@@ -202,3 +202,48 @@ def test_symbolic_properties_and_code_generation():
     generator = ca.CodeGenerator("millard_opensim.c")
     generator.add(solve)
     assert "Millard2012AxialMuscle_static_solve" in generator.dump()
+
+
+# --- imported from a file OpenSim wrote (tools/opensim_models.py) -----------------------
+
+OSIM = os.path.join(DATA, "osim")
+with open(os.path.join(OSIM, "expected.json")) as _f:
+    EXPECTED = json.load(_f)["models"]["millard_opensim_curves.osim"]
+
+
+def imported(name):
+    from symmuscle.opensim_io import read_osim_muscles
+    (muscle,) = read_osim_muscles(os.path.join(OSIM, "millard_opensim_curves.osim"),
+                                  names=[name])
+    return muscle
+
+
+@pytest.mark.parametrize("name", [n for n, r in EXPECTED.items()
+                                  if r["class"] == "Millard2012EquilibriumMuscle"])
+def test_imported_curves_equal_opensims_in_force(name):
+    material = imported(name).material
+    assert material.opensim_curves
+    in_use = material.curve_parameters_in_use()
+    ours = {"ActiveForceLengthCurve": in_use["active_force_length"],
+            "FiberForceLengthCurve": in_use["passive_force_length"],
+            "TendonForceLengthCurve": in_use["tendon_force_length"],
+            "ForceVelocityCurve": in_use["force_velocity"]}
+    renamed = {"max_eccentric_velocity_force_multiplier":
+               "max_eccentric_velocity_force_multiplier"}
+    for curve, parameters in EXPECTED[name]["curves"].items():
+        for key, value in parameters.items():
+            assert ours[curve][renamed.get(key, key)] == value, (curve, key)
+    assert material.is_damped() == EXPECTED[name]["use_fiber_damping"]
+
+
+@pytest.mark.parametrize("name", list(EXPECTED))
+def test_imported_static_tendon_force_equals_opensims(name):
+    reference = EXPECTED[name]["equilibrium"]
+    material = imported(name).material
+    lm = material.compute_lm_with_constant_vm(reference["length"], 0.0, reference["activation"])
+    force = material.tendon_force(reference["length"], lm)
+    assert abs(force - reference["tendon_force"]) <= 1e-6 * material.max_iso_force
+    assert lm == pytest.approx(reference["fiber_length_along_tendon"], rel=1e-6)
+    properties = EXPECTED[name]["properties"]
+    assert material.minimum_activation == properties["minimum_activation"]
+    assert material.maximum_pennation_angle == properties["maximum_pennation_angle"]

@@ -19,6 +19,12 @@ repository root::
     A Thelen2003Muscle with non-default curve parameters, a
     DeGrooteFregly2016Muscle in implicit tendon compliance mode and one in
     explicit mode without passive fibre force or activation dynamics.
+``millard_opensim_curves.osim``
+    Millard2012EquilibriumMuscles configured as Rajagopal2016 and
+    RajagopalLaiUhlrich2023 (customised active and passive curves), an undamped
+    one with customised tendon and force-velocity curves and a pennation
+    limit, and a Thelen2003Muscle with an activation floor and a pennation
+    limit.
 ``defaults.osim``
     One muscle of each class with OpenSim's default properties (only the path
     is set), so the file omits the properties.
@@ -89,6 +95,52 @@ def millard_custom_curves():
     return m
 
 
+def rajagopal_active():
+    return osim.ActiveForceLengthCurve(0.25, 0.77, 1.9, 0.75, 0.0)
+
+
+def millard_rajagopal2016():
+    """Rajagopal2016's configuration: custom active curve, damped, minimum activation 0.01."""
+    m = set_common(osim.Millard2012EquilibriumMuscle(), 1500.0, 0.1, 0.35, 0.2, 10.0)
+    m.set_fiber_damping(0.1)
+    m.set_minimum_activation(0.01)
+    m.setMinControl(0.01)
+    m.setActiveForceLengthCurve(rajagopal_active())
+    m.setForceVelocityCurve(osim.ForceVelocityCurve(0.0, 0.25, 5.0, 0.0, 0.15, 1.4, 0.6, 0.9))
+    return m
+
+
+def millard_rajagopal2023_soleus():
+    """RajagopalLaiUhlrich2023's soleus: all optional passive-curve properties written."""
+    m = set_common(osim.Millard2012EquilibriumMuscle(), 3500.0, 0.05, 0.25, 0.3, 10.0)
+    m.set_minimum_activation(0.01)
+    m.setMinControl(0.01)
+    m.setActiveForceLengthCurve(rajagopal_active())
+    m.setFiberForceLengthCurve(osim.FiberForceLengthCurve(
+        0.040164445253196415, 0.76595209754141225, 0.2, 2.7556269298527343, 0.75))
+    return m
+
+
+def millard_undamped_custom():
+    """Undamped (OpenSim's classic Hill model) with custom tendon and velocity curves."""
+    m = set_common(osim.Millard2012EquilibriumMuscle(), 200.0, 0.06, 0.15, 0.1, 12.0)
+    m.set_fiber_damping(0.0)
+    m.set_minimum_activation(0.02)
+    m.setMinControl(0.02)
+    m.set_maximum_pennation_angle(1.2)
+    m.setTendonForceLengthCurve(osim.TendonForceLengthCurve(0.04, 45.0, 0.6, 0.7))
+    m.setForceVelocityCurve(osim.ForceVelocityCurve(0.1, 0.3, 4.0, 0.05, 0.2, 1.6, 0.5, 0.8))
+    return m
+
+
+def thelen_limits():
+    m = set_common(osim.Thelen2003Muscle(), 400.0, 0.07, 0.2, 0.4, 10.0)
+    m.set_minimum_activation(0.05)
+    m.setMinControl(0.05)
+    m.set_maximum_pennation_angle(1.0)
+    return m
+
+
 def thelen_custom():
     m = set_common(osim.Thelen2003Muscle(), 600.0, 0.09, 0.22, 0.15, 9.0)
     m.set_FmaxTendonStrain(0.05)
@@ -137,6 +189,13 @@ MODELS = [
         ("thelen", thelen_custom, 0.22 * 1.02 + 1.05 * 0.09),
         ("degroote_implicit", degroote_implicit, 0.05 * 1.03 + 1.0 * 0.1),
         ("degroote_explicit", degroote_explicit, 0.15 * 1.02 + 0.95 * 0.07),
+    ]),
+    ("millard_opensim_curves.osim", [
+        ("millard_rajagopal2016", millard_rajagopal2016, 0.35 * 1.02 + 0.95 * 0.1),
+        ("millard_rajagopal2023_soleus", millard_rajagopal2023_soleus,
+         0.25 * 1.03 + 1.2 * 0.05),
+        ("millard_undamped_custom", millard_undamped_custom, 0.15 * 1.02 + 1.1 * 0.06),
+        ("thelen_limits", thelen_limits, 0.2 * 1.01 + 0.9 * 0.07),
     ]),
     ("defaults.osim", [
         ("millard_default", osim.Millard2012EquilibriumMuscle, 0.2 * 1.02 + 0.1),
@@ -233,12 +292,14 @@ def curve_parameters(muscle):
     """Every property of the four curve objects, as in force (None if unset)."""
     result = {}
     for curve_name in MILLARD_CURVES:
-        curve = muscle.getPropertyByName(curve_name).getValueAsObject()
+        generic = muscle.getPropertyByName(curve_name).getValueAsObject()
+        curve = getattr(osim, curve_name).safeDownCast(generic)
         values = {}
         for i in range(curve.getNumProperties()):
             prop = curve.getPropertyByIndex(i)
-            text = prop.toString()
-            values[prop.getName()] = None if text == "()" else float(text)
+            # the typed getter keeps every digit (toString rounds)
+            values[prop.getName()] = None if prop.toString() == "()" \
+                else getattr(curve, "get_" + prop.getName())()
         result[curve_name] = values
     return result
 
