@@ -4,8 +4,8 @@ cubic Hermite curves, measured in the same run.
 For each of the four curves: the value, and the value with its slope (by AD),
 as ``casadi.Function`` mapped over N points in CasADi's virtual machine and,
 where a C compiler is available, JIT-compiled.  The Bezier curves solve for
-their parameter with a fixed number of Newton steps
-(:data:`symmuscle.curves.opensim_millard2012.NEWTON_ITERATIONS`).  Also the
+their parameter with a fixed number of Newton steps chosen per curve
+(``curve.iterations``).  Also the
 compliant-tendon static solve of Millard2012AxialMuscle with either curve set
 (the whole equilibrium, per call).
 
@@ -113,7 +113,7 @@ def main():
     write_json(args.out, {"machine": platform.platform(), "processor": platform.processor(),
                           "casadi": ca.__version__, "numpy": np.__version__,
                           "repeat": args.repeat,
-                          "newton_iterations": bezier.NEWTON_ITERATIONS,
+                          "newton_iterations": {n: c.iterations for n, c in BEZIER.items()},
                           "curves": rows, "static_solve": solves})
 
 

@@ -11,10 +11,13 @@ CasADi expressions, so they accept floats, NumPy arrays, SX and MX and
 generate C code.
 
 Evaluating y(x) needs the Bezier parameter u of x(u) = x.  Here that is a
-fixed number (:data:`NEWTON_ITERATIONS`) of Newton steps (all but the last
-two clamped to [0, 1]) from the chord guess, on the segment selected with ``if_else``: no
-data-dependent branching, and the same graph for every x.  The root is
-exact to roundoff (|x(u) - x| ~ 1e-16), tighter than OpenSim's own
+fixed number of Newton steps (all but the last two clamped to [0, 1]) on the
+segment selected with ``if_else``, from a polynomial guess (degree
+:data:`GUESS_DEGREE`, fitted to the inverse at construction): no
+data-dependent branching, and the same graph for every x.  The step count
+is chosen per curve at construction: one more than the steps that bring u
+within 1e-9 of the root on a dense grid of every segment (typically 4 or 5
+in all), so the root is exact to roundoff (|x(u) - x| ~ 1e-16), tighter than OpenSim's own
 tolerance of 100 machine epsilons; derivatives by AD through the steps
 equal dy/dx = y'(u)/x'(u) once converged.
 
@@ -29,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from ..evaluation import Law
 
@@ -36,10 +40,18 @@ from ..evaluation import Law
 SQRT_EPS = math.sqrt(2.220446049250313e-16)
 SIGNIFICANT_REAL = 2.220446049250313e-16 ** 0.875
 
-#: Newton steps for the Bezier parameter from the chord guess: 7 reach
-#: roundoff on the 19 OpenSim curve sets of the tests (20001 points each),
-#: 6 leave 4e-8; one more for margin (random custom sets are tested too).
-NEWTON_ITERATIONS = 8
+#: Degree of the polynomial first guess u(x) fitted on each segment.
+GUESS_DEGREE = 5
+
+#: Bounds of the Newton step count chosen per curve (the last two steps are
+#: unclamped, so at least 3); the most a curve may need before it is refused.
+MIN_ITERATIONS = 3
+MAX_ITERATIONS = 30
+
+#: Points per segment on which the step count is chosen, and the distance
+#: from the root in u after which one more Newton step reaches roundoff.
+CHECK_POINTS = 4001
+NEAR_ROOT = 1e-9
 
 _BINOMIAL5 = (1, 5, 10, 10, 5, 1)
 
@@ -70,6 +82,56 @@ def _clamp(value, low, high):
 
 def _derivative_coefficients(coefficients):
     return tuple(j * c for j, c in enumerate(coefficients) if j > 0)
+
+
+def _numeric_horner(coefficients, u):
+    result = np.full_like(u, coefficients[-1])
+    for c in reversed(coefficients[:-1]):
+        result = result * u + c
+    return result
+
+
+def _local_coefficients(segment):
+    """Coefficients of x(u) - X0 and y(u) - Y0 (relative to the first control point)."""
+    return (_power_coefficients([p - segment.xs[0] for p in segment.xs]),
+            _power_coefficients([p - segment.ys[0] for p in segment.ys]))
+
+
+def _guess_coefficients(segment, degree=GUESS_DEGREE):
+    """Least-squares polynomial u ~ g(t), t = (x - X0)/(X5 - X0), of the inverse
+    of x(u) on one segment (fitted on 200 points of the curve)."""
+    cx, _ = _local_coefficients(segment)
+    u = np.linspace(0.0, 1.0, 200)
+    t = _numeric_horner(cx, u) / (segment.xs[-1] - segment.xs[0])
+    return tuple(float(c) for c in np.polynomial.polynomial.polyfit(t, u, degree))
+
+
+def _newton_steps(cx, guess, width, iterations, t):
+    """The iterates u_0..u_iterations of the curve's Newton solve at t (NumPy)."""
+    dcx = _derivative_coefficients(cx)
+    target = t * width
+    u = np.clip(_numeric_horner(guess, t), 0.0, 1.0)
+    iterates = [u]
+    for step in range(iterations):
+        u = u - (_numeric_horner(cx, u) - target) / _numeric_horner(dcx, u)
+        if step < iterations - 2:
+            u = np.clip(u, 0.0, 1.0)
+        iterates.append(u)
+    return iterates
+
+
+def _steps_needed(segment, guess):
+    """Newton steps from ``guess`` after which u is within :data:`NEAR_ROOT` of
+    the root everywhere on the segment (one more step then reaches roundoff,
+    Newton's convergence being quadratic), or None if MAX_ITERATIONS do not."""
+    cx, _ = _local_coefficients(segment)
+    t = np.linspace(0.0, 1.0, CHECK_POINTS)
+    iterates = _newton_steps(cx, guess, segment.xs[-1] - segment.xs[0], MAX_ITERATIONS + 8, t)
+    final = iterates[-1]
+    for k, u in enumerate(iterates[:MAX_ITERATIONS + 1]):
+        if np.max(np.abs(u - final)) <= NEAR_ROOT:
+            return k
+    return None
 
 
 @dataclass(frozen=True)
@@ -123,7 +185,7 @@ class SegmentedQuinticBezierCurve:
     """
 
     def __init__(self, segments, start_slope, end_slope, name="bezier_curve",
-                 iterations=NEWTON_ITERATIONS):
+                 iterations=None):
         self.segments = tuple(segments)
         if not self.segments:
             raise ValueError("a segmented curve needs at least one segment")
@@ -133,6 +195,13 @@ class SegmentedQuinticBezierCurve:
         self.start_slope = float(start_slope)
         self.end_slope = float(end_slope)
         self.name = name
+        self._guesses = [_guess_coefficients(s) for s in self.segments]
+        if iterations is None:
+            needed = [_steps_needed(s, g) for s, g in zip(self.segments, self._guesses)]
+            if None in needed:
+                raise ValueError(f"{name}: the Bezier parameter does not converge in "
+                                 f"{MAX_ITERATIONS} Newton steps on every segment")
+            iterations = max(max(needed) + 1, MIN_ITERATIONS)
         self.iterations = int(iterations)
         self._value = Law(self._build_value, ["x"], name=name)
         self._slope = Law(self._build_slope, ["x"], name=name + "_slope")
@@ -163,15 +232,15 @@ class SegmentedQuinticBezierCurve:
         The polynomials are written relative to the segment's first control
         point, which keeps their roundoff at the scale of the segment.
         """
-        pieces = [(_power_coefficients([p - s.xs[0] for p in s.xs]),
-                   _power_coefficients([p - s.ys[0] for p in s.ys]),
-                   s.xs[0], s.ys[0], s.xs[-1] - s.xs[0]) for s in self.segments]
+        pieces = [(*_local_coefficients(s), guess, s.xs[0], s.ys[0], s.xs[-1] - s.xs[0])
+                  for s, guess in zip(self.segments, self._guesses)]
         cx = [self._select(x, [p[0][j] for p in pieces]) for j in range(6)]
         cy = [self._select(x, [p[1][j] for p in pieces]) for j in range(6)]
-        x0, y0, width = (self._select(x, [p[k] for p in pieces]) for k in (2, 3, 4))
+        guess = [self._select(x, [p[2][j] for p in pieces]) for j in range(len(pieces[0][2]))]
+        x0, y0, width = (self._select(x, [p[k] for p in pieces]) for k in (3, 4, 5))
         dcx = _derivative_coefficients(cx)
         target = x - x0
-        u = _clamp(target / width, 0, 1)
+        u = _clamp(_horner(guess, target / width), 0, 1)
         for step in range(self.iterations):
             u = u - (_horner(cx, u) - target) / _horner(dcx, u)
             # The last two steps are not clamped: at the ends of a segment they
