@@ -12,8 +12,9 @@ activations, each such muscle is equilibrated on its own with
 muscle, path speed 0). The JSON holds, per model, file and muscle: the path
 length, the activation state set, and OpenSim's tendon force and fibre length
 (or the error message), and the normalized static residual of OpenSim's
-answer (OpenSim's Thelen2003 solver can report success far from an equilibrium). tools/check_opensim_models.py compares symmuscle's
-imported materials with it.
+answer (to tell answers that are not equilibria, such as a fibre held at its
+minimum length).  tools/check_opensim_models.py compares symmuscle's imported
+materials with it.
 """
 
 import argparse

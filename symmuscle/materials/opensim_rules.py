@@ -22,6 +22,7 @@ from .properties import Property, Range
 #: and their difference step as a fraction of T + lo.
 POLISH_STEPS = 3
 POLISH_STEP = 1e-7
+POLISH_TOLERANCE = 1e-13   # |G| (normalized by Fo) below which no step is taken
 
 
 class OpenSimRules:
@@ -101,6 +102,8 @@ class OpenSimRules:
         h = POLISH_STEP * (self.tendon_slack_length + self.opt_fibre_length)
         value = g(lm)
         for _ in range(POLISH_STEPS):
+            if abs(value) <= POLISH_TOLERANCE:
+                break
             slope = (g(lm + h) - g(lm - h)) / (2 * h)
             if slope == 0 or not math.isfinite(slope):
                 break
