@@ -30,9 +30,9 @@ class Thelen2003AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
     1 + 1/Af and which continues linearly (negative) below vn = -alpha
     (:func:`symmuscle.curves.thelen2003.opensim_force_velocity`), with
     OpenSim's activation floor, pennation limit and minimum fibre length
-    (:class:`~symmuscle.materials.opensim_rules.OpenSimRules`); it also sets OpenSim's defaults ``minimum_activation`` 0.01,
-    ``maximum_pennation_angle`` acos(0.1) and ``fv_linear_extrap_threshold``
-    0.95.
+    (:class:`~symmuscle.materials.opensim_rules.OpenSimRules`); it also sets
+    OpenSim's defaults ``minimum_activation`` 0.01, ``maximum_pennation_angle``
+    acos(0.1) and ``fv_linear_extrap_threshold`` 0.95.
     """
 
     fmax_tendon_strain = Property(0.04, "tendon strain at maximum isometric force e0T",
