@@ -57,8 +57,8 @@ def test_lengthening_factor_is_opensims_beta():
     alpha = 0.25 + 0.75 * a
     beta = alpha * (flen - 1) / (2 + 2 / af)
     expected = (beta + v * flen) / (beta + v)
-    assert thelen2003.force_velocity(v, a, af, flen, 0.95, 2.0) == pytest.approx(expected,
-                                                                              rel=1e-14)
+    assert thelen2003.opensim_force_velocity(v, a, af, flen, 0.95) == pytest.approx(
+        expected, rel=1e-14)
     m = sm.Thelen2003AxialMuscle(curves="opensim")
     assert m.force_velocity(v, a) == pytest.approx(expected, rel=1e-14)
 

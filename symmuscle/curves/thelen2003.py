@@ -2,8 +2,8 @@
 
 Differences from the guide's text and from OpenSim are deliberate and follow
 ArtiSynth: the passive curve's denominator is ``exp(kPE) - 1``, the
-force-velocity ``beta`` uses ``1 + 1/Af`` (OpenSim: ``2 + 2/Af``, the
-``lengthening_factor`` 2 of :func:`force_velocity`), and the
+force-velocity ``beta`` uses ``1 + 1/Af`` (OpenSim: ``2 + 2/Af``, see
+:func:`opensim_force_velocity`), and the
 linear extrapolation of the force-velocity curve starts where fV reaches
 ``flen * fv_linear_extrap_threshold`` (default 0.99).
 """
@@ -65,17 +65,18 @@ def _raw_force_velocity(vn, alpha, beta, af, flen):
 
 
 @law
-def force_velocity(vn, activation, af=0.25, flen=1.4, fv_linear_extrap_threshold=0.99,
-                   lengthening_factor=1.0):
-    """fV(vn, a), with alpha = 0.25 + 0.75 a and
-    beta = alpha (flen - 1)/(lengthening_factor (1 + 1/af)):
+def force_velocity(vn, activation, af=0.25, flen=1.4, fv_linear_extrap_threshold=0.99):
+    """fV(vn, a), with alpha = 0.25 + 0.75 a and beta = alpha (flen - 1)/(1 + 1/af):
     0 below vn = -alpha; (alpha + vn)/(alpha - vn/af) for shortening;
     (beta + vn flen)/(beta + vn) for lengthening, continued linearly beyond the
-    velocity where fV reaches flen * fv_linear_extrap_threshold.
-    ``lengthening_factor`` 1 is ArtiSynth's curve, 2 OpenSim's Thelen2003Muscle
-    (whose inverse uses 2 + 2/af)."""
+    velocity where fV reaches flen * fv_linear_extrap_threshold."""
+    return _force_velocity(vn, activation, af, flen, fv_linear_extrap_threshold, 1 + 1 / af)
+
+
+def _force_velocity(vn, activation, af, flen, fv_linear_extrap_threshold, beta_denominator):
+    """The curve of :func:`force_velocity` with beta = alpha (flen - 1)/beta_denominator."""
     alpha = 0.25 + 0.75 * activation
-    beta = alpha * (flen - 1) / (lengthening_factor * (1 + 1 / af))
+    beta = alpha * (flen - 1) / beta_denominator
     fv_threshold = flen * fv_linear_extrap_threshold
     v_high = beta * (fv_threshold - 1) / (flen - fv_threshold)
     slope_high = beta * (flen - 1) / (beta + v_high) ** 2
@@ -86,11 +87,11 @@ def force_velocity(vn, activation, af=0.25, flen=1.4, fv_linear_extrap_threshold
 
 @law
 def opensim_force_velocity(vn, activation, af=0.25, flen=1.4, fv_linear_extrap_threshold=0.95):
-    """fV(vn, a) of OpenSim's Thelen2003Muscle: :func:`force_velocity` with
-    ``lengthening_factor`` 2 (beta = alpha (flen - 1)/(2 + 2/af)), continued
-    below vn = -alpha with its slope there, 1/(alpha (1 + 1/af)), into negative
-    values, as OpenSim's inverse extrapolates."""
+    """fV(vn, a) of OpenSim's Thelen2003Muscle: the curve of :func:`force_velocity`
+    with beta = alpha (flen - 1)/(2 + 2/af), continued below vn = -alpha with
+    its slope there, 1/(alpha (1 + 1/af)), into negative values, as OpenSim's
+    inverse extrapolates."""
     alpha = 0.25 + 0.75 * activation
     below = (vn + alpha) / (alpha * (1 + 1 / af))
-    curve = force_velocity.build(vn, activation, af, flen, fv_linear_extrap_threshold, 2.0)
+    curve = _force_velocity(vn, activation, af, flen, fv_linear_extrap_threshold, 2 + 2 / af)
     return ca.if_else(vn < -alpha, below, curve)
