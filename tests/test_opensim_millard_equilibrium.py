@@ -11,6 +11,8 @@ import os
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import symmuscle as sm
 
@@ -247,3 +249,21 @@ def test_imported_static_tendon_force_equals_opensims(name):
     properties = EXPECTED[name]["properties"]
     assert material.minimum_activation == properties["minimum_activation"]
     assert material.maximum_pennation_angle == properties["maximum_pennation_angle"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(stretch=st.floats(0.3, 1.8), tendon=st.floats(0.97, 1.06),
+       activation=st.floats(0.0, 1.0), pennation=st.floats(0.0, 0.7))
+def test_static_solution_is_an_equilibrium_or_at_a_bound(stretch, tendon, activation,
+                                                          pennation):
+    m = sm.Millard2012AxialMuscle(500, 0.08, 0.2, pennation, curves="opensim")
+    m.set_properties(active_min_norm_fibre_length=0.25,
+                     active_transition_norm_fibre_length=0.77,
+                     active_max_norm_fibre_length=1.9, active_shallow_ascending_slope=0.75)
+    l = 0.2 * tendon + stretch * 0.08 * math.cos(pennation)
+    lm = m.compute_lm_with_constant_vm(l, 0.0, activation)
+    low = math.sqrt(m.minimum_fibre_length() ** 2 - m.fibre_height ** 2)
+    assert low - 1e-15 <= lm <= max(l - 0.2, low) + 1e-15   # a short path: fibre at lmin
+    g = m.equilibrium_residual(l, lm, 0.0, activation)
+    at_bound = lm <= low * (1 + 1e-12) or lm >= (l - 0.2) * (1 - 1e-12)
+    assert abs(g) <= 1e-12 or (at_bound and m.tendon_force(l, lm) <= 1e-9 * 500)
