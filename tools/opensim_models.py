@@ -28,6 +28,11 @@ repository root::
 ``defaults.osim``
     One muscle of each class with OpenSim's default properties (only the path
     is set), so the file omits the properties.
+``file_defaults.osim``
+    defaults.osim with a ``<defaults>`` section (default objects of the
+    Thelen2003 and Millard2012 classes, whose properties OpenSim gives to the
+    muscles that omit them), the Millard muscle's own active force-length
+    curve element removed.
 ``expected.json``
     For every muscle: its class, its properties as OpenSim's getters report
     them after ``initSystem`` (so after ``finalizeFromProperties``), its path
@@ -371,6 +376,42 @@ FIELDS = {
 }
 
 
+# The <defaults> section written into file_defaults.osim (a copy of defaults.osim):
+# OpenSim takes a property a muscle element omits from the default object of its
+# class, and a whole curve object from there when the muscle has none.
+FILE_DEFAULTS = """<defaults>
+\t\t\t<Thelen2003Muscle name="default">
+\t\t\t\t<FmaxTendonStrain>0.033</FmaxTendonStrain>
+\t\t\t\t<Af>0.3</Af>
+\t\t\t</Thelen2003Muscle>
+\t\t\t<Millard2012EquilibriumMuscle name="default">
+\t\t\t\t<fiber_damping>0.02</fiber_damping>
+\t\t\t\t<ActiveForceLengthCurve name="default_ActiveForceLengthCurve">
+\t\t\t\t\t<min_norm_active_fiber_length>0.3</min_norm_active_fiber_length>
+\t\t\t\t</ActiveForceLengthCurve>
+\t\t\t\t<TendonForceLengthCurve name="default_TendonForceLengthCurve">
+\t\t\t\t\t<strain_at_one_norm_force>0.06</strain_at_one_norm_force>
+\t\t\t\t</TendonForceLengthCurve>
+\t\t\t</Millard2012EquilibriumMuscle>
+\t\t</defaults>
+\t\t"""
+
+
+def write_file_defaults_model(defaults_path, path):
+    """file_defaults.osim: defaults.osim with FILE_DEFAULTS, and the Millard
+    muscle's own ActiveForceLengthCurve element removed (its
+    TendonForceLengthCurve stays, so the default object's is not used)."""
+    with open(defaults_path) as f:
+        text = f.read()
+    at = text.index("<ForceSet")
+    text = text[:at] + FILE_DEFAULTS + text[at:]
+    muscle = text.index('<Millard2012EquilibriumMuscle name="millard_default">')
+    start = text.index("<ActiveForceLengthCurve", muscle)
+    end = text.index("</ActiveForceLengthCurve>", start) + len("</ActiveForceLengthCurve>")
+    with open(path, "w") as f:
+        f.write(text[:start] + text[end:])
+
+
 def header():
     return provenance_header(
         SCRIPT, "Small OpenSim models written by printToXML, and what OpenSim reports about "
@@ -392,6 +433,10 @@ def main():
         path = os.path.join(args.out, file_name)
         model.printToXML(path)
         print(f"wrote {path}")
+    path = os.path.join(args.out, "file_defaults.osim")
+    write_file_defaults_model(os.path.join(args.out, "defaults.osim"), path)
+    expected["models"]["file_defaults.osim"] = model_records(osim.Model(path))
+    print(f"wrote {path}")
     path = os.path.join(args.out, "expected.json")
     with open(path, "w") as f:
         json.dump(expected, f, indent=1, allow_nan=False)

@@ -66,7 +66,10 @@ DeGrooteFregly2016                      ``tendon_strain_at_one_norm_force``,
                                         (``implicit`` -> ``tendon_force_state`` True)
 ======================================  ==========================================
 
-A property missing from the file takes **OpenSim 4.6's default** (the values
+A property missing from a muscle's element takes the value of the file's
+``<defaults>`` object of that class when there is one (a curve object only
+if the muscle has no element for that curve), as OpenSim does, and else
+**OpenSim 4.6's default** (the values
 in :data:`OPENSIM_DEFAULTS`, read from OpenSim 4.6 by instantiating each class),
 not ArtiSynth's: a Millard muscle without ``fiber_damping`` gets 0.1 (ArtiSynth:
 0), a Thelen muscle without ``fv_linear_extrap_threshold`` gets 0.95

@@ -46,8 +46,9 @@ class OsimMuscle:
 
     ``material``: the symmuscle material built from the properties.
     ``opensim_properties``: every property read, by OpenSim name, as in force
-    (from the file or OpenSim 4.6's default); ``defaulted``: the names that
-    took the default.  ``ignored``: properties written in the file that the
+    (from the muscle's element, else the file's ``<defaults>`` object of the
+    class, else OpenSim 4.6's default); ``defaulted``: the names that took
+    OpenSim 4.6's default.  ``ignored``: properties written in the file that the
     material (and the Muscle of :func:`muscle_from_osim`) does not represent,
     name -> text as written (customised Millard curves summarised).
     ``unsupported_path``: (class, name) of path elements that are not fixed
@@ -96,7 +97,9 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
     or out-of-range values; ``OSError`` if the file cannot be opened.
     """
     source = os.fspath(path)
-    force_sets = _force_sets(_parse_model(source), source)
+    model = _parse_model(source)
+    force_sets = _force_sets(model, source)
+    file_defaults = model.find("defaults")
     supported, unsupported, duplicates = _muscle_elements(force_sets)
     if duplicates:
         warnings.warn(f"{source}: muscle names used more than once (the first is read): "
@@ -115,7 +118,7 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
         selected = [_select(name, supported, unsupported, source) for name in names]
     muscles = []
     for element in selected:
-        muscle, messages = _read_muscle(element, source, strict)
+        muscle, messages = _read_muscle(element, source, strict, file_defaults)
         for message in messages:
             warnings.warn(message, OsimImportWarning, stacklevel=2)
         muscles.append(muscle)
@@ -187,8 +190,9 @@ def _where(source, element) -> str:
     return f"{source}: {element.tag} {element.get('name')!r}"
 
 
-def _read_muscle(element: ET.Element, source: str, strict: bool):
-    """(OsimMuscle, warning messages) of one supported muscle element."""
+def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=None):
+    """(OsimMuscle, warning messages) of one supported muscle element;
+    ``file_defaults`` is the model's ``<defaults>`` element (or None)."""
     opensim_class = element.tag
     if element.get("name") is None:
         raise ValueError(f"{source}: a <{opensim_class}> has no name attribute")
@@ -196,7 +200,8 @@ def _read_muscle(element: ET.Element, source: str, strict: bool):
     material_class, mappings = SUPPORTED_CLASSES[opensim_class]
     all_mappings = mappings + [m for m in ACTIVATION_MAPPINGS
                                if m.opensim not in {n.opensim for n in mappings}]
-    values, defaulted = _read_properties(element, all_mappings, where)
+    default_object = None if file_defaults is None else file_defaults.find(opensim_class)
+    values, defaulted = _read_properties(element, all_mappings, where, default_object)
     material = _build_material(material_class, mappings, values, where)
     path_points, unsupported_path = _read_path(element, where, strict)
     ignored, messages = _ignored_properties(element, all_mappings, where)
@@ -211,12 +216,20 @@ def _read_muscle(element: ET.Element, source: str, strict: bool):
     return muscle, messages
 
 
-def _read_properties(element, mappings, where):
-    """OpenSim values of ``mappings`` (file text parsed, else the default)."""
+def _read_properties(element, mappings, where, default_object=None):
+    """OpenSim values of ``mappings``: the file's text, else (as OpenSim) the
+    property of the file's default object of the class (``<defaults>``), else
+    OpenSim 4.6's default.  A curve property comes from the default object only
+    when the muscle has no element for that curve at all (OpenSim replaces a
+    nested object as a whole)."""
     defaults = {**OPENSIM_DEFAULTS[element.tag], **OPENSIM_CURVE_DEFAULTS.get(element.tag, {})}
     values, defaulted = {}, []
     for mapping in mappings:
         child = element.find(mapping.opensim)
+        if child is None and default_object is not None:
+            curve = mapping.opensim.split("/")[0] if "/" in mapping.opensim else None
+            if curve is None or element.find(curve) is None:
+                child = default_object.find(mapping.opensim)
         if child is None:
             values[mapping.opensim] = defaults[mapping.opensim]
             defaulted.append(mapping.opensim)
