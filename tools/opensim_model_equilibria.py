@@ -15,12 +15,20 @@ length, the activation state set, and OpenSim's tendon force and fibre length
 answer (to tell answers that are not equilibria, such as a fibre held at its
 minimum length).  tools/check_opensim_models.py compares symmuscle's imported
 materials with it.
+
+Each model is loaded in a fresh process: OpenSim keeps the ``<defaults>``
+objects of every file it reads as process-wide defaults, so a model read after
+another one can get that one's default property values (seen with Hamner2010's
+Thelen defaults leaking into Tug_of_War).  The random poses are seeded by the
+file name.
 """
 
 import argparse
 import json
 import os
 import random
+import subprocess
+import sys
 
 import opensim as osim
 
@@ -115,23 +123,40 @@ def model_data(path, rng):
     return result
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("paths", nargs="+", help=".osim files or directories")
-    parser.add_argument("--out", required=True, help="JSON file to write")
-    args = parser.parse_args()
+def one_model(path):
+    """JSON of one model's equilibria (run in its own process)."""
     osim.Logger.removeFileSink()
     osim.Logger.setLevelString("error")
-    rng = random.Random(SEED)
+    rng = random.Random(f"{SEED}:{os.path.basename(path)}")
+    try:
+        return model_data(path, rng)
+    except RuntimeError as error:
+        return {"error": str(error).splitlines()[0][:300]}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("paths", nargs="*", help=".osim files or directories")
+    parser.add_argument("--out", help="JSON file to write")
+    parser.add_argument("--one", help=argparse.SUPPRESS)   # one model, JSON to stdout
+    args = parser.parse_args()
+    if args.one:
+        json.dump(one_model(args.one), sys.stdout)
+        return
+    if not args.paths or not args.out:
+        parser.error("give .osim files or directories and --out")
     models = {}
     for path in model_files(args.paths):
         if not has_supported_muscles(path):
             continue
-        try:
-            models[os.path.abspath(path)] = model_data(path, rng)
-        except RuntimeError as error:
-            models[os.path.abspath(path)] = {"error": str(error).splitlines()[0][:300]}
-        print(f"  {path}: {len(models[os.path.abspath(path)])} muscles")
+        run = subprocess.run([sys.executable, os.path.abspath(__file__), "--one", path],
+                             capture_output=True, text=True)
+        if run.returncode != 0:
+            result = {"error": (run.stderr.strip().splitlines() or ["failed"])[-1][:300]}
+        else:
+            result = json.loads(run.stdout)
+        models[os.path.abspath(path)] = result
+        print(f"  {path}: {len(result)} muscles")
     with open(args.out, "w") as f:
         json.dump({"opensim_version": osim.GetVersion(), "activations": ACTIVATIONS,
                    "models": models}, f, indent=1)
