@@ -153,7 +153,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         return a * self.active_force_length(ln) * fv + self.passive_force_length(ln) \
             + self._damping() * vn
 
-    # Hooks for subclasses with OpenSim's rules (see Millard2012AxialMuscle).
+    # Hooks for OpenSim's rules (symmuscle.materials.opensim_rules.OpenSimRules).
     def _activation(self, a):
         """The activation the fibre uses (the argument here)."""
         return a
