@@ -50,7 +50,8 @@ class OsimMuscle:
     class, else OpenSim 4.6's default); ``defaulted``: the names that took
     OpenSim 4.6's default.  ``ignored``: properties written in the file that the
     material (and the Muscle of :func:`muscle_from_osim`) does not represent,
-    name -> text as written (customised Millard curves summarised).
+    name -> text as written (a property of a Millard curve object as
+    ``curve/property``).
     ``unsupported_path``: (class, name) of path elements that are not fixed
     path points (ConditionalPathPoint, MovingPathPoint, PathWrap, a
     non-GeometryPath path); they are not in ``path_points``.
@@ -118,10 +119,7 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
         selected = [_select(name, supported, unsupported, source) for name in names]
     muscles = []
     for element in selected:
-        muscle, messages = _read_muscle(element, source, strict, file_defaults)
-        for message in messages:
-            warnings.warn(message, OsimImportWarning, stacklevel=2)
-        muscles.append(muscle)
+        muscles.append(_read_muscle(element, source, strict, file_defaults))
     return muscles
 
 
@@ -191,7 +189,7 @@ def _where(source, element) -> str:
 
 
 def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=None):
-    """(OsimMuscle, warning messages) of one supported muscle element;
+    """The :class:`OsimMuscle` of one supported muscle element;
     ``file_defaults`` is the model's ``<defaults>`` element (or None)."""
     opensim_class = element.tag
     if element.get("name") is None:
@@ -204,7 +202,7 @@ def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=N
     values, defaulted = _read_properties(element, all_mappings, where, default_object)
     material = _build_material(material_class, mappings, values, where)
     path_points, unsupported_path = _read_path(element, where, strict)
-    ignored, messages = _ignored_properties(element, all_mappings, where)
+    ignored = _ignored_properties(element, all_mappings)
     muscle = OsimMuscle(
         name=element.get("name"), opensim_class=opensim_class, material=material,
         path_points=path_points, ignored=ignored, unsupported_path=unsupported_path,
@@ -213,7 +211,7 @@ def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=N
         activation_time_constant=values["activation_time_constant"],
         deactivation_time_constant=values["deactivation_time_constant"],
         source=source)
-    return muscle, messages
+    return muscle
 
 
 def _read_properties(element, mappings, where, default_object=None):
@@ -264,10 +262,9 @@ def _build_material(material_class, mappings, values, where):
 
 # -- ignored properties ---------------------------------------------------------------
 
-def _ignored_properties(element, mappings, where):
-    """(name -> text of the child elements the material does not represent,
-    warning messages).  A property of a Millard curve object is named
-    ``curve/property``."""
+def _ignored_properties(element, mappings):
+    """name -> text of the child elements the material does not represent; a
+    property of a Millard curve object is named ``curve/property``."""
     used = {m.opensim for m in mappings} | set(PATH_TAGS)
     ignored = {}
     for child in element:
@@ -280,7 +277,7 @@ def _ignored_properties(element, mappings, where):
                     ignored[path] = _element_text(part)
             continue
         ignored[child.tag] = _element_text(child)
-    return ignored, []
+    return ignored
 
 
 def _element_text(child) -> str:
