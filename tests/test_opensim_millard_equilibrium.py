@@ -11,6 +11,8 @@ import os
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import symmuscle as sm
 
@@ -186,3 +188,82 @@ def test_ad_derivatives_of_the_residual_match_finite_differences():
         step[i] = h
         fd = (float(f(point + step)[0]) - float(f(point - step)[0])) / (2 * h)
         assert jac[i] == pytest.approx(fd, rel=1e-6, abs=1e-6)
+
+
+def test_symbolic_properties_and_code_generation():
+    m = sm.Millard2012AxialMuscle(curves="opensim")
+    lopt = ca.SX.sym("lopt")
+    m.opt_fibre_length = lopt
+    g = m.equilibrium_residual(0.3, 0.1, 0.0, 0.5)
+    assert isinstance(g, ca.SX) and ca.depends_on(g, lopt)
+    numeric = sm.Millard2012AxialMuscle(curves="opensim")
+    assert float(ca.substitute(g, lopt, 0.1)) == pytest.approx(
+        numeric.equilibrium_residual(0.3, 0.1, 0.0, 0.5), rel=1e-14)
+    solve = numeric.static_solve_function()
+    assert not solve.has_free()
+    generator = ca.CodeGenerator("millard_opensim.c")
+    generator.add(solve)
+    assert "Millard2012AxialMuscle_static_solve" in generator.dump()
+
+
+# --- imported from a file OpenSim wrote (tools/opensim_models.py) -----------------------
+
+OSIM = os.path.join(DATA, "osim")
+with open(os.path.join(OSIM, "expected.json")) as _f:
+    EXPECTED = json.load(_f)["models"]["millard_opensim_curves.osim"]
+
+
+def imported(name):
+    from symmuscle.opensim_io import read_osim_muscles
+    (muscle,) = read_osim_muscles(os.path.join(OSIM, "millard_opensim_curves.osim"),
+                                  names=[name])
+    return muscle
+
+
+@pytest.mark.parametrize("name", [n for n, r in EXPECTED.items()
+                                  if r["class"] == "Millard2012EquilibriumMuscle"])
+def test_imported_curves_equal_opensims_in_force(name):
+    material = imported(name).material
+    assert material.opensim_curves
+    in_use = material.curve_parameters_in_use()
+    ours = {"ActiveForceLengthCurve": in_use["active_force_length"],
+            "FiberForceLengthCurve": in_use["passive_force_length"],
+            "TendonForceLengthCurve": in_use["tendon_force_length"],
+            "ForceVelocityCurve": in_use["force_velocity"]}
+    renamed = {"max_eccentric_velocity_force_multiplier":
+               "max_eccentric_velocity_force_multiplier"}
+    for curve, parameters in EXPECTED[name]["curves"].items():
+        for key, value in parameters.items():
+            assert ours[curve][renamed.get(key, key)] == value, (curve, key)
+    assert material.is_damped() == EXPECTED[name]["use_fiber_damping"]
+
+
+@pytest.mark.parametrize("name", list(EXPECTED))
+def test_imported_static_tendon_force_equals_opensims(name):
+    reference = EXPECTED[name]["equilibrium"]
+    material = imported(name).material
+    lm = material.compute_lm_with_constant_vm(reference["length"], 0.0, reference["activation"])
+    force = material.tendon_force(reference["length"], lm)
+    assert abs(force - reference["tendon_force"]) <= 1e-6 * material.max_iso_force
+    assert lm == pytest.approx(reference["fiber_length_along_tendon"], rel=1e-6)
+    properties = EXPECTED[name]["properties"]
+    assert material.minimum_activation == properties["minimum_activation"]
+    assert material.maximum_pennation_angle == properties["maximum_pennation_angle"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(stretch=st.floats(0.3, 1.8), tendon=st.floats(0.97, 1.06),
+       activation=st.floats(0.0, 1.0), pennation=st.floats(0.0, 0.7))
+def test_static_solution_is_an_equilibrium_or_at_a_bound(stretch, tendon, activation,
+                                                          pennation):
+    m = sm.Millard2012AxialMuscle(500, 0.08, 0.2, pennation, curves="opensim")
+    m.set_properties(active_min_norm_fibre_length=0.25,
+                     active_transition_norm_fibre_length=0.77,
+                     active_max_norm_fibre_length=1.9, active_shallow_ascending_slope=0.75)
+    l = 0.2 * tendon + stretch * 0.08 * math.cos(pennation)
+    lm = m.compute_lm_with_constant_vm(l, 0.0, activation)
+    low = math.sqrt(m.minimum_fibre_length() ** 2 - m.fibre_height ** 2)
+    assert low - 1e-15 <= lm <= max(l - 0.2, low) + 1e-15   # a short path: fibre at lmin
+    g = m.equilibrium_residual(l, lm, 0.0, activation)
+    at_bound = lm <= low * (1 + 1e-12) or lm >= (l - 0.2) * (1 - 1e-12)
+    assert abs(g) <= 1e-12 or (at_bound and m.tendon_force(l, lm) <= 1e-9 * 500)

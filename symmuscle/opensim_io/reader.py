@@ -47,10 +47,12 @@ class OsimMuscle:
 
     ``material``: the symmuscle material built from the properties.
     ``opensim_properties``: every property read, by OpenSim name, as in force
-    (from the file or OpenSim 4.6's default); ``defaulted``: the names that
-    took the default.  ``ignored``: properties written in the file that the
+    (from the muscle's element, else the file's ``<defaults>`` object of the
+    class, else OpenSim 4.6's default); ``defaulted``: the names that took
+    OpenSim 4.6's default.  ``ignored``: properties written in the file that the
     material (and the Muscle of :func:`muscle_from_osim`) does not represent,
-    name -> text as written (customised Millard curves summarised).
+    name -> text as written (a property of a Millard curve object as
+    ``curve/property``).
     ``unsupported_path``: (class, name) of path elements that are not fixed
     path points (ConditionalPathPoint, MovingPathPoint, PathWrap, a
     non-GeometryPath path); they are not in ``path_points``.
@@ -97,7 +99,9 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
     or out-of-range values; ``OSError`` if the file cannot be opened.
     """
     source = os.fspath(path)
-    force_sets = _force_sets(_parse_model(source), source)
+    model = _parse_model(source)
+    force_sets = _force_sets(model, source)
+    file_defaults = model.find("defaults")
     supported, unsupported, duplicates = _muscle_elements(force_sets)
     if duplicates:
         warnings.warn(f"{source}: muscle names used more than once (the first is read): "
@@ -116,10 +120,7 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
         selected = [_select(name, supported, unsupported, source) for name in names]
     muscles = []
     for element in selected:
-        muscle, messages = _read_muscle(element, source, strict)
-        for message in messages:
-            warnings.warn(message, OsimImportWarning, stacklevel=2)
-        muscles.append(muscle)
+        muscles.append(_read_muscle(element, source, strict, file_defaults))
     return muscles
 
 
@@ -185,8 +186,9 @@ def _where(source, element) -> str:
     return f"{source}: {element.tag} {element.get('name')!r}"
 
 
-def _read_muscle(element: ET.Element, source: str, strict: bool):
-    """(OsimMuscle, warning messages) of one supported muscle element."""
+def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=None):
+    """The :class:`OsimMuscle` of one supported muscle element;
+    ``file_defaults`` is the model's ``<defaults>`` element (or None)."""
     opensim_class = element.tag
     if element.get("name") is None:
         raise ValueError(f"{source}: a <{opensim_class}> has no name attribute")
@@ -194,10 +196,11 @@ def _read_muscle(element: ET.Element, source: str, strict: bool):
     material_class, mappings = SUPPORTED_CLASSES[opensim_class]
     all_mappings = mappings + [m for m in ACTIVATION_MAPPINGS
                                if m.opensim not in {n.opensim for n in mappings}]
-    values, defaulted = _read_properties(element, all_mappings, where)
+    default_object = None if file_defaults is None else file_defaults.find(opensim_class)
+    values, defaulted = _read_properties(element, all_mappings, where, default_object)
     material = _build_material(material_class, mappings, values, where)
     path_points, unsupported_path = _read_path(element, where, strict)
-    ignored, messages = _ignored_properties(element, all_mappings, where)
+    ignored = _ignored_properties(element, all_mappings)
     muscle = OsimMuscle(
         name=element.get("name"), opensim_class=opensim_class, material=material,
         path_points=path_points, ignored=ignored, unsupported_path=unsupported_path,
@@ -206,15 +209,23 @@ def _read_muscle(element: ET.Element, source: str, strict: bool):
         activation_time_constant=values["activation_time_constant"],
         deactivation_time_constant=values["deactivation_time_constant"],
         source=source)
-    return muscle, messages
+    return muscle
 
 
-def _read_properties(element, mappings, where):
-    """OpenSim values of ``mappings`` (file text parsed, else the default)."""
+def _read_properties(element, mappings, where, default_object=None):
+    """OpenSim values of ``mappings``: the file's text, else (as OpenSim) the
+    property of the file's default object of the class (``<defaults>``), else
+    OpenSim 4.6's default.  A curve property comes from the default object only
+    when the muscle has no element for that curve at all (OpenSim replaces a
+    nested object as a whole)."""
     defaults = {**OPENSIM_DEFAULTS[element.tag], **OPENSIM_CURVE_DEFAULTS.get(element.tag, {})}
     values, defaulted = {}, []
     for mapping in mappings:
         child = element.find(mapping.opensim)
+        if child is None and default_object is not None:
+            curve = mapping.opensim.split("/")[0] if "/" in mapping.opensim else None
+            if curve is None or element.find(curve) is None:
+                child = default_object.find(mapping.opensim)
         if child is None:
             values[mapping.opensim] = defaults[mapping.opensim]
             defaulted.append(mapping.opensim)
@@ -249,10 +260,9 @@ def _build_material(material_class, mappings, values, where):
 
 # -- ignored properties ---------------------------------------------------------------
 
-def _ignored_properties(element, mappings, where):
-    """(name -> text of the child elements the material does not represent,
-    warning messages).  A property of a Millard curve object is named
-    ``curve/property``."""
+def _ignored_properties(element, mappings):
+    """name -> text of the child elements the material does not represent; a
+    property of a Millard curve object is named ``curve/property``."""
     used = {m.opensim for m in mappings} | set(PATH_TAGS)
     ignored = {}
     for child in element:
@@ -265,7 +275,7 @@ def _ignored_properties(element, mappings, where):
                     ignored[path] = _element_text(part)
             continue
         ignored[child.tag] = _element_text(child)
-    return ignored, []
+    return ignored
 
 
 def _element_text(child) -> str:
@@ -337,20 +347,21 @@ def _read_path_point(point, where) -> OsimPathPoint:
 def muscle_from_osim(osim_muscle: OsimMuscle, activation_dynamics: bool | None = None,
                      rest_length: float = 0.0) -> Muscle:
     """A :class:`symmuscle.model.Muscle` named as the OpenSim muscle, carrying a
-    copy of its material.
+    copy of its material, with the activation dynamics of the file.
 
-    ``activation_dynamics``: ``None`` (default) follows the file for a
-    DeGrooteFregly2016 muscle, whose activation law (with its time constants
-    and smoothing) is symmuscle's, and is off for Millard2012 and Thelen2003,
-    whose OpenSim activation models differ (ArtiSynth has none).  ``True``
-    turns symmuscle's first-order activation dynamics on with the file's time
-    constants; ``False`` off.
+    ``activation_dynamics``: ``None`` (default) follows the file
+    (``not ignore_activation_dynamics``); ``True`` or ``False`` turn them on or
+    off.  The law is the OpenSim class's own: for DeGrooteFregly2016 De
+    Groote's smooth switch with the file's smoothing, for Millard2012 and
+    Thelen2003 OpenSim's first-order law with the material's
+    ``minimum_activation`` (``Muscle.opensim_activation``); the time constants
+    are the file's.
     """
     material = osim_muscle.material
     is_degroote = isinstance(material, DeGrooteFregly2016AxialMuscle)
     muscle = Muscle(osim_muscle.name, rest_length=rest_length, material=material)
     if activation_dynamics is None:
-        activation_dynamics = is_degroote and osim_muscle.activation_dynamics
+        activation_dynamics = osim_muscle.activation_dynamics
     muscle.activation_dynamics = bool(activation_dynamics)
     if is_degroote:
         muscle.activation_time_constant = material.activation_time_constant
@@ -359,4 +370,6 @@ def muscle_from_osim(osim_muscle: OsimMuscle, activation_dynamics: bool | None =
     else:
         muscle.activation_time_constant = osim_muscle.activation_time_constant
         muscle.deactivation_time_constant = osim_muscle.deactivation_time_constant
+        muscle.opensim_activation = True
+        muscle.minimum_activation = material.minimum_activation
     return muscle
