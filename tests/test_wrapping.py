@@ -277,20 +277,100 @@ def test_first_crossing_segment_wraps_and_the_range_restricts_segments():
     assert second == pytest.approx(chord(0, 1) + wrap_of(1, 2), abs=1e-14)
 
 
-def test_two_surfaces_on_disjoint_segments_and_overlaps_rejected():
+def test_two_surfaces_on_disjoint_segments_wrap_independently():
     points = FreePoints(3)
     x = np.array([[-2, 0.5, 0], [2, 0.5, 0], [2, 0.5, 5]]).T
     a = RigidCylinder("a", 1.0, 10.0)
     b = RigidSphere("b", 0.3, translation=(2.5, 0.5, 2.5))
-    both = float(points.length_function((a, (1, 2)), (b, (2, 3)))(x))
     single = FreePoints(2)
     expected = float(single.length_function(a)(x[:, [0, 1]])) + \
         float(single.length_function(b)(x[:, [1, 2]]))
-    assert both == pytest.approx(expected, abs=1e-14)
-    with pytest.raises(NotImplementedError, match="two surfaces"):
-        points.length_function(a, b)
+    assert float(points.length_function((a, (1, 2)), (b, (2, 3)))(x)) == \
+        pytest.approx(expected, abs=1e-14)
+    # with overlapping ranges each surface still picks its own segment
+    assert float(points.length_function(a, b)(x)) == pytest.approx(expected, abs=1e-14)
     with pytest.raises(ValueError, match="wrap range"):
         points.length_function((a, (2, 5)))
+
+
+def on_cylinder(centre, radius, angle, height):
+    return ca.vertcat(centre[0] + radius * ca.cos(angle), centre[1] + radius * ca.sin(angle),
+                      height)
+
+
+def on_sphere(centre, radius, polar, azimuth):
+    return ca.DM(centre) + radius * ca.vertcat(ca.sin(polar) * ca.cos(azimuth),
+                                               ca.sin(polar) * ca.sin(azimuth), ca.cos(polar))
+
+
+def minimize(f, v, x0, box=1.0):
+    solver = ca.nlpsol("s", "ipopt", {"x": v, "f": f},
+                       {"print_time": 0, "ipopt": {"print_level": 0, "tol": 1e-14}})
+    return float(solver(x0=x0, lbx=[x - box for x in x0], ubx=[x + box for x in x0])["f"])
+
+
+def test_segment_over_two_cylinders_is_the_shortest_path():
+    """Both cylinders cross the straight segment: the path goes over the first, along a
+    common tangent, over the second; against Ipopt over the four tangent points."""
+    radius, ca_, cb = 0.03, (-0.1, 0.0), (0.1, 0.0)
+    p, q = np.array([-0.2, 0.01, -0.05]), np.array([0.2, 0.015, 0.05])
+    points = FreePoints(2)
+    ours = float(points.length_function(
+        RigidCylinder("A", radius, 1.0, translation=(*ca_, 0)),
+        RigidCylinder("B", radius, 1.0, translation=(*cb, 0)))(np.column_stack([p, q])))
+    v = ca.SX.sym("v", 8)
+    r = [on_cylinder(c, radius, v[2 * k], v[2 * k + 1]) for k, c in enumerate([ca_, ca_, cb, cb])]
+    helix = lambda k: ca.sqrt((radius * (v[2 * k] - v[2 * k + 2])) ** 2 +
+                              (v[2 * k + 1] - v[2 * k + 3]) ** 2)
+    f = ca.norm_2(r[0] - p) + helix(0) + ca.norm_2(r[2] - r[1]) + helix(2) + ca.norm_2(q - r[3])
+    shortest = minimize(f, v, [math.pi - 0.5, -0.03, math.pi / 2, -0.01, math.pi / 2, 0.01,
+                               0.5, 0.03])
+    straight = np.linalg.norm(q - p)
+    assert ours > straight + 1e-4
+    assert ours == pytest.approx(shortest, abs=1e-12)
+
+
+def test_segment_over_a_sphere_then_a_cylinder_is_the_shortest_path():
+    """Against Ipopt over the four tangent points, started from each surface's tangent
+    points for the straight segment alone."""
+    centre, axis, R_s, R_c = np.array([-0.1, 0.0, 0.0]), (0.1, 0.0), 0.04, 0.03
+    p, q = np.array([-0.2, 0.01, 0.02]), np.array([0.2, 0.02, 0.06])
+    sphere = RigidSphere("S", R_s, translation=centre)
+    cylinder = RigidCylinder("C", R_c, 1.0, translation=(*axis, 0))
+    points = FreePoints(2)
+    ours = float(points.length_function(sphere, cylinder)(np.column_stack([p, q])))
+    x0 = []
+    for k, surface in enumerate((sphere, cylinder)):
+        alone = surface.wrap_segment(points, ca.DM(p), ca.DM(q))
+        for r in (np.array(ca.DM(alone.r1)).ravel(), np.array(ca.DM(alone.r2)).ravel()):
+            if k == 0:
+                d = (r - centre) / R_s
+                x0 += [math.acos(d[2]), math.atan2(d[1], d[0])]
+            else:
+                x0 += [math.atan2(r[1] - axis[1], r[0] - axis[0]), r[2]]
+    v = ca.SX.sym("v", 8)
+    s1, s2 = on_sphere(centre, R_s, v[0], v[1]), on_sphere(centre, R_s, v[2], v[3])
+    c1, c2 = on_cylinder(axis, R_c, v[4], v[5]), on_cylinder(axis, R_c, v[6], v[7])
+    great_circle = R_s * ca.acos(ca.fmin(ca.dot(s1 - centre, s2 - centre) / R_s ** 2, 1))
+    helix = ca.sqrt((R_c * (v[4] - v[6])) ** 2 + (v[5] - v[7]) ** 2)
+    f = ca.norm_2(s1 - p) + great_circle + ca.norm_2(c1 - s2) + helix + ca.norm_2(q - c2)
+    shortest = minimize(f, v, x0, box=0.5)
+    assert ours > np.linalg.norm(q - p) + 1e-4
+    assert ours == pytest.approx(shortest, abs=1e-10)
+
+
+def test_moment_arms_over_two_surfaces_equal_minus_dl_dq():
+    chain = HingeChain()
+    arm, _ = chain.add_hinge("arm", None, (0.1, 0.0, 0.0))
+    a = RigidCylinder("A", 0.03, 1.0, translation=(-0.1, 0.0, 0.0))
+    b = RigidCylinder("B", 0.03, 1.0, arm)
+    spring = MultiPointSpring("s", points=[PathPoint(None, (-0.2, 0.01, -0.05)),
+                                           PathPoint(arm, (0.1, 0.015, 0.05))], wraps=[a, b])
+    l = spring.path_length(chain)
+    length, arms = chain.function(l), chain.function(moment_arms(l, chain.q))
+    for q in (0.0, 0.3, -0.4):
+        assert float(arms(q)) == pytest.approx(-central_difference(length, [q])[0], abs=1e-8)
+    assert np.isfinite(float(arms(0.0)))
 
 
 def test_bad_surfaces_are_rejected_with_clear_errors():

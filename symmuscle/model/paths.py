@@ -34,13 +34,22 @@ Wrapping follows OpenSim's PathWrap: ``add_wrappable(surface, range)`` with
 ``range`` 1-based indices into the point list (inactive points count), a value
 < 1 meaning the first / last point.  Among the segments between the first
 active point at or after ``range[0]`` and the last active point at or before
-``range[1]``, the first whose straight line crosses the surface is wrapped;
-if none does, the one with the smallest length increase among those that the
+``range[1]``, a surface wraps the first whose straight line crosses it; if
+none does, the one with the smallest length increase among those that the
 quadrant forces the long way round; a segment with an end point inside the
-surface is skipped.  Each surface wraps at most one segment of a path.
-Several surfaces on one path are supported when their ranges share no
-segment; a segment over two surfaces at once (OpenSim's iterated multi-wrap)
-is not implemented and raises ``NotImplementedError``.
+surface is skipped.  Each surface wraps at most one segment of a path, chosen
+on the straight segments.
+
+Several surfaces on one segment: the path goes over them in the order they were
+added.  Each surface wraps the piece between its neighbours' tangent points (or
+the segment's end points), and ``multi_wrap_sweeps`` Gauss-Seidel sweeps of
+that update give the shortest path over all of them (converged to 1e-15 m in
+four sweeps in the tests; the length is a smooth expression of the sweeps, so
+-dl/dq stays its exact derivative).  A surface the updated piece no longer
+touches drops out.  This replaces OpenSim's iteration, which stops at a 0.5 mm
+length change and reads stale tangent-point positions (opensim-models.md 6);
+unlike OpenSim, a surface that only a piece created by another surface would
+touch is not picked up.
 """
 
 from __future__ import annotations
@@ -179,6 +188,35 @@ def _where(condition, value, otherwise):
     return value if condition is None else ca.if_else(condition, value, otherwise)
 
 
+def _selected(segments, results):
+    """Which segment a surface wraps (OpenSim's rule): the first whose straight line
+    crosses it, else the forced one with the smallest length increase (the first of
+    equals); one condition per segment."""
+    mandatory, forced, increase = [], [], []
+    for (_, _, consecutive), result in zip(segments, results):
+        mandatory.append(_all([consecutive, result.mandatory]))
+        forced.append(_all([consecutive, result.forced]))
+        increase.append(result.wrapped - result.straight)
+    any_mandatory = _any(mandatory)
+    chosen = []
+    for j in range(len(results)):
+        first_mandatory = _all([mandatory[j]] + [ca.logic_not(m) for m in mandatory[:j]])
+        smallest = _all([forced[j], ca.logic_not(any_mandatory)] +
+                        [ca.logic_or(ca.logic_not(forced[k]), increase[j] < increase[k])
+                         for k in range(j)] +
+                        [ca.logic_or(ca.logic_not(forced[k]), increase[j] <= increase[k])
+                         for k in range(j + 1, len(results))])
+        chosen.append(ca.logic_or(first_mandatory, smallest))
+    return chosen
+
+
+def _any(conditions):
+    result = conditions[0]
+    for c in conditions[1:]:
+        result = ca.logic_or(result, c)
+    return result
+
+
 class PathWrap:
     """A surface a path may wrap over, restricted to the points in ``range``
     (1-based, inclusive; a value < 1 means the first / last point)."""
@@ -292,6 +330,9 @@ class MultiPointSpring(AxialSpring):
                     break
         return segments
 
+    #: Gauss-Seidel sweeps that solve a segment over several surfaces
+    multi_wrap_sweeps = 12
+
     def path_length(self, kinematics):
         """Path length as a CasADi SX expression of the kinematics' variables."""
         if len(self._path_points) < 2:
@@ -299,47 +340,58 @@ class MultiPointSpring(AxialSpring):
                              f"{len(self._path_points)}")
         positions = [point_position(p, kinematics) for p in self._path_points]
         segments = self._segments(kinematics)
-        length = 0
-        for i, j, consecutive in segments:
-            length += _where(consecutive, ca.norm_2(positions[j] - positions[i]), 0)
-        claimed = {}
+        claims = {(i, j): [] for i, j, _ in segments}
         for wrap in self._wraps:
             first, last = wrap.point_indices(len(positions), self.name)
             own = [(i, j, c) for i, j, c in segments if first <= i and j <= last]
-            for i, j, _ in own:
-                if (i, j) in claimed:
-                    raise NotImplementedError(
-                        f"path {self.name!r}: the segment between points {i + 1} and {j + 1} "
-                        f"may wrap over both {claimed[(i, j)]!r} and {wrap.surface.name!r}; "
-                        f"a segment over two surfaces is not supported")
-                claimed[(i, j)] = wrap.surface.name
-            length += self._wrap_increase(wrap.surface, kinematics, positions, own)
+            results = [wrap.surface.wrap_segment(kinematics, positions[i], positions[j])
+                       for i, j, _ in own]
+            for (i, j, _), selected, result in zip(own, _selected(own, results), results):
+                claims[(i, j)].append((wrap.surface, selected, result))
+        length = 0
+        for i, j, consecutive in segments:
+            claimed = claims[(i, j)]
+            if not claimed:
+                segment = ca.norm_2(positions[j] - positions[i])
+            elif len(claimed) == 1:
+                _, selected, result = claimed[0]
+                segment = ca.if_else(selected, result.wrapped, result.straight)
+            else:
+                segment = self._over_surfaces(kinematics, positions[i], positions[j], claimed)
+            length += _where(consecutive, segment, 0)
         return length
 
-    @staticmethod
-    def _wrap_increase(surface, kinematics, positions, segments):
-        """Length added by wrapping one segment over ``surface`` (OpenSim's choice:
-        the first crossing segment, else the smallest forced increase)."""
-        results = []
-        for i, j, consecutive in segments:
-            result = surface.wrap_segment(kinematics, positions[i], positions[j])
-            mandatory, forced = result.mandatory, result.forced
-            if consecutive is not None:
-                mandatory = ca.logic_and(consecutive, mandatory)
-                forced = ca.logic_and(consecutive, forced)
-            results.append((mandatory, forced, result.wrapped - result.straight))
-        first_mandatory, any_mandatory = 0, 0
-        for mandatory, _, increase in reversed(results):
-            first_mandatory = ca.if_else(mandatory, increase, first_mandatory)
-            any_mandatory = ca.logic_or(any_mandatory, mandatory)
-        smallest_forced, any_forced = 0, 0
-        for _, forced, increase in results:
-            better = ca.logic_and(forced, ca.logic_or(ca.logic_not(any_forced),
-                                                      increase < smallest_forced))
-            smallest_forced = ca.if_else(better, increase, smallest_forced)
-            any_forced = ca.logic_or(any_forced, forced)
-        return ca.if_else(any_mandatory, first_mandatory,
-                          ca.if_else(any_forced, smallest_forced, 0))
+    def _over_surfaces(self, kinematics, p, q, claimed):
+        """Length of the segment p -> q over the surfaces that selected it, met in the
+        order they were added: each surface wraps the piece between its neighbours'
+        tangent points (or p, q), updated in ``multi_wrap_sweeps`` Gauss-Seidel sweeps;
+        a surface the piece no longer touches drops out."""
+        surfaces = [surface for surface, _, _ in claimed]
+        selected = [flag for _, flag, _ in claimed]
+        count = len(surfaces)
+        on, r1, r2, arc = [None] * count, [None] * count, [None] * count, [None] * count
+
+        def neighbours(m):
+            before = p
+            for n in range(m):
+                if on[n] is not None:
+                    before = ca.if_else(on[n], r2[n], before)
+            after = q
+            for n in reversed(range(m + 1, count)):
+                if on[n] is not None:
+                    after = ca.if_else(on[n], r1[n], after)
+            return before, after
+
+        for _ in range(self.multi_wrap_sweeps + 1):
+            for m, surface in enumerate(surfaces):
+                result = surface.wrap_segment(kinematics, *neighbours(m))
+                on[m] = ca.logic_and(selected[m], result.wraps)
+                r1[m], r2[m], arc[m] = result.r1, result.r2, result.arc
+        length, before = 0, p
+        for m in range(count):
+            length += ca.if_else(on[m], ca.norm_2(r1[m] - before) + arc[m], 0)
+            before = ca.if_else(on[m], r2[m], before)
+        return length + ca.norm_2(q - before)
 
     def __repr__(self):
         return f"{type(self).__name__}(name={self.name!r}, points={len(self._path_points)}, " \
