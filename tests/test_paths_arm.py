@@ -116,3 +116,21 @@ def test_triceps_wraps_where_opensim_does_and_is_the_shorter_geodesic(evaluated)
     assert min(differences) >= 0
     assert max(differences) <= 2e-5
     assert max(np.max(np.abs(r["arms"] - r["opensim_arms"])) for r in wrapped) <= 3e-5
+
+
+def test_arm_paths_generate_c_code_that_matches(tmp_path):
+    """All five lengths and their moment arms as one generated C function (with the
+    conditional point, the clamp and the wrap switches as branch-free code)."""
+    from symmuscle import codegen
+    chain, paths = arm_paths()
+    lengths = ca.vertcat(*(path.path_length(chain) for path in paths.values()))
+    f = ca.Function("arm_paths", [chain.q], [lengths, moment_arms(lengths, chain.q)],
+                    ["q"], ["lengths", "moment_arms"])
+    code = codegen.generate(f, str(tmp_path), "arm_paths").build()
+    compiled = code.load()["arm_paths"]
+    for pose in REFERENCE["poses"][::3]:
+        q = [pose["q"][c] for c in REFERENCE["coordinates"]]
+        for ours, expected in zip(compiled(q), f(q)):
+            expected = np.array(expected)
+            np.testing.assert_allclose(np.asarray(ours).reshape(expected.shape), expected,
+                                       rtol=1e-12, atol=1e-14)
