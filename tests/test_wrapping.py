@@ -386,3 +386,28 @@ def test_bad_surfaces_are_rejected_with_clear_errors():
         RigidSphere("s", 1.0, rotation=np.ones((3, 3)))
     with pytest.raises(ValueError, match="RigidCylinder or RigidSphere"):
         MultiPointSpring("s").add_wrappable("cylinder")
+
+
+# -- tangent points against OpenSim's wrap points ------------------------------------------------
+@pytest.mark.parametrize("case", [c for c in DATA["cases"] if len(c["poses"][0]["points"]) == 2
+                                  and c["surface"]["quadrant"] == "all"],
+                         ids=lambda c: c["name"])
+def test_tangent_points_match_opensims_wrap_points(case):
+    """Sphere: the same tangent points.  Cylinder: the same points seen along the axis
+    (OpenSim then slides them axially; the helix puts them at other heights)."""
+    surface = surface_of(case["surface"])
+    points = FreePoints(2)
+    compared = 0
+    for pose in case["poses"]:
+        if not wrapped_in_opensim(pose):
+            continue
+        p1, p2 = (ca.DM(p) for p in pose["points"])
+        result = surface.wrap_segment(points, p1, p2)
+        ours = [np.array(ca.DM(r)).ravel() for r in (result.r1, result.r2)]
+        theirs = [np.array(e["position"]) for e in pose["current_path"][1:3]]
+        if case["surface"]["type"] == "cylinder":
+            ours, theirs = ([local(case, r)[:2] for r in rs] for rs in (ours, theirs))
+        for a, b in zip(ours, theirs):
+            np.testing.assert_allclose(a, b, atol=1e-12)
+        compared += 1
+    assert compared >= 4
