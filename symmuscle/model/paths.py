@@ -8,7 +8,7 @@ its path over the surface.  Any material of the project acts along the path:
 the tension is ``material.compute_f(length, lengthening_speed, ...)`` exactly
 as for a two-point :class:`~symmuscle.model.AxialSpring`.
 
-Points:
+Points (:mod:`symmuscle.model.path_points`):
 
 * a :class:`~symmuscle.model.Particle` or :class:`~symmuscle.model.FrameMarker`;
 * :class:`PathPoint` ``(frame, location)``: fixed in a rigid body (``None`` = ground);
@@ -57,121 +57,10 @@ from __future__ import annotations
 import casadi as ca
 
 from .axial_spring import AxialSpring, Muscle
-from .path_functions import as_path_function
-from .points import Point, as_vector3
+from .path_points import (CONDITIONAL_RANGE_TOLERANCE, ConditionalPathPoint,  # noqa: F401
+                          MovingPathPoint, PathPoint, point_position)
+from .points import Point
 from .wrapping import WrapSurface
-
-#: OpenSim's tolerance on a ConditionalPathPoint's range (radians or metres).
-CONDITIONAL_RANGE_TOLERANCE = 1e-5
-
-
-def _coordinate_range(coordinate, owner):
-    try:
-        lo, hi = (float(v) for v in coordinate.range)
-    except (AttributeError, TypeError, ValueError):
-        raise ValueError(f"{owner}.coordinate must have a range (lo, hi), got "
-                         f"{coordinate!r}") from None
-    if not lo <= hi:
-        raise ValueError(f"{owner}.coordinate range must have lo <= hi, got ({lo}, {hi})")
-    return lo, hi
-
-
-class PathPoint:
-    """A point fixed in ``frame`` (a RigidBody, ``None`` = ground) at ``location``
-    (frame coordinates): ``PathPoint(frame, location, name=None)``."""
-
-    def __init__(self, frame=None, location=(0.0, 0.0, 0.0), name=None):
-        self.name = name
-        self.frame = frame
-        self.location = as_vector3(location, f"{type(self).__name__}.location")
-
-    def local_location(self, kinematics):
-        """Location in the frame (3x1)."""
-        return ca.DM(self.location)
-
-    def position(self, kinematics):
-        """World position as a 3x1 SX."""
-        p, R = kinematics.frame_pose(self.frame)
-        return p + R @ self.local_location(kinematics)
-
-    def active(self, kinematics):
-        """``None`` (always part of the path) or a symbolic condition."""
-        return None
-
-    def __repr__(self):
-        frame = getattr(self.frame, "name", self.frame)
-        return f"{type(self).__name__}(frame={frame!r}, location={self.location.tolist()})"
-
-
-class ConditionalPathPoint(PathPoint):
-    """A fixed point that is part of the path only while its coordinate is in ``range``:
-    ``ConditionalPathPoint(frame, location, coordinate, range, name=None)``.
-
-    Active iff ``range[0] - 1e-5 <= q <= range[1] + 1e-5`` (as OpenSim).  The
-    path length jumps where the point switches, as in OpenSim.
-    """
-
-    def __init__(self, frame, location, coordinate, range, name=None):
-        super().__init__(frame, location, name)
-        try:
-            lo, hi = (float(v) for v in range)
-        except (TypeError, ValueError):
-            raise ValueError(f"ConditionalPathPoint.range must be two numbers (lo, hi), "
-                             f"got {range!r}") from None
-        if not lo <= hi:
-            raise ValueError(f"ConditionalPathPoint.range must have lo <= hi, got {range!r}")
-        self.coordinate = coordinate
-        self.range = (lo, hi)
-
-    def active(self, kinematics):
-        q = kinematics.coordinate_value(self.coordinate)
-        lo, hi = self.range
-        return ca.logic_and(q >= lo - CONDITIONAL_RANGE_TOLERANCE,
-                            q <= hi + CONDITIONAL_RANGE_TOLERANCE)
-
-
-class MovingPathPoint(PathPoint):
-    """A point whose frame coordinates are functions of one coordinate:
-    ``MovingPathPoint(frame, coordinate, fx, fy, fz, name=None)``.
-
-    ``fx``, ``fy``, ``fz`` are numbers (constants) or CasADi-expressible
-    callables of the coordinate value (:mod:`symmuscle.model.path_functions`).
-    As in OpenSim they are evaluated at the coordinate value clamped to the
-    coordinate's ``range``, so the point stops at the range ends.
-    """
-
-    def __init__(self, frame, coordinate, fx, fy, fz, name=None):
-        self.name = name
-        self.frame = frame
-        self.coordinate = coordinate
-        self.coordinate_range = _coordinate_range(coordinate, "MovingPathPoint")
-        self.functions = tuple(as_path_function(f, f"MovingPathPoint.f{axis}")
-                               for f, axis in zip((fx, fy, fz), "xyz"))
-
-    @property
-    def location(self):
-        raise AttributeError("a MovingPathPoint's location depends on its coordinate; "
-                             "use local_location(kinematics)")
-
-    def local_location(self, kinematics):
-        lo, hi = self.coordinate_range
-        q = ca.fmin(ca.fmax(kinematics.coordinate_value(self.coordinate), lo), hi)
-        return ca.vertcat(*(f(q) for f in self.functions))
-
-    def __repr__(self):
-        frame = getattr(self.frame, "name", self.frame)
-        return f"MovingPathPoint(frame={frame!r}, functions={list(self.functions)!r})"
-
-
-def point_position(point, kinematics):
-    """World position (3x1 SX) of any path point."""
-    if isinstance(point, PathPoint):
-        return point.position(kinematics)
-    position = kinematics.point_position(point)
-    if not isinstance(position, (ca.SX, ca.MX)):
-        position = ca.SX(ca.DM(position))
-    return ca.reshape(position, 3, 1)
-
 
 def _all(conditions):
     """AND of symbolic conditions; ``None`` entries are "always true"."""
