@@ -411,3 +411,22 @@ def test_tangent_points_match_opensims_wrap_points(case):
             np.testing.assert_allclose(a, b, atol=1e-12)
         compared += 1
     assert compared >= 4
+
+
+def test_conditional_point_inside_a_wrap_range():
+    """The wrap is chosen among the segments of the active points only."""
+    chain = HingeChain()
+    _, switch = chain.add_hinge("switch")
+    ends = [(-2.0, 0.5, 0.0), (0.0, 3.0, 0.0), (2.0, 0.4, 0.3)]
+    cylinder = RigidCylinder("c", 1.0, 10.0)
+    spring = MultiPointSpring("s", points=[
+        PathPoint(None, ends[0]), ConditionalPathPoint(None, ends[1], switch, (0.0, 1.0)),
+        PathPoint(None, ends[2])], wraps=[cylinder])
+    length = chain.function(spring.path_length(chain))
+    single = FreePoints(2)
+    wrap = lambda a, b: float(single.length_function(cylinder)(np.array([ends[a], ends[b]]).T))
+    via = np.linalg.norm(np.subtract(ends[1], ends[0])) + np.linalg.norm(
+        np.subtract(ends[2], ends[1]))
+    assert wrap(0, 2) > np.linalg.norm(np.subtract(ends[2], ends[0])) + 0.1
+    assert float(length([0.5])) == pytest.approx(via, abs=1e-14)       # via point: no wrap
+    assert float(length([1.5])) == pytest.approx(wrap(0, 2), abs=1e-14)
