@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from paths_support import HingeChain, central_difference
-from symmuscle.model import (MultiPointSpring, Particle, PathPoint, RigidCylinder, RigidSphere,
-                             moment_arms)
+from symmuscle.model import (ConditionalPathPoint, MultiPointSpring, Particle, PathPoint,
+                             RigidCylinder, RigidSphere, moment_arms)
 from symmuscle.model.wrapping import body_xyz_rotation
 
 DATA = json.loads((Path(__file__).parent / "data" / "opensim_wrapping.json").read_text())
