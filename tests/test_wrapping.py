@@ -430,3 +430,24 @@ def test_conditional_point_inside_a_wrap_range():
     assert wrap(0, 2) > np.linalg.norm(np.subtract(ends[2], ends[0])) + 0.1
     assert float(length([0.5])) == pytest.approx(via, abs=1e-14)       # via point: no wrap
     assert float(length([1.5])) == pytest.approx(wrap(0, 2), abs=1e-14)
+
+
+@pytest.mark.parametrize("surfaces", [
+    [RigidCylinder("c", 1.0, 10.0)], [RigidCylinder("c", 1.0, 10.0, quadrant="x")],
+    [RigidSphere("s", 1.0)], [RigidSphere("s", 1.0, quadrant="x")],
+    [RigidCylinder("c", 1.0, 10.0), RigidSphere("t", 0.5, translation=(0, 0, 3))],
+    [RigidSphere("s", 1.0), RigidCylinder("u", 0.5, 1.0, translation=(3, 0, 0))]],
+    ids=["cylinder", "cylinder x", "sphere", "sphere x", "cylinder+sphere", "sphere+cylinder"])
+def test_degenerate_configurations_give_finite_lengths_and_derivatives(surfaces):
+    """End points on the axis or at the centre, coincident, parallel to the axis,
+    collinear with the centre: lengths and gradients stay finite (no NaN leaks from
+    unselected branches)."""
+    points = FreePoints(2)
+    spring = MultiPointSpring("s", points=points.points, wraps=surfaces)
+    l = spring.path_length(points)
+    f = ca.Function("f", [points.x], [l, ca.jacobian(l, points.x)])
+    for ends in ([[2, 0, 0], [2, 0, 1]], [[-2, 0, 0], [2, 0, 0]], [[0, -2, 0], [0, 2, 0]],
+                 [[0, 0, 0], [2, 0, 0]], [[2, 0, 0], [2, 0, 0]], [[0, 0, -2], [0, 0, 2]],
+                 [[3, 0, 0], [-3, 0, 3]]):
+        length, gradient = f(np.array(ends, dtype=float).T)
+        assert np.isfinite(float(length)) and np.all(np.isfinite(np.array(gradient))), ends

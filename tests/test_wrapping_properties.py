@@ -50,7 +50,10 @@ coordinates = st.tuples(st.floats(1.05 * RADIUS, 4 * RADIUS), st.floats(-math.pi
 @settings(max_examples=60, deadline=None)
 @given(coordinates, coordinates, st.sampled_from(QUADRANTS), st.booleans())
 def test_length_is_symmetric_and_never_shorter_than_the_chord(c1, c2, quadrant, sphere):
+    # off the quadrant planes, where the side may flip (a jump by design)
+    assume(all(abs(math.sin(2 * c[1])) > 1e-6 for c in (c1, c2)))
     p1, p2 = outside_point(*c1), outside_point(*c2)
+    assume(np.linalg.norm(p2 - p1) > 1e-6)
     length = (SPHERES if sphere else CYLINDERS)[quadrant]
     assert length(p1, p2) == pytest.approx(length(p2, p1), abs=1e-12)
     assert length(p1, p2) >= np.linalg.norm(p2 - p1) - 1e-15

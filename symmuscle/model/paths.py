@@ -60,7 +60,7 @@ from .axial_spring import AxialSpring, Muscle
 from .path_points import (CONDITIONAL_RANGE_TOLERANCE, ConditionalPathPoint,  # noqa: F401
                           MovingPathPoint, PathPoint, point_position)
 from .points import Point
-from .wrapping import WrapSurface
+from .wrapping import WrapSurface, safe_norm
 
 def _all(conditions):
     """AND of symbolic conditions; ``None`` entries are "always true"."""
@@ -241,7 +241,7 @@ class MultiPointSpring(AxialSpring):
         for i, j, consecutive in segments:
             claimed = claims[(i, j)]
             if not claimed:
-                segment = ca.norm_2(positions[j] - positions[i])
+                segment = safe_norm(positions[j] - positions[i])
             elif len(claimed) == 1:
                 _, selected, result = claimed[0]
                 segment = ca.if_else(selected, result.wrapped, result.straight)
@@ -278,9 +278,9 @@ class MultiPointSpring(AxialSpring):
                 r1[m], r2[m], arc[m] = result.r1, result.r2, result.arc
         length, before = 0, p
         for m in range(count):
-            length += ca.if_else(on[m], ca.norm_2(r1[m] - before) + arc[m], 0)
+            length += ca.if_else(on[m], safe_norm(r1[m] - before) + arc[m], 0)
             before = ca.if_else(on[m], r2[m], before)
-        return length + ca.norm_2(q - before)
+        return length + safe_norm(q - before)
 
     def __repr__(self):
         return f"{type(self).__name__}(name={self.name!r}, points={len(self._path_points)}, " \

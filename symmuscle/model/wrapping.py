@@ -60,7 +60,7 @@ Differences from OpenSim 4.6, by choice (consistent, differentiable geometry):
   reproduced.
 * Finite cylinder length: as OpenSim, no wrap if both tangent points lie beyond
   the ends (|z| > length/2); this is a jump in length inherent to a finite
-  surface.  An end point inside the surface (closer to the axis / centre than R)
+  surface.  An end point on or inside the surface (at most R from the axis / centre)
   gives no wrap, as OpenSim's INSIDE status.
 """
 
@@ -208,6 +208,26 @@ class WrapSurface:
         raise NotImplementedError
 
 
+def safe_norm(v):
+    """|v| with a finite derivative everywhere (0 at v = 0, where |v| has none), so
+    that no branch of an ``if_else`` holds NaN (CasADi's masks multiply by 0)."""
+    v2 = ca.dot(v, v)
+    positive = v2 > 0
+    return ca.if_else(positive, ca.sqrt(ca.if_else(positive, v2, 1)), 0)
+
+
+def _perpendicular(e):
+    """A unit vector perpendicular to the unit vector ``e`` (smooth where used)."""
+    other = ca.if_else(ca.fabs(e[0]) < 0.9, ca.DM([1, 0, 0]), ca.DM([0, 1, 0]))
+    w = ca.cross(e, other)
+    return w / safe_norm(w)
+
+
+def _false_like(x):
+    """A constant false of the symbolic type of ``x`` (SX, MX or DM)."""
+    return type(x)(0) if isinstance(x, (ca.SX, ca.MX, ca.DM)) else ca.DM(0)
+
+
 def _rotate(v, angle):
     """A planar vector rotated by ``angle`` (counter-clockwise)."""
     c, s = ca.cos(angle), ca.sin(angle)
@@ -234,14 +254,14 @@ class RigidCylinder(WrapSurface):
 
     def wrap_local(self, p1, p2) -> SegmentWrap:
         R = self.radius
-        a, b = p1[:2], p2[:2]
-        d1, d2 = ca.norm_2(a), ca.norm_2(b)
         dz = p2[2] - p1[2]
-        chord = ca.norm_2(b - a)
-        straight = ca.sqrt(chord * chord + dz * dz)
-        inside = ca.logic_or(d1 < R, d2 < R)
-        # keep every branch finite where it is not selected
-        d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
+        straight = safe_norm(p2 - p1)
+        inside = ca.logic_or(safe_norm(p1[:2]) <= R, safe_norm(p2[:2]) <= R)
+        # inside, every branch is evaluated on stand-in points, so none holds NaN
+        a = ca.if_else(inside, ca.DM([2 * R, 0]), p1[:2])
+        b = ca.if_else(inside, ca.DM([0, 2 * R]), p2[:2])
+        d1s, d2s = safe_norm(a), safe_norm(b)
+        chord = safe_norm(b - a)
         cross = a[0] * b[1] - a[1] * b[0]
         delta = ca.atan2(ca.fabs(cross), ca.dot(a, b))
         circle = CircleWrap(d1s, d2s, delta, chord, R)
@@ -253,8 +273,9 @@ class RigidCylinder(WrapSurface):
         wrapped = ca.sqrt(planar * planar + dz * dz)
         # tangent points of the helix (a straight line when unrolled)
         turn = ca.if_else(long_way, -short_turn, short_turn)
-        z1 = p1[2] + dz * circle.t1 / planar
-        z2 = p2[2] - dz * circle.t2 / planar
+        rise = dz / ca.if_else(planar > 0, planar, 1)
+        z1 = p1[2] + rise * circle.t1
+        z2 = p2[2] - rise * circle.t2
         r1 = ca.vertcat(R * _rotate(u1, turn * circle.alpha1), z1)
         r2 = ca.vertcat(R * _rotate(u2, -turn * circle.alpha2), z2)
         angle = ca.if_else(long_way, 2 * math.pi - delta, delta) - circle.alpha1 - circle.alpha2
@@ -272,7 +293,7 @@ class RigidCylinder(WrapSurface):
         midpoint (along ``short_tangents``, the sum of its two tangent points) if it
         wraps, else the segment's point nearest to the axis."""
         if self.quadrant is None:
-            return ca.SX(0)
+            return _false_like(a)
         ab = b - a
         ab2 = ca.dot(ab, ab)
         t = -ca.dot(a, ab) / ca.if_else(ab2 > 0, ab2, 1)
@@ -294,16 +315,22 @@ class RigidSphere(WrapSurface):
 
     def wrap_local(self, p1, p2) -> SegmentWrap:
         R = self.radius
-        d1, d2 = ca.norm_2(p1), ca.norm_2(p2)
-        straight = ca.norm_2(p2 - p1)
-        inside = ca.logic_or(d1 < R, d2 < R)
-        d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
+        straight = safe_norm(p2 - p1)
+        inside = ca.logic_or(safe_norm(p1) <= R, safe_norm(p2) <= R)
+        # inside, every branch is evaluated on stand-in points, so none holds NaN
+        p1 = ca.if_else(inside, ca.DM([2 * R, 0, 0]), p1)
+        p2 = ca.if_else(inside, ca.DM([0, 2 * R, 0]), p2)
+        d1s, d2s = safe_norm(p1), safe_norm(p2)
         normal = ca.cross(p1, p2)
-        delta = ca.atan2(ca.norm_2(normal), ca.dot(p1, p2))
-        circle = CircleWrap(d1s, d2s, delta, straight, R)
-        # orthonormal basis of the plane through the centre and both end points
+        # the plane through the centre and both end points (any plane through the
+        # line if they are collinear with the centre: then all give the same length)
+        normal_length = safe_norm(normal)
+        collinear = normal_length <= 1e-12 * d1s * d2s
+        delta = ca.atan2(normal_length, ca.dot(p1, p2))
         e1 = p1 / d1s
-        e2 = ca.cross(normal / ca.fmax(ca.norm_2(normal), 1e-300), e1)
+        e2 = ca.if_else(collinear, _perpendicular(e1),
+                        ca.cross(normal / ca.if_else(collinear, 1, normal_length), e1))
+        circle = CircleWrap(d1s, d2s, delta, straight, R)
         in_plane = lambda angle: R * (ca.cos(angle) * e1 + ca.sin(angle) * e2)
         long_r1, long_r2 = in_plane(-circle.alpha1), in_plane(delta + circle.alpha2)
         long_way = self._long_way(p1, p2, long_r1, long_r2)
@@ -320,7 +347,7 @@ class RigidSphere(WrapSurface):
         """OpenSim's side choice when an end point is on the inactive side: the long way
         round iff its two tangent directions, summed, point into the active half-space."""
         if self.quadrant is None:
-            return ca.SX(0)
+            return _false_like(p1)
         an_end_inactive = ca.logic_or(self._on_inactive_side(p1), self._on_inactive_side(p2))
         directions = (long_r1 - p1) + (long_r2 - p2)
         return ca.logic_and(an_end_inactive, ca.logic_not(self._on_inactive_side(directions)))
