@@ -451,3 +451,22 @@ def test_degenerate_configurations_give_finite_lengths_and_derivatives(surfaces)
                  [[3, 0, 0], [-3, 0, 3]]):
         length, gradient = f(np.array(ends, dtype=float).T)
         assert np.isfinite(float(length)) and np.all(np.isfinite(np.array(gradient))), ends
+
+
+def test_wrapped_path_is_the_same_on_mx_kinematics():
+    values = []
+    for sym in (ca.SX, ca.MX):
+        chain = HingeChain(sym)
+        humerus, _ = chain.add_hinge("humerus")
+        forearm, _ = chain.add_hinge("forearm", humerus, (0.0061, -0.2904, -0.0123))
+        spring = MultiPointSpring("s", points=[
+            PathPoint(None, (-0.05, -0.03, 0.0)), PathPoint(humerus, (-0.025, -0.15, 0.0)),
+            PathPoint(forearm, (-0.0219, 0.0105, -0.0008))], wraps=[
+            RigidCylinder("c", 0.018, 0.06, humerus, (0.0061, -0.2904, -0.0123), quadrant="-x"),
+            RigidSphere("s", 0.01, forearm, (-0.01, 0.0, 0.0), quadrant="y")])
+        l = spring.path_length(chain)
+        assert isinstance(l, sym)
+        f = ca.Function("f", [chain.q], [l, ca.jacobian(l, chain.q)])
+        values.append([np.array(v) for q in ([0.3, 0.5], [0.3, 2.0]) for v in f(q)])
+    for sx, mx in zip(*values):
+        np.testing.assert_allclose(mx, sx, rtol=1e-14, atol=1e-15)
