@@ -470,3 +470,12 @@ def test_wrapped_path_is_the_same_on_mx_kinematics():
         values.append([np.array(v) for q in ([0.3, 0.5], [0.3, 2.0]) for v in f(q)])
     for sx, mx in zip(*values):
         np.testing.assert_allclose(mx, sx, rtol=1e-14, atol=1e-15)
+
+
+def test_inactive_surface_is_ignored():
+    points = FreePoints(2)
+    cylinder = RigidCylinder("c", 1.0, 10.0)
+    x = np.array([[-2, 0.5, 0], [2, 0.5, 0]]).T
+    assert float(points.length_function(cylinder)(x)) > 4.1
+    cylinder.active = False
+    assert float(points.length_function(cylinder)(x)) == pytest.approx(4.0, abs=1e-15)

@@ -232,6 +232,8 @@ class MultiPointSpring(AxialSpring):
         claims = {(i, j): [] for i, j, _ in segments}
         for wrap in self._wraps:
             first, last = wrap.point_indices(len(positions), self.name)
+            if not wrap.surface.active:
+                continue
             own = [(i, j, c) for i, j, c in segments if first <= i and j <= last]
             results = [wrap.surface.wrap_segment(kinematics, positions[i], positions[j])
                        for i, j, _ in own]

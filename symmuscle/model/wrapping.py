@@ -160,7 +160,8 @@ class WrapSurface:
     ``frame`` is the :class:`~symmuscle.model.RigidBody` the surface moves with
     (``None`` = ground).  The surface frame W sits at ``translation`` in that
     frame, rotated by the body-fixed XYZ angles ``xyz_body_rotation`` (radians),
-    or by a 3x3 ``rotation`` matrix instead.
+    or by a 3x3 ``rotation`` matrix instead.  ``active = False`` makes every path
+    ignore the surface (OpenSim's ``active`` property).
     """
 
     def __init__(self, name, radius, frame=None, translation=(0.0, 0.0, 0.0),
@@ -180,6 +181,8 @@ class WrapSurface:
         else:
             self.rotation = body_xyz_rotation(xyz_body_rotation)
         self.quadrant = parse_quadrant(quadrant)
+        #: an inactive surface is ignored by every path (OpenSim's ``active``)
+        self.active = True
 
     def pose(self, kinematics):
         """(origin, rotation) of the surface frame W in the world."""
