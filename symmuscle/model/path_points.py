@@ -9,10 +9,28 @@ is a CasADi expression of the model's coordinates.
 
 from __future__ import annotations
 
+from typing import Any, Protocol, Union
+
 import casadi as ca
 
 from .path_functions import as_path_function
 from .points import as_vector3
+
+Symbolic = Union[ca.SX, ca.MX]
+
+
+class Kinematics(Protocol):
+    """What a path reads its geometry from (a model's symbolic kinematics)."""
+
+    def frame_pose(self, frame: Any) -> tuple:
+        """(3x1 world position of the frame origin, 3x3 rotation); ``None`` = ground."""
+
+    def coordinate_value(self, coordinate: Any) -> Symbolic:
+        """The coordinate's value."""
+
+    def point_position(self, point: Any) -> Symbolic:
+        """3x1 world position of a Particle or FrameMarker."""
+
 
 #: OpenSim's tolerance on a ConditionalPathPoint's range (radians or metres).
 CONDITIONAL_RANGE_TOLERANCE = 1e-5
@@ -38,16 +56,16 @@ class PathPoint:
         self.frame = frame
         self.location = as_vector3(location, f"{type(self).__name__}.location")
 
-    def local_location(self, kinematics):
+    def local_location(self, kinematics: Kinematics) -> Symbolic:
         """Location in the frame (3x1)."""
         return ca.DM(self.location)
 
-    def position(self, kinematics):
+    def position(self, kinematics: Kinematics) -> Symbolic:
         """World position as a 3x1 SX."""
         p, R = kinematics.frame_pose(self.frame)
         return p + R @ self.local_location(kinematics)
 
-    def active(self, kinematics):
+    def active(self, kinematics: Kinematics):
         """``None`` (always part of the path) or a symbolic condition."""
         return None
 
@@ -76,7 +94,7 @@ class ConditionalPathPoint(PathPoint):
         self.coordinate = coordinate
         self.range = (lo, hi)
 
-    def active(self, kinematics):
+    def active(self, kinematics: Kinematics):
         q = kinematics.coordinate_value(self.coordinate)
         lo, hi = self.range
         return ca.logic_and(q >= lo - CONDITIONAL_RANGE_TOLERANCE,
@@ -106,7 +124,7 @@ class MovingPathPoint(PathPoint):
         raise AttributeError("a MovingPathPoint's location depends on its coordinate; "
                              "use local_location(kinematics)")
 
-    def local_location(self, kinematics):
+    def local_location(self, kinematics: Kinematics) -> Symbolic:
         lo, hi = self.coordinate_range
         q = ca.fmin(ca.fmax(kinematics.coordinate_value(self.coordinate), lo), hi)
         return ca.vertcat(*(f(q) for f in self.functions))
@@ -116,7 +134,7 @@ class MovingPathPoint(PathPoint):
         return f"MovingPathPoint(frame={frame!r}, functions={list(self.functions)!r})"
 
 
-def point_position(point, kinematics):
+def point_position(point, kinematics: Kinematics) -> Symbolic:
     """World position (3x1 SX) of any path point."""
     if isinstance(point, PathPoint):
         return point.position(kinematics)

@@ -58,7 +58,7 @@ import casadi as ca
 
 from .axial_spring import AxialSpring, Muscle
 from .path_points import (CONDITIONAL_RANGE_TOLERANCE, ConditionalPathPoint,  # noqa: F401
-                          MovingPathPoint, PathPoint, point_position)
+                          Kinematics, MovingPathPoint, PathPoint, Symbolic, point_position)
 from .points import Point
 from .wrapping import WrapSurface, safe_norm
 
@@ -193,7 +193,7 @@ class MultiPointSpring(AxialSpring):
         return self._path_points[-1] if len(self._path_points) > 1 else None
 
     # -- wrapping --------------------------------------------------------------------
-    def add_wrappable(self, surface, range=(-1, -1)):
+    def add_wrappable(self, surface: WrapSurface, range=(-1, -1)):
         """Let the path wrap over ``surface`` between the points of ``range``
         (OpenSim's PathWrap range: 1-based, < 1 = first / last)."""
         self._wraps.append(PathWrap(surface, range))
@@ -222,7 +222,7 @@ class MultiPointSpring(AxialSpring):
     #: Gauss-Seidel sweeps that solve a segment over several surfaces
     multi_wrap_sweeps = 12
 
-    def path_length(self, kinematics):
+    def path_length(self, kinematics: Kinematics) -> Symbolic:
         """Path length as a CasADi SX expression of the kinematics' variables."""
         if len(self._path_points) < 2:
             raise ValueError(f"path {self.name!r} needs at least 2 points, has "
@@ -296,7 +296,7 @@ class MultiPointMuscle(MultiPointSpring, Muscle):
     :class:`~symmuscle.model.Muscle`."""
 
 
-def moment_arms(length, coordinates):
+def moment_arms(length: Symbolic, coordinates: Symbolic) -> Symbolic:
     """Moment arms ``-dl/dq`` (a row per length entry) of a symbolic length with
     respect to the symbolic coordinate values ``coordinates``."""
     return -ca.jacobian(length, coordinates)

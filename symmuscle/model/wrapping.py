@@ -184,7 +184,7 @@ class WrapSurface:
         #: an inactive surface is ignored by every path (OpenSim's ``active``)
         self.active = True
 
-    def pose(self, kinematics):
+    def pose(self, kinematics) -> tuple:
         """(origin, rotation) of the surface frame W in the world."""
         p, R = kinematics.frame_pose(self.frame)
         return p + R @ ca.DM(self.translation), R @ ca.DM(self.rotation)
@@ -211,7 +211,7 @@ class WrapSurface:
         raise NotImplementedError
 
 
-def safe_norm(v):
+def safe_norm(v: "ca.SX | ca.MX") -> "ca.SX | ca.MX":
     """|v| with a finite derivative everywhere (0 at v = 0, where |v| has none), so
     that no branch of an ``if_else`` holds NaN (CasADi's masks multiply by 0)."""
     v2 = ca.dot(v, v)
