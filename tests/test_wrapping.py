@@ -479,3 +479,20 @@ def test_inactive_surface_is_ignored():
     assert float(points.length_function(cylinder)(x)) > 4.1
     cylinder.active = False
     assert float(points.length_function(cylinder)(x)) == pytest.approx(4.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("case", DATA["cases"][:10], ids=lambda c: c["name"])
+def test_tangent_points_and_arc_add_up_to_the_wrapped_length(case):
+    """|p1 - r1| + arc + |r2 - p2| = wrapped length, both ways round, on OpenSim's poses."""
+    surface = surface_of(case["surface"])
+    points = FreePoints(2)
+    checked = 0
+    for pose in case["poses"]:
+        p1, p2 = (ca.DM(p) for p in pose["points"])
+        result = surface.wrap_segment(points, p1, p2)
+        if not bool(result.wraps):
+            continue
+        total = float(ca.norm_2(result.r1 - p1) + result.arc + ca.norm_2(p2 - result.r2))
+        assert total == pytest.approx(float(result.wrapped), abs=1e-13)
+        checked += 1
+    assert checked >= 4

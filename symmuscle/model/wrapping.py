@@ -194,6 +194,16 @@ class WrapSurface:
         origin, R_w = self.pose(kinematics)
         return [R_w.T @ (x - origin) for x in points]
 
+    def plane_long_way(self, p1, p2, long_r1, long_r2):
+        """OpenSim's side choice for a wrap in the plane through the centre (sphere,
+        ellipsoid): when an end point is on the inactive side, the long way round iff
+        its two tangent directions, summed, point into the active half-space."""
+        if self.quadrant is None:
+            return _false_like(p1)
+        an_end_inactive = ca.logic_or(self._on_inactive_side(p1), self._on_inactive_side(p2))
+        directions = (long_r1 - p1) + (long_r2 - p2)
+        return ca.logic_and(an_end_inactive, ca.logic_not(self._on_inactive_side(directions)))
+
     def _on_inactive_side(self, v):
         """sgn(v_a) != s (OpenSim's sign test: 0 counts as +)."""
         axis, sign = self.quadrant
@@ -308,6 +318,48 @@ class RigidCylinder(WrapSurface):
         return f"RigidCylinder({self.name!r}, radius={self.radius!r}, length={self.length!r})"
 
 
+class GreatCircleWrap:
+    """The planar wrap over a sphere of radius R at the origin: the plane through the
+    centre and both end points (basis ``e1`` = direction of p1, ``e2``), the chosen
+    way round (``long_way``), the tangent-point angles ``psi1``, ``psi2`` in that
+    plane (from ``e1`` towards ``e2``), and the status flags.  End points on or
+    inside the sphere are replaced by stand-ins so that no branch holds NaN."""
+
+    def __init__(self, surface, p1, p2, R):
+        self.straight = safe_norm(p2 - p1)
+        self.inside = ca.logic_or(safe_norm(p1) <= R, safe_norm(p2) <= R)
+        p1 = ca.if_else(self.inside, ca.DM([2 * R, 0, 0]), p1)
+        p2 = ca.if_else(self.inside, ca.DM([0, 2 * R, 0]), p2)
+        self.p1, self.p2 = p1, p2
+        d1, d2 = safe_norm(p1), safe_norm(p2)
+        normal = ca.cross(p1, p2)
+        # any plane through the line if the end points are collinear with the centre
+        # (all give the same length)
+        normal_length = safe_norm(normal)
+        collinear = normal_length <= 1e-12 * d1 * d2
+        delta = ca.atan2(normal_length, ca.dot(p1, p2))
+        self.e1 = p1 / d1
+        self.e2 = ca.if_else(collinear, _perpendicular(self.e1),
+                             ca.cross(normal / ca.if_else(collinear, 1, normal_length),
+                                      self.e1))
+        self.circle = circle = CircleWrap(d1, d2, delta, self.straight, R)
+        self.radius = R
+        self.long_way = surface.plane_long_way(p1, p2, self.point(-circle.alpha1),
+                                               self.point(delta + circle.alpha2))
+        self.psi1 = ca.if_else(self.long_way, -circle.alpha1, circle.alpha1)
+        # the long way goes round the other way, through more than the rest of the turn
+        self.psi2 = ca.if_else(self.long_way, delta + circle.alpha2 - 2 * math.pi,
+                               delta - circle.alpha2)
+        self.length = ca.if_else(self.long_way, circle.long, circle.short)
+        crosses = ca.logic_and(ca.logic_not(self.inside), circle.crosses)
+        self.forced = ca.logic_and(crosses, self.long_way)
+        self.mandatory = ca.logic_and(crosses, ca.logic_not(self.long_way))
+
+    def point(self, angle):
+        """The point of the circle at ``angle`` from ``e1`` towards ``e2``."""
+        return self.radius * (ca.cos(angle) * self.e1 + ca.sin(angle) * self.e2)
+
+
 class RigidSphere(WrapSurface):
     """A sphere of ``radius`` centred at its frame's origin (OpenSim's WrapSphere,
     ArtiSynth's RigidSphere as a wrappable).
@@ -317,43 +369,10 @@ class RigidSphere(WrapSurface):
     """
 
     def wrap_local(self, p1, p2) -> SegmentWrap:
-        R = self.radius
-        straight = safe_norm(p2 - p1)
-        inside = ca.logic_or(safe_norm(p1) <= R, safe_norm(p2) <= R)
-        # inside, every branch is evaluated on stand-in points, so none holds NaN
-        p1 = ca.if_else(inside, ca.DM([2 * R, 0, 0]), p1)
-        p2 = ca.if_else(inside, ca.DM([0, 2 * R, 0]), p2)
-        d1s, d2s = safe_norm(p1), safe_norm(p2)
-        normal = ca.cross(p1, p2)
-        # the plane through the centre and both end points (any plane through the
-        # line if they are collinear with the centre: then all give the same length)
-        normal_length = safe_norm(normal)
-        collinear = normal_length <= 1e-12 * d1s * d2s
-        delta = ca.atan2(normal_length, ca.dot(p1, p2))
-        e1 = p1 / d1s
-        e2 = ca.if_else(collinear, _perpendicular(e1),
-                        ca.cross(normal / ca.if_else(collinear, 1, normal_length), e1))
-        circle = CircleWrap(d1s, d2s, delta, straight, R)
-        in_plane = lambda angle: R * (ca.cos(angle) * e1 + ca.sin(angle) * e2)
-        long_r1, long_r2 = in_plane(-circle.alpha1), in_plane(delta + circle.alpha2)
-        long_way = self._long_way(p1, p2, long_r1, long_r2)
-        wrapped = ca.if_else(long_way, circle.long, circle.short)
-        r1 = ca.if_else(long_way, long_r1, in_plane(circle.alpha1))
-        r2 = ca.if_else(long_way, long_r2, in_plane(delta - circle.alpha2))
-        angle = ca.if_else(long_way, 2 * math.pi - delta, delta) - circle.alpha1 - circle.alpha2
-        crosses = ca.logic_and(ca.logic_not(inside), circle.crosses)
-        forced = ca.logic_and(crosses, long_way)
-        mandatory = ca.logic_and(crosses, ca.logic_not(long_way))
-        return SegmentWrap(straight, wrapped, mandatory, forced, r1, r2, R * angle)
-
-    def _long_way(self, p1, p2, long_r1, long_r2):
-        """OpenSim's side choice when an end point is on the inactive side: the long way
-        round iff its two tangent directions, summed, point into the active half-space."""
-        if self.quadrant is None:
-            return _false_like(p1)
-        an_end_inactive = ca.logic_or(self._on_inactive_side(p1), self._on_inactive_side(p2))
-        directions = (long_r1 - p1) + (long_r2 - p2)
-        return ca.logic_and(an_end_inactive, ca.logic_not(self._on_inactive_side(directions)))
+        wrap = GreatCircleWrap(self, p1, p2, self.radius)
+        return SegmentWrap(wrap.straight, wrap.length, wrap.mandatory, wrap.forced,
+                           wrap.point(wrap.psi1), wrap.point(wrap.psi2),
+                           self.radius * ca.fabs(wrap.psi2 - wrap.psi1))
 
     def __repr__(self):
         return f"RigidSphere({self.name!r}, radius={self.radius!r})"
