@@ -13,7 +13,7 @@ import pytest
 
 from paths_support import HingeChain, central_difference
 from symmuscle.model import (ConditionalPathPoint, MultiPointSpring, Particle, PathPoint,
-                             RigidCylinder, RigidSphere, moment_arms)
+                             RigidCylinder, RigidEllipsoid, RigidSphere, moment_arms)
 from symmuscle.model.wrapping import body_xyz_rotation
 
 DATA = json.loads((Path(__file__).parent / "data" / "opensim_wrapping.json").read_text())
@@ -43,6 +43,8 @@ def surface_of(spec):
                 quadrant=spec["quadrant"])
     if spec["type"] == "cylinder":
         return RigidCylinder("surface", spec["radius"], spec["length"], None, **pose)
+    if spec["type"] == "ellipsoid":
+        return RigidEllipsoid("surface", spec["dimensions"], None, **pose)
     return RigidSphere("surface", spec["radius"], None, **pose)
 
 
@@ -390,7 +392,8 @@ def test_bad_surfaces_are_rejected_with_clear_errors():
 
 # -- tangent points against OpenSim's wrap points ------------------------------------------------
 @pytest.mark.parametrize("case", [c for c in DATA["cases"] if len(c["poses"][0]["points"]) == 2
-                                  and c["surface"]["quadrant"] == "all"],
+                                  and c["surface"]["quadrant"] == "all"
+                                  and c["surface"]["type"] != "ellipsoid"],
                          ids=lambda c: c["name"])
 def test_tangent_points_match_opensims_wrap_points(case):
     """Sphere: the same tangent points.  Cylinder: the same points seen along the axis
@@ -436,8 +439,10 @@ def test_conditional_point_inside_a_wrap_range():
     [RigidCylinder("c", 1.0, 10.0)], [RigidCylinder("c", 1.0, 10.0, quadrant="x")],
     [RigidSphere("s", 1.0)], [RigidSphere("s", 1.0, quadrant="x")],
     [RigidCylinder("c", 1.0, 10.0), RigidSphere("t", 0.5, translation=(0, 0, 3))],
-    [RigidSphere("s", 1.0), RigidCylinder("u", 0.5, 1.0, translation=(3, 0, 0))]],
-    ids=["cylinder", "cylinder x", "sphere", "sphere x", "cylinder+sphere", "sphere+cylinder"])
+    [RigidSphere("s", 1.0), RigidCylinder("u", 0.5, 1.0, translation=(3, 0, 0))],
+    [RigidEllipsoid("e", (1.0, 0.8, 1.2), quadrant="y")]],
+    ids=["cylinder", "cylinder x", "sphere", "sphere x", "cylinder+sphere", "sphere+cylinder",
+         "ellipsoid y"])
 def test_degenerate_configurations_give_finite_lengths_and_derivatives(surfaces):
     """End points on the axis or at the centre, coincident, parallel to the axis,
     collinear with the centre: lengths and gradients stay finite (no NaN leaks from

@@ -1,5 +1,5 @@
-"""Path lengths over wrap cylinders and spheres as OpenSim 4.6 computes them,
-as reference data for symmuscle's wrapping (symmuscle/model/wrapping.py).
+"""Path lengths over wrap cylinders, spheres and ellipsoids as OpenSim 4.6 computes
+them, as reference data for symmuscle's wrapping (symmuscle/model/wrapping*.py).
 
 Runs only inside OpenSim's own virtual environment (never in the same process
 as symmuscle's casadi). From the repository root::
@@ -29,6 +29,7 @@ POSE = {"translation": [0.01, -0.02, 0.03], "xyz_body_rotation": [0.3, -0.2, 0.5
 RADIUS = 0.05
 SEED = 20261215
 POSES_PER_FAMILY = 40
+ELLIPSOID = (0.03, 0.04, 0.06)
 
 
 def rotation(angles):
@@ -50,9 +51,16 @@ def to_ground(local):
             for i in range(3)]
 
 
-def random_local_point(rng, kind, half_height):
+def random_local_point(rng, kind, half_height, dimensions=None):
     """A point outside the surface, near it, in the wrap frame."""
     distance = rng.uniform(1.1 * RADIUS, 3.0 * RADIUS)
+    if kind == "ellipsoid":
+        while True:
+            v = [rng.gauss(0, 1) for _ in range(3)]
+            n = math.sqrt(sum(x * x for x in v))
+            if n > 1e-3:
+                scale = rng.uniform(1.1, 3.0)
+                return [scale * d * x / n for d, x in zip(dimensions, v)]
     if kind == "cylinder":
         angle = rng.uniform(-math.pi, math.pi)
         return [distance * math.cos(angle), distance * math.sin(angle),
@@ -77,10 +85,14 @@ def build(surface, num_points, wrap_range):
     if surface["type"] == "cylinder":
         wrap = osim.WrapCylinder()
         wrap.set_length(surface["length"])
-    else:
+        wrap.set_radius(surface["radius"])
+    elif surface["type"] == "sphere":
         wrap = osim.WrapSphere()
+        wrap.set_radius(surface["radius"])
+    else:
+        wrap = osim.WrapEllipsoid()
+        wrap.set_dimensions(osim.Vec3(*surface["dimensions"]))
     wrap.setName("surface")
-    wrap.set_radius(surface["radius"])
     wrap.set_translation(osim.Vec3(*surface["translation"]))
     wrap.set_xyz_body_rotation(osim.Vec3(*surface["xyz_body_rotation"]))
     wrap.set_quadrant(surface["quadrant"])
@@ -130,6 +142,9 @@ def families():
     for wrap_range in ([-1, -1], [2, 3], [1, 2], [3, 0]):
         yield f"four points range {wrap_range}", {"type": "cylinder", "length": 0.4,
                                                   "quadrant": "all", **base}, 4, wrap_range, 0.1
+    for quadrant in ["all", "-y"]:
+        yield f"ellipsoid {quadrant}", {"type": "ellipsoid", "dimensions": list(ELLIPSOID),
+                                        "quadrant": quadrant, **POSE}, 2, [-1, -1], None
 
 
 def main():
@@ -142,7 +157,8 @@ def main():
         model, spring, state = build(surface, num_points, wrap_range)
         poses = []
         for _ in range(POSES_PER_FAMILY):
-            local = [random_local_point(rng, surface["type"], half_height)
+            local = [random_local_point(rng, surface["type"], half_height,
+                                        surface.get("dimensions"))
                      for _ in range(num_points)]
             points = [to_ground(p) for p in local]
             length, path = evaluate(model, spring, state, points)
@@ -151,8 +167,10 @@ def main():
     document = provenance_header(
         SCRIPT,
         "OpenSim 4.6 path lengths of PathSprings with one PathWrap over a WrapCylinder or "
-        "WrapSphere fixed to ground, at random point positions near the surface.",
-        {"cases[].surface": "wrap object: type, radius, length (cylinder), translation, "
+        "WrapSphere or WrapEllipsoid fixed to ground, at random point positions near the "
+        "surface.",
+        {"cases[].surface": "wrap object: type, radius, length (cylinder), dimensions "
+                            "(ellipsoid semi-axes), translation, "
                             "xyz_body_rotation (body-fixed XYZ, rad), quadrant",
          "cases[].range": "PathWrap range (1-based point indices, < 1 = first/last)",
          "cases[].poses[].points": "ground positions of the path points (m)",
