@@ -14,8 +14,8 @@ from .paths import (ConditionalPathPoint, MovingPathPoint, MultiPointMuscle, Mul
 from .points import FrameMarker, Particle, Point
 from .residual import ModelDAE, build_dae, equilibrium_muscle_length
 from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
-from .wrapping import RigidCylinder, RigidSphere
 from .wrapping_ellipsoid import RigidEllipsoid
+from .wrapping import RigidCylinder, RigidSphere
 
 __all__ = [
     "AxialSpring", "Muscle", "MechModel", "Point", "Particle", "FrameMarker", "RigidBody",
@@ -24,5 +24,6 @@ __all__ = [
     "rotation_matrix", "quaternion_from_rotation",
     "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",
     "MovingPathPoint", "moment_arms", "Constant", "LinearFunction", "PolynomialFunction",
-    "RigidCylinder", "RigidSphere", "RigidEllipsoid",
+    "RigidEllipsoid",
+    "RigidCylinder", "RigidSphere",
 ]
