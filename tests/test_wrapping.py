@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from paths_support import HingeChain, central_difference
-from symmuscle.model import (MultiPointSpring, Particle, PathPoint, RigidCylinder, RigidSphere,
-                             moment_arms)
+from symmuscle.model import (ConditionalPathPoint, MultiPointSpring, Particle, PathPoint,
+                             RigidCylinder, RigidEllipsoid, RigidSphere, moment_arms)
 from symmuscle.model.wrapping import body_xyz_rotation
 
 DATA = json.loads((Path(__file__).parent / "data" / "opensim_wrapping.json").read_text())
@@ -43,6 +43,8 @@ def surface_of(spec):
                 quadrant=spec["quadrant"])
     if spec["type"] == "cylinder":
         return RigidCylinder("surface", spec["radius"], spec["length"], None, **pose)
+    if spec["type"] == "ellipsoid":
+        return RigidEllipsoid("surface", spec["dimensions"], None, **pose)
     return RigidSphere("surface", spec["radius"], None, **pose)
 
 
@@ -277,20 +279,100 @@ def test_first_crossing_segment_wraps_and_the_range_restricts_segments():
     assert second == pytest.approx(chord(0, 1) + wrap_of(1, 2), abs=1e-14)
 
 
-def test_two_surfaces_on_disjoint_segments_and_overlaps_rejected():
+def test_two_surfaces_on_disjoint_segments_wrap_independently():
     points = FreePoints(3)
     x = np.array([[-2, 0.5, 0], [2, 0.5, 0], [2, 0.5, 5]]).T
     a = RigidCylinder("a", 1.0, 10.0)
     b = RigidSphere("b", 0.3, translation=(2.5, 0.5, 2.5))
-    both = float(points.length_function((a, (1, 2)), (b, (2, 3)))(x))
     single = FreePoints(2)
     expected = float(single.length_function(a)(x[:, [0, 1]])) + \
         float(single.length_function(b)(x[:, [1, 2]]))
-    assert both == pytest.approx(expected, abs=1e-14)
-    with pytest.raises(NotImplementedError, match="two surfaces"):
-        points.length_function(a, b)
+    assert float(points.length_function((a, (1, 2)), (b, (2, 3)))(x)) == \
+        pytest.approx(expected, abs=1e-14)
+    # with overlapping ranges each surface still picks its own segment
+    assert float(points.length_function(a, b)(x)) == pytest.approx(expected, abs=1e-14)
     with pytest.raises(ValueError, match="wrap range"):
         points.length_function((a, (2, 5)))
+
+
+def on_cylinder(centre, radius, angle, height):
+    return ca.vertcat(centre[0] + radius * ca.cos(angle), centre[1] + radius * ca.sin(angle),
+                      height)
+
+
+def on_sphere(centre, radius, polar, azimuth):
+    return ca.DM(centre) + radius * ca.vertcat(ca.sin(polar) * ca.cos(azimuth),
+                                               ca.sin(polar) * ca.sin(azimuth), ca.cos(polar))
+
+
+def minimize(f, v, x0, box=1.0):
+    solver = ca.nlpsol("s", "ipopt", {"x": v, "f": f},
+                       {"print_time": 0, "ipopt": {"print_level": 0, "tol": 1e-14}})
+    return float(solver(x0=x0, lbx=[x - box for x in x0], ubx=[x + box for x in x0])["f"])
+
+
+def test_segment_over_two_cylinders_is_the_shortest_path():
+    """Both cylinders cross the straight segment: the path goes over the first, along a
+    common tangent, over the second; against Ipopt over the four tangent points."""
+    radius, ca_, cb = 0.03, (-0.1, 0.0), (0.1, 0.0)
+    p, q = np.array([-0.2, 0.01, -0.05]), np.array([0.2, 0.015, 0.05])
+    points = FreePoints(2)
+    ours = float(points.length_function(
+        RigidCylinder("A", radius, 1.0, translation=(*ca_, 0)),
+        RigidCylinder("B", radius, 1.0, translation=(*cb, 0)))(np.column_stack([p, q])))
+    v = ca.SX.sym("v", 8)
+    r = [on_cylinder(c, radius, v[2 * k], v[2 * k + 1]) for k, c in enumerate([ca_, ca_, cb, cb])]
+    helix = lambda k: ca.sqrt((radius * (v[2 * k] - v[2 * k + 2])) ** 2 +
+                              (v[2 * k + 1] - v[2 * k + 3]) ** 2)
+    f = ca.norm_2(r[0] - p) + helix(0) + ca.norm_2(r[2] - r[1]) + helix(2) + ca.norm_2(q - r[3])
+    shortest = minimize(f, v, [math.pi - 0.5, -0.03, math.pi / 2, -0.01, math.pi / 2, 0.01,
+                               0.5, 0.03])
+    straight = np.linalg.norm(q - p)
+    assert ours > straight + 1e-4
+    assert ours == pytest.approx(shortest, abs=1e-12)
+
+
+def test_segment_over_a_sphere_then_a_cylinder_is_the_shortest_path():
+    """Against Ipopt over the four tangent points, started from each surface's tangent
+    points for the straight segment alone."""
+    centre, axis, R_s, R_c = np.array([-0.1, 0.0, 0.0]), (0.1, 0.0), 0.04, 0.03
+    p, q = np.array([-0.2, 0.01, 0.02]), np.array([0.2, 0.02, 0.06])
+    sphere = RigidSphere("S", R_s, translation=centre)
+    cylinder = RigidCylinder("C", R_c, 1.0, translation=(*axis, 0))
+    points = FreePoints(2)
+    ours = float(points.length_function(sphere, cylinder)(np.column_stack([p, q])))
+    x0 = []
+    for k, surface in enumerate((sphere, cylinder)):
+        alone = surface.wrap_segment(points, ca.DM(p), ca.DM(q))
+        for r in (np.array(ca.DM(alone.r1)).ravel(), np.array(ca.DM(alone.r2)).ravel()):
+            if k == 0:
+                d = (r - centre) / R_s
+                x0 += [math.acos(d[2]), math.atan2(d[1], d[0])]
+            else:
+                x0 += [math.atan2(r[1] - axis[1], r[0] - axis[0]), r[2]]
+    v = ca.SX.sym("v", 8)
+    s1, s2 = on_sphere(centre, R_s, v[0], v[1]), on_sphere(centre, R_s, v[2], v[3])
+    c1, c2 = on_cylinder(axis, R_c, v[4], v[5]), on_cylinder(axis, R_c, v[6], v[7])
+    great_circle = R_s * ca.acos(ca.fmin(ca.dot(s1 - centre, s2 - centre) / R_s ** 2, 1))
+    helix = ca.sqrt((R_c * (v[4] - v[6])) ** 2 + (v[5] - v[7]) ** 2)
+    f = ca.norm_2(s1 - p) + great_circle + ca.norm_2(c1 - s2) + helix + ca.norm_2(q - c2)
+    shortest = minimize(f, v, x0, box=0.5)
+    assert ours > np.linalg.norm(q - p) + 1e-4
+    assert ours == pytest.approx(shortest, abs=1e-10)
+
+
+def test_moment_arms_over_two_surfaces_equal_minus_dl_dq():
+    chain = HingeChain()
+    arm, _ = chain.add_hinge("arm", None, (0.1, 0.0, 0.0))
+    a = RigidCylinder("A", 0.03, 1.0, translation=(-0.1, 0.0, 0.0))
+    b = RigidCylinder("B", 0.03, 1.0, arm)
+    spring = MultiPointSpring("s", points=[PathPoint(None, (-0.2, 0.01, -0.05)),
+                                           PathPoint(arm, (0.1, 0.015, 0.05))], wraps=[a, b])
+    l = spring.path_length(chain)
+    length, arms = chain.function(l), chain.function(moment_arms(l, chain.q))
+    for q in (0.0, 0.3, -0.4):
+        assert float(arms(q)) == pytest.approx(-central_difference(length, [q])[0], abs=1e-8)
+    assert np.isfinite(float(arms(0.0)))
 
 
 def test_bad_surfaces_are_rejected_with_clear_errors():
@@ -306,3 +388,116 @@ def test_bad_surfaces_are_rejected_with_clear_errors():
         RigidSphere("s", 1.0, rotation=np.ones((3, 3)))
     with pytest.raises(ValueError, match="RigidCylinder or RigidSphere"):
         MultiPointSpring("s").add_wrappable("cylinder")
+
+
+# -- tangent points against OpenSim's wrap points ------------------------------------------------
+@pytest.mark.parametrize("case", [c for c in DATA["cases"] if len(c["poses"][0]["points"]) == 2
+                                  and c["surface"]["quadrant"] == "all"
+                                  and c["surface"]["type"] != "ellipsoid"],
+                         ids=lambda c: c["name"])
+def test_tangent_points_match_opensims_wrap_points(case):
+    """Sphere: the same tangent points.  Cylinder: the same points seen along the axis
+    (OpenSim then slides them axially; the helix puts them at other heights)."""
+    surface = surface_of(case["surface"])
+    points = FreePoints(2)
+    compared = 0
+    for pose in case["poses"]:
+        if not wrapped_in_opensim(pose):
+            continue
+        p1, p2 = (ca.DM(p) for p in pose["points"])
+        result = surface.wrap_segment(points, p1, p2)
+        ours = [np.array(ca.DM(r)).ravel() for r in (result.r1, result.r2)]
+        theirs = [np.array(e["position"]) for e in pose["current_path"][1:3]]
+        if case["surface"]["type"] == "cylinder":
+            ours, theirs = ([local(case, r)[:2] for r in rs] for rs in (ours, theirs))
+        for a, b in zip(ours, theirs):
+            np.testing.assert_allclose(a, b, atol=1e-12)
+        compared += 1
+    assert compared >= 4
+
+
+def test_conditional_point_inside_a_wrap_range():
+    """The wrap is chosen among the segments of the active points only."""
+    chain = HingeChain()
+    _, switch = chain.add_hinge("switch")
+    ends = [(-2.0, 0.5, 0.0), (0.0, 3.0, 0.0), (2.0, 0.4, 0.3)]
+    cylinder = RigidCylinder("c", 1.0, 10.0)
+    spring = MultiPointSpring("s", points=[
+        PathPoint(None, ends[0]), ConditionalPathPoint(None, ends[1], switch, (0.0, 1.0)),
+        PathPoint(None, ends[2])], wraps=[cylinder])
+    length = chain.function(spring.path_length(chain))
+    single = FreePoints(2)
+    wrap = lambda a, b: float(single.length_function(cylinder)(np.array([ends[a], ends[b]]).T))
+    via = np.linalg.norm(np.subtract(ends[1], ends[0])) + np.linalg.norm(
+        np.subtract(ends[2], ends[1]))
+    assert wrap(0, 2) > np.linalg.norm(np.subtract(ends[2], ends[0])) + 0.1
+    assert float(length([0.5])) == pytest.approx(via, abs=1e-14)       # via point: no wrap
+    assert float(length([1.5])) == pytest.approx(wrap(0, 2), abs=1e-14)
+
+
+@pytest.mark.parametrize("surfaces", [
+    [RigidCylinder("c", 1.0, 10.0)], [RigidCylinder("c", 1.0, 10.0, quadrant="x")],
+    [RigidSphere("s", 1.0)], [RigidSphere("s", 1.0, quadrant="x")],
+    [RigidCylinder("c", 1.0, 10.0), RigidSphere("t", 0.5, translation=(0, 0, 3))],
+    [RigidSphere("s", 1.0), RigidCylinder("u", 0.5, 1.0, translation=(3, 0, 0))],
+    [RigidEllipsoid("e", (1.0, 0.8, 1.2), quadrant="y")]],
+    ids=["cylinder", "cylinder x", "sphere", "sphere x", "cylinder+sphere", "sphere+cylinder",
+         "ellipsoid y"])
+def test_degenerate_configurations_give_finite_lengths_and_derivatives(surfaces):
+    """End points on the axis or at the centre, coincident, parallel to the axis,
+    collinear with the centre: lengths and gradients stay finite (no NaN leaks from
+    unselected branches)."""
+    points = FreePoints(2)
+    spring = MultiPointSpring("s", points=points.points, wraps=surfaces)
+    l = spring.path_length(points)
+    f = ca.Function("f", [points.x], [l, ca.jacobian(l, points.x)])
+    for ends in ([[2, 0, 0], [2, 0, 1]], [[-2, 0, 0], [2, 0, 0]], [[0, -2, 0], [0, 2, 0]],
+                 [[0, 0, 0], [2, 0, 0]], [[2, 0, 0], [2, 0, 0]], [[0, 0, -2], [0, 0, 2]],
+                 [[3, 0, 0], [-3, 0, 3]]):
+        length, gradient = f(np.array(ends, dtype=float).T)
+        assert np.isfinite(float(length)) and np.all(np.isfinite(np.array(gradient))), ends
+
+
+def test_wrapped_path_is_the_same_on_mx_kinematics():
+    values = []
+    for sym in (ca.SX, ca.MX):
+        chain = HingeChain(sym)
+        humerus, _ = chain.add_hinge("humerus")
+        forearm, _ = chain.add_hinge("forearm", humerus, (0.0061, -0.2904, -0.0123))
+        spring = MultiPointSpring("s", points=[
+            PathPoint(None, (-0.05, -0.03, 0.0)), PathPoint(humerus, (-0.025, -0.15, 0.0)),
+            PathPoint(forearm, (-0.0219, 0.0105, -0.0008))], wraps=[
+            RigidCylinder("c", 0.018, 0.06, humerus, (0.0061, -0.2904, -0.0123), quadrant="-x"),
+            RigidSphere("s", 0.01, forearm, (-0.01, 0.0, 0.0), quadrant="y")])
+        l = spring.path_length(chain)
+        assert isinstance(l, sym)
+        f = ca.Function("f", [chain.q], [l, ca.jacobian(l, chain.q)])
+        values.append([np.array(v) for q in ([0.3, 0.5], [0.3, 2.0]) for v in f(q)])
+    for sx, mx in zip(*values):
+        np.testing.assert_allclose(mx, sx, rtol=1e-14, atol=1e-15)
+
+
+def test_inactive_surface_is_ignored():
+    points = FreePoints(2)
+    cylinder = RigidCylinder("c", 1.0, 10.0)
+    x = np.array([[-2, 0.5, 0], [2, 0.5, 0]]).T
+    assert float(points.length_function(cylinder)(x)) > 4.1
+    cylinder.active = False
+    assert float(points.length_function(cylinder)(x)) == pytest.approx(4.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("case", DATA["cases"][:10], ids=lambda c: c["name"])
+def test_tangent_points_and_arc_add_up_to_the_wrapped_length(case):
+    """|p1 - r1| + arc + |r2 - p2| = wrapped length, both ways round, on OpenSim's poses."""
+    surface = surface_of(case["surface"])
+    points = FreePoints(2)
+    checked = 0
+    for pose in case["poses"]:
+        p1, p2 = (ca.DM(p) for p in pose["points"])
+        result = surface.wrap_segment(points, p1, p2)
+        if not bool(result.wraps):
+            continue
+        total = float(ca.norm_2(result.r1 - p1) + result.arc + ca.norm_2(p2 - result.r2))
+        assert total == pytest.approx(float(result.wrapped), abs=1e-13)
+        checked += 1
+    assert checked >= 4

@@ -19,6 +19,7 @@ from .paths import (ConditionalPathPoint, MovingPathPoint, MultiPointMuscle, Mul
 from .points import FrameMarker, Particle, Point
 from .residual import ModelDAE, build_dae, equilibrium_muscle_length
 from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
+from .wrapping_ellipsoid import RigidEllipsoid
 from .wrapping import RigidCylinder, RigidSphere
 from .description import build_model  # noqa: E402  (needs the classes above)
 
@@ -29,6 +30,7 @@ __all__ = [
     "rotation_matrix", "quaternion_from_rotation",
     "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",
     "MovingPathPoint", "moment_arms", "Constant", "LinearFunction", "PolynomialFunction",
+    "RigidEllipsoid",
     "RigidCylinder", "RigidSphere",
     "Coordinate", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
     "SphericalJoint", "FreeJoint", "SolidJoint", "CoordinateActuator", "PointToPointActuator",
