@@ -204,11 +204,15 @@ class TreeDynamics:
         """
         velocities, wrenches = [], []
         for joint in self.joints:
+            velocities += list(pose[id(joint.child)][2:])
+        # accelerations of all bodies in one forward-mode pass (per-body passes would
+        # each walk the whole chain above the body: quadratic in the number of bodies)
+        accelerations = self.acceleration(ca.vertcat(*velocities)) if velocities else None
+        for k, joint in enumerate(self.joints):
             body = joint.child
             p, R, v, omega = pose[id(body)]
+            a, alpha = accelerations[6 * k:6 * k + 3], accelerations[6 * k + 3:6 * k + 6]
             inertia = ca.mtimes(ca.mtimes(R, ca.DM(body.inertia)), R.T)
-            a, alpha = self.acceleration(v), self.acceleration(omega)
-            velocities += [v, omega]
             wrenches += [body.mass * a - force[id(body)],
                          ca.mtimes(inertia, alpha) + ca.cross(omega, ca.mtimes(inertia, omega))
                          - torque[id(body)]]
