@@ -14,7 +14,8 @@ simulation step, and the arm's excitation-tracking solve.
    of time against n says how each grows.
 2. The arm (symmuscle/data/arm.json): microseconds per simulation step,
    backward Euler and Radau IIA (3 stages), 1 s at h = 0.005 with constant
-   excitations (steps batched in CasADi).
+   excitations (steps batched in CasADi); the equilibrium-muscle demo's step in
+   the same run as a yardstick.
 3. The arm's excitation tracking (examples/arm_excitation_tracking.py) at 50 and
    100 intervals: wall time and Ipopt iterations.
 
@@ -35,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from common import median_seconds, write_json
+from symmuscle.demos import build_equilibrium_muscle_demo
 from symmuscle.model import HingeJoint, MechModel, RigidBody, build_model
 from symmuscle.simulation import Simulator
 
@@ -115,14 +117,26 @@ def bench_chains(ns, repeat, batch=1000):
     return {"n": {str(n): row for n, row in rows.items()}, "fits": fits}
 
 
+def excited_arm():
+    model = build_model("arm")
+    for name in ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat"):
+        model.axial_spring(name).set_excitation(0.2)
+    return model
+
+
 def bench_arm_steps(repeat, h=0.005, t_final=1.0):
+    """Per-step time of the arm and, as a yardstick measured in the same run, of
+    the equilibrium-muscle demo (one compliant Millard2012 muscle on a particle,
+    the case of benchmarks/bench_simulate.py)."""
     cases = {}
-    for integrator in ("backward_euler", "radau_iia"):
+    models = {"arm/backward_euler": (excited_arm, "backward_euler"),
+              "arm/radau_iia": (excited_arm, "radau_iia"),
+              "equilibrium_muscle_demo/backward_euler":
+                  (build_equilibrium_muscle_demo, "backward_euler")}
+    for label, (build, integrator) in models.items():
         runs = []
         for _ in range(repeat):
-            model = build_model("arm")
-            for name in ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat"):
-                model.axial_spring(name).set_excitation(0.2)
+            model = build()
             simulator = Simulator(model, h, integrator)
             result = simulator.run(t_final)
             runs.append((result.stats["build_time"], result.stats["step_time"],
@@ -130,10 +144,13 @@ def bench_arm_steps(repeat, h=0.005, t_final=1.0):
         build = statistics.median(r[0] for r in runs)
         step = statistics.median(r[1] for r in runs)
         n = runs[0][2]
-        cases[integrator] = {"build_s": build, "step_s": step, "n_steps": n,
-                             "per_step_us": 1e6 * step / n, "h": h}
-        print(f"arm {integrator:15s}: {1e6 * step / n:7.1f} us per step ({n} steps), "
+        cases[label] = {"build_s": build, "step_s": step, "n_steps": n,
+                        "per_step_us": 1e6 * step / n, "h": h}
+        print(f"{label:40s}: {1e6 * step / n:7.1f} us per step ({n} steps), "
               f"build {build:.2f} s")
+    yardstick = cases["equilibrium_muscle_demo/backward_euler"]["per_step_us"]
+    for label in ("arm/backward_euler", "arm/radau_iia"):
+        cases[label]["over_equilibrium_demo_step"] = cases[label]["per_step_us"] / yardstick
     return cases
 
 

@@ -155,7 +155,7 @@ def test_residual_on_opensims_trajectory_is_opensims_moment_arm_convention(case)
 
 def test_forward_simulation_stays_near_opensims():
     """Direct comparison: the elbow drifts from OpenSim's by the TRIlat convention
-    (0.0035 rad after 0.1 s, measured) and then by the wrap differences."""
+    (0.010 rad after 0.1 s, measured) and then by the wrap differences."""
     sim = REFERENCE["simulations"]["excited"]
     model = build_model("arm")
     for muscle, excitation in sim["excitations"].items():
