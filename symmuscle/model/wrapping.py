@@ -5,8 +5,7 @@ shortest path over it: straight to a tangent point, along the surface, straight
 from a second tangent point.  On a cylinder that is a helix (unrolled, the whole
 wrapped segment is a straight line); on a sphere a great-circle arc in the plane
 through the centre and both end points.  Both reduce to one planar problem, a
-path around a circle of radius R (:func:`circle_wrap_lengths`), solved in closed
-form:
+path around a circle of radius R (:class:`CircleWrap`), solved in closed form:
 
 * end point i at distance d_i > R from the centre: tangent length
   t_i = sqrt(d_i^2 - R^2), tangent angle alpha_i = atan2(t_i, R);
@@ -14,37 +13,51 @@ form:
 * the path passing the short way round wraps through theta = delta - alpha_1 - alpha_2
   (it wraps iff theta > 0, i.e. iff the straight segment crosses the circle) and has
   length t_1 + t_2 + R theta, else the chord; the path forced the long way round has
-  t_1 + t_2 + R (2 pi - delta - alpha_1 - alpha_2).
+  t_1 + t_2 + R (2 pi - delta - alpha_1 - alpha_2);
+* cylinder: with S that planar length and dz the rise between the end points, the
+  length is sqrt(S^2 + dz^2) (the helix unrolled); the tangent points sit at the
+  heights z_1 + dz t_1/S and z_2 - dz t_2/S.
 
 At theta = 0 the straight segment is tangent, both formulas give the same length
 and the same slope (the difference grows like theta^3), so the length is C1
 across the wrap / no-wrap transition; the choice is a ``casadi.if_else``.
 
 **Quadrants** (OpenSim's ``quadrant``: ``"x"``, ``"-y"``, ...; ``"all"`` =
-unconstrained) restrict the side the path may pass: the half-space where
-sign(v_a) = s of the surface frame.  The path passes the short way round if the
-bisector of the end-point directions, u_1 + u_2, lies in the active half-space
-(sign((u_1 + u_2)_a) = s, the same direction test OpenSim uses for spheres,
-q = -(p_1 + p_2)), otherwise it is forced the long way round, over the active
-side, whether or not the straight segment touches the surface.  With both end
-points on the active side this is exactly OpenSim's rule (wrap iff the segment
-crosses); with both on the inactive side the path always wraps over the active
-side, as OpenSim's cylinder does.  The length jumps only where the bisector
-crosses the plane v_a = 0 (the path flips to the other side of the surface).
+unconstrained) restrict the side the path may pass: the active half-space
+sign(v_a) = s of the surface frame (sign(0) = +1, as OpenSim).
+
+* Cylinder: the path takes the short way round if the short-way path passes the
+  axis on the active side, judged at its *passing point* (the arc midpoint if it
+  wraps, else the point of the straight segment nearest to the axis); otherwise
+  it is forced the long way round, over the active side, whether or not the
+  straight segment touches the cylinder (OpenSim's WRAPPED status).  At the
+  wrap / no-wrap transition the passing point is the tangent point in both
+  cases, so the choice does not switch there and the length stays C1; it jumps
+  only where the passing point crosses the plane v_a = 0 (the path flips to the
+  other side).  With both end points on the active side this is OpenSim's rule
+  (wrap iff the segment crosses); with both on the inactive side the path always
+  wraps over the active side, as in OpenSim; with one on each side OpenSim
+  decides by the sign of the line's closest point to the axis (no crossing) or
+  by sign tests of its tangent points (crossing), which agree with the passing
+  point except near the flip.
+* Sphere (as OpenSim): a wrap happens only if the straight segment crosses the
+  sphere (a path outside a ball can always be moved round it, so no side is
+  forced); if an end point is on the inactive side the path goes the long way
+  round iff the sum of the two long-way tangent directions (r_1 - p_1) +
+  (r_2 - p_2) points into the active half-space.
 
 Differences from OpenSim 4.6, by choice (consistent, differentiable geometry):
 
 * Cylinder: OpenSim puts the tangent points at the end points' heights and then
   slides them axially with a plane heuristic; here the tangent points are those
   of the true helix geodesic (equal slope on both straight parts), so the length
-  is the exact shortest path and the moment arm is exactly -dL/dq.  With end
-  points on opposite sides of the quadrant plane OpenSim decides "wrap the long
-  way" from the sign of the line's closest point to the axis; here the bisector
-  decides (both agree except near the flip).
-* Sphere: OpenSim wraps only if the straight segment crosses the sphere, even
-  when the quadrant excludes the side the segment passes on, and its far-side
-  (long way round) arcs are negative; here the long-way wrap is forced as for the
-  cylinder, with its true (positive) length.
+  is the exact shortest path (never longer than OpenSim's; 0.3 mm shorter at
+  most in the reference cases, more for OpenSim's long-way wraps, which can even
+  exceed a full turn) and the moment arm is exactly -dL/dq.
+* Sphere: OpenSim's far-side (long way round) arc is negative; here it has its
+  true, positive length.  OpenSim's reuse of the previous tangent points when the
+  end points are nearly collinear with the centre (a state-dependent rule) is not
+  reproduced.
 * Finite cylinder length: as OpenSim, no wrap if both tangent points lie beyond
   the ends (|z| > length/2); this is a jump in length inherent to a finite
   surface.  An end point inside the surface (closer to the axis / centre than R)
@@ -94,23 +107,27 @@ def _positive(value, name) -> float:
     return value
 
 
-def circle_wrap_lengths(d1, d2, delta, chord, radius):
-    """Planar path lengths between two points outside a circle (centre at the origin).
+class CircleWrap:
+    """Planar paths between two points outside a circle of ``radius`` at the origin.
 
     ``d1``, ``d2``: distances of the end points from the centre (> radius);
     ``delta``: angle between them seen from the centre, in [0, pi]; ``chord``:
-    their distance.  Returns ``(short, long, crosses)``: the shortest length
-    passing the short way round (the chord unless the chord crosses the circle),
-    the length forced the long way round, and whether the chord crosses.
+    their distance.  Attributes (CasADi expressions): ``t1``, ``t2`` tangent
+    lengths, ``alpha1``, ``alpha2`` tangent angles, ``crosses`` (the chord
+    crosses the circle), ``short`` (the shortest length passing the short way
+    round: the chord unless it crosses) and ``long`` (forced the long way round).
     """
-    t1 = ca.sqrt(d1 * d1 - radius * radius)
-    t2 = ca.sqrt(d2 * d2 - radius * radius)
-    tangent_angles = ca.atan2(t1, radius) + ca.atan2(t2, radius)
-    theta = delta - tangent_angles
-    crosses = theta > 0
-    short = ca.if_else(crosses, t1 + t2 + radius * theta, chord)
-    long = t1 + t2 + radius * (2 * math.pi - delta - tangent_angles)
-    return short, long, crosses
+
+    def __init__(self, d1, d2, delta, chord, radius):
+        self.t1 = ca.sqrt(d1 * d1 - radius * radius)
+        self.t2 = ca.sqrt(d2 * d2 - radius * radius)
+        self.alpha1 = ca.atan2(self.t1, radius)
+        self.alpha2 = ca.atan2(self.t2, radius)
+        tangents = self.t1 + self.t2
+        theta = delta - self.alpha1 - self.alpha2
+        self.crosses = theta > 0
+        self.short = ca.if_else(self.crosses, tangents + radius * theta, chord)
+        self.long = tangents + radius * (2 * math.pi - delta - self.alpha1 - self.alpha2)
 
 
 class SegmentWrap:
@@ -120,13 +137,21 @@ class SegmentWrap:
     ``mandatory``: the straight segment crosses the surface (OpenSim's
     MANDATORY); ``forced``: the quadrant forces the path the long way round
     (OpenSim's WRAPPED).  The path uses ``wrapped`` where either holds.
+    ``r1``, ``r2``: the tangent points (3x1, in the frame the end points were
+    given in) and ``arc`` the length over the surface between them, meaningful
+    where the segment wraps.
     """
 
-    def __init__(self, straight, wrapped, mandatory, forced):
+    def __init__(self, straight, wrapped, mandatory, forced, r1, r2, arc):
         self.straight = straight
         self.wrapped = wrapped
         self.mandatory = mandatory
         self.forced = forced
+        self.r1, self.r2, self.arc = r1, r2, arc
+
+    @property
+    def wraps(self):
+        return ca.logic_or(self.mandatory, self.forced)
 
 
 class WrapSurface:
@@ -156,30 +181,37 @@ class WrapSurface:
             self.rotation = body_xyz_rotation(xyz_body_rotation)
         self.quadrant = parse_quadrant(quadrant)
 
+    def pose(self, kinematics):
+        """(origin, rotation) of the surface frame W in the world."""
+        p, R = kinematics.frame_pose(self.frame)
+        return p + R @ ca.DM(self.translation), R @ ca.DM(self.rotation)
+
     def to_local(self, kinematics, points):
         """World points (3x1 SX each) expressed in the surface frame W."""
-        p, R = kinematics.frame_pose(self.frame)
-        origin = p + R @ ca.DM(self.translation)
-        R_w = R @ ca.DM(self.rotation)
+        origin, R_w = self.pose(kinematics)
         return [R_w.T @ (x - origin) for x in points]
 
-    def _pass_long_way(self, u_sum):
-        """True where the quadrant forces the path the long way round."""
-        if self.quadrant is None:
-            return ca.SX(0)
+    def _on_inactive_side(self, v):
+        """sgn(v_a) != s (OpenSim's sign test: 0 counts as +)."""
         axis, sign = self.quadrant
-        return sign * u_sum[axis] < 0
+        return ca.if_else(v[axis] >= 0, 1, -1) != sign
 
     def wrap_segment(self, kinematics, x1, x2) -> SegmentWrap:
-        """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX)."""
-        return self.wrap_local(*self.to_local(kinematics, [x1, x2]))
+        """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX); the
+        tangent points of the result are world points."""
+        origin, R_w = self.pose(kinematics)
+        result = self.wrap_local(R_w.T @ (x1 - origin), R_w.T @ (x2 - origin))
+        result.r1, result.r2 = origin + R_w @ result.r1, origin + R_w @ result.r2
+        return result
 
     def wrap_local(self, p1, p2) -> SegmentWrap:
         raise NotImplementedError
 
 
-def _unit(v, length):
-    return v / ca.if_else(length > 0, length, 1)
+def _rotate(v, angle):
+    """A planar vector rotated by ``angle`` (counter-clockwise)."""
+    c, s = ca.cos(angle), ca.sin(angle)
+    return ca.vertcat(c * v[0] - s * v[1], s * v[0] + c * v[1])
 
 
 class RigidCylinder(WrapSurface):
@@ -212,21 +244,41 @@ class RigidCylinder(WrapSurface):
         d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
         cross = a[0] * b[1] - a[1] * b[0]
         delta = ca.atan2(ca.fabs(cross), ca.dot(a, b))
-        short, long, crosses = circle_wrap_lengths(d1s, d2s, delta, chord, R)
-        long_way = self._pass_long_way(_unit(a, d1s) + _unit(b, d2s))
-        planar = ca.if_else(long_way, long, short)
+        circle = CircleWrap(d1s, d2s, delta, chord, R)
+        u1, u2 = a / d1s, b / d2s
+        short_turn = ca.if_else(cross >= 0, 1, -1)   # direction of the short way round
+        long_way = self._long_way(a, b, circle, R * _rotate(u1, short_turn * circle.alpha1)
+                                  + R * _rotate(u2, -short_turn * circle.alpha2))
+        planar = ca.if_else(long_way, circle.long, circle.short)
         wrapped = ca.sqrt(planar * planar + dz * dz)
-        # tangent-point heights of the helix (straight line when unrolled)
-        t1 = ca.sqrt(d1s * d1s - R * R)
-        t2 = ca.sqrt(d2s * d2s - R * R)
-        z1 = p1[2] + dz * t1 / planar
-        z2 = p2[2] - dz * t2 / planar
+        # tangent points of the helix (a straight line when unrolled)
+        turn = ca.if_else(long_way, -short_turn, short_turn)
+        z1 = p1[2] + dz * circle.t1 / planar
+        z2 = p2[2] - dz * circle.t2 / planar
+        r1 = ca.vertcat(R * _rotate(u1, turn * circle.alpha1), z1)
+        r2 = ca.vertcat(R * _rotate(u2, -turn * circle.alpha2), z2)
+        angle = ca.if_else(long_way, 2 * math.pi - delta, delta) - circle.alpha1 - circle.alpha2
+        arc = ca.sqrt((R * angle) ** 2 + (z2 - z1) ** 2)
         half = self.length / 2
         beyond_ends = ca.logic_and(ca.fabs(z1) > half, ca.fabs(z2) > half)
         valid = ca.logic_not(ca.logic_or(inside, beyond_ends))
         forced = ca.logic_and(valid, long_way)
-        mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), crosses))
-        return SegmentWrap(straight, wrapped, mandatory, forced)
+        mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), circle.crosses))
+        return SegmentWrap(straight, wrapped, mandatory, forced, r1, r2, arc)
+
+    def _long_way(self, a, b, circle, short_tangents):
+        """Whether the quadrant forces the long way round: the short-way path would
+        pass the axis on the inactive side, judged at its passing point: the arc
+        midpoint (along ``short_tangents``, the sum of its two tangent points) if it
+        wraps, else the segment's point nearest to the axis."""
+        if self.quadrant is None:
+            return ca.SX(0)
+        ab = b - a
+        ab2 = ca.dot(ab, ab)
+        t = -ca.dot(a, ab) / ca.if_else(ab2 > 0, ab2, 1)
+        nearest = ca.if_else(t <= 0, a, ca.if_else(t >= 1, b, a + t * ab))
+        passing = ca.if_else(circle.crosses, short_tangents, nearest)
+        return self._on_inactive_side(passing)
 
     def __repr__(self):
         return f"RigidCylinder({self.name!r}, radius={self.radius!r}, length={self.length!r})"
@@ -246,14 +298,32 @@ class RigidSphere(WrapSurface):
         straight = ca.norm_2(p2 - p1)
         inside = ca.logic_or(d1 < R, d2 < R)
         d1s, d2s = ca.if_else(inside, 2 * R, d1), ca.if_else(inside, 2 * R, d2)
-        delta = ca.atan2(ca.norm_2(ca.cross(p1, p2)), ca.dot(p1, p2))
-        short, long, crosses = circle_wrap_lengths(d1s, d2s, delta, straight, R)
-        long_way = self._pass_long_way(_unit(p1, d1s) + _unit(p2, d2s))
-        wrapped = ca.if_else(long_way, long, short)
-        valid = ca.logic_not(inside)
-        forced = ca.logic_and(valid, long_way)
-        mandatory = ca.logic_and(valid, ca.logic_and(ca.logic_not(long_way), crosses))
-        return SegmentWrap(straight, wrapped, mandatory, forced)
+        normal = ca.cross(p1, p2)
+        delta = ca.atan2(ca.norm_2(normal), ca.dot(p1, p2))
+        circle = CircleWrap(d1s, d2s, delta, straight, R)
+        # orthonormal basis of the plane through the centre and both end points
+        e1 = p1 / d1s
+        e2 = ca.cross(normal / ca.fmax(ca.norm_2(normal), 1e-300), e1)
+        in_plane = lambda angle: R * (ca.cos(angle) * e1 + ca.sin(angle) * e2)
+        long_r1, long_r2 = in_plane(-circle.alpha1), in_plane(delta + circle.alpha2)
+        long_way = self._long_way(p1, p2, long_r1, long_r2)
+        wrapped = ca.if_else(long_way, circle.long, circle.short)
+        r1 = ca.if_else(long_way, long_r1, in_plane(circle.alpha1))
+        r2 = ca.if_else(long_way, long_r2, in_plane(delta - circle.alpha2))
+        angle = ca.if_else(long_way, 2 * math.pi - delta, delta) - circle.alpha1 - circle.alpha2
+        crosses = ca.logic_and(ca.logic_not(inside), circle.crosses)
+        forced = ca.logic_and(crosses, long_way)
+        mandatory = ca.logic_and(crosses, ca.logic_not(long_way))
+        return SegmentWrap(straight, wrapped, mandatory, forced, r1, r2, R * angle)
+
+    def _long_way(self, p1, p2, long_r1, long_r2):
+        """OpenSim's side choice when an end point is on the inactive side: the long way
+        round iff its two tangent directions, summed, point into the active half-space."""
+        if self.quadrant is None:
+            return ca.SX(0)
+        an_end_inactive = ca.logic_or(self._on_inactive_side(p1), self._on_inactive_side(p2))
+        directions = (long_r1 - p1) + (long_r2 - p2)
+        return ca.logic_and(an_end_inactive, ca.logic_not(self._on_inactive_side(directions)))
 
     def __repr__(self):
         return f"RigidSphere({self.name!r}, radius={self.radius!r})"
