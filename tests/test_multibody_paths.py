@@ -247,3 +247,25 @@ def test_point_to_point_actuator_on_a_hinge():
     residual = _residual(dae, np.array([theta, 0.0]), np.zeros(2))
     assert residual[1] == pytest.approx(-torque, rel=1e-13)
     assert out["pull.force"] == 10.0
+
+
+def test_two_point_spring_on_a_jointed_body_equals_the_same_path_spring():
+    # the direct two-point force on a marker of a jointed body and the virtual-power
+    # force of a path through the same points give the same residual
+    def model_with(spring):
+        model, _ = _hinge_with_muscle()
+        anchor = model.add_particle(Particle("anchor", 1.0, 0.6, 0.4, 0.1))
+        anchor.set_dynamic(False)
+        tip = model.add_frame_marker(FrameMarker("tip", 0.1, -0.2, 0.05), model.rigid_body("rod"))
+        spring.set_material(LinearAxialMaterial(30.0, 2.0))
+        model.attach_axial_spring(anchor, tip, spring)
+        return model.dae()
+
+    direct, by_power = model_with(AxialSpring("s", 0.2)), model_with(MultiPointSpring("s", 0.2))
+    for x, xdot in (([0.4, 1.5], [1.5, -2.0]), ([-1.0, -0.5], [-0.5, 3.0])):
+        np.testing.assert_allclose(_residual(by_power, np.array(x), np.array(xdot)),
+                                   _residual(direct, np.array(x), np.array(xdot)),
+                                   rtol=1e-13, atol=1e-13)
+        out = direct.evaluate_outputs(np.array(x))
+        assert out["s.lengthening_speed"] == pytest.approx(out["s.length_rate"], abs=1e-15)
+        assert "s.moment_arm.pin_theta" in out
