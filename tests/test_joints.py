@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from symmuscle.model import MechModel, RigidBody
+from symmuscle.model import CoordinateLimitForce, MechModel, RigidBody
 from symmuscle.model.actuators import CoordinateActuator
 from symmuscle.model.joints import (HingeJoint, PlanarJoint, SliderJoint, SolidJoint,
                                     SphericalJoint, UniversalJoint)
@@ -415,3 +415,56 @@ def test_bad_joint_input_names_the_parameter():
     model = double_pendulum()
     with pytest.raises(ValueError, match="names must be unique"):
         model.add_joint(HingeJoint("other", None, RigidBody("b3"), coordinates=["elbow_theta"]))
+
+
+# -- coordinate limit forces ------------------------------------------------------------------
+def _limited_pendulum(stiffness=50.0, damping=0.0):
+    model = MechModel("limited")
+    model.set_gravity(0, -G, 0)
+    rod = model.add_rigid_body(RigidBody("rod", 1.0, (0.02, 0.001, 0.02)))
+    joint = model.add_joint(HingeJoint("pin", None, rod, location_in_child=(0, 0.25, 0)))
+    theta = joint.coordinates[0]
+    theta.set_range((-0.3, 0.4))
+    model.add_force_effector(CoordinateLimitForce(theta, stiffness, damping, 0.05,
+                                                  name="stop"))
+    return model, theta
+
+
+def test_limit_force_is_the_smooth_spring_past_each_limit():
+    model, _ = _limited_pendulum(stiffness=50.0, damping=3.0)
+    dae = model.dae()
+    for q, u, expected_spring in ((0.0, 1.0, 0.0), (0.42, 0.0, -50 * 0.02 ** 2 / 0.1),
+                                  (0.5, 2.0, -50 * (0.1 - 0.025)),
+                                  (-0.4, -1.0, 50 * (0.1 - 0.025))):
+        out = dae.evaluate_outputs(np.array([q, u]))
+        d = q - 0.4 if q > 0 else -0.3 - q
+        x = min(max(d / 0.05, 0.0), 1.0)
+        damping = -3.0 * x * x * (3 - 2 * x) * u
+        assert out["stop.force"] == pytest.approx(expected_spring + damping, rel=1e-13,
+                                                  abs=1e-15)
+        # the residual gets the force on the coordinate's speed row
+        residual = _residual(dae, np.array([q, u]), np.array([u, 0.0]))
+        gravity = 1.0 * G * 0.25 * math.sin(q)
+        assert residual[1] == pytest.approx(gravity - out["stop.force"], rel=1e-12)
+
+
+def test_limit_stops_a_pendulum_and_conserves_energy_without_damping():
+    model, theta = _limited_pendulum()
+    theta.set_default_speed(3.0)          # hits the upper limit
+    result = simulate(model, 1.0, h=0.001, integrator="radau_iia")
+    angle = result["pin_theta.value"]
+    assert 0.45 < np.max(angle) < 0.7     # past the limit, into the spring, and back
+    energy = result["limited.energy"]
+    # the spring is C1: its stiffness jumps at the limit and at the end of the
+    # transition, where Radau IIA loses order (measured drift 2.3e-8 of |E|)
+    assert np.ptp(energy) <= 1e-7 * np.max(np.abs(energy))
+
+
+def test_damped_limit_dissipates():
+    model, theta = _limited_pendulum(damping=5.0)
+    theta.set_default_speed(3.0)
+    result = simulate(model, 1.0, h=0.001, integrator="radau_iia")
+    energy = result["limited.energy"]
+    assert energy[-1] < energy[0] - 0.1
+    with pytest.raises(ValueError, match="transition must be in"):
+        CoordinateLimitForce(theta, 1.0, transition=0.0)

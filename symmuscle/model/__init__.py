@@ -8,6 +8,7 @@ controllers; ``MechModel.dae()`` turns it into one implicit DAE residual
 
 from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import AxialSpring, Muscle
+from .coordinate_forces import CoordinateLimitForce
 from .coordinates import Coordinate
 from .joints import (FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint, SolidJoint,
                      SphericalJoint, UniversalJoint)
@@ -32,5 +33,5 @@ __all__ = [
     "RigidCylinder", "RigidSphere",
     "Coordinate", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
     "SphericalJoint", "FreeJoint", "SolidJoint", "CoordinateActuator", "PointToPointActuator",
-    "build_model",
+    "CoordinateLimitForce", "build_model",
 ]

@@ -25,7 +25,7 @@ class MechModel:
         self.name = name
         self.gravity = np.array([0.0, 0.0, -9.8])
         self._components = {"particle": [], "body": [], "marker": [], "spring": [],
-                            "joint": [], "actuator": []}
+                            "joint": [], "actuator": [], "force": []}
         self._controllers = []
         self._output_probes = []
         self._parameters = {}
@@ -94,6 +94,13 @@ class MechModel:
 
         return self._add("actuator", actuator, Actuator)
 
+    def add_force_effector(self, effector):
+        """Add a force on coordinates, e.g. a
+        :class:`~symmuscle.model.coordinate_forces.CoordinateLimitForce`."""
+        from .coordinate_forces import CoordinateLimitForce
+
+        return self._add("force", effector, CoordinateLimitForce)
+
     def add_controller(self, controller):
         """Add an object with ``apply(t0, t1)``, called at the start of each step."""
         if not callable(getattr(controller, "apply", None)):
@@ -124,6 +131,9 @@ class MechModel:
 
     def actuators(self) -> list:
         return list(self._components["actuator"])
+
+    def force_effectors(self) -> list:
+        return list(self._components["force"])
 
     def coordinates(self) -> list:
         """The scalar coordinates of all joints, in joint order."""

@@ -491,6 +491,8 @@ class _Builder:
             self.spring_forces(spring)
         for actuator in self.actuators:
             self.actuator_forces(actuator)
+        for effector in self.model.force_effectors():
+            self.coordinate_force(effector)
         g = ca.DM(self.model.get_gravity())
         for component in self.particles + self.bodies:
             self.force[id(component)] += component.mass * g
@@ -508,6 +510,18 @@ class _Builder:
         length = ca.norm_2(x1 - x0)
         self.path_powers.append((self.tree.velocity(length), force))
         self._add_outputs(actuator, length=length)
+
+    def coordinate_force(self, effector):
+        """A force on one coordinate (positive along it), by virtual power; its
+        potential joins the elastic energy."""
+        if effector.coordinate not in self.tree.coordinates:
+            raise ValueError(f"force {effector.name!r}: coordinate {effector.coordinate.name!r} "
+                             f"belongs to no joint of model {self.model.name!r}")
+        value, speed, _ = self.tree._coordinate_symbols(effector.coordinate)
+        force = effector.generalized_force(value, speed)
+        self.path_powers.append((speed, -force))
+        self.elastic_energy += effector.potential_energy(value)
+        self._add_outputs(effector, force=force)
 
     def generalized_forces(self):
         """Inverse dynamics of the jointed bodies, and the forces that act by
