@@ -89,14 +89,14 @@ class TreeDynamics:
         for joint in self.joints:
             for c in joint.coordinates:
                 if c.is_free:
-                    builder._state_block(c, "value", 1, lambda c=c: c.get_value(),
+                    builder.add_state(c, "value", 1, lambda c=c: c.get_value(),
                                          lambda v, c=c: c.set_value(float(v[0])))
-                    builder._state_block(c, "speed", 1, lambda c=c: c.get_speed(),
+                    builder.add_state(c, "speed", 1, lambda c=c: c.get_speed(),
                                          lambda v, c=c: c.set_speed(float(v[0])))
             if joint.HAS_QUATERNION:
-                builder._state_block(joint, "orientation", 4, joint.get_orientation,
+                builder.add_state(joint, "orientation", 4, joint.get_orientation,
                                      joint.set_orientation)
-                builder._state_block(joint, "angular_velocity", 3, joint.get_angular_velocity,
+                builder.add_state(joint, "angular_velocity", 3, joint.get_angular_velocity,
                                      joint.set_angular_velocity)
 
     def symbols(self):
@@ -242,7 +242,7 @@ class TreeDynamics:
         symbols, values = [], []
         for joint in self.joints:
             for c in joint.coordinates:
-                q, u, udot = (s for s in self._coordinate_symbols(c))
+                q, u, udot = (s for s in self.coordinate_symbols(c))
                 if c.is_free:
                     value, speed = builder.state(c, "value"), builder.state(c, "speed")
                     acceleration = builder.state(c, "speed", rate=True)
@@ -260,7 +260,8 @@ class TreeDynamics:
                            builder.state(joint, "angular_velocity", rate=True)]
         return symbols, values
 
-    def _coordinate_symbols(self, coordinate):
+    def coordinate_symbols(self, coordinate):
+        """The (value, speed, acceleration) symbols of a coordinate."""
         k = self._index[id(coordinate)]
         return self.q[k], self.u[k], self.udot[k]
 

@@ -3,16 +3,17 @@
 Vectors (all CasADi SX columns):
 
 * ``x`` states, in component order: each dynamic particle's ``position`` and
-  ``velocity``; each dynamic rigid body's ``position``, ``orientation``
-  (quaternion), ``velocity`` and ``angular_velocity`` (body frame); each
-  spring's internal states (``AxialSpring.internal_states``): a muscle's
-  ``activation`` when it has activation dynamics, and a compliant equilibrium
-  muscle's ``muscle_length`` (or ``normalized_tendon_force``).  ``xdot`` their
-  rates.
+  ``velocity``; each dynamic free rigid body's ``position``, ``orientation``
+  (quaternion), ``velocity`` and ``angular_velocity`` (body frame); each free
+  joint coordinate's ``value`` and ``speed`` (and a quaternion joint's
+  ``orientation`` and ``angular_velocity``); each spring's internal states
+  (``AxialSpring.internal_states``): a muscle's ``activation`` when it has
+  activation dynamics, and a compliant equilibrium muscle's ``muscle_length``
+  (or ``normalized_tendon_force``).  ``xdot`` their rates.
 * ``z`` algebraic variables: none so far (the muscle length enters as a
   differential state of an implicit equation, which covers the case where
   its rate does not appear).
-* ``u`` inputs: every Muscle's ``excitation``.
+* ``u`` inputs: every Muscle's ``excitation``, every actuator's ``control``.
 * ``p`` parameters: position and velocity of every non-dynamic point that is
   not driven symbolically (fixed, or moved by a Python controller), and the
   pose and velocities (world frame) of non-dynamic bodies; then every distinct
@@ -23,18 +24,24 @@ Vectors (all CasADi SX columns):
 
 The residual has one block of rows per state block (same order, same size):
 ``pdot - v`` and ``m vdot - f`` for particles, the Newton-Euler rows for
-bodies (:mod:`symmuscle.model.rigid_body`), and the implicit equations of
-the springs' internal states (``AxialSpring.tension``).
+free bodies (:mod:`symmuscle.model.rigid_body`), ``qdot - u`` and the
+inverse-dynamics rows for joint coordinates (:mod:`symmuscle.model.multibody`),
+and the implicit equations of the springs' internal states
+(``AxialSpring.tension``).  Each kind of component contributes through one
+protocol (:mod:`symmuscle.model.components`).
 
 Named outputs (functions of ``x, u, p, t``): ``NAME.position`` and
-``NAME.velocity`` of every particle, marker and body (bodies also
-``orientation`` and world-frame ``angular_velocity``); ``length``,
-``length_rate``, ``force`` (tension) and ``force_norm`` of every spring;
-``excitation`` of muscles; ``muscle_length`` of compliant equilibrium muscles;
-and ``MODEL.kinetic_energy``, ``MODEL.potential_energy`` (gravity plus the
+``NAME.velocity`` of every particle, marker and body (free bodies also
+``orientation``, jointed ones ``rotation``, and world-frame
+``angular_velocity``); ``value`` and ``speed`` of coordinates; ``length``,
+``length_rate``, ``force`` (tension) and ``force_norm`` of every spring, and
+``lengthening_speed`` and ``moment_arm.COORD`` in jointed models or along
+paths; ``excitation`` of muscles; ``muscle_length`` of compliant equilibrium
+muscles; ``control`` and ``force`` of actuators; and
+``MODEL.kinetic_energy``, ``MODEL.potential_energy`` (gravity plus the
 elastic energy of springs without a muscle-length state, by 5-point
 Gauss-Legendre quadrature of F(s, 0) from the rest length: exact for linear
-springs) and ``MODEL.energy``.
+springs; and of coordinate limit forces) and ``MODEL.energy``.
 
 :func:`build_dae` returns a :class:`ModelDAE` holding the residual function,
 the layouts, the initial state, named outputs and the quaternion projection.
@@ -48,17 +55,12 @@ import casadi as ca
 import numpy as np
 
 from ..evaluation import is_symbolic
-from .actuators import CoordinateActuator, PointToPointActuator
-from .axial_spring import Muscle
+from .components import (component_groups, equilibrium_muscle_length,  # noqa: F401
+                         initial_internal_states, initial_muscle_length, is_path)
 from .multibody import TreeDynamics
 from .points import Particle
-from .rigid_body import quaternion_rate, rotation_matrix
 
 VECTOR_LABELS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
-
-#: 5-point Gauss-Legendre nodes and weights on [0, 1] (elastic potential by quadrature).
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
-_GL_NODES, _GL_WEIGHTS = (_GL_NODES + 1) / 2, _GL_WEIGHTS / 2
 
 
 class Layout:
@@ -222,56 +224,52 @@ class ModelDAE:
 
 
 class _Builder:
-    """Assembles a :class:`ModelDAE` from a MechModel (used by :func:`build_dae`)."""
+    """Assembles a :class:`ModelDAE` from a MechModel (used by :func:`build_dae`).
+
+    It knows no component kind: the groups of :mod:`symmuscle.model.components`
+    declare their states, inputs, parameters, kinematics, forces, rows and
+    energies through one protocol, and this class offers them the shared
+    pieces (layouts, symbols, poses and points, forces, the kinematics a path
+    reads) and assembles the functions.
+    """
 
     def __init__(self, model):
         self.model = model
-        self.particles = model.particles()
-        self.bodies = model.rigid_bodies()
-        self.markers = model.frame_markers()
-        self.springs = model.axial_springs()
-        self.actuators = model.actuators()
         self.tree = TreeDynamics(model, model.joints())
-        self.free_bodies = [b for b in self.bodies if id(b) not in self.tree.children]
+        self.groups = component_groups(model, self.tree)
         self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
         self.input_bounds = {}
         self.readers, self.writers = [], []
         self.outputs = {}
         self.property_symbols = {}      # symbol name -> SX symbol (material properties)
         self.numeric_materials = {}     # id(spring) -> material copy with numeric values
+        self.gravity = ca.DM(model.get_gravity())
 
-    # -- layout ----------------------------------------------------------------
-    def check(self):
-        points = {id(p) for p in self.particles} | {id(m) for m in self.markers}
-        bodies = {id(b) for b in self.bodies}
-        for marker in self.markers:
-            frame = marker.get_frame()
-            if frame is None or id(frame) not in bodies:
-                raise ValueError(f"frame marker {marker.name!r} must be attached to a rigid body "
-                                 f"of model {self.model.name!r}")
-        for actuator in self.actuators:
-            ends = actuator.points if isinstance(actuator, PointToPointActuator) else ()
-            if any(id(p) not in points for p in ends):
-                raise ValueError(f"actuator {actuator.name!r}: both points must be particles or "
-                                 f"frame markers added to model {self.model.name!r}")
-            if isinstance(actuator, CoordinateActuator) and \
-                    actuator.coordinate not in self.tree.coordinates:
-                raise ValueError(f"actuator {actuator.name!r}: coordinate "
-                                 f"{actuator.coordinate.name!r} belongs to no joint of model "
-                                 f"{self.model.name!r}")
-        for spring in self.springs:
-            ends = (spring.get_first_point(), spring.get_second_point())
-            if is_path(spring):
-                self.numeric_materials[id(spring)] = self.numeric_material(spring)
-                continue
-            if any(p is None or id(p) not in points for p in ends):
-                raise ValueError(f"spring {spring.name!r}: both end points must be particles or "
-                                 f"frame markers added to model {self.model.name!r}")
-            self.numeric_materials[id(spring)] = self.numeric_material(spring)
-        for particle in self.particles:
-            if particle.is_dynamic() and particle.mass <= 0:
-                raise ValueError(f"dynamic particle {particle.name!r} needs mass in (0, inf), "
-                                 f"got {particle.mass!r}")
+    def _each(self, hook, *args):
+        for group in self.groups:
+            getattr(group, hook)(self, *args)
+
+    # -- declarations (used by the groups) ---------------------------------------
+    def add_state(self, owner, field, size, read, write):
+        """A state block ``owner.field``; ``read()`` gives its current value
+        (``None``: computed by a group's ``initial_state``), ``write(v)`` stores one."""
+        block = self.states.add(owner.name, field, size)
+        self.readers.append(("x", block, read))
+        self.writers.append((block, write))
+
+    def add_input(self, owner, field, read, bounds):
+        """A scalar input ``owner.field`` with its optimal-control bounds."""
+        block = self.inputs.add(owner.name, field, 1)
+        self.readers.append(("u", block, read))
+        self.input_bounds[f"{owner.name}.{field}"] = tuple(bounds)
+
+    def add_parameter(self, owner, field, size, read):
+        block = self.parameters.add(owner.name, field, size)
+        self.readers.append(("p", block, read))
+
+    def add_outputs(self, owner, **values):
+        for name, value in values.items():
+            self.outputs[f"{owner.name}.{name}"] = value
 
     def numeric_material(self, spring):
         """The spring's material with each property symbol replaced by its value
@@ -301,63 +299,12 @@ class _Builder:
         return numeric
 
     def allocate(self):
-        for particle in self.particles:
-            if particle.is_dynamic():
-                self._state_block(particle, "position", 3, particle.get_position,
-                                  particle.set_position)
-                self._state_block(particle, "velocity", 3, particle.get_velocity,
-                                  particle.set_velocity)
-            elif not particle.has_prescribed_motion():
-                self._parameter_block(particle, "position", 3, particle.get_position)
-                self._parameter_block(particle, "velocity", 3, particle.get_velocity)
-        for body in self.free_bodies:
-            if body.is_dynamic():
-                self._state_block(body, "position", 3, body.get_position, body.set_position)
-                self._state_block(body, "orientation", 4, body.get_orientation,
-                                  body.set_orientation)
-                self._state_block(body, "velocity", 3, body.get_velocity, body.set_velocity)
-                self._state_block(
-                    body, "angular_velocity", 3,
-                    lambda b=body: b.get_rotation().T @ b.get_angular_velocity(),
-                    lambda w, b=body: b.set_angular_velocity(b.get_rotation() @ w))
-            else:
-                for name, getter in (("position", body.get_position),
-                                     ("orientation", body.get_orientation),
-                                     ("velocity", body.get_velocity),
-                                     ("angular_velocity", body.get_angular_velocity)):
-                    self._parameter_block(body, name, 4 if name == "orientation" else 3, getter)
-        self.tree.allocate(self)
-        for spring in self.springs:
-            for name in spring.internal_states():
-                write = {"muscle_length": lambda v, s=spring: s.set_muscle_length(float(v[0])),
-                         "activation": lambda v, s=spring: s.set_activation(float(v[0]))
-                         }.get(name, lambda v: None)
-                read = {"muscle_length": spring.get_muscle_length,
-                        "activation": spring.get_activation}.get(name, lambda: None)
-                self._state_block(spring, name, 1, read, write)
-            if isinstance(spring, Muscle):
-                block = self.inputs.add(spring.name, "excitation", 1)
-                self.readers.append(("u", block, lambda s=spring: float(s.get_excitation())))
-                self.input_bounds[f"{spring.name}.excitation"] = (0.0, 1.0)
-        for actuator in self.actuators:
-            block = self.inputs.add(actuator.name, "control", 1)
-            self.readers.append(("u", block, actuator.get_control))
-            self.input_bounds[f"{actuator.name}.control"] = actuator.control_bounds
+        self._each("allocate")
         for name in self.property_symbols:
             if name in self.parameters.names:
                 raise ValueError(f"the symbol name {name!r} is already a parameter of the "
                                  "model; choose another name")
-            block = self.parameters.add(name, None, 1)
-            self.readers.append(("p", block, lambda n=name: self.model.get_parameter(n)))
-
-    def _state_block(self, owner, field, size, read, write):
-        block = self.states.add(owner.name, field, size)
-        self.readers.append(("x", block, read))
-        self.writers.append((block, write))
-
-    def _parameter_block(self, owner, field, size, read):
-        block = self.parameters.add(owner.name, field, size)
-        self.readers.append(("p", block, read))
+            self.add_parameter(_Named(name), None, 1, lambda n=name: self.model.get_parameter(n))
 
     # -- symbols -----------------------------------------------------------------
     def symbols(self):
@@ -372,39 +319,13 @@ class _Builder:
             self.property_vector)
         self.t = ca.SX.sym("t")
         self.tree.symbols()
-        positions, accelerations = self.state_rates()
-        self.tree.set_rates(self.x, positions, accelerations, self.p, self.parameter_rates(),
-                            self.t)
-
-    def state_rates(self):
-        """Rates of the states for time derivatives of kinematic expressions:
-        (kinematic rates of the position-level states, and the same plus
-        ``xdot`` of the velocity-level states)."""
+        # rates for time derivatives of kinematic expressions: kinematic rates of the
+        # position-level states (and, for accelerations, xdot of the velocity states)
         positions, accelerations = ca.SX.zeros(self.states.size), ca.SX.zeros(self.states.size)
-        for particle in (p for p in self.particles if p.is_dynamic()):
-            position = self.states.slice(particle.name, "position")
-            velocity = self.states.slice(particle.name, "velocity")
-            positions[position] = self.x[velocity]
-            accelerations[velocity] = self.xdot[velocity]
-        for body in (b for b in self.free_bodies if b.is_dynamic()):
-            q, w = self.state(body, "orientation"), self.state(body, "angular_velocity")
-            positions[self.states.slice(body.name, "position")] = self.state(body, "velocity")
-            positions[self.states.slice(body.name, "orientation")] = quaternion_rate(q, w)
-            for name in ("velocity", "angular_velocity"):
-                block = self.states.slice(body.name, name)
-                accelerations[block] = self.xdot[block]
-        return positions, positions + accelerations
-
-    def parameter_rates(self):
-        """Rates of the parameters: the set velocity of fixed or driven points."""
-        rates = ca.SX.zeros(self.p.numel())
-        for particle in self.particles:
-            if not particle.is_dynamic() and not particle.has_prescribed_motion():
-                rates[self.parameters.slice(particle.name, "position")] = \
-                    self.parameter(particle, "velocity")
-        for body in (b for b in self.bodies if not b.is_dynamic()):
-            rates[self.parameters.slice(body.name, "position")] = self.parameter(body, "velocity")
-        return rates
+        parameter_rates = ca.SX.zeros(self.p.numel())
+        self._each("rates", positions, accelerations, parameter_rates)
+        self.tree.set_rates(self.x, positions, positions + accelerations, self.p,
+                            parameter_rates, self.t)
 
     def state(self, owner, field, rate=False):
         return (self.xdot if rate else self.x)[self.states.slice(owner.name, field)]
@@ -412,50 +333,10 @@ class _Builder:
     def parameter(self, owner, field):
         return self.p[self.parameters.slice(owner.name, field)]
 
-    # -- kinematics --------------------------------------------------------------
-    def kinematics(self):
-        """Symbolic position and velocity of every point, pose of every body."""
-        self.pose = {}
-        for body in self.free_bodies:
-            source = self.state if body.is_dynamic() else self.parameter
-            p, q, v = (source(body, f) for f in ("position", "orientation", "velocity"))
-            R = rotation_matrix(q)
-            w = source(body, "angular_velocity")  # body frame in a state, world in a parameter
-            w_world = ca.mtimes(R, w) if body.is_dynamic() else w
-            self.pose[id(body)] = (p, R, v, w_world)
-            self._add_outputs(body, position=p, orientation=q, velocity=v,
-                              angular_velocity=w_world)
-        self.tree.kinematics(self.pose)
-        for joint in self.tree.joints:
-            p, R, v, w_world = self.pose[id(joint.child)]
-            self._add_outputs(joint.child, position=p, rotation=ca.reshape(R.T, 9, 1),
-                              velocity=v, angular_velocity=w_world)
-        self.coordinate_outputs()
-        self.point = {}
-        for particle in self.particles:
-            if particle.is_dynamic():
-                kin = (self.state(particle, "position"), self.state(particle, "velocity"))
-            elif particle.has_prescribed_motion():
-                kin = particle.prescribed_motion(self.t)
-            else:
-                kin = (self.parameter(particle, "position"), self.parameter(particle, "velocity"))
-            self.point[id(particle)] = kin
-        for marker in self.markers:
-            p, R, v, w_world = self.pose[id(marker.get_frame())]
-            arm = ca.mtimes(R, ca.DM(marker.get_location()))
-            self.point[id(marker)] = (p + arm, v + ca.cross(w_world, arm))
-        for point in self.particles + self.markers:
-            position, velocity = self.point[id(point)]
-            self._add_outputs(point, position=position, velocity=velocity)
+    def input(self, owner, field):
+        return self.u[self.inputs.slice(owner.name, field)]
 
-    def coordinate_outputs(self):
-        for c in self.tree.coordinates:
-            q, u, _ = self.tree._coordinate_symbols(c)
-            self._add_outputs(c, value=q, speed=u)
-        for joint in (j for j in self.tree.joints if j.HAS_QUATERNION):
-            self._add_outputs(joint, orientation=self.state(joint, "orientation"),
-                              angular_velocity=self.state(joint, "angular_velocity"))
-
+    # -- the kinematics a path reads ---------------------------------------------
     def frame_pose(self, frame):
         """World position of ``frame``'s origin and its rotation (``None``: ground);
         with :meth:`point_position` and :meth:`coordinate_value` this is the
@@ -476,133 +357,9 @@ class _Builder:
     def coordinate_value(self, coordinate):
         return self.tree.coordinate_value(coordinate)
 
-    def _add_outputs(self, owner, **values):
-        for name, value in values.items():
-            self.outputs[f"{owner.name}.{name}"] = value
-
     # -- forces ------------------------------------------------------------------
-    def forces(self):
-        self.force = {id(c): ca.SX.zeros(3) for c in self.particles + self.bodies}
-        self.torque = {id(b): ca.SX.zeros(3) for b in self.bodies}
-        self.muscle_rows = {}
-        self.elastic_energy = 0
-        self.path_powers = []           # (ldot, tension) of forces that act by virtual power
-        for spring in self.springs:
-            self.spring_forces(spring)
-        for actuator in self.actuators:
-            self.actuator_forces(actuator)
-        for effector in self.model.force_effectors():
-            self.coordinate_force(effector)
-        g = ca.DM(self.model.get_gravity())
-        for component in self.particles + self.bodies:
-            self.force[id(component)] += component.mass * g
-        self.generalized_forces()
-
-    def actuator_forces(self, actuator):
-        control = self.u[self.inputs.slice(actuator.name, "control")]
-        force = actuator.force(control)
-        self._add_outputs(actuator, control=control, force=force)
-        if isinstance(actuator, CoordinateActuator):
-            _, speed, _ = self.tree._coordinate_symbols(actuator.coordinate)
-            self.path_powers.append((speed, -force))
-            return
-        (x0, _), (x1, _) = (self.point[id(p)] for p in actuator.points)
-        length = ca.norm_2(x1 - x0)
-        self.path_powers.append((self.tree.velocity(length), force))
-        self._add_outputs(actuator, length=length)
-
-    def coordinate_force(self, effector):
-        """A force on one coordinate (positive along it), by virtual power; its
-        potential joins the elastic energy."""
-        if effector.coordinate not in self.tree.coordinates:
-            raise ValueError(f"force {effector.name!r}: coordinate {effector.coordinate.name!r} "
-                             f"belongs to no joint of model {self.model.name!r}")
-        value, speed, _ = self.tree._coordinate_symbols(effector.coordinate)
-        force = effector.generalized_force(value, speed)
-        self.path_powers.append((speed, -force))
-        self.elastic_energy += effector.potential_energy(value)
-        self._add_outputs(effector, force=force)
-
-    def generalized_forces(self):
-        """Inverse dynamics of the jointed bodies, and the forces that act by
-        virtual power (paths, actuators, reactions on free parents)
-        (:meth:`TreeDynamics.generalized_forces`)."""
-        per_speed, on_states = self.tree.generalized_forces(self.pose, self.force, self.torque,
-                                                            self.path_powers)
-        self.joint_speed_rows = per_speed
-        for particle in (p for p in self.particles if p.is_dynamic()):
-            self.force[id(particle)] -= on_states[self.states.slice(particle.name, "velocity")]
-        for body in (b for b in self.free_bodies if b.is_dynamic()):
-            R = self.pose[id(body)][1]
-            self.force[id(body)] -= on_states[self.states.slice(body.name, "velocity")]
-            self.torque[id(body)] -= ca.mtimes(
-                R, on_states[self.states.slice(body.name, "angular_velocity")])
-        self.constraint_forces = {
-            f"{coordinate.name}.constraint_force": per_speed[block]
-            for _, coordinate, block in self.tree.speed_slices()
-            if coordinate is not None and not coordinate.is_free}
-
-    def spring_forces(self, spring):
-        if is_path(spring):
-            l = ca.SX(spring.path_length(self))
-            ldot = self.tree.velocity(l)
-        else:
-            p0, p1 = spring.get_first_point(), spring.get_second_point()
-            (x0, v0), (x1, v1) = self.point[id(p0)], self.point[id(p1)]
-            d = x1 - x0
-            l = ca.norm_2(d)
-            positive = l > 0
-            direction = ca.if_else(positive, d / ca.if_else(positive, l, 1), ca.SX.zeros(3))
-            ldot = ca.dot(direction, v1 - v0)
-        excitation = self.u[self.inputs.slice(spring.name, "excitation")] \
-            if isinstance(spring, Muscle) else 0
-        names = spring.internal_states()
-        states = {name: self.state(spring, name) for name in names}
-        rates = {name: self.state(spring, name, rate=True) for name in names}
-        tension, rows = spring.tension(l, ldot, excitation, states, rates)
-        self.muscle_rows[spring.name] = rows
-        for name, value in states.items():
-            self.outputs[f"{spring.name}.{name}"] = value
-        if "normalized_tendon_force" in states:
-            self.outputs[f"{spring.name}.muscle_length"] = \
-                spring.material.muscle_length_from_tendon_force(
-                    l, states["normalized_tendon_force"])
-        if spring.material_state() is None:
-            self.elastic_energy += self._elastic_potential(spring, l, excitation,
-                                                           self.property_vector)
-        if is_path(spring):
-            self.path_powers.append((ldot, tension))
-        else:
-            tension = ca.if_else(positive, tension, 0)
-            self.apply_force(p0, tension * direction)
-            self.apply_force(p1, -tension * direction)
-        scaling = spring.force_scaling()
-        self._add_outputs(spring, length=l, length_rate=ldot, force=tension,
-                          force_norm=ca.fabs(tension) / scaling)
-        if is_path(spring) or self.tree.coordinates:
-            self.outputs[f"{spring.name}.lengthening_speed"] = ldot
-            for c in self.tree.coordinates:
-                q = self.tree.coordinate_value(c)
-                if ca.depends_on(l, q):
-                    self.outputs[f"{spring.name}.moment_arm.{c.name}"] = -ca.jacobian(l, q)
-        if isinstance(spring, Muscle):
-            self.outputs[f"{spring.name}.excitation"] = excitation
-
-    @staticmethod
-    def _elastic_potential(spring, l, excitation, properties):
-        """Integral of F(s, 0) ds from the rest length to l (5-point
-        Gauss-Legendre: exact for polynomial laws up to degree 9); ``properties``
-        are the material property symbols (extra inputs of the law)."""
-        l0 = spring.rest_length
-        s, a = ca.SX.sym("s"), ca.SX.sym("a")
-        law = ca.Function("elastic", [s, a, properties],
-                          [spring.material.force(s, 0, l0, a)])
-        total = 0
-        for node, weight in zip(_GL_NODES, _GL_WEIGHTS):
-            total += float(weight) * law(l0 + float(node) * (l - l0), excitation, properties)
-        return total * (l - l0)
-
     def apply_force(self, point, f):
+        """Add the world force ``f`` at a particle or a frame marker."""
         if isinstance(point, Particle):
             self.force[id(point)] += f
             return
@@ -611,53 +368,30 @@ class _Builder:
         self.force[id(body)] += f
         self.torque[id(body)] += ca.cross(ca.mtimes(R, ca.DM(point.get_location())), f)
 
-    # -- residual ------------------------------------------------------------------
-    def residual_rows(self):
-        rows = []
-        for particle in (p for p in self.particles if p.is_dynamic()):
-            v = self.state(particle, "velocity")
-            rows += [self.state(particle, "position", True) - v,
-                     particle.mass * self.state(particle, "velocity", True)
-                     - self.force[id(particle)]]
-        for body in (b for b in self.free_bodies if b.is_dynamic()):
-            fields = ("position", "orientation", "velocity", "angular_velocity")
-            rows.append(body.newton_euler_residual(
-                tuple(self.state(body, f, True) for f in fields),
-                tuple(self.state(body, f) for f in fields),
-                self.force[id(body)], self.torque[id(body)]))
-        rows += self.joint_rows()
-        for spring in self.springs:
-            rows += self.muscle_rows[spring.name]
-        return ca.vertcat(*rows) if rows else ca.SX.zeros(0)
-
-    def joint_rows(self):
-        """Per free coordinate ``qdot - u`` and its inverse-dynamics row; per
-        quaternion joint the quaternion kinematics and three rows."""
-        rows = []
-        for joint, coordinate, block in self.tree.speed_slices():
-            if coordinate is None:
-                q, w = self.state(joint, "orientation"), self.state(joint, "angular_velocity")
-                rows += [self.state(joint, "orientation", True) - quaternion_rate(q, w),
-                         self.joint_speed_rows[block]]
-            elif coordinate.is_free:
-                rows += [self.state(coordinate, "value", True) - self.state(coordinate, "speed"),
-                         self.joint_speed_rows[block]]
-        return rows
+    def forces(self):
+        bodies = self.model.rigid_bodies()
+        self.force = {id(c): ca.SX.zeros(3) for c in self.model.particles() + bodies}
+        self.torque = {id(body): ca.SX.zeros(3) for body in bodies}
+        self.elastic_energy = 0
+        self.path_powers = []           # (ldot, tension) of forces that act by virtual power
+        self._each("forces")
+        self._each("loads")
+        # inverse dynamics of the jointed bodies and the virtual-power product
+        # (:meth:`TreeDynamics.generalized_forces`)
+        self.speed_rows, on_states = self.tree.generalized_forces(
+            self.pose, self.force, self.torque, self.path_powers)
+        self._each("reactions", on_states)
+        self.constraint_forces = {
+            f"{coordinate.name}.constraint_force": self.speed_rows[block]
+            for _, coordinate, block in self.tree.speed_slices()
+            if coordinate is not None and not coordinate.is_free}
 
     def energy_outputs(self):
         kinetic, potential = 0, self.elastic_energy
-        g = ca.DM(self.model.get_gravity())
-        for particle in (p for p in self.particles if p.is_dynamic()):
-            v = self.state(particle, "velocity")
-            kinetic += 0.5 * particle.mass * ca.dot(v, v)
-            potential -= particle.mass * ca.dot(g, self.state(particle, "position"))
-        for body in (b for b in self.free_bodies if b.is_dynamic()):
-            kinetic += body.kinetic_energy(self.state(body, "velocity"),
-                                           self.state(body, "angular_velocity"))
-            potential -= body.mass * ca.dot(g, self.state(body, "position"))
-        kinetic += self.tree.kinetic_energy(self.pose)
-        for joint in self.tree.joints:
-            potential -= joint.child.mass * ca.dot(g, self.pose[id(joint.child)][0])
+        for group in self.groups:
+            group_kinetic, group_potential = group.energy(self)
+            kinetic += group_kinetic
+            potential += group_potential
         name = self.model.name
         self.outputs[f"{name}.kinetic_energy"] = kinetic
         self.outputs[f"{name}.potential_energy"] = potential
@@ -665,12 +399,14 @@ class _Builder:
 
     # -- assembly ------------------------------------------------------------------
     def build(self) -> ModelDAE:
-        self.check()
+        self._each("check")
         self.allocate()
         self.symbols()
-        self.kinematics()
+        self.pose, self.point = {}, {}
+        self._each("kinematics")
         self.forces()
-        residual = self.residual_rows()
+        rows = [row for group in self.groups for row in group.rows(self)]
+        residual = ca.vertcat(*rows) if rows else ca.SX.zeros(0)
         self.energy_outputs()
         residual = self.substitute_coordinates(residual)
         x, xdot, z, u, p, t = self.x, self.xdot, self.z, self.u, self.p, self.t
@@ -729,58 +465,17 @@ class _Builder:
             value = read() if target == "x" else None
             if value is not None:
                 x0[block] = value
-        springs = [s for s in self.springs if s.internal_states()]
-        if springs:
-            u0, p0 = dae.read_inputs(), dae.read_parameters()
-            values = dae.evaluate_outputs(x0, u0, p0, 0.0)
-            for spring in springs:
-                for name, value in initial_internal_states(
-                        spring, values[f"{spring.name}.length"],
-                        self.numeric_materials[id(spring)]).items():
-                    x0[self.states.slice(spring.name, name)] = value
+        self._each("initial_state", dae, x0)
         return x0
 
 
-def is_path(spring) -> bool:
-    """True for springs whose length comes from a path (``path_length(kinematics)``)."""
-    return callable(getattr(spring, "path_length", None))
+class _Named:
+    """An owner with only a name (a material property symbol's parameter)."""
+
+    def __init__(self, name):
+        self.name = name
 
 
 def build_dae(model) -> ModelDAE:
     """Turn ``model`` into its :class:`ModelDAE` (see the module docstring)."""
     return _Builder(model).build()
-
-
-# -- initialization of internal states -------------------------------------------------
-def initial_internal_states(spring, l, material=None) -> dict:
-    """Initial values of a spring's internal states at length ``l``: the set
-    activation (by default the excitation); the muscle length (or the normalized
-    tendon force it implies) is the set one, else the zero-velocity equilibrium.
-    ``material`` (default the spring's) must have numeric properties."""
-    material = spring.material if material is None else material
-    excitation = float(spring.get_excitation())
-    values = {}
-    for name in spring.internal_states():
-        if name == "activation":
-            values[name] = float(spring.get_activation())
-        elif name == "muscle_length":
-            values[name] = initial_muscle_length(spring, l, excitation, material)
-        elif name == "normalized_tendon_force":
-            lm = initial_muscle_length(spring, l, excitation, material)
-            values[name] = float(material.tendon_force(l, ca.DM(lm))) / material.max_iso_force
-    return values
-
-
-def initial_muscle_length(spring, l, excitation, material=None) -> float:
-    """The spring's set muscle length, else :func:`equilibrium_muscle_length` at
-    ``l`` (of ``material``, by default the spring's)."""
-    if spring.get_muscle_length() is not None:
-        return spring.get_muscle_length()
-    return equilibrium_muscle_length(spring.material if material is None else material, l,
-                                     excitation)
-
-
-def equilibrium_muscle_length(material, l, excitation) -> float:
-    """The zero-velocity equilibrium muscle length at total length ``l``
-    (ArtiSynth's ``computeLmWithConstantVm(l, 0, a)``)."""
-    return float(material.compute_lm_with_constant_vm(l, 0.0, excitation))
