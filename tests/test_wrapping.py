@@ -430,3 +430,69 @@ def test_conditional_point_inside_a_wrap_range():
     assert wrap(0, 2) > np.linalg.norm(np.subtract(ends[2], ends[0])) + 0.1
     assert float(length([0.5])) == pytest.approx(via, abs=1e-14)       # via point: no wrap
     assert float(length([1.5])) == pytest.approx(wrap(0, 2), abs=1e-14)
+
+
+@pytest.mark.parametrize("surfaces", [
+    [RigidCylinder("c", 1.0, 10.0)], [RigidCylinder("c", 1.0, 10.0, quadrant="x")],
+    [RigidSphere("s", 1.0)], [RigidSphere("s", 1.0, quadrant="x")],
+    [RigidCylinder("c", 1.0, 10.0), RigidSphere("t", 0.5, translation=(0, 0, 3))],
+    [RigidSphere("s", 1.0), RigidCylinder("u", 0.5, 1.0, translation=(3, 0, 0))]],
+    ids=["cylinder", "cylinder x", "sphere", "sphere x", "cylinder+sphere", "sphere+cylinder"])
+def test_degenerate_configurations_give_finite_lengths_and_derivatives(surfaces):
+    """End points on the axis or at the centre, coincident, parallel to the axis,
+    collinear with the centre: lengths and gradients stay finite (no NaN leaks from
+    unselected branches)."""
+    points = FreePoints(2)
+    spring = MultiPointSpring("s", points=points.points, wraps=surfaces)
+    l = spring.path_length(points)
+    f = ca.Function("f", [points.x], [l, ca.jacobian(l, points.x)])
+    for ends in ([[2, 0, 0], [2, 0, 1]], [[-2, 0, 0], [2, 0, 0]], [[0, -2, 0], [0, 2, 0]],
+                 [[0, 0, 0], [2, 0, 0]], [[2, 0, 0], [2, 0, 0]], [[0, 0, -2], [0, 0, 2]],
+                 [[3, 0, 0], [-3, 0, 3]]):
+        length, gradient = f(np.array(ends, dtype=float).T)
+        assert np.isfinite(float(length)) and np.all(np.isfinite(np.array(gradient))), ends
+
+
+def test_wrapped_path_is_the_same_on_mx_kinematics():
+    values = []
+    for sym in (ca.SX, ca.MX):
+        chain = HingeChain(sym)
+        humerus, _ = chain.add_hinge("humerus")
+        forearm, _ = chain.add_hinge("forearm", humerus, (0.0061, -0.2904, -0.0123))
+        spring = MultiPointSpring("s", points=[
+            PathPoint(None, (-0.05, -0.03, 0.0)), PathPoint(humerus, (-0.025, -0.15, 0.0)),
+            PathPoint(forearm, (-0.0219, 0.0105, -0.0008))], wraps=[
+            RigidCylinder("c", 0.018, 0.06, humerus, (0.0061, -0.2904, -0.0123), quadrant="-x"),
+            RigidSphere("s", 0.01, forearm, (-0.01, 0.0, 0.0), quadrant="y")])
+        l = spring.path_length(chain)
+        assert isinstance(l, sym)
+        f = ca.Function("f", [chain.q], [l, ca.jacobian(l, chain.q)])
+        values.append([np.array(v) for q in ([0.3, 0.5], [0.3, 2.0]) for v in f(q)])
+    for sx, mx in zip(*values):
+        np.testing.assert_allclose(mx, sx, rtol=1e-14, atol=1e-15)
+
+
+def test_inactive_surface_is_ignored():
+    points = FreePoints(2)
+    cylinder = RigidCylinder("c", 1.0, 10.0)
+    x = np.array([[-2, 0.5, 0], [2, 0.5, 0]]).T
+    assert float(points.length_function(cylinder)(x)) > 4.1
+    cylinder.active = False
+    assert float(points.length_function(cylinder)(x)) == pytest.approx(4.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("case", DATA["cases"][:10], ids=lambda c: c["name"])
+def test_tangent_points_and_arc_add_up_to_the_wrapped_length(case):
+    """|p1 - r1| + arc + |r2 - p2| = wrapped length, both ways round, on OpenSim's poses."""
+    surface = surface_of(case["surface"])
+    points = FreePoints(2)
+    checked = 0
+    for pose in case["poses"]:
+        p1, p2 = (ca.DM(p) for p in pose["points"])
+        result = surface.wrap_segment(points, p1, p2)
+        if not bool(result.wraps):
+            continue
+        total = float(ca.norm_2(result.r1 - p1) + result.arc + ca.norm_2(p2 - result.r2))
+        assert total == pytest.approx(float(result.wrapped), abs=1e-13)
+        checked += 1
+    assert checked >= 4

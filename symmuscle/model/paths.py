@@ -58,9 +58,9 @@ import casadi as ca
 
 from .axial_spring import AxialSpring, Muscle
 from .path_points import (CONDITIONAL_RANGE_TOLERANCE, ConditionalPathPoint,  # noqa: F401
-                          MovingPathPoint, PathPoint, point_position)
+                          Kinematics, MovingPathPoint, PathPoint, Symbolic, point_position)
 from .points import Point
-from .wrapping import WrapSurface
+from .wrapping import WrapSurface, safe_norm
 
 def _all(conditions):
     """AND of symbolic conditions; ``None`` entries are "always true"."""
@@ -193,7 +193,7 @@ class MultiPointSpring(AxialSpring):
         return self._path_points[-1] if len(self._path_points) > 1 else None
 
     # -- wrapping --------------------------------------------------------------------
-    def add_wrappable(self, surface, range=(-1, -1)):
+    def add_wrappable(self, surface: WrapSurface, range=(-1, -1)):
         """Let the path wrap over ``surface`` between the points of ``range``
         (OpenSim's PathWrap range: 1-based, < 1 = first / last)."""
         self._wraps.append(PathWrap(surface, range))
@@ -222,7 +222,7 @@ class MultiPointSpring(AxialSpring):
     #: Gauss-Seidel sweeps that solve a segment over several surfaces
     multi_wrap_sweeps = 12
 
-    def path_length(self, kinematics):
+    def path_length(self, kinematics: Kinematics) -> Symbolic:
         """Path length as a CasADi SX expression of the kinematics' variables."""
         if len(self._path_points) < 2:
             raise ValueError(f"path {self.name!r} needs at least 2 points, has "
@@ -232,6 +232,8 @@ class MultiPointSpring(AxialSpring):
         claims = {(i, j): [] for i, j, _ in segments}
         for wrap in self._wraps:
             first, last = wrap.point_indices(len(positions), self.name)
+            if not wrap.surface.active:
+                continue
             own = [(i, j, c) for i, j, c in segments if first <= i and j <= last]
             results = [wrap.surface.wrap_segment(kinematics, positions[i], positions[j])
                        for i, j, _ in own]
@@ -241,7 +243,7 @@ class MultiPointSpring(AxialSpring):
         for i, j, consecutive in segments:
             claimed = claims[(i, j)]
             if not claimed:
-                segment = ca.norm_2(positions[j] - positions[i])
+                segment = safe_norm(positions[j] - positions[i])
             elif len(claimed) == 1:
                 _, selected, result = claimed[0]
                 segment = ca.if_else(selected, result.wrapped, result.straight)
@@ -278,9 +280,9 @@ class MultiPointSpring(AxialSpring):
                 r1[m], r2[m], arc[m] = result.r1, result.r2, result.arc
         length, before = 0, p
         for m in range(count):
-            length += ca.if_else(on[m], ca.norm_2(r1[m] - before) + arc[m], 0)
+            length += ca.if_else(on[m], safe_norm(r1[m] - before) + arc[m], 0)
             before = ca.if_else(on[m], r2[m], before)
-        return length + ca.norm_2(q - before)
+        return length + safe_norm(q - before)
 
     def __repr__(self):
         return f"{type(self).__name__}(name={self.name!r}, points={len(self._path_points)}, " \
@@ -294,7 +296,7 @@ class MultiPointMuscle(MultiPointSpring, Muscle):
     :class:`~symmuscle.model.Muscle`."""
 
 
-def moment_arms(length, coordinates):
+def moment_arms(length: Symbolic, coordinates: Symbolic) -> Symbolic:
     """Moment arms ``-dl/dq`` (a row per length entry) of a symbolic length with
     respect to the symbolic coordinate values ``coordinates``."""
     return -ca.jacobian(length, coordinates)
