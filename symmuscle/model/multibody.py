@@ -89,15 +89,15 @@ class TreeDynamics:
         for joint in self.joints:
             for c in joint.coordinates:
                 if c.is_free:
-                    builder.add_state(c, "value", 1, lambda c=c: c.get_value(),
-                                         lambda v, c=c: c.set_value(float(v[0])))
-                    builder.add_state(c, "speed", 1, lambda c=c: c.get_speed(),
-                                         lambda v, c=c: c.set_speed(float(v[0])))
+                    builder.add_state(c, "value", 1, c.get_value,
+                                      lambda v, c=c: c.set_value(float(v[0])))
+                    builder.add_state(c, "speed", 1, c.get_speed,
+                                      lambda v, c=c: c.set_speed(float(v[0])))
             if joint.HAS_QUATERNION:
                 builder.add_state(joint, "orientation", 4, joint.get_orientation,
-                                     joint.set_orientation)
+                                  joint.set_orientation)
                 builder.add_state(joint, "angular_velocity", 3, joint.get_angular_velocity,
-                                     joint.set_angular_velocity)
+                                  joint.set_angular_velocity)
 
     def symbols(self):
         """One symbol per coordinate value, speed and acceleration (and a
@@ -242,7 +242,7 @@ class TreeDynamics:
         symbols, values = [], []
         for joint in self.joints:
             for c in joint.coordinates:
-                q, u, udot = (s for s in self.coordinate_symbols(c))
+                q, u, udot = self.coordinate_symbols(c)
                 if c.is_free:
                     value, speed = builder.state(c, "value"), builder.state(c, "speed")
                     acceleration = builder.state(c, "speed", rate=True)
