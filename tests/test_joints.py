@@ -468,3 +468,50 @@ def test_damped_limit_dissipates():
     assert energy[-1] < energy[0] - 0.1
     with pytest.raises(ValueError, match="transition must be in"):
         CoordinateLimitForce(theta, 1.0, transition=0.0)
+
+
+# -- joint reactions ---------------------------------------------------------------------------
+def _reactions(dae, x, xdot, u=None):
+    u = dae.read_inputs() if u is None else u
+    values = np.asarray(dae.joint_reactions(xdot, x, [], u, dae.p0, 0.0)).ravel()
+    return {name: values[3 * k:3 * k + 3] for k, name in enumerate(dae.joint_reaction_names)}
+
+
+def test_joint_reactions_of_a_swinging_double_pendulum():
+    model = double_pendulum()
+    dae = model.dae(joint_reactions=True)
+    assert dae.joint_reaction_names == ["shoulder.reaction_torque", "shoulder.reaction_force",
+                                        "elbow.reaction_torque", "elbow.reaction_force"]
+    m1, m2, c1, c2, l1, I2 = (DP[k] for k in ("m1", "m2", "c1", "c2", "l1", "I2"))
+    # hanging at rest: each joint carries the weight below it
+    r = _reactions(dae, np.zeros(4), np.zeros(4))
+    np.testing.assert_allclose(r["shoulder.reaction_force"], [0, (m1 + m2) * G, 0], atol=1e-12)
+    np.testing.assert_allclose(r["elbow.reaction_force"], [0, m2 * G, 0], atol=1e-12)
+    np.testing.assert_allclose(r["shoulder.reaction_torque"], 0, atol=1e-12)
+    # swinging: Newton-Euler of the lower rod, by hand
+    q, u, a = np.array([0.7, -0.4]), np.array([1.2, -0.8]), np.array([0.5, 2.0])
+    x, xdot = _coordinate_state(dae, q, u, NAMES), _coordinate_rates(dae, u, a, NAMES)
+    r = _reactions(dae, x, xdot)
+    t12, w12, al12 = q.sum(), u.sum(), a.sum()
+
+    def accel(length, angle, rate, acc):
+        # second derivative of length * (sin(angle), -cos(angle))
+        return length * np.array([math.cos(angle) * acc - math.sin(angle) * rate ** 2,
+                                  math.sin(angle) * acc + math.cos(angle) * rate ** 2])
+
+    a2 = accel(l1, q[0], u[0], a[0]) + accel(c2, t12, w12, al12)
+    force_world = m2 * (a2 - np.array([0, -G]))
+    R2 = np.array([[math.cos(t12), -math.sin(t12)], [math.sin(t12), math.cos(t12)]])
+    np.testing.assert_allclose(r["elbow.reaction_force"][:2], R2.T @ force_world, rtol=1e-12)
+    assert r["elbow.reaction_force"][2] == pytest.approx(0, abs=1e-12)
+    # about the elbow (M's origin): I2 alpha + (centre of mass - elbow) x (m2 a2 - m2 g)
+    arm = c2 * np.array([math.sin(t12), -math.cos(t12)])
+    torque = I2 * al12 + arm[0] * force_world[1] - arm[1] * force_world[0]
+    np.testing.assert_allclose(r["elbow.reaction_torque"], [0, 0, torque], rtol=1e-12,
+                               atol=1e-12)
+    # along the hinge it is the generalized force the elbow row needs
+    expected, _, _ = double_pendulum_lagrange(q, u, a)
+    assert torque == pytest.approx(expected[1], rel=1e-12)
+    # without joint_reactions the residual is the same
+    plain = model.dae()
+    np.testing.assert_allclose(_residual(plain, x, xdot), _residual(dae, x, xdot), rtol=1e-14)

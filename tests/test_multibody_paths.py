@@ -269,3 +269,38 @@ def test_two_point_spring_on_a_jointed_body_equals_the_same_path_spring():
         out = direct.evaluate_outputs(np.array(x))
         assert out["s.lengthening_speed"] == pytest.approx(out["s.length_rate"], abs=1e-15)
         assert "s.moment_arm.pin_theta" in out
+
+
+def test_shoulder_reaction_balances_gravity_and_the_muscles_from_the_ground():
+    # the arm held still: shoulder reaction + pulls of the ground-anchored muscles
+    # + weight = 0 (the reaction includes the path forces)
+    model = build_model("arm")
+    for name in MUSCLES:
+        model.axial_spring(name).set_excitation(0.3)
+    dae = model.dae(joint_reactions=True)
+    q = np.array([0.4, 0.8])                          # no wrapping at this pose
+    x = _arm_state(dae, q, (0, 0))
+    out = dae.evaluate_outputs(x)
+    values = np.asarray(dae.joint_reactions(np.zeros(4), x, [], dae.read_inputs(), dae.p0,
+                                            0.0)).ravel()
+    reactions = {n: values[3 * k:3 * k + 3] for k, n in enumerate(dae.joint_reaction_names)}
+    R = out["humerus.rotation"].reshape(3, 3)        # shoulder M axes = humerus axes
+    reaction = R @ reactions["shoulder.reaction_force"]
+    total = reaction.copy()
+    description = {m["name"]: m for m in model_description()["muscles"]}
+    centers = {b["name"]: np.array(b["mass_center"]) for b in model_description()["bodies"]}
+    for name in ("BIClong", "BICshort", "TRIlong"):
+        first, second = description[name]["path"][:2]
+        assert first["body"] == "ground" and second["body"] == "humerus"
+        anchor = np.array(first["location"])
+        point = out["humerus.position"] + R @ (np.array(second["location"]) - centers["humerus"])
+        total += out[f"{name}.force"] * (anchor - point) / np.linalg.norm(anchor - point)
+    weight = (1.864572 + 1.534315) * np.array([0, -9.80665, 0])
+    np.testing.assert_allclose(total + weight, 0, atol=1e-9)
+    assert np.linalg.norm(reaction + weight) > 100   # the muscles matter
+
+
+def model_description():
+    from symmuscle.model.description import load_description
+
+    return load_description("arm")

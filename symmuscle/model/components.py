@@ -256,12 +256,12 @@ class Joints(ComponentGroup):
         """Per free coordinate ``qdot - u`` and its inverse-dynamics row; per
         quaternion joint the quaternion kinematics and three rows."""
         rows = []
-        for joint, coordinate, block in self.tree.speed_slices():
-            if coordinate is None:
+        for joint, kind, coordinate, block in self.tree.speed_slices():
+            if kind == "quaternion":
                 q, w = b.state(joint, "orientation"), b.state(joint, "angular_velocity")
                 rows += [b.state(joint, "orientation", True) - quaternion_rate(q, w),
                          b.speed_rows[block]]
-            elif coordinate.is_free:
+            elif kind == "coordinate" and coordinate.is_free:
                 rows += [b.state(coordinate, "value", True) - b.state(coordinate, "speed"),
                          b.speed_rows[block]]
         return rows

@@ -207,12 +207,13 @@ class MechModel:
         return self._parameters[name]
 
     # -- the residual ----------------------------------------------------------
-    def dae(self):
+    def dae(self, joint_reactions=False):
         """The model as one implicit DAE (:class:`symmuscle.model.residual.ModelDAE`),
-        built from the components' current values."""
+        built from the components' current values; ``joint_reactions`` also
+        builds the joints' reaction wrenches (``ModelDAE.joint_reactions``)."""
         from .residual import build_dae
 
-        return build_dae(self)
+        return build_dae(self, joint_reactions)
 
     def __repr__(self):
         counts = ", ".join(f"{len(v)} {k}s" for k, v in self._components.items())

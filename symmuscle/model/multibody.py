@@ -39,11 +39,14 @@ class TreeDynamics:
     """The jointed part of a model (used by the residual builder).
 
     ``joints`` in any order; they must form a forest (each body the child of
-    at most one joint, no cycles), else ``ValueError``.
+    at most one joint, no cycles), else ``ValueError``.  With ``reactions``
+    each joint also gets a virtual relative motion in all six directions
+    (zero in the model), whose generalized forces are the joint's reaction
+    wrench.
     """
 
-    def __init__(self, model, joints):
-        self.model = model
+    def __init__(self, model, joints, reactions=False):
+        self.model, self.reactions = model, bool(reactions)
         self.joints = self._topological(joints)
         self.children = {id(j.child) for j in self.joints}
         self.coordinates = [c for j in self.joints for c in j.coordinates]
@@ -123,7 +126,19 @@ class TreeDynamics:
                 self.qdot.append(joint.quaternion_rate(quaternion, omega))
                 self.u.append(omega)
                 self.udot.append(ca.SX.sym(f"{joint.name}_omegadot", 3))
-            self.joint_values[id(joint)] = (values, quaternion)
+            displacement = None
+            if self.reactions:
+                # a virtual relative motion of M in all six directions (rotation, then
+                # translation, in M): zero in the model, its generalized forces are the
+                # reaction wrench the joint transmits
+                self._index[("reaction", id(joint))] = len(self.q)
+                displacement = ca.SX.sym(f"{joint.name}_virtual_displacement", 6)
+                twist = ca.SX.sym(f"{joint.name}_virtual_twist", 6)
+                self.q.append(displacement)
+                self.qdot.append(twist)
+                self.u.append(twist)
+                self.udot.append(ca.SX.sym(f"{joint.name}_virtual_twist_rate", 6))
+            self.joint_values[id(joint)] = (values, quaternion, displacement)
         self.q_vector = ca.vertcat(ca.SX(0, 1), *self.q)
         self.u_vector = ca.vertcat(ca.SX(0, 1), *self.u)
         self.qdot_vector = ca.vertcat(ca.SX(0, 1), *self.qdot)
@@ -169,8 +184,12 @@ class TreeDynamics:
                 p_parent, R_parent = ca.SX.zeros(3), ca.SX.eye(3)
             else:
                 p_parent, R_parent = pose[id(joint.parent)][:2]
-            values, quaternion = self.joint_values[id(joint)]
+            values, quaternion, displacement = self.joint_values[id(joint)]
             p_FM, R_FM = joint.transform(values, quaternion)
+            if displacement is not None:
+                # the virtual displacement, to first order (it is zero)
+                p_FM = p_FM + ca.mtimes(R_FM, displacement[3:])
+                R_FM = R_FM + ca.mtimes(R_FM, ca.skew(displacement[:3]))
             R_F = ca.mtimes(R_parent, ca.DM(joint.rotation_in_parent))
             p_F = p_parent + ca.mtimes(R_parent, ca.DM(joint.location_in_parent))
             R = ca.mtimes(ca.mtimes(R_F, R_FM), ca.DM(joint.rotation_in_child.T))
@@ -258,6 +277,10 @@ class TreeDynamics:
                 values += [builder.state(joint, "orientation"),
                            builder.state(joint, "angular_velocity"),
                            builder.state(joint, "angular_velocity", rate=True)]
+            if self.reactions:
+                k = self._index[("reaction", id(joint))]
+                symbols += [self.q[k], self.u[k], self.udot[k]]
+                values += [ca.SX.zeros(6)] * 3
         return symbols, values
 
     def coordinate_symbols(self, coordinate):
@@ -269,14 +292,22 @@ class TreeDynamics:
         return self._index[id(joint)]
 
     def speed_slices(self):
-        """``(joint, coordinate or None, slice into u_vector)`` per speed symbol."""
+        """``(joint, kind, coordinate, slice into u_vector)`` per speed block;
+        ``kind`` is ``"coordinate"`` (``coordinate`` its Coordinate),
+        ``"quaternion"`` (the angular velocity of a quaternion joint) or
+        ``"reaction"`` (with ``reactions``: the virtual twist, whose generalized
+        forces are the reaction: torque about the origin of M, then force, both
+        in M)."""
         out, start = [], 0
         for joint in self.joints:
             for c in joint.coordinates:
-                out.append((joint, c, slice(start, start + 1)))
+                out.append((joint, "coordinate", c, slice(start, start + 1)))
                 start += 1
             if joint.HAS_QUATERNION:
-                out.append((joint, None, slice(start, start + 3)))
+                out.append((joint, "quaternion", None, slice(start, start + 3)))
                 start += 3
+            if self.reactions:
+                out.append((joint, "reaction", None, slice(start, start + 6)))
+                start += 6
         return out
 

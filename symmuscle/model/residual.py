@@ -110,7 +110,14 @@ class ModelDAE:
     * ``constraint_forces(xdot, x, z, u, p, t) -> Q``: the generalized force
       each locked or prescribed coordinate needs (``constraint_force_names``,
       ``COORD.constraint_force``); it depends on accelerations, so it is not
-      among the outputs.
+      among the outputs;
+    * ``joint_reactions(xdot, x, z, u, p, t)`` (built with
+      ``model.dae(joint_reactions=True)``): per joint the wrench it
+      transmits from the parent to the child, at the origin of the child's
+      joint frame M and in M's axes: ``JOINT.reaction_torque`` (3) then
+      ``JOINT.reaction_force`` (3) (``joint_reaction_names``).  Along a
+      joint's free directions it is the generalized force of coordinate
+      actuators and coordinate forces there.
 
     ``x0`` is the initial state (muscle lengths at their zero-velocity
     equilibrium unless set), ``u0`` / ``p0`` the current inputs and
@@ -136,6 +143,8 @@ class ModelDAE:
     constraint_forces: ca.Function | None = field(default=None, repr=False)
     constraint_force_names: list = field(default_factory=list)
     state_bounds: dict = field(default_factory=dict)
+    joint_reactions: ca.Function | None = field(default=None, repr=False)
+    joint_reaction_names: list = field(default_factory=list)
 
     @property
     def state_names(self):
@@ -233,9 +242,9 @@ class _Builder:
     reads) and assembles the functions.
     """
 
-    def __init__(self, model):
+    def __init__(self, model, joint_reactions=False):
         self.model = model
-        self.tree = TreeDynamics(model, model.joints())
+        self.tree = TreeDynamics(model, model.joints(), joint_reactions)
         self.groups = component_groups(model, self.tree)
         self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
         self.input_bounds = {}
@@ -381,10 +390,14 @@ class _Builder:
         self.speed_rows, on_states = self.tree.generalized_forces(
             self.pose, self.force, self.torque, self.path_powers)
         self._each("reactions", on_states)
-        self.constraint_forces = {
-            f"{coordinate.name}.constraint_force": self.speed_rows[block]
-            for _, coordinate, block in self.tree.speed_slices()
-            if coordinate is not None and not coordinate.is_free}
+        self.constraint_forces, self.reactions = {}, {}
+        for joint, kind, coordinate, block in self.tree.speed_slices():
+            if kind == "coordinate" and not coordinate.is_free:
+                self.constraint_forces[f"{coordinate.name}.constraint_force"] = \
+                    self.speed_rows[block]
+            elif kind == "reaction":
+                self.reactions[f"{joint.name}.reaction_torque"] = self.speed_rows[block][:3]
+                self.reactions[f"{joint.name}.reaction_force"] = self.speed_rows[block][3:]
 
     def energy_outputs(self):
         kinetic, potential = 0, self.elastic_energy
@@ -421,11 +434,14 @@ class _Builder:
         outputs_fn = ca.Function(f"{self.model.name}_outputs", [x, u, p, t],
                                  [ca.vertcat(*columns)], ["x", "u", "p", "t"], ["y"])
         symbols = {"xdot": xdot, "x": x, "z": z, "u": u, "p": p, "t": t}
-        forces = [ca.SX(v) for v in self.constraint_forces.values()]
-        constraint_fn = ca.Function(f"{self.model.name}_constraint_forces",
-                                    [xdot, x, z, u, p, t],
-                                    [ca.vertcat(ca.SX(0, 1), *forces)],
-                                    ["xdot", "x", "z", "u", "p", "t"], ["Q"])
+        def of_accelerations(name, table):
+            columns = [ca.SX(v) for v in table.values()]
+            return ca.Function(f"{self.model.name}_{name}", [xdot, x, z, u, p, t],
+                               [ca.vertcat(ca.SX(0, 1), *columns)],
+                               ["xdot", "x", "z", "u", "p", "t"], [name])
+
+        constraint_fn = of_accelerations("constraint_forces", self.constraint_forces)
+        reaction_fn = of_accelerations("joint_reactions", self.reactions)
         expressions = {"residual": residual,
                        "outputs": {name: ca.SX(v) for name, v in self.outputs.items()}}
         dae = ModelDAE(self.model.name, residual_fn, outputs_fn, self.projection(), self.states,
@@ -433,7 +449,8 @@ class _Builder:
                        symbols, expressions, self.readers, self.writers, self.input_bounds,
                        constraint_fn, list(self.constraint_forces),
                        {f"{c.name}.value": c.range for c in self.tree.coordinates
-                        if c.is_free and c.range != (-np.inf, np.inf)})
+                        if c.is_free and c.range != (-np.inf, np.inf)},
+                       reaction_fn, list(self.reactions))
         dae.x0 = self.initial_state(dae)
         return dae
 
@@ -443,12 +460,15 @@ class _Builder:
         symbols, values = self.tree.substitution(self)
         if not symbols:
             return residual
-        names, forces = list(self.outputs), list(self.constraint_forces)
+        tables = [self.outputs, self.constraint_forces, self.reactions]
+        names = [list(table) for table in tables]
         expressions = ca.substitute(
-            [ca.SX(residual)] + [ca.SX(self.outputs[n]) for n in names]
-            + [ca.SX(self.constraint_forces[n]) for n in forces], symbols, values)
-        self.outputs = dict(zip(names, expressions[1:1 + len(names)]))
-        self.constraint_forces = dict(zip(forces, expressions[1 + len(names):]))
+            [ca.SX(residual)] + [ca.SX(table[n]) for table, keys in zip(tables, names)
+                                 for n in keys], symbols, values)
+        start = 1
+        for table, keys in zip(tables, names):
+            table.update(zip(keys, expressions[start:start + len(keys)]))
+            start += len(keys)
         return expressions[0]
 
     def projection(self) -> ca.Function:
@@ -476,6 +496,8 @@ class _Named:
         self.name = name
 
 
-def build_dae(model) -> ModelDAE:
-    """Turn ``model`` into its :class:`ModelDAE` (see the module docstring)."""
-    return _Builder(model).build()
+def build_dae(model, joint_reactions=False) -> ModelDAE:
+    """Turn ``model`` into its :class:`ModelDAE` (see the module docstring);
+    ``joint_reactions`` adds the function ``joint_reactions`` (it makes the
+    residual's construction longer, not the residual)."""
+    return _Builder(model, joint_reactions).build()
