@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from symmuscle.model import CoordinateLimitForce, MechModel, RigidBody
+from symmuscle.model import CoordinateLimitForce, MechModel, RigidBody, rotation_matrix
 from symmuscle.model.actuators import CoordinateActuator
-from symmuscle.model.joints import (HingeJoint, PlanarJoint, SliderJoint, SolidJoint,
+from symmuscle.model.joints import (FreeJoint, HingeJoint, PlanarJoint, SliderJoint, SolidJoint,
                                     SphericalJoint, UniversalJoint)
 from symmuscle.simulation import simulate
 
@@ -515,3 +515,36 @@ def test_joint_reactions_of_a_swinging_double_pendulum():
     # without joint_reactions the residual is the same
     plain = model.dae()
     np.testing.assert_allclose(_residual(plain, x, xdot), _residual(dae, x, xdot), rtol=1e-14)
+
+
+def test_free_joint_moves_like_a_free_body():
+    inertia = np.array([[0.3, 0.02, 0.0], [0.02, 0.2, 0.01], [0.0, 0.01, 0.1]])
+    q0 = np.array([0.9, 0.2, -0.3, 0.25])
+    q0 /= np.linalg.norm(q0)
+    velocity, omega_body = np.array([0.5, -0.2, 3.0]), np.array([2.0, -1.0, 4.0])
+
+    free = MechModel("free")
+    free.set_gravity(0, 0, -G)
+    body = free.add_rigid_body(RigidBody("box", 2.0, inertia))
+    body.set_pose((0.1, 0.2, 0.3), q0)
+    R0 = body.get_rotation()
+    body.set_velocity(velocity, R0 @ omega_body)
+
+    jointed = MechModel("jointed")
+    jointed.set_gravity(0, 0, -G)
+    box = jointed.add_rigid_body(RigidBody("box", 2.0, inertia))
+    joint = jointed.add_joint(FreeJoint("float", None, box))
+    for c, value, speed in zip(joint.coordinates, (0.1, 0.2, 0.3), velocity):
+        c.set_default_value(value)
+        c.set_default_speed(speed)
+    joint.set_orientation(q0)
+    joint.set_angular_velocity(omega_body)
+
+    a = simulate(free, 1.0, h=0.005, integrator="radau_iia")
+    b = simulate(jointed, 1.0, h=0.005, integrator="radau_iia")
+    np.testing.assert_allclose(b["box.position"], a["box.position"], atol=1e-10)
+    for k in (0, 100, 200):
+        np.testing.assert_allclose(b["box.rotation"][k].reshape(3, 3),
+                                   rotation_matrix(a["box.orientation"][k]), atol=1e-9)
+    np.testing.assert_allclose(b["box.angular_velocity"], a["box.angular_velocity"], atol=1e-8)
+    assert np.ptp(b["jointed.energy"]) <= 1e-9 * np.max(np.abs(b["jointed.energy"]))
