@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from symmuscle.model import MechModel, RigidBody
+from symmuscle.model import CoordinateLimitForce, MechModel, RigidBody, rotation_matrix
 from symmuscle.model.actuators import CoordinateActuator
-from symmuscle.model.joints import (HingeJoint, PlanarJoint, SliderJoint, SolidJoint,
+from symmuscle.model.joints import (FreeJoint, HingeJoint, PlanarJoint, SliderJoint, SolidJoint,
                                     SphericalJoint, UniversalJoint)
 from symmuscle.simulation import simulate
 
@@ -415,3 +415,136 @@ def test_bad_joint_input_names_the_parameter():
     model = double_pendulum()
     with pytest.raises(ValueError, match="names must be unique"):
         model.add_joint(HingeJoint("other", None, RigidBody("b3"), coordinates=["elbow_theta"]))
+
+
+# -- coordinate limit forces ------------------------------------------------------------------
+def _limited_pendulum(stiffness=50.0, damping=0.0):
+    model = MechModel("limited")
+    model.set_gravity(0, -G, 0)
+    rod = model.add_rigid_body(RigidBody("rod", 1.0, (0.02, 0.001, 0.02)))
+    joint = model.add_joint(HingeJoint("pin", None, rod, location_in_child=(0, 0.25, 0)))
+    theta = joint.coordinates[0]
+    theta.set_range((-0.3, 0.4))
+    model.add_force_effector(CoordinateLimitForce(theta, stiffness, damping, 0.05,
+                                                  name="stop"))
+    return model, theta
+
+
+def test_limit_force_is_the_smooth_spring_past_each_limit():
+    model, _ = _limited_pendulum(stiffness=50.0, damping=3.0)
+    dae = model.dae()
+    for q, u, expected_spring in ((0.0, 1.0, 0.0), (0.42, 0.0, -50 * 0.02 ** 2 / 0.1),
+                                  (0.5, 2.0, -50 * (0.1 - 0.025)),
+                                  (-0.4, -1.0, 50 * (0.1 - 0.025))):
+        out = dae.evaluate_outputs(np.array([q, u]))
+        d = q - 0.4 if q > 0 else -0.3 - q
+        x = min(max(d / 0.05, 0.0), 1.0)
+        damping = -3.0 * x * x * (3 - 2 * x) * u
+        assert out["stop.force"] == pytest.approx(expected_spring + damping, rel=1e-13,
+                                                  abs=1e-15)
+        # the residual gets the force on the coordinate's speed row
+        residual = _residual(dae, np.array([q, u]), np.array([u, 0.0]))
+        gravity = 1.0 * G * 0.25 * math.sin(q)
+        assert residual[1] == pytest.approx(gravity - out["stop.force"], rel=1e-12)
+
+
+def test_limit_stops_a_pendulum_and_conserves_energy_without_damping():
+    model, theta = _limited_pendulum()
+    theta.set_default_speed(3.0)          # hits the upper limit
+    result = simulate(model, 1.0, h=0.001, integrator="radau_iia")
+    angle = result["pin_theta.value"]
+    assert 0.45 < np.max(angle) < 0.7     # past the limit, into the spring, and back
+    energy = result["limited.energy"]
+    # the spring is C1: its stiffness jumps at the limit and at the end of the
+    # transition, where Radau IIA loses order (measured drift 2.3e-8 of |E|)
+    assert np.ptp(energy) <= 1e-7 * np.max(np.abs(energy))
+
+
+def test_damped_limit_dissipates():
+    model, theta = _limited_pendulum(damping=5.0)
+    theta.set_default_speed(3.0)
+    result = simulate(model, 1.0, h=0.001, integrator="radau_iia")
+    energy = result["limited.energy"]
+    assert energy[-1] < energy[0] - 0.1
+    with pytest.raises(ValueError, match="transition must be in"):
+        CoordinateLimitForce(theta, 1.0, transition=0.0)
+
+
+# -- joint reactions ---------------------------------------------------------------------------
+def _reactions(dae, x, xdot, u=None):
+    u = dae.read_inputs() if u is None else u
+    values = np.asarray(dae.joint_reactions(xdot, x, [], u, dae.p0, 0.0)).ravel()
+    return {name: values[3 * k:3 * k + 3] for k, name in enumerate(dae.joint_reaction_names)}
+
+
+def test_joint_reactions_of_a_swinging_double_pendulum():
+    model = double_pendulum()
+    dae = model.dae(joint_reactions=True)
+    assert dae.joint_reaction_names == ["shoulder.reaction_torque", "shoulder.reaction_force",
+                                        "elbow.reaction_torque", "elbow.reaction_force"]
+    m1, m2, c1, c2, l1, I2 = (DP[k] for k in ("m1", "m2", "c1", "c2", "l1", "I2"))
+    # hanging at rest: each joint carries the weight below it
+    r = _reactions(dae, np.zeros(4), np.zeros(4))
+    np.testing.assert_allclose(r["shoulder.reaction_force"], [0, (m1 + m2) * G, 0], atol=1e-12)
+    np.testing.assert_allclose(r["elbow.reaction_force"], [0, m2 * G, 0], atol=1e-12)
+    np.testing.assert_allclose(r["shoulder.reaction_torque"], 0, atol=1e-12)
+    # swinging: Newton-Euler of the lower rod, by hand
+    q, u, a = np.array([0.7, -0.4]), np.array([1.2, -0.8]), np.array([0.5, 2.0])
+    x, xdot = _coordinate_state(dae, q, u, NAMES), _coordinate_rates(dae, u, a, NAMES)
+    r = _reactions(dae, x, xdot)
+    t12, w12, al12 = q.sum(), u.sum(), a.sum()
+
+    def accel(length, angle, rate, acc):
+        # second derivative of length * (sin(angle), -cos(angle))
+        return length * np.array([math.cos(angle) * acc - math.sin(angle) * rate ** 2,
+                                  math.sin(angle) * acc + math.cos(angle) * rate ** 2])
+
+    a2 = accel(l1, q[0], u[0], a[0]) + accel(c2, t12, w12, al12)
+    force_world = m2 * (a2 - np.array([0, -G]))
+    R2 = np.array([[math.cos(t12), -math.sin(t12)], [math.sin(t12), math.cos(t12)]])
+    np.testing.assert_allclose(r["elbow.reaction_force"][:2], R2.T @ force_world, rtol=1e-12)
+    assert r["elbow.reaction_force"][2] == pytest.approx(0, abs=1e-12)
+    # about the elbow (M's origin): I2 alpha + (centre of mass - elbow) x (m2 a2 - m2 g)
+    arm = c2 * np.array([math.sin(t12), -math.cos(t12)])
+    torque = I2 * al12 + arm[0] * force_world[1] - arm[1] * force_world[0]
+    np.testing.assert_allclose(r["elbow.reaction_torque"], [0, 0, torque], rtol=1e-12,
+                               atol=1e-12)
+    # along the hinge it is the generalized force the elbow row needs
+    expected, _, _ = double_pendulum_lagrange(q, u, a)
+    assert torque == pytest.approx(expected[1], rel=1e-12)
+    # without joint_reactions the residual is the same
+    plain = model.dae()
+    np.testing.assert_allclose(_residual(plain, x, xdot), _residual(dae, x, xdot), rtol=1e-14)
+
+
+def test_free_joint_moves_like_a_free_body():
+    inertia = np.array([[0.3, 0.02, 0.0], [0.02, 0.2, 0.01], [0.0, 0.01, 0.1]])
+    q0 = np.array([0.9, 0.2, -0.3, 0.25])
+    q0 /= np.linalg.norm(q0)
+    velocity, omega_body = np.array([0.5, -0.2, 3.0]), np.array([2.0, -1.0, 4.0])
+
+    free = MechModel("free")
+    free.set_gravity(0, 0, -G)
+    body = free.add_rigid_body(RigidBody("box", 2.0, inertia))
+    body.set_pose((0.1, 0.2, 0.3), q0)
+    R0 = body.get_rotation()
+    body.set_velocity(velocity, R0 @ omega_body)
+
+    jointed = MechModel("jointed")
+    jointed.set_gravity(0, 0, -G)
+    box = jointed.add_rigid_body(RigidBody("box", 2.0, inertia))
+    joint = jointed.add_joint(FreeJoint("float", None, box))
+    for c, value, speed in zip(joint.coordinates, (0.1, 0.2, 0.3), velocity):
+        c.set_default_value(value)
+        c.set_default_speed(speed)
+    joint.set_orientation(q0)
+    joint.set_angular_velocity(omega_body)
+
+    a = simulate(free, 1.0, h=0.005, integrator="radau_iia")
+    b = simulate(jointed, 1.0, h=0.005, integrator="radau_iia")
+    np.testing.assert_allclose(b["box.position"], a["box.position"], atol=1e-10)
+    for k in (0, 100, 200):
+        np.testing.assert_allclose(b["box.rotation"][k].reshape(3, 3),
+                                   rotation_matrix(a["box.orientation"][k]), atol=1e-9)
+    np.testing.assert_allclose(b["box.angular_velocity"], a["box.angular_velocity"], atol=1e-8)
+    assert np.ptp(b["jointed.energy"]) <= 1e-9 * np.max(np.abs(b["jointed.energy"]))

@@ -27,7 +27,7 @@ class MechModel(CheckedAttributes):
         self.name = name
         self.gravity = np.array([0.0, 0.0, -9.8])
         self._components = {"particle": [], "body": [], "marker": [], "spring": [],
-                            "joint": [], "actuator": []}
+                            "joint": [], "actuator": [], "force": []}
         self._controllers = []
         self._output_probes = []
         self._parameters = {}
@@ -96,6 +96,13 @@ class MechModel(CheckedAttributes):
 
         return self._add("actuator", actuator, Actuator)
 
+    def add_force_effector(self, effector):
+        """Add a force on coordinates, e.g. a
+        :class:`~symmuscle.model.coordinate_forces.CoordinateLimitForce`."""
+        from .coordinate_forces import CoordinateLimitForce
+
+        return self._add("force", effector, CoordinateLimitForce)
+
     def add_controller(self, controller):
         """Add an object with ``apply(t0, t1)``, called at the start of each step."""
         if not callable(getattr(controller, "apply", None)):
@@ -126,6 +133,9 @@ class MechModel(CheckedAttributes):
 
     def actuators(self) -> list:
         return list(self._components["actuator"])
+
+    def force_effectors(self) -> list:
+        return list(self._components["force"])
 
     def coordinates(self) -> list:
         """The scalar coordinates of all joints, in joint order."""
@@ -199,12 +209,13 @@ class MechModel(CheckedAttributes):
         return self._parameters[name]
 
     # -- the residual ----------------------------------------------------------
-    def dae(self):
+    def dae(self, joint_reactions=False):
         """The model as one implicit DAE (:class:`symmuscle.model.residual.ModelDAE`),
-        built from the components' current values."""
+        built from the components' current values; ``joint_reactions`` also
+        builds the joints' reaction wrenches (``ModelDAE.joint_reactions``)."""
         from .residual import build_dae
 
-        return build_dae(self)
+        return build_dae(self, joint_reactions)
 
     def __repr__(self):
         counts = ", ".join(f"{len(v)} {k}s" for k, v in self._components.items())
