@@ -61,25 +61,33 @@ def peck_axial_muscle(l, ldot, a, fmax, lopt, lmax, tr, pfrac, d, s=1.0):
     return s * (fmax * (active * a + ramp(l, lopt, lmax) * pfrac) + d * ldot)
 
 
-def blemker_axial_muscle(l, ldot, a, lmax, lopt, fmax, p1, p2, d):
+def blemker_active(l, lopt=1.0):
+    """Blemker active curve (manual eq. 4.9, ArtiSynth's squares), 0 outside [0.4, 1.6] lopt."""
+    lam = l / lopt
+    if l < 0.4 * lopt or l > 1.6 * lopt:
+        return 0.0
+    if l <= 0.6 * lopt:
+        return 9 * (lam - 0.4) ** 2
+    if l < 1.4 * lopt:
+        return 1 - 4 * (1 - lam) ** 2
+    return 9 * (lam - 1.6) ** 2
+
+
+def blemker_passive(l, lopt=1.0, lmax=1.4, p1=0.05, p2=6.6):
+    """Blemker passive curve (manual eq. 4.10): exponential, then its tangent beyond lmax."""
     lam = l / lopt
     if l <= lopt:
-        passive = 0.0
-    elif l <= lmax:
-        passive = p1 * (math.exp(p2 * (lam - 1)) - 1)
-    else:
-        p3 = p1 * p2 * math.exp(p2 * (lmax / lopt - 1))
-        p4 = p1 * (math.exp(p2 * (lmax / lopt - 1)) - 1) - p3 * lmax / lopt
-        passive = p3 * lam + p4
-    if l < 0.4 * lopt or l > 1.6 * lopt:
-        active = 0.0
-    elif l <= 0.6 * lopt:
-        active = 9 * (lam - 0.4) ** 2
-    elif l < 1.4 * lopt:
-        active = 1 - 4 * (1 - lam) ** 2
-    else:
-        active = 9 * (lam - 1.6) ** 2
-    return fmax * (passive + a * active) + d * ldot
+        return 0.0
+    if l <= lmax:
+        return p1 * (math.exp(p2 * (lam - 1)) - 1)
+    p3 = p1 * p2 * math.exp(p2 * (lmax / lopt - 1))
+    p4 = p1 * (math.exp(p2 * (lmax / lopt - 1)) - 1) - p3 * lmax / lopt
+    return p3 * lam + p4
+
+
+def blemker_axial_muscle(l, ldot, a, lmax, lopt, fmax, p1, p2, d):
+    passive = blemker_passive(l, lopt, lmax, p1, p2)
+    return fmax * (passive + a * blemker_active(l, lopt)) + d * ldot
 
 
 def blankevoort_ligament(l, ldot, k, slack, d, et=0.06):

@@ -129,7 +129,7 @@ def test_undamped_opensim_model_has_the_active_floor_and_its_own_force_velocity(
 
 def test_every_comparison_passes_with_its_figure():
     results = {c.key: c for c in verification.comparisons()}
-    assert len(results) == 13
+    assert len(results) >= 13          # these, and the models' checks as they register
     assert all(c.passed for c in results.values()), [c.key for c in results.values()
                                                      if not c.passed]
     assert results["artisynth_demo_fv"].worst <= 3e-14
@@ -146,7 +146,8 @@ def test_verify_command_prints_every_table(capsys):
     out = capsys.readouterr().out
     assert "EquilibriumMuscleDemo" in out and "Thelen2003Muscle" in out
     assert out.count("points") == 9
-    assert "13 of 13 comparisons pass" in out
+    count = len(verification.comparisons())
+    assert f"{count} of {count} comparisons pass" in out
 
 
 def test_verify_exits_non_zero_when_a_comparison_fails(capsys, monkeypatch):
@@ -163,7 +164,7 @@ def test_verify_writes_a_readable_report(tmp_path, capsys):
     assert main(["verify", "--report", str(tmp_path)]) == 0
     text = (tmp_path / "report.md").read_text()
     results = verification.comparisons()
-    assert text.count("| pass") == len(results) == 13
+    assert text.count("| pass") == len(results) >= 13
     for c in results:
         png = tmp_path / f"{c.key}.png"
         assert png.stat().st_size > 10000, c.key

@@ -37,16 +37,17 @@ RELATIVE = 1e-5
 #: Module (relative to symmuscle/) -> the tests that must notice its constants,
 #: fastest first (pytest stops at the first failure).
 TARGETS = {
-    "curves/hermite.py": ["tests/test_curves.py",
+    "curves/hermite.py": ["tests/test_perturbation.py", "tests/test_curves.py",
                           "tests/test_equilibrium_demo.py::test_table_of_forces"],
-    "curves/millard2012.py": ["tests/test_curves.py",
+    "curves/millard2012.py": ["tests/test_perturbation.py", "tests/test_curves.py",
                               "tests/test_equilibrium_demo.py::test_table_of_forces",
                               "tests/test_verification.py"],
-    "curves/thelen2003.py": ["tests/test_curves.py",
+    "curves/thelen2003.py": ["tests/test_perturbation.py", "tests/test_curves.py",
                              "tests/test_verification.py::"
                              "test_thelen_static_equilibria_match_opensim_to_the_readme_figure"],
     "curves/degroote2016.py": ["tests/test_degroote2016.py"],
-    "curves/blemker.py": ["tests/test_curves.py", "tests/test_materials.py"],
+    "curves/blemker.py": ["tests/test_perturbation.py", "tests/test_curves.py",
+                          "tests/test_materials.py"],
     "activation.py": ["tests/test_degroote2016.py", "tests/test_model_internal_states.py"],
 }
 
