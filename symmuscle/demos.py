@@ -269,17 +269,23 @@ def _plot_equilibrium(path, t, results, integrator, h):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex=True, sharey="row",
+                             gridspec_kw={"height_ratios": (3, 2)})
     titles = {"ignore_fv": "ignoreForceVelocity = true", "fv": "ignoreForceVelocity = false"}
-    for ax, label in zip(axes, ("ignore_fv", "fv")):
+    for column, label in enumerate(("ignore_fv", "fv")):
         r = results[label]
-        ax.plot(t, r["mus0.force_norm"], label="muscle/tendon force")
-        ax.plot(t, r["mus1.force_norm"], "--", label="equilibrium force")
-        ax.set_title(titles[label])
-        ax.set_xlabel("time (s)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small")
-    axes[0].set_ylabel("tension (N)")
+        top, bottom = axes[0, column], axes[1, column]
+        top.plot(t, r["mus0.force_norm"], label="separate muscle and tendon (top)")
+        top.plot(t, r["mus1.force_norm"], "--", label="equilibrium muscle (bottom)")
+        top.set_title(titles[label])
+        # the two curves coincide to the eye: their difference below
+        bottom.plot(t, r["mus0.force_norm"] - r["mus1.force_norm"], color="tab:red")
+        bottom.set_xlabel("time t (s)")
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+        top.legend(fontsize="small")
+    axes[0, 0].set_ylabel("tension (N)")
+    axes[1, 0].set_ylabel("difference top - bottom (N)")
     fig.suptitle(f"EquilibriumMuscleDemo ({integrator}, h = {h:g})")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -75,8 +75,10 @@ def _skip_reason(node, parents):
     """Why a numeric literal is not a constant of a law, or ''."""
     if node.value == 0:
         return "zero"
-    parent = parents.get(node)
-    if isinstance(parent, ast.Subscript) and parent.slice is node:
+    child, parent = node, parents.get(node)
+    while isinstance(parent, ast.UnaryOp):          # -1 in knots[-1]
+        child, parent = parent, parents.get(parent)
+    if isinstance(parent, ast.Subscript) and parent.slice is child:
         return "index"
     if isinstance(parent, ast.Compare) and isinstance(node.value, int):
         return "size check"

@@ -1,11 +1,45 @@
-"""Simulation results and output probes: NumPy arrays, CSV files, PNG plots."""
+"""Simulation results and output probes: NumPy arrays, CSV files, PNG plots.
+
+CSV headers and plot axes carry SI units, looked up from the last part of a
+quantity's name (:data:`UNITS`, :func:`unit_of`): ``t (s)``,
+``mus1.force_norm (N)``, ``mass.position.x (m)``.  ``force_norm`` is
+ArtiSynth's ``forceNorm``: the magnitude of the tension in N, not F/Fo.
+"""
 
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
+from typing import Mapping, Sequence
 
 import numpy as np
+
+#: Unit of a quantity by the last part of its name (vector components
+#: ``.x .y .z .w`` and ``[i]`` removed); "-" for dimensionless quantities.
+UNITS = {
+    "t": "s", "time": "s",
+    "position": "m", "velocity": "m/s", "orientation": "-", "angular_velocity": "rad/s",
+    "length": "m", "length_rate": "m/s", "muscle_length": "m",
+    "force": "N", "force_norm": "N", "tension": "N",
+    "excitation": "-", "activation": "-", "normalized_tendon_force": "F/Fo",
+    "energy": "J", "kinetic_energy": "J", "potential_energy": "J",
+}
+_COMPONENT = re.compile(r"(\.[xyzw]|\[\d+\])$")
+_UNIT_SUFFIX = re.compile(r" \([^()]*\)$")
+
+
+def unit_of(name: str) -> str | None:
+    """The unit of a named quantity (``"mass.position.x"`` -> ``"m"``), or None
+    when the name is not one of :data:`UNITS`."""
+    base = _COMPONENT.sub("", name)
+    return UNITS.get(base.rsplit(".", 1)[-1])
+
+
+def with_unit(name: str) -> str:
+    """``"NAME (unit)"``, or the name alone when its unit is unknown."""
+    unit = unit_of(name)
+    return f"{name} ({unit})" if unit else name
 
 
 def expand_columns(values: dict) -> dict:
@@ -24,31 +58,45 @@ def expand_columns(values: dict) -> dict:
     return columns
 
 
-def write_csv(path, t, values: dict) -> Path:
-    """Write a time column and ``values`` (see :func:`expand_columns`) as CSV."""
+def write_csv(path, t, values: Mapping[str, np.ndarray]) -> Path:
+    """Write a time column and ``values`` (see :func:`expand_columns`) as CSV;
+    each header names its column and unit, e.g. ``t (s)``, ``mus.force (N)``.
+    Numbers are written with 17 significant digits (exact round trip)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = expand_columns(values)
     table = np.column_stack([np.asarray(t)] + list(columns.values()))
-    np.savetxt(path, table, delimiter=",", header=",".join(["t"] + list(columns)),
-               comments="", fmt="%.17g")
+    header = ",".join(with_unit(name) for name in ["t"] + list(columns))
+    np.savetxt(path, table, delimiter=",", header=header, comments="", fmt="%.17g")
     return path
 
 
-def read_csv(path) -> dict:
-    """Read a CSV written by :func:`write_csv` into ``name -> column``."""
+def read_csv(path) -> dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv` into ``name -> column`` (names
+    without their units)."""
     with open(path) as f:
-        names = f.readline().strip().split(",")
+        names = [_UNIT_SUFFIX.sub("", name) for name in f.readline().strip().split(",")]
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return {name: data[:, i] for i, name in enumerate(names)}
 
 
-def plot_columns(path, t, panels, title=None, ylabel=None):
-    """Plot columns against ``t``; save PNG if ``path``; return the figure.
+def _axis_label(names: Sequence[str]) -> str | None:
+    """A y-axis label from the quantities' common unit, or None if they differ."""
+    units = {unit_of(name) for name in names}
+    if len(units) != 1 or None in units:
+        return None
+    quantity = {_COMPONENT.sub("", name).rsplit(".", 1)[-1].replace("_", " ") for name in names}
+    what = quantity.pop() if len(quantity) == 1 else "value"
+    return f"{what} ({units.pop()})"
+
+
+def plot_columns(path, t, panels, title: str | None = None, ylabel: str | None = None):
+    """Plot columns against ``t`` (s); save PNG if ``path``; return the figure.
 
     ``panels`` is one dict ``label -> array`` (one axes) or a list of such
     dicts (one axes each, stacked, sharing the time axis); vector arrays are
-    split by :func:`expand_columns`.
+    split by :func:`expand_columns`.  Without ``ylabel`` each axes is labelled
+    with its quantities' unit when they share one.
     """
     import matplotlib
 
@@ -63,8 +111,9 @@ def plot_columns(path, t, panels, title=None, ylabel=None):
             ax.plot(t, column, label=name)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-        if ylabel:
-            ax.set_ylabel(ylabel)
+        label = ylabel or _axis_label(list(expand_columns(values)))
+        if label:
+            ax.set_ylabel(label)
     axes[-1, 0].set_xlabel("time (s)")
     if title:
         axes[0, 0].set_title(title)
