@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import casadi as ca
 
+from .evaluation import Value
 
-def activation_rate(excitation, activation, activation_time_constant=0.015,
-                    deactivation_time_constant=0.060, smoothing=0.1):
+
+def activation_rate(excitation: Value, activation: Value,
+                    activation_time_constant: Value = 0.015,
+                    deactivation_time_constant: Value = 0.060, smoothing: Value = 0.1) -> Value:
     """da/dt for excitation ``e`` and activation ``a`` (CasADi expressions or numbers)."""
     e, a = excitation, activation
     f = 0.5 * ca.tanh(smoothing * (e - a))

@@ -14,18 +14,23 @@ whatever they have:
 
 from __future__ import annotations
 
+from typing import Any, Callable, Iterable, Sequence, Union
+
 import casadi as ca
 import numpy as np
 
 SYMBOLIC_TYPES = (ca.SX, ca.MX)
 
+#: What a law accepts and returns: a float, a NumPy array, or a CasADi DM, SX or MX.
+Value = Union[float, np.ndarray, ca.DM, ca.SX, ca.MX]
 
-def is_symbolic(value) -> bool:
+
+def is_symbolic(value: Any) -> bool:
     """True for CasADi SX or MX values (symbols or expressions)."""
     return isinstance(value, SYMBOLIC_TYPES)
 
 
-def symbol_type(values):
+def symbol_type(values: Iterable[Any]) -> type | None:
     """The CasADi symbol class that can hold all ``values`` (MX wins over SX).
 
     Returns ``None`` when every value is numeric.
@@ -39,7 +44,7 @@ def symbol_type(values):
     return found
 
 
-def elementwise_derivative(expr, wrt):
+def elementwise_derivative(expr: ca.SX | ca.MX, wrt: ca.SX | ca.MX) -> ca.SX | ca.MX:
     """d expr / d wrt for an elementwise law (the diagonal of the Jacobian)."""
     return ca.jtimes(expr, wrt, ca.DM.ones(wrt.shape))
 
@@ -56,7 +61,8 @@ def _symbolic_shape(args):
     return shapes.pop() if shapes else (1, 1)
 
 
-def evaluate_symbolic(build, args, names, parameters=()):
+def evaluate_symbolic(build: Callable, args: Sequence[Value], names: Sequence[str],
+                      parameters: Sequence[Any] = ()) -> list:
     """Evaluate ``build`` on symbolic arguments.
 
     ``build(*symbols)`` returns a list of expressions; the arguments are
@@ -78,7 +84,7 @@ def evaluate_symbolic(build, args, names, parameters=()):
     return ca.substitute(outputs, symbols, values)
 
 
-def evaluate_numeric(function, args):
+def evaluate_numeric(function: ca.Function, args: Sequence[Value]) -> list:
     """Evaluate a scalar-input ``casadi.Function`` elementwise on numbers.
 
     Returns a list with one result per output: floats for scalar inputs,
@@ -105,7 +111,8 @@ class Law:
     cached ``casadi.Function`` of the same expression elementwise.
     """
 
-    def __init__(self, build, names, defaults=(), name=None):
+    def __init__(self, build: Callable, names: Sequence[str], defaults=(),
+                 name: str | None = None):
         self.build = build
         self.names = list(names)
         self.defaults = dict(defaults)
@@ -150,7 +157,7 @@ class Law:
         return f"<law {self.name}({', '.join(self.names)})>"
 
 
-def law(build):
+def law(build: Callable) -> Law:
     """Decorator: turn a function written with CasADi operations into a :class:`Law`."""
     import inspect
 

@@ -47,7 +47,7 @@ def _figure(path, title: str, left, right):
     return path
 
 
-def peck_figure(path):
+def peck_figure(path: str | os.PathLike) -> str | os.PathLike:
     """Figure 4.5: PeckAxialMuscle with fmax 1, pfrac 1, tr 0, lopt 1, lmax 2, a = 1."""
     m = materials.PeckAxialMuscle.create(1.0, 1.0, 2.0, 0.0, 1.0)
     l = np.linspace(0.0, 3.0, 601)
@@ -61,7 +61,7 @@ def peck_figure(path):
          "total force, a = 1"))
 
 
-def blemker_figure(path):
+def blemker_figure(path: str | os.PathLike) -> str | os.PathLike:
     """Figure 4.6: BlemkerAxialMuscle with lopt 1, lmax 1.4, P1 0.05, P2 6.6, fmax 1."""
     m = materials.BlemkerAxialMuscle(1.4, 1.0, 1.0, 0.05, 6.6)
     l = np.linspace(0.0, 2.0, 801)
@@ -75,7 +75,7 @@ def blemker_figure(path):
          "total force, fmax = 1 N, a = 1"))
 
 
-def millard_length_figure(path):
+def millard_length_figure(path: str | os.PathLike) -> str | os.PathLike:
     """Figure 4.9: Millard2012 active and passive force-length curves."""
     ln = np.linspace(0.0, 2.0, 801)
     return _figure(
@@ -86,7 +86,7 @@ def millard_length_figure(path):
          "normalized fibre length l/lo (-)", "fP (F/Fo)", "passive force-length"))
 
 
-def millard_velocity_tendon_figure(path):
+def millard_velocity_tendon_figure(path: str | os.PathLike) -> str | os.PathLike:
     """Figure 4.10: Millard2012 force-velocity and tendon force-length curves."""
     vn = np.linspace(-1.2, 1.2, 801)
     ltn = np.linspace(0.9, 1.1, 801)
@@ -98,7 +98,7 @@ def millard_velocity_tendon_figure(path):
          "normalized tendon length l/T (-)", "fT (F/Fo)", "tendon force-length"))
 
 
-def thelen_length_figure(path):
+def thelen_length_figure(path: str | os.PathLike) -> str | os.PathLike:
     """Figure 4.11: Thelen2003 active and passive force-length curves (defaults)."""
     ln = np.linspace(0.0, 2.0, 801)
     return _figure(
@@ -109,7 +109,7 @@ def thelen_length_figure(path):
          "normalized fibre length l/lo (-)", "fP (F/Fo)", "passive force-length (no linear extension)"))
 
 
-def thelen_velocity_tendon_figure(path):
+def thelen_velocity_tendon_figure(path: str | os.PathLike) -> str | os.PathLike:
     """Figure 4.12: Thelen2003 force-velocity (a = 1 and 0.5) and tendon curves."""
     vn = np.linspace(-1.2, 1.2, 801)
     ltn = np.linspace(0.9, 1.1, 801)
@@ -132,13 +132,13 @@ FIGURES = {
 }
 
 
-def write_curve_figures(out_dir="curves"):
+def write_curve_figures(out_dir: str | os.PathLike = "curves") -> list:
     """Write every curve figure as PNG into ``out_dir``; returns the paths."""
     os.makedirs(out_dir, exist_ok=True)
     return [draw(os.path.join(out_dir, name)) for name, draw in FIGURES.items()]
 
 
-def comparison_figure(path, comparison) -> Path:
+def comparison_figure(path: str | os.PathLike, comparison) -> Path:
     """Two panels for a :class:`~symmuscle.verification.Comparison`: ours and
     the reference on top (they often coincide), the per-point error measure
     below on a log scale with the tolerance as a dashed line."""

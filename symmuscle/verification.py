@@ -95,7 +95,8 @@ class Comparison:
 _CHECKS: list[Callable[[], Iterable[Comparison]]] = []
 
 
-def register_check(check: Callable[[], Iterable[Comparison]]):
+def register_check(check: Callable[[], Iterable[Comparison]]
+                   ) -> Callable[[], Iterable[Comparison]]:
     """Add a function returning comparisons to :func:`comparisons` (usable as a
     decorator); e.g. a model's check against OpenSim."""
     _CHECKS.append(check)

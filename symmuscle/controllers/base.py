@@ -14,10 +14,11 @@ same controller runs in Python or in C.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 
-from ..model import Controller, Muscle
+from ..model import Controller, MechModel, Muscle
 
 
 class ControllerError(RuntimeError):
@@ -30,25 +31,26 @@ class ControllerError(RuntimeError):
         self.result = result
 
 
-def muscles_of(model) -> list:
+def muscles_of(model: MechModel) -> list:
     """The model's muscles, in the order of the DAE inputs (excitations)."""
     return [s for s in model.axial_springs() if isinstance(s, Muscle)]
 
 
-def check_positive(name, value) -> float:
+def check_positive(name: str, value: float) -> float:
     """``value`` as a float in (0, inf), or ``ValueError`` naming ``name``."""
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be in (0, inf), got {value!r}")
     return float(value)
 
 
-def check_nonnegative(name, value) -> float:
+def check_nonnegative(name: str, value: float) -> float:
+    """``value`` as a float in [0, inf), or ``ValueError`` naming ``name``."""
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
         raise ValueError(f"{name} must be in [0, inf), got {value!r}")
     return float(value)
 
 
-def read_state(dae, model) -> np.ndarray:
+def read_state(dae, model: MechModel) -> np.ndarray:
     """The model's current state vector, read from its components (the
     simulator writes each step's start state into them before calling the
     controllers)."""
@@ -90,7 +92,7 @@ class ModelController(Controller):
         self.history = []
 
     # -- evaluation ------------------------------------------------------------
-    def use(self, evaluator=None):
+    def use(self, evaluator: Callable | None = None) -> ModelController:
         """Evaluate through ``evaluator`` (a callable with :attr:`function`'s
         inputs and outputs, e.g. ``GeneratedCode.load()[function.name()]``);
         ``None`` goes back to the CasADi function.  Returns ``self``."""
@@ -105,29 +107,31 @@ class ModelController(Controller):
             outputs = [outputs]
         return [_as_array(v) for v in outputs]
 
-    def output_dict(self, outputs) -> dict:
+    def output_dict(self, outputs: list) -> dict:
+        """The outputs by the names of :attr:`function`'s outputs."""
         return dict(zip(self.function.name_out(), outputs))
 
     # -- the controller protocol -------------------------------------------------
     def state(self) -> np.ndarray:
         return read_state(self.dae, self.model)
 
-    def inputs(self, x, t0, t1) -> list:
+    def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
         """The inputs of :attr:`function` for the step [t0, t1] from state x."""
         raise NotImplementedError
 
-    def example_inputs(self, t=0.0) -> list:
+    def example_inputs(self, t: float = 0.0) -> list:
         """The inputs of :attr:`function` at the model's current state at time t."""
         return self.inputs(self.state(), t, t + self.h)
 
-    def record(self, t1, outputs) -> dict:
+    def record(self, t1: float, outputs: list) -> dict:
         """Extra values to keep in :attr:`history` (besides t and excitations)."""
         return {}
 
-    def check(self, t0, outputs):
+    def check(self, t0: float, outputs: list) -> None:
         """Raise :class:`ControllerError` when the solve failed (default: never)."""
 
-    def apply(self, t0, t1):
+    def apply(self, t0: float, t1: float) -> np.ndarray:
+        """Set the muscles' excitations for the step [t0, t1]; returns them."""
         step = t1 - t0
         if abs(step - self.h) > 1e-9 * self.h:
             raise ValueError(f"{type(self).__name__} plans with h = {self.h!r}; the simulator "

@@ -7,6 +7,9 @@ import math
 
 import numpy as np
 
+from ..model import MechModel
+from .base import ModelController
+
 from .inverse_force import InverseForceController
 from .models import build_model, figure_eight
 from .mpc import MPCController
@@ -16,7 +19,8 @@ CONTROLLERS = {"inverse": InverseForceController, "tracking": TrackingController
                "mpc": MPCController}
 
 
-def line_target(t, centre=0.3, amplitude=0.02, period=1.0) -> np.ndarray:
+def line_target(t: float, centre: float = 0.3, amplitude: float = 0.02,
+                period: float = 1.0) -> np.ndarray:
     """A sine along x around ``centre`` (the compliant model's target)."""
     return np.array([centre + amplitude * math.sin(2 * math.pi * t / period), 0.0, 0.0])
 
@@ -26,7 +30,7 @@ def default_targets(model_name: str) -> dict:
     return {"mass": figure_eight if model_name == "demo" else line_target}
 
 
-def default_forces(model) -> dict:
+def default_forces(model: MechModel) -> dict:
     """Desired tensions for the inverse controller: 5 N + 2 N sin(2 pi t) for
     the first muscle, 5 N for the others."""
     names = [s.name for s in model.axial_springs()]
@@ -35,7 +39,8 @@ def default_forces(model) -> dict:
     return forces
 
 
-def make_controller(kind: str, model="demo", h=0.01, **options):
+def make_controller(kind: str, model: str | MechModel = "demo", h: float = 0.01,
+                    **options: object) -> ModelController:
     """A controller of ``kind`` (``"inverse"``, ``"tracking"``, ``"mpc"``) for
     ``model`` (a name of :data:`~symmuscle.controllers.models.MODELS` or a
     MechModel), with the default targets or forces; ``options`` go to the

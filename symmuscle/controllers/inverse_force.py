@@ -183,17 +183,18 @@ class InverseForceController(ModelController):
                            [ca.vertcat(*excitations), ca.vertcat(*tensions)],
                            ["x", "t", "force"], ["excitation", "tension"])
 
-    def desired_forces(self, t) -> np.ndarray:
+    def desired_forces(self, t: float) -> np.ndarray:
+        """The desired tension of each muscle at time ``t`` (N)."""
         values = []
         for name in self.muscle_names:
             value = self.forces.get(name, 0.0)
             values.append(float(value(t) if callable(value) else value))
         return np.array(values)
 
-    def inputs(self, x, t0, t1):
+    def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
         return [x, t0, self.desired_forces(t1)]
 
-    def record(self, t1, outputs):
+    def record(self, t1: float, outputs: list) -> dict:
         return {"tension": np.asarray(outputs[1], dtype=float).reshape(-1)}
 
 

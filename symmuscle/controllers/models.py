@@ -26,7 +26,7 @@ DEMO_ANCHORS = {"east": (0.25, 0.0, 0.0), "west": (-0.25, 0.0, 0.0),
                 "north": (0.0, 0.25, 0.0), "south": (0.0, -0.25, 0.0)}
 
 
-def demo_muscle_material(rigid_tendon=True) -> Millard2012AxialMuscle:
+def demo_muscle_material(rigid_tendon: bool = True) -> Millard2012AxialMuscle:
     """Millard2012: Fo 40 N, lo 0.15 m, T 0.1 m, fibre damping 0.1."""
     material = Millard2012AxialMuscle(40.0, 0.15, 0.1, 0.0)
     material.rigid_tendon = rigid_tendon
@@ -34,7 +34,7 @@ def demo_muscle_material(rigid_tendon=True) -> Millard2012AxialMuscle:
     return material
 
 
-def build_demo_model(excitation=0.2) -> MechModel:
+def build_demo_model(excitation: float = 0.2) -> MechModel:
     """The four-muscle particle (see the module documentation)."""
     mech = MechModel("demo")
     mech.set_gravity(0, 0, 0)
@@ -49,7 +49,7 @@ def build_demo_model(excitation=0.2) -> MechModel:
     return mech
 
 
-def build_compliant_model(excitation=0.2, width=0.6) -> MechModel:
+def build_compliant_model(excitation: float = 0.2, width: float = 0.6) -> MechModel:
     """A particle between two compliant-tendon Millard2012 muscles (Fo 100 N,
     lo 0.1 m, T 0.2 m) from anchors at x = 0 and x = ``width``."""
     mech = MechModel("compliant")
@@ -68,7 +68,7 @@ def build_compliant_model(excitation=0.2, width=0.6) -> MechModel:
     return mech
 
 
-def figure_eight(t, amplitude=0.04, period=2.0) -> np.ndarray:
+def figure_eight(t: float, amplitude: float = 0.04, period: float = 2.0) -> np.ndarray:
     """A figure eight through the origin: (A sin(w t), A/2 sin(2 w t), 0), w = 2 pi / period."""
     w = 2 * math.pi / period
     return np.array([amplitude * math.sin(w * t), 0.5 * amplitude * math.sin(2 * w * t), 0.0])

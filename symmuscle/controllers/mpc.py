@@ -41,7 +41,7 @@ from .tracking import QRQP_OPTIONS, TargetController
 HORIZON, ITERATIONS = 8, 10
 
 
-def shifted_plan(u_plan, x_plan):
+def shifted_plan(u_plan: np.ndarray, x_plan: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The warm start of the next step from a plan: shifted by one step, the
     last excitation repeated and the last state extrapolated linearly (so the
     new last step is nearly consistent with the dynamics)."""
@@ -174,12 +174,12 @@ class MPCController(TargetController):
             ["excitation", "u_plan", "x_plan", "cost", "infeasibility"])
 
     # -- the controller protocol ---------------------------------------------------------
-    def horizon_targets(self, t) -> np.ndarray:
+    def horizon_targets(self, t: float) -> np.ndarray:
         """The (3 n_targets, N) matrix of target positions at t + k h, k = 1..N."""
         return np.column_stack([self.target(t + k * self.h)
                                 for k in range(1, self.horizon + 1)])
 
-    def initial_guess(self, x, t, u_prev):
+    def initial_guess(self, x: np.ndarray, t: float, u_prev: np.ndarray) -> tuple:
         """A cold start: the plan that holds ``u_prev``, simulated with
         :attr:`step` (the code-generable backward-Euler step)."""
         u_guess = np.tile(np.asarray(u_prev, dtype=float)[:, None], (1, self.horizon))
@@ -190,17 +190,17 @@ class MPCController(TargetController):
             states.append(state)
         return u_guess, np.column_stack(states)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the warm start (the next solve starts from the current state)."""
         self._guess = None
 
-    def inputs(self, x, t0, t1):
+    def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
         u_prev = self.previous_excitations()
         u_guess, x_guess = self.initial_guess(x, t0, u_prev) if self._guess is None \
             else self._guess
         return [x, t0, u_prev, self.horizon_targets(t0), u_guess, x_guess]
 
-    def check(self, t0, outputs):
+    def check(self, t0: float, outputs: list) -> None:
         infeasibility = float(outputs[4][0])
         if self.tolerance is not None and not (np.isfinite(infeasibility)
                                                and infeasibility <= self.tolerance):
@@ -210,7 +210,7 @@ class MPCController(TargetController):
                 f"tolerance {self.tolerance:.3g} after at most {self.iterations} SQP iterations",
                 t0, self.output_dict(outputs))
 
-    def record(self, t1, outputs):
+    def record(self, t1: float, outputs: list) -> dict:
         nu, n, N = self.dae.inputs.size, self.dae.states.size, self.horizon
         u_plan, x_plan = np.reshape(outputs[1], (nu, N)), np.reshape(outputs[2], (n, N))
         self._guess = shifted_plan(u_plan, x_plan)   # warm start of the next step

@@ -22,7 +22,7 @@ import casadi as ca
 ITERATIONS = 40
 
 
-def is_linear_in(expression, variable) -> bool:
+def is_linear_in(expression: ca.SX, variable: ca.SX) -> bool:
     """True when ``expression`` (SX) is affine in the scalar ``variable``: the
     second derivative is structurally zero."""
     if not isinstance(expression, ca.SX) or not isinstance(variable, ca.SX):
@@ -46,7 +46,9 @@ def _iteration(g: ca.Function) -> ca.Function:
     return ca.Function("safeguarded_newton_step", [state, p], [ca.vertcat(x_next, lo, hi)])
 
 
-def bracketed_newton(g: ca.Function, p, lo, hi, guess=None, iterations=ITERATIONS):
+def bracketed_newton(g: ca.Function, p: ca.SX | ca.MX, lo: ca.SX | ca.MX | float,
+                     hi: ca.SX | ca.MX | float, guess: ca.SX | ca.MX | float | None = None,
+                     iterations: int = ITERATIONS) -> tuple:
     """The root of ``g(x, p)`` in [lo, hi] as an expression, and ``g`` there.
 
     ``g`` is a ``casadi.Function`` (x, p) -> scalar, nondecreasing in x;

@@ -40,7 +40,7 @@ QRQP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False,
                 "error_on_fail": False}
 
 
-def target_positions(dae, names) -> ca.Function:
+def target_positions(dae, names: list[str]) -> ca.Function:
     """``(x, u, p, t) -> positions``: the stacked positions of the points
     ``names`` (ValueError naming the model's points if one is unknown)."""
     expressions = dae.expressions["outputs"]
@@ -88,7 +88,7 @@ class TargetController(ModelController):
                              "strictly convex")
         self.step = backward_euler_step(self.dae)
 
-    def target(self, t) -> np.ndarray:
+    def target(self, t: float) -> np.ndarray:
         """The stacked target positions at time ``t``."""
         return np.concatenate([np.asarray(self.targets[n](t), dtype=float).reshape(3)
                                for n in self.target_names])
@@ -145,15 +145,15 @@ class TrackingController(TargetController):
                            [u, predicted, residual], ["x", "t", "u_prev", "target"],
                            ["excitation", "predicted", "qp_residual"])
 
-    def inputs(self, x, t0, t1):
+    def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
         return [x, t0, self.previous_excitations(), self.target(t1)]
 
-    def check(self, t0, outputs):
+    def check(self, t0: float, outputs: list) -> None:
         residual = float(outputs[2][0])
         if not (np.isfinite(residual) and residual <= self.tolerance):
             raise ControllerError(
                 f"tracking QP at t = {t0:.6g} did not converge: projected-gradient residual "
                 f"{residual:.3g} > tolerance {self.tolerance:.3g}", t0, self.output_dict(outputs))
 
-    def record(self, t1, outputs):
+    def record(self, t1: float, outputs: list) -> dict:
         return {"predicted": outputs[1].copy(), "target": self.target(t1)}

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..evaluation import law
+from ..evaluation import Value, law
 
 
 @law
-def active_force_length(l, opt_length=1.0):
+def active_force_length(l: Value, opt_length: Value = 1.0) -> Value:
     """Manual eq. (4.9) with the squares of ArtiSynth's code:
     9 (lam - 0.4)^2 up to 0.6 lopt, 1 - 4 (1 - lam)^2 below 1.4 lopt,
     9 (lam - 1.6)^2 above, and 0 outside [0.4, 1.6] lopt."""
@@ -28,8 +28,9 @@ def active_force_length(l, opt_length=1.0):
 
 
 @law
-def passive_force_length(l, opt_length=1.0, max_length=1.4, exp_stress_coeff=0.05,
-                         uncrimping_factor=6.6):
+def passive_force_length(l: Value, opt_length: Value = 1.0, max_length: Value = 1.4,
+                         exp_stress_coeff: Value = 0.05,
+                         uncrimping_factor: Value = 6.6) -> Value:
     """Manual eq. (4.10): 0 for l <= lopt; P1 (exp(P2 (lam - 1)) - 1) up to
     ``max_length``; beyond it the tangent line P3 lam + P4 with
     P3 = P1 P2 exp(P2 (lmax/lopt - 1)), P4 = P1 (exp(P2 (lmax/lopt - 1)) - 1) - P3 lmax/lopt."""

@@ -9,7 +9,7 @@ import math
 
 import casadi as ca
 
-from ..evaluation import law
+from ..evaluation import Value, law
 
 #: (b1, b2, b3, b4) of the three Gaussian-like terms of the active curve.
 ACTIVE_FORCE_LENGTH_TERMS = (
@@ -27,7 +27,7 @@ TENDON_C = (0.2, 1.0, 0.2)
 
 
 @law
-def active_force_length(ln, active_force_width_scale=1.0):
+def active_force_length(ln: Value, active_force_width_scale: Value = 1.0) -> Value:
     """Sum of three terms b1 exp(-0.5 (x - b2)^2 / (b3 + b4 x)^2), with
     x = (ln - 1)/width_scale + 1 (width scale 1 by default)."""
     x = (ln - 1.0) / active_force_width_scale + 1.0
@@ -38,7 +38,7 @@ def active_force_length(ln, active_force_width_scale=1.0):
 
 
 @law
-def force_velocity(vn):
+def force_velocity(vn: Value) -> Value:
     """fV = d1 asinh(d2 vn + d3) + d4, with asinh written as log(t + sqrt(t^2 + 1))."""
     d1, d2, d3, d4 = FORCE_VELOCITY_D
     t = d2 * vn + d3
@@ -46,14 +46,14 @@ def force_velocity(vn):
 
 
 @law
-def force_velocity_inverse(fv):
+def force_velocity_inverse(fv: Value) -> Value:
     """The normalized fibre velocity at which the force-velocity multiplier is ``fv``."""
     d1, d2, d3, d4 = FORCE_VELOCITY_D
     return (ca.sinh((fv - d4) / d1) - d3) / d2
 
 
 @law
-def passive_force_length(ln, passive_fibre_strain=0.6):
+def passive_force_length(ln: Value, passive_fibre_strain: Value = 0.6) -> Value:
     """(exp(kPE (ln - 1)/e0) - offset)/(exp(kPE) - offset), offset =
     exp(kPE (0.2 - 1)/e0): zero at ln = 0.2, kPE = 4."""
     k = PASSIVE_SHAPE
@@ -61,21 +61,21 @@ def passive_force_length(ln, passive_fibre_strain=0.6):
     return (ca.exp(k * (ln - 1.0) / passive_fibre_strain) - offset) / (math.exp(k) - offset)
 
 
-def tendon_shape(tendon_strain):
+def tendon_shape(tendon_strain: float) -> float:
     """kT = ln((1 + c3)/c1)/(1 + eT - c2): fT(1 + eT) = 1."""
     c1, c2, c3 = TENDON_C
     return math.log((1.0 + c3) / c1) / (1.0 + tendon_strain - c2)
 
 
 @law
-def tendon_force_length(ltn, tendon_strain=0.049):
+def tendon_force_length(ltn: Value, tendon_strain: float = 0.049) -> Value:
     """fT = c1 exp(kT (ltn - c2)) - c3 (slightly negative at ltn = 1)."""
     c1, c2, c3 = TENDON_C
     return c1 * ca.exp(tendon_shape(tendon_strain) * (ltn - c2)) - c3
 
 
 @law
-def tendon_force_length_inverse(ft, tendon_strain=0.049):
+def tendon_force_length_inverse(ft: Value, tendon_strain: float = 0.049) -> Value:
     """The normalized tendon length at which the normalized tendon force is ``ft``."""
     c1, c2, c3 = TENDON_C
     return ca.log((ft + c3) / c1) / tendon_shape(tendon_strain) + c2

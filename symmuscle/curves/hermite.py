@@ -16,9 +16,11 @@ results agree with it to the last bit.
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import casadi as ca
 
-from ..evaluation import Law
+from ..evaluation import Law, Value
 
 
 class CubicHermiteSpline1d:
@@ -32,7 +34,7 @@ class CubicHermiteSpline1d:
         Used for the cached ``casadi.Function``.
     """
 
-    def __init__(self, knots, name="spline"):
+    def __init__(self, knots: Sequence[Sequence[float]], name: str = "spline"):
         knots = [tuple(float(v) for v in k) for k in knots]
         if not knots:
             raise ValueError("CubicHermiteSpline1d needs at least one knot")
@@ -82,16 +84,18 @@ class CubicHermiteSpline1d:
         """The curve value y(x)."""
         return self._value(x)
 
-    def slope(self, x):
+    def slope(self, x: Value) -> Value:
         """dy/dx from the spline formula (for checks; models use AD)."""
         return self._slope(x)
 
     @property
-    def first_knot(self):
+    def first_knot(self) -> tuple[float, float, float]:
+        """(x, y, dy/dx) of the first knot."""
         return self.knots[0]
 
     @property
-    def last_knot(self):
+    def last_knot(self) -> tuple[float, float, float]:
+        """(x, y, dy/dx) of the last knot."""
         return self.knots[-1]
 
     def __repr__(self):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..evaluation import law
+from ..evaluation import Value, law
 from .hermite import CubicHermiteSpline1d
 
 #: Active force-length knots (normalized fibre length, force, slope).
@@ -57,25 +57,25 @@ tendon_force_length_curve = CubicHermiteSpline1d(TENDON_FORCE_LENGTH_KNOTS, "mil
 
 
 @law
-def active_force_length(ln):
+def active_force_length(ln: Value) -> Value:
     """fL(ln): active force-length multiplier at normalized fibre length ``ln``."""
     return active_force_length_curve(ln)
 
 
 @law
-def passive_force_length(ln):
+def passive_force_length(ln: Value) -> Value:
     """fP(ln): normalized passive fibre force at normalized fibre length ``ln``."""
     return passive_force_length_curve(ln)
 
 
 @law
-def force_velocity(vn):
+def force_velocity(vn: Value) -> Value:
     """fV(vn): force-velocity multiplier; 0 for ``vn < -1`` (faster shortening
     than the maximum contraction velocity), 1.4 + 0.01 (vn - 1) above 1."""
     return ca.if_else(vn < -1, 0, force_velocity_curve(vn))
 
 
 @law
-def tendon_force_length(ltn):
+def tendon_force_length(ltn: Value) -> Value:
     """fT(ltn): normalized tendon force at normalized tendon length ``ltn``."""
     return tendon_force_length_curve(ltn)

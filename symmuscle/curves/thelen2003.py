@@ -13,31 +13,32 @@ import math
 
 import casadi as ca
 
-from ..evaluation import law
+from ..evaluation import Value, law
 
 TOE_FORCE = 0.33
 TOE_SHAPE = 3.0
 
 
-def tendon_toe_strain(fmax_tendon_strain):
+def tendon_toe_strain(fmax_tendon_strain: float) -> float:
     """eToe = 99 e0T e^3 / (166 e^3 - 67): strain where the tendon turns linear."""
     exp3 = math.exp(3.0)
     return (99.0 * fmax_tendon_strain * exp3) / (166.0 * exp3 - 67.0)
 
 
-def tendon_linear_stiffness(fmax_tendon_strain):
+def tendon_linear_stiffness(fmax_tendon_strain: float) -> float:
     """kLin = 0.67 / (e0T - eToe): normalized stiffness of the linear region."""
     return 0.67 / (fmax_tendon_strain - tendon_toe_strain(fmax_tendon_strain))
 
 
 @law
-def active_force_length(ln, k_shape_active=0.45):
+def active_force_length(ln: Value, k_shape_active: Value = 0.45) -> Value:
     """fL = exp(-(ln - 1)^2 / gamma), with no cut-off."""
     return ca.exp(-(ln - 1.0) ** 2 / k_shape_active)
 
 
 @law
-def passive_force_length(ln, k_shape_passive=5.0, fmax_muscle_strain=0.6):
+def passive_force_length(ln: Value, k_shape_passive: Value = 5.0,
+                         fmax_muscle_strain: Value = 0.6) -> Value:
     """fP = (exp(kPE (ln - 1)/e0M) - 1) / (exp(kPE) - 1) for ln >= 1, else 0
     (exponential throughout: no linear extension)."""
     value = (ca.exp(k_shape_passive * (ln - 1.0) / fmax_muscle_strain) - 1.0) / (
@@ -46,7 +47,7 @@ def passive_force_length(ln, k_shape_passive=5.0, fmax_muscle_strain=0.6):
 
 
 @law
-def tendon_force_length(ltn, fmax_tendon_strain=0.04):
+def tendon_force_length(ltn: Value, fmax_tendon_strain: float = 0.04) -> Value:
     """fT with x = ltn - 1: 0 for x <= 0; 0.33 (exp(3 x/eToe) - 1)/(e^3 - 1) up to
     eToe; kLin (x - eToe) + 0.33 beyond."""
     e_toe = tendon_toe_strain(fmax_tendon_strain)
@@ -64,7 +65,8 @@ def _raw_force_velocity(vn, alpha, beta, af, flen):
 
 
 @law
-def force_velocity(vn, activation, af=0.25, flen=1.4, fv_linear_extrap_threshold=0.99):
+def force_velocity(vn: Value, activation: Value, af: Value = 0.25, flen: Value = 1.4,
+                   fv_linear_extrap_threshold: Value = 0.99) -> Value:
     """fV(vn, a), with alpha = 0.25 + 0.75 a and beta = alpha (flen - 1)/(1 + 1/af):
     0 below vn = -alpha; (alpha + vn)/(alpha - vn/af) for shortening;
     (beta + vn flen)/(beta + vn) for lengthening, continued linearly beyond the

@@ -11,9 +11,12 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Unit of a quantity by the last part of its name (vector components
 #: ``.x .y .z .w`` and ``[i]`` removed); "-" for dimensionless quantities.
@@ -58,7 +61,7 @@ def expand_columns(values: dict) -> dict:
     return columns
 
 
-def write_csv(path, t, values: Mapping[str, np.ndarray]) -> Path:
+def write_csv(path: str | Path, t: np.ndarray, values: Mapping[str, np.ndarray]) -> Path:
     """Write a time column and ``values`` (see :func:`expand_columns`) as CSV;
     each header names its column and unit, e.g. ``t (s)``, ``mus.force (N)``.
     Numbers are written with 17 significant digits (exact round trip)."""
@@ -71,7 +74,7 @@ def write_csv(path, t, values: Mapping[str, np.ndarray]) -> Path:
     return path
 
 
-def read_csv(path) -> dict[str, np.ndarray]:
+def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     """Read a CSV written by :func:`write_csv` into ``name -> column`` (names
     without their units)."""
     with open(path) as f:
@@ -90,7 +93,9 @@ def _axis_label(names: Sequence[str]) -> str | None:
     return f"{what} ({units.pop()})"
 
 
-def plot_columns(path, t, panels, title: str | None = None, ylabel: str | None = None):
+def plot_columns(path: str | Path | None, t: np.ndarray,
+                 panels: Mapping[str, np.ndarray] | Sequence[Mapping[str, np.ndarray]],
+                 title: str | None = None, ylabel: str | None = None) -> Figure:
     """Plot columns against ``t`` (s); save PNG if ``path``; return the figure.
 
     ``panels`` is one dict ``label -> array`` (one axes) or a list of such
@@ -150,6 +155,7 @@ class SimulationResult:
         self.stats = dict(stats)
 
     def names(self) -> list:
+        """The names of the outputs."""
         return list(self.outputs)
 
     def __getitem__(self, name):
@@ -161,7 +167,8 @@ class SimulationResult:
             return self.inputs[:, self.input_names.index(name)]
         raise KeyError(f"no output, state or input {name!r}; outputs are {self.names()}")
 
-    def select(self, names=None) -> dict:
+    def select(self, names: str | Sequence[str] | None = None) -> dict:
+        """``name -> array`` of the named quantities (all outputs by default)."""
         names = self.names() if names is None else ([names] if isinstance(names, str) else names)
         return {name: self[name] for name in names}
 
@@ -169,11 +176,12 @@ class SimulationResult:
         """Index of the sample nearest to ``time``."""
         return int(np.argmin(np.abs(self.t - time)))
 
-    def to_csv(self, path, names=None) -> Path:
+    def to_csv(self, path: str | Path, names: str | Sequence[str] | None = None) -> Path:
         """Write ``t`` and the named outputs (all by default) as CSV."""
         return write_csv(path, self.t, self.select(names))
 
-    def plot(self, path=None, names=None, title=None, ylabel=None):
+    def plot(self, path: str | Path | None = None, names: str | Sequence | None = None,
+             title: str | None = None, ylabel: str | None = None) -> Figure:
         """Plot the named outputs against time; save PNG if ``path``.
 
         ``names``: one name, a list of names (one axes), or a list of lists of
@@ -210,16 +218,18 @@ class OutputProbe:
         self.t = np.zeros(0)
         self.values = {q: np.zeros(0) for q in self.quantities}
 
-    def record(self, result: SimulationResult):
+    def record(self, result: SimulationResult) -> None:
         """Copy this probe's quantities from ``result`` (``KeyError`` if unknown)."""
         keep = (result.t >= self.start - 1e-12) & (result.t <= self.stop + 1e-12)
         self.t = result.t[keep]
         self.values = {q: np.asarray(result[q])[keep] for q in self.quantities}
 
-    def to_csv(self, path) -> Path:
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the probe's samples as CSV (see :func:`write_csv`)."""
         return write_csv(path, self.t, self.values)
 
-    def plot(self, path=None, title=None, ylabel=None):
+    def plot(self, path: str | Path | None = None, title: str | None = None,
+             ylabel: str | None = None) -> Figure:
         return plot_columns(path, self.t, self.values, title or self.name, ylabel)
 
     def __repr__(self):
