@@ -21,17 +21,18 @@ def test_converged_optimum_matches_moco():
     reference = moco("1e-8")
     assert reference["success"]
     solution = hanging_muscle_problem().solve(quiet=True, tolerance=1e-8)
-    assert solution.t_final == pytest.approx(reference["final_time"], rel=1e-5)
+    assert solution.t_final == pytest.approx(reference["final_time"], rel=1e-5)  # README: 1.8e-6
     assert solution.goals["initial_velocity_equilibrium"] * 0.001 == pytest.approx(
         reference["objective"] - reference["final_time"], abs=1e-9)
 
 
-def test_example_tolerance_matches_moco_to_1e_3():
+def test_example_tolerance_matches_moco_to_the_readme_figure():
     reference = moco("1e-4")
     solution = hanging_muscle_problem().solve(quiet=True, tolerance=1e-4,
                                               constraint_tolerance=1e-4)
     assert solution.success
-    assert solution.t_final == pytest.approx(reference["final_time"], rel=1e-3)
+    # README: the final times differ by 5.6e-5 relative
+    assert solution.t_final == pytest.approx(reference["final_time"], rel=6e-4)
 
 
 def test_solution_is_physical():
