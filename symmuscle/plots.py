@@ -150,6 +150,9 @@ def comparison_figure(path: str | os.PathLike, comparison) -> Path:
                                       gridspec_kw={"height_ratios": (3, 2)})
     top.plot(c.x, c.theirs, marker="o", markersize=6, fillstyle="none", color="tab:orange",
              label=f"reference: {c.reference}", **style)
+    if c.trace is not None:
+        top.plot(*c.trace, color="tab:blue", linewidth=0.8, alpha=0.6,
+                 label="symmuscle, every step")
     top.plot(c.x, c.ours, marker=".", markersize=4, color="tab:blue", label="symmuscle",
              **style)
     top.set_ylabel(c.y_label)

@@ -57,6 +57,8 @@ class Comparison:
     count, e.g. relative errors of tiny forces); its largest value is the
     figure that must stay within ``tolerance``.  ``known_difference`` marks
     comparisons whose difference is explained and bounded (not rounding).
+    ``trace`` optionally holds our values between the compared points (x, y),
+    for the figure.
     """
 
     key: str
@@ -71,6 +73,7 @@ class Comparison:
     error_label: str
     tolerance: float
     known_difference: str = ""
+    trace: tuple | None = None
 
     @property
     def worst(self) -> float:
@@ -140,6 +143,10 @@ def equilibrium_demo_check(ignore_force_velocity: bool = False,
     """Rows (t, l, symmuscle F, ArtiSynth F, relative difference) at the times
     of ArtiSynth's table."""
     forces = equilibrium_demo_trace(ignore_force_velocity, h)
+    return _demo_rows(forces, ignore_force_velocity)
+
+
+def _demo_rows(forces, ignore_force_velocity):
     rows = []
     for t, l, with_fv, without_fv in ARTISYNTH_DEMO_TABLE:
         reference = without_fv if ignore_force_velocity else with_fv
@@ -151,7 +158,8 @@ def equilibrium_demo_check(ignore_force_velocity: bool = False,
 @register_check
 def _artisynth_demo_comparisons():
     for ignore in (False, True):
-        rows = np.array(equilibrium_demo_check(ignore))
+        forces = equilibrium_demo_trace(ignore)
+        rows = np.array(_demo_rows(forces, ignore))
         label = "ignoring force-velocity" if ignore else "with force-velocity"
         yield Comparison(
             key=f"artisynth_demo_{'ignore_fv' if ignore else 'fv'}",
@@ -159,7 +167,8 @@ def _artisynth_demo_comparisons():
             reference="ArtiSynth's own classes (facts.md section 5)",
             x_label="time t (s)", y_label="bottom muscle tension (N)",
             x=rows[:, 0], ours=rows[:, 2], theirs=rows[:, 3], errors=rows[:, 4],
-            error_label="relative difference", tolerance=3e-14)
+            error_label="relative difference", tolerance=3e-14,
+            trace=(np.array(list(forces)), np.array(list(forces.values()))))
 
 
 # -- OpenSim reference data -----------------------------------------------------------------
