@@ -56,7 +56,7 @@ def test_generated_materials_match_python(compiled):
             expected = [material.compute_f(l, ldot, 1.0, a), material.compute_dfdl(l, ldot, 1.0, a),
                         material.compute_dfdldot(l, ldot, 1.0, a)]
             got = [v.item() for v in c_function(l, ldot, 1.0, a)]
-            assert got == pytest.approx(expected, rel=1e-12, abs=1e-12), type(material).__name__
+            assert got == expected, type(material).__name__      # bitwise
 
 
 def test_example_main_prints_the_first_function(compiled):
