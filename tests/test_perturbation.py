@@ -72,3 +72,33 @@ MILLARD = [(millard2012.active_force_length, ref.millard_active,
 def test_millard_curves_next_to_every_knot(law, oracle, knots):
     for x in near([k[0] for k in knots]):
         assert_same(law, oracle, x)
+
+
+def _perturb_tool():
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "tools" / "perturb_constants.py"
+    spec = importlib.util.spec_from_file_location("perturb_constants", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module                 # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_perturbation_tool_finds_the_constants_and_changes_one_at_a_time():
+    tool = _perturb_tool()
+    found = tool.literals("curves/thelen2003.py")
+    constants = {p.text for p, _, reason in found if not reason}
+    assert {"0.33", "3.0", "99.0", "166.0", "67.0", "0.67", "0.45", "0.99"} <= constants
+    reasons = {p.text: reason for p, _, reason in tool.literals("curves/hermite.py") if reason}
+    assert reasons["0"] == "zero" and reasons["1"] in ("index", "zero")
+    perturbation, node, _ = next(item for item in found if item[0].text == "0.33")
+    source = tool.perturbed_source("curves/thelen2003.py", node)
+    original = (tool.ROOT / "symmuscle" / "curves" / "thelen2003.py").read_text()
+    changed = [(a, b) for a, b in zip(original.splitlines(), source.splitlines()) if a != b]
+    assert changed == [("TOE_FORCE = 0.33", f"TOE_FORCE = {0.33 * (1 + 1e-5)!r}")]
+    assert set(tool.TARGETS) >= {"curves/millard2012.py", "curves/thelen2003.py",
+                                 "curves/degroote2016.py", "curves/blemker.py",
+                                 "curves/hermite.py", "activation.py"}
