@@ -134,3 +134,10 @@ def test_activation_dynamics():
     assert float(m.activation_derivative(0.0, 1.0)) < 0
     with pytest.raises(ValueError, match="activation_time_constant"):
         m.activation_time_constant = 0.0
+
+
+@pytest.mark.parametrize("e, a", [(1.0, 0.0), (0.0, 1.0), (0.7, 0.2), (0.2, 0.6)])
+def test_activation_rate_defaults_are_opensims(e, a):
+    # OpenSim's defaults (facts.md section 6): tau_a 0.015 s, tau_d 0.060 s, b 0.1
+    assert float(activation_rate(e, a)) == pytest.approx(ref.degroote_activation_rate(e, a),
+                                                         rel=1e-13)

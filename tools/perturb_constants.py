@@ -14,7 +14,9 @@ Run from the repository root (about 10 minutes for all modules)::
     python tools/perturb_constants.py curves/thelen2003.py --jobs 2
     python tools/perturb_constants.py --json perturbations.json
 
-Exit status 1 if any perturbation survived.
+A perturbed copy that cannot even run its tests (pytest exit status other
+than 0 or 1, e.g. an import error) is reported as ERROR, not as caught.
+Exit status 1 if any perturbation survived or errored.
 """
 
 from __future__ import annotations
@@ -78,9 +80,12 @@ def _skip_reason(node, parents):
     child, parent = node, parents.get(node)
     while isinstance(parent, ast.UnaryOp):          # -1 in knots[-1]
         child, parent = parent, parents.get(parent)
-    if isinstance(parent, ast.Subscript) and parent.slice is child:
+    if isinstance(parent, ast.Subscript) and parent.slice is child or \
+            isinstance(parent, ast.Slice):
         return "index"
-    if isinstance(parent, ast.Compare) and isinstance(node.value, int):
+    if isinstance(parent, ast.Compare) and any(
+            isinstance(side, ast.Call) and getattr(side.func, "id", "") == "len"
+            for side in [parent.left, *parent.comparators]):
         return "size check"
     if isinstance(parent, ast.Call) and getattr(parent.func, "id", "") in ("range", "len"):
         return "size"
@@ -116,8 +121,8 @@ def perturbed_source(module: str, node: ast.Constant) -> str:
 
 def _copy_project(directory: Path):
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    shutil.copytree(ROOT / "symmuscle", directory / "symmuscle", ignore=ignore)
-    shutil.copytree(ROOT / "tests", directory / "tests", ignore=ignore)
+    for package in ("symmuscle", "ocp", "tests"):
+        shutil.copytree(ROOT / package, directory / package, ignore=ignore)
     shutil.copy(ROOT / "pyproject.toml", directory / "pyproject.toml")
 
 
@@ -138,6 +143,10 @@ def run_one(perturbation: Perturbation, source: str, timeout: float) -> Perturba
             return perturbation
     if result.returncode == 0:
         perturbation.outcome = "SURVIVED"
+    elif result.returncode != 1:      # not a test failure: the copy did not even run
+        perturbation.outcome = "ERROR"
+        perturbation.failing_test = f"pytest exit status {result.returncode}: " + \
+            " ".join(result.stdout.strip().splitlines()[-1:])
     else:
         perturbation.outcome = "caught"
         failed = [line.split(" ", 1)[1].split(" - ")[0] for line in result.stdout.splitlines()
@@ -174,15 +183,16 @@ def main(argv=None) -> int:
             print(f"{p.outcome:8s} {p.module}:{p.line}:{p.column} {p.text:>22s}  "
                   f"{p.failing_test}", flush=True)
     results.sort(key=lambda p: (p.module, p.line, p.column))
-    survivors = [p for p in results if p.outcome == "SURVIVED"]
-    print("\nmodule                    constants  caught  survived  skipped")
+    survivors = [p for p in results if p.outcome in ("SURVIVED", "ERROR")]
+    print("\nmodule                    constants  caught  survived  errors  skipped")
     for module in args.modules:
         rows = [p for p in results if p.module == module]
         count = lambda outcome: sum(p.outcome.startswith(outcome) for p in rows)
         print(f"{module:25s} {len(rows):9d} {count('caught'):7d} {count('SURVIVED'):9d} "
-              f"{count('skipped'):8d}")
+              f"{count('ERROR'):7d} {count('skipped'):8d}")
     for p in survivors:
-        print(f"survived: {p.module}:{p.line} {p.text} in `{p.context}`")
+        print(f"{p.outcome.lower()}: {p.module}:{p.line} {p.text} in `{p.context}` "
+              f"{p.failing_test}")
     if args.json:
         Path(args.json).write_text(json.dumps([asdict(p) for p in results], indent=1) + "\n")
     return 1 if survivors else 0
