@@ -133,6 +133,7 @@ def run_one(perturbation: Perturbation, source: str, timeout: float) -> Perturba
         (directory / "symmuscle" / perturbation.module).write_text(source)
         environment = {**os.environ, "CI": "true", "PYTHONDONTWRITEBYTECODE": "1"}
         command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                   "-k", "not perturbation_tool",      # the tool's own test reads the sources
                    *TARGETS[perturbation.module]]
         try:
             result = subprocess.run(command, cwd=directory, env=environment,
