@@ -94,13 +94,17 @@ EXERCISED = {
                                        "equilibrium_muscle")],
     "python -m symmuscle demo rigid_body_spring | simple_muscle | equilibrium_muscle":
         "the demo NAME runs above",
-    "python -m symmuscle verify": "tests/test_verification.py::test_verify_command_prints_every_table",
+    "python -m symmuscle verify":
+        "tests/test_verification.py::test_verify_command_prints_every_table",
     "python -m symmuscle codegen ...": "the codegen commands below",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
                                            "--out", "curves.json"]],
     "python -m symmuscle track": "ci",
+    "python tools/perturb_constants.py":     # the whole run takes minutes
+        "tests/test_perturbation.py::"
+        "test_perturbation_tool_finds_the_constants_and_changes_one_at_a_time",
     "python -m symmuscle codegen material NAME --out DIR": [
         ["codegen", "material", "Millard2012AxialMuscle", "--out", "material"]],
     "codegen controller inverse|tracking|mpc --out DIR": [
