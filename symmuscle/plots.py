@@ -106,7 +106,8 @@ def thelen_length_figure(path: str | os.PathLike) -> str | os.PathLike:
         (ln, [(thelen2003.active_force_length(ln), "red", "")],
          "normalized fibre length l/lo (-)", "fL (-)", "active force-length"),
         (ln, [(thelen2003.passive_force_length(ln), "green", "")],
-         "normalized fibre length l/lo (-)", "fP (F/Fo)", "passive force-length (no linear extension)"))
+         "normalized fibre length l/lo (-)", "fP (F/Fo)",
+         "passive force-length (no linear extension)"))
 
 
 def thelen_velocity_tendon_figure(path: str | os.PathLike) -> str | os.PathLike:

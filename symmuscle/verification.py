@@ -350,7 +350,8 @@ def report(results: list[Comparison] | None = None) -> str:
     for row in opensim_equilibrium_differences():
         p = row["parameters"]
         lines.append(
-            f"  {row['variant']:38s} Fo {p['max_isometric_force']:6g} lo {p['optimal_fiber_length']:4g}"
+            f"  {row['variant']:38s} Fo {p['max_isometric_force']:6g}"
+            f" lo {p['optimal_fiber_length']:4g}"
             f" T {p['tendon_slack_length']:4g} phi {p['pennation_angle_at_optimal']:.3f}: "
             f"{row['points']:3d} points, max |dF|/Fo {row['max_difference_over_fo']:.2e}, "
             f"max relative (F >= 0.05 Fo) {row['max_relative_difference']:.2e}")
