@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import Callable
 
 import numpy as np
 
 from ..attributes import CheckedAttributes
-from ..model import Controller, Muscle
+from ..model import Controller, MechModel, Muscle
 
 
 class ControllerError(RuntimeError):
@@ -32,7 +33,7 @@ class ControllerError(RuntimeError):
         self.result = result
 
 
-def muscles_of(model) -> list:
+def muscles_of(model: MechModel) -> list:
     """The model's muscles, in the order of the DAE inputs (excitations)."""
     return [s for s in model.axial_springs() if isinstance(s, Muscle)]
 
@@ -41,21 +42,21 @@ def _is_real(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
-def check_positive(name, value) -> float:
+def check_positive(name: str, value: float) -> float:
     """``value`` as a float in (0, inf), or ``ValueError`` naming ``name``."""
     if not (_is_real(value) and math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be in (0, inf), got {value!r}")
     return float(value)
 
 
-def check_nonnegative(name, value) -> float:
+def check_nonnegative(name: str, value: float) -> float:
     """``value`` as a float in [0, inf), or ``ValueError`` naming ``name``."""
     if not (_is_real(value) and math.isfinite(value) and value >= 0):
         raise ValueError(f"{name} must be in [0, inf), got {value!r}")
     return float(value)
 
 
-def check_count(name, value) -> int:
+def check_count(name: str, value: int) -> int:
     """``value`` as an int in [1, inf) (not a bool), or ``ValueError`` naming ``name``."""
     if not (isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
             and value >= 1):
@@ -63,7 +64,7 @@ def check_count(name, value) -> int:
     return int(value)
 
 
-def check_finite(name, values) -> np.ndarray:
+def check_finite(name: str, values) -> np.ndarray:
     """``values`` as a float array without NaN or infinity, or ``ValueError``."""
     array = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(array)):
@@ -71,7 +72,7 @@ def check_finite(name, values) -> np.ndarray:
     return array
 
 
-def read_state(dae, model) -> np.ndarray:
+def read_state(dae, model: MechModel) -> np.ndarray:
     """The model's current state vector, read from its components (the
     simulator writes each step's start state into them before calling the
     controllers)."""
@@ -113,7 +114,7 @@ class ModelController(CheckedAttributes, Controller):
         self.history = []
 
     # -- evaluation ------------------------------------------------------------
-    def use(self, evaluator=None):
+    def use(self, evaluator: Callable | None = None) -> ModelController:
         """Evaluate through ``evaluator`` (a callable with :attr:`function`'s
         inputs and outputs, e.g. ``GeneratedCode.load()[function.name()]``);
         ``None`` goes back to the CasADi function.  Returns ``self``."""
@@ -128,29 +129,31 @@ class ModelController(CheckedAttributes, Controller):
             outputs = [outputs]
         return [_as_array(v) for v in outputs]
 
-    def output_dict(self, outputs) -> dict:
+    def output_dict(self, outputs: list) -> dict:
+        """The outputs by the names of :attr:`function`'s outputs."""
         return dict(zip(self.function.name_out(), outputs))
 
     # -- the controller protocol -------------------------------------------------
     def state(self) -> np.ndarray:
         return read_state(self.dae, self.model)
 
-    def inputs(self, x, t0, t1) -> list:
+    def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
         """The inputs of :attr:`function` for the step [t0, t1] from state x."""
         raise NotImplementedError
 
-    def example_inputs(self, t=0.0) -> list:
+    def example_inputs(self, t: float = 0.0) -> list:
         """The inputs of :attr:`function` at the model's current state at time t."""
         return self.inputs(self.state(), t, t + self.h)
 
-    def record(self, t1, outputs) -> dict:
+    def record(self, t1: float, outputs: list) -> dict:
         """Extra values to keep in :attr:`history` (besides t and excitations)."""
         return {}
 
-    def check(self, t0, outputs):
+    def check(self, t0: float, outputs: list) -> None:
         """Raise :class:`ControllerError` when the solve failed (default: never)."""
 
-    def apply(self, t0, t1):
+    def apply(self, t0: float, t1: float) -> np.ndarray:
+        """Set the muscles' excitations for the step [t0, t1]; returns them."""
         check_finite("t0 and t1", [t0, t1])
         step = t1 - t0
         if abs(step - self.h) > 1e-9 * self.h:

@@ -1,11 +1,48 @@
-"""Simulation results and output probes: NumPy arrays, CSV files, PNG plots."""
+"""Simulation results and output probes: NumPy arrays, CSV files, PNG plots.
+
+CSV headers and plot axes carry SI units, looked up from the last part of a
+quantity's name (:data:`UNITS`, :func:`unit_of`): ``t (s)``,
+``mus1.force_norm (N)``, ``mass.position.x (m)``.  ``force_norm`` is
+ArtiSynth's ``forceNorm``: the magnitude of the tension in N, not F/Fo.
+"""
 
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+#: Unit of a quantity by the last part of its name (vector components
+#: ``.x .y .z .w`` and ``[i]`` removed); "-" for dimensionless quantities.
+UNITS = {
+    "t": "s", "time": "s",
+    "position": "m", "velocity": "m/s", "orientation": "-", "angular_velocity": "rad/s",
+    "length": "m", "length_rate": "m/s", "muscle_length": "m",
+    "force": "N", "force_norm": "N", "tension": "N",
+    "excitation": "-", "activation": "-", "normalized_tendon_force": "F/Fo",
+    "energy": "J", "kinetic_energy": "J", "potential_energy": "J",
+}
+_COMPONENT = re.compile(r"(\.[xyzw]|\[\d+\])$")
+_UNIT_SUFFIX = re.compile(r" \([^()]*\)$")
+
+
+def unit_of(name: str) -> str | None:
+    """The unit of a named quantity (``"mass.position.x"`` -> ``"m"``), or None
+    when the name is not one of :data:`UNITS`."""
+    base = _COMPONENT.sub("", name)
+    return UNITS.get(base.rsplit(".", 1)[-1])
+
+
+def with_unit(name: str) -> str:
+    """``"NAME (unit)"``, or the name alone when its unit is unknown."""
+    unit = unit_of(name)
+    return f"{name} ({unit})" if unit else name
 
 
 def expand_columns(values: dict) -> dict:
@@ -24,31 +61,47 @@ def expand_columns(values: dict) -> dict:
     return columns
 
 
-def write_csv(path, t, values: dict) -> Path:
-    """Write a time column and ``values`` (see :func:`expand_columns`) as CSV."""
+def write_csv(path: str | Path, t: np.ndarray, values: Mapping[str, np.ndarray]) -> Path:
+    """Write a time column and ``values`` (see :func:`expand_columns`) as CSV;
+    each header names its column and unit, e.g. ``t (s)``, ``mus.force (N)``.
+    Numbers are written with 17 significant digits (exact round trip)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = expand_columns(values)
     table = np.column_stack([np.asarray(t)] + list(columns.values()))
-    np.savetxt(path, table, delimiter=",", header=",".join(["t"] + list(columns)),
-               comments="", fmt="%.17g")
+    header = ",".join(with_unit(name) for name in ["t"] + list(columns))
+    np.savetxt(path, table, delimiter=",", header=header, comments="", fmt="%.17g")
     return path
 
 
-def read_csv(path) -> dict:
-    """Read a CSV written by :func:`write_csv` into ``name -> column``."""
+def read_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv` into ``name -> column`` (names
+    without their units)."""
     with open(path) as f:
-        names = f.readline().strip().split(",")
+        names = [_UNIT_SUFFIX.sub("", name) for name in f.readline().strip().split(",")]
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return {name: data[:, i] for i, name in enumerate(names)}
 
 
-def plot_columns(path, t, panels, title=None, ylabel=None):
-    """Plot columns against ``t``; save PNG if ``path``; return the figure.
+def _axis_label(names: Sequence[str]) -> str | None:
+    """A y-axis label from the quantities' common unit, or None if they differ."""
+    units = {unit_of(name) for name in names}
+    if len(units) != 1 or None in units:
+        return None
+    quantity = {_COMPONENT.sub("", name).rsplit(".", 1)[-1].replace("_", " ") for name in names}
+    what = quantity.pop() if len(quantity) == 1 else "value"
+    return f"{what} ({units.pop()})"
+
+
+def plot_columns(path: str | Path | None, t: np.ndarray,
+                 panels: Mapping[str, np.ndarray] | Sequence[Mapping[str, np.ndarray]],
+                 title: str | None = None, ylabel: str | None = None) -> Figure:
+    """Plot columns against ``t`` (s); save PNG if ``path``; return the figure.
 
     ``panels`` is one dict ``label -> array`` (one axes) or a list of such
     dicts (one axes each, stacked, sharing the time axis); vector arrays are
-    split by :func:`expand_columns`.
+    split by :func:`expand_columns`.  Without ``ylabel`` each axes is labelled
+    with its quantities' unit when they share one.
     """
     import matplotlib
 
@@ -63,8 +116,9 @@ def plot_columns(path, t, panels, title=None, ylabel=None):
             ax.plot(t, column, label=name)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-        if ylabel:
-            ax.set_ylabel(ylabel)
+        label = ylabel or _axis_label(list(expand_columns(values)))
+        if label:
+            ax.set_ylabel(label)
     axes[-1, 0].set_xlabel("time (s)")
     if title:
         axes[0, 0].set_title(title)
@@ -101,6 +155,7 @@ class SimulationResult:
         self.stats = dict(stats)
 
     def names(self) -> list:
+        """The names of the outputs."""
         return list(self.outputs)
 
     def __getitem__(self, name):
@@ -112,7 +167,8 @@ class SimulationResult:
             return self.inputs[:, self.input_names.index(name)]
         raise KeyError(f"no output, state or input {name!r}; outputs are {self.names()}")
 
-    def select(self, names=None) -> dict:
+    def select(self, names: str | Sequence[str] | None = None) -> dict:
+        """``name -> array`` of the named quantities (all outputs by default)."""
         names = self.names() if names is None else ([names] if isinstance(names, str) else names)
         return {name: self[name] for name in names}
 
@@ -120,11 +176,12 @@ class SimulationResult:
         """Index of the sample nearest to ``time``."""
         return int(np.argmin(np.abs(self.t - time)))
 
-    def to_csv(self, path, names=None) -> Path:
+    def to_csv(self, path: str | Path, names: str | Sequence[str] | None = None) -> Path:
         """Write ``t`` and the named outputs (all by default) as CSV."""
         return write_csv(path, self.t, self.select(names))
 
-    def plot(self, path=None, names=None, title=None, ylabel=None):
+    def plot(self, path: str | Path | None = None, names: str | Sequence | None = None,
+             title: str | None = None, ylabel: str | None = None) -> Figure:
         """Plot the named outputs against time; save PNG if ``path``.
 
         ``names``: one name, a list of names (one axes), or a list of lists of
@@ -161,16 +218,18 @@ class OutputProbe:
         self.t = np.zeros(0)
         self.values = {q: np.zeros(0) for q in self.quantities}
 
-    def record(self, result: SimulationResult):
+    def record(self, result: SimulationResult) -> None:
         """Copy this probe's quantities from ``result`` (``KeyError`` if unknown)."""
         keep = (result.t >= self.start - 1e-12) & (result.t <= self.stop + 1e-12)
         self.t = result.t[keep]
         self.values = {q: np.asarray(result[q])[keep] for q in self.quantities}
 
-    def to_csv(self, path) -> Path:
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the probe's samples as CSV (see :func:`write_csv`)."""
         return write_csv(path, self.t, self.values)
 
-    def plot(self, path=None, title=None, ylabel=None):
+    def plot(self, path: str | Path | None = None, title: str | None = None,
+             ylabel: str | None = None) -> Figure:
         return plot_columns(path, self.t, self.values, title or self.name, ylabel)
 
     def __repr__(self):
