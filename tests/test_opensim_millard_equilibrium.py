@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import symmuscle as sm
+from symmuscle.verification import load_reference
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
@@ -93,7 +94,7 @@ def test_cases_reach_the_minimum_fibre_length_and_both_models():
     assert damped == {True, False}
 
 
-@pytest.mark.parametrize("case", [c for c in load("opensim_equilibrium.json")
+@pytest.mark.parametrize("case", [c for c in load_reference("opensim_equilibrium.json")["cases"]
                                   if c["muscle"] == "Millard2012EquilibriumMuscle"],
                          ids=lambda c: c["variant"])
 def test_polished_default_equilibria(case):

@@ -13,6 +13,7 @@ import pytest
 
 import symmuscle as sm
 from symmuscle.curves import thelen2003
+from symmuscle.verification import load_reference
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
@@ -63,7 +64,7 @@ def test_lengthening_factor_is_opensims_beta():
     assert m.force_velocity(v, a) == pytest.approx(expected, rel=1e-14)
 
 
-@pytest.mark.parametrize("case", [c for c in cases("opensim_equilibrium.json")
+@pytest.mark.parametrize("case", [c for c in load_reference("opensim_equilibrium.json")["cases"]
                                   if c["muscle"] == "Thelen2003Muscle"],
                          ids=lambda c: str(c["parameters"]["max_isometric_force"]))
 def test_static_equilibria_equal_opensims(case):

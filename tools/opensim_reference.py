@@ -11,6 +11,12 @@ and run, from the repository root::
 
     /work/opensim-venv/bin/python tools/opensim_reference.py --out symmuscle/data
     /work/opensim-venv/bin/python tools/opensim_reference.py --out tests/data --time
+    /work/opensim-venv/bin/python tools/opensim_reference.py --out tests/data --millard-bezier
+
+(the package data that ``symmuscle verify`` reads goes to ``symmuscle/data``;
+references used by tests alone go to ``tests/data``; a full run without
+``--millard-bezier`` writes the four ``--millard-bezier`` files too, into the
+same directory).
 
 It writes these JSON files (each with a ``header``: OpenSim version, date,
 script, description and the meaning of every field):
