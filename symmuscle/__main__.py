@@ -10,9 +10,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .cli_arguments import count, number_in, output_directory, positive_number
+
 
 def _add_curves_arguments(parser):
-    parser.add_argument("--out", default="curves", help="output directory for the PNG files")
+    parser.add_argument("--out", default="curves", type=output_directory,
+                        help="output directory for the PNG files")
 
 
 def _run_curves(args):
@@ -23,18 +26,32 @@ def _run_curves(args):
     return 0
 
 
+#: The demos of ``python -m symmuscle demo NAME`` (see :data:`symmuscle.demos.DEMOS`).
 DEMO_NAMES = ("rigid_body_spring", "simple_muscle", "equilibrium_muscle")
+
+
+def _excitation(text: str):
+    """``ramp`` or a number in [0, 1]."""
+    if text == "ramp":
+        return text
+    try:
+        return number_in(0.0, 1.0)(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"must be a number in [0, 1] or 'ramp', "
+                                         f"got {text!r}") from None
 
 
 def _add_demo_arguments(parser):
     parser.add_argument("name", choices=DEMO_NAMES, help="which demo to run")
-    parser.add_argument("--out", default="demo_output", help="output directory (CSV, PNG)")
-    parser.add_argument("--t-final", type=float, default=None,
+    parser.add_argument("--out", default="demo_output", type=output_directory,
+                        help="output directory (CSV, PNG)")
+    parser.add_argument("--t-final", type=positive_number, default=None,
                         help="simulated time in s (default: 5, or 2 for equilibrium_muscle)")
-    parser.add_argument("--h", type=float, default=0.01, help="time step in s (default 0.01)")
+    parser.add_argument("--h", type=positive_number, default=0.01,
+                        help="time step in s (default 0.01)")
     parser.add_argument("--integrator", default="backward_euler",
                         choices=("backward_euler", "radau_iia"), help="implicit integrator")
-    parser.add_argument("--excitation", default="ramp",
+    parser.add_argument("--excitation", default="ramp", type=_excitation,
                         help="simple_muscle: a constant in [0, 1], or 'ramp' (0 -> 0.6 over 1-2 s)")
     parser.add_argument("--progress", action="store_true", help="print progress to stderr")
 
@@ -47,14 +64,8 @@ def _run_demo(args):
     if args.t_final is not None:
         options["t_final"] = args.t_final
     if args.name == "simple_muscle":
-        if args.excitation == "ramp":
-            options["excitation"] = demos.ramp_excitation
-        else:
-            try:
-                options["excitation"] = float(args.excitation)
-            except ValueError:
-                raise SystemExit(f"--excitation must be a number in [0, 1] or 'ramp', "
-                                 f"got {args.excitation!r}") from None
+        options["excitation"] = demos.ramp_excitation if args.excitation == "ramp" \
+            else args.excitation
     outcome = demos.DEMOS[args.name][1](**options)
     for path in outcome["files"]:
         print(f"wrote {path}")
@@ -64,10 +75,12 @@ def _run_demo(args):
 
 
 def _add_track_arguments(parser):
-    parser.add_argument("--out", default="tracking", help="output directory (PNG, CSV)")
-    parser.add_argument("--noise", type=float, default=0.01,
-                        help="relative measurement noise of the second run (default 0.01)")
-    parser.add_argument("--intervals", type=int, default=100, help="mesh intervals")
+    parser.add_argument("--out", default="tracking", type=output_directory,
+                        help="output directory (PNG, CSV)")
+    parser.add_argument("--noise", type=number_in(0.0, 1.0), default=0.01,
+                        help="relative measurement noise of the second run, in [0, 1] "
+                             "(default 0.01)")
+    parser.add_argument("--intervals", type=count(1), default=100, help="mesh intervals")
     parser.add_argument("--verbose", action="store_true", help="show Ipopt's iterations")
 
 
@@ -110,8 +123,8 @@ COMMANDS = {
               "forces; write plots", _add_track_arguments, _run_track),
     "curves": ("plot every material's curves (manual Figures 4.5, 4.6, 4.9-4.12) to PNG",
                _add_curves_arguments, _run_curves),
-    "demo": ("run a demo model (rigid_body_spring, simple_muscle, equilibrium_muscle); "
-             "write CSV and PNG", _add_demo_arguments, _run_demo),
+    "demo": (f"run a demo model ({', '.join(DEMO_NAMES)}); write CSV and PNG",
+             _add_demo_arguments, _run_demo),
     "codegen": ("generate C (.c, .h, Makefile, example main.c) for a material, a demo "
                 "model's residual or step, or a controller", _add_codegen_arguments,
                 _run_codegen),
