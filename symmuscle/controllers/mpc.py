@@ -70,7 +70,8 @@ class MPCController(TargetController):
     def __init__(self, model, targets, h=0.01, horizon=HORIZON, iterations=ITERATIONS,
                  weights=None, length_scale=0.01, regularization=1e-3, smoothing=0.0,
                  tolerance=1e-6, sqp_options=None, name=None):
-        horizon, iterations = check_count("horizon", horizon), check_count("iterations", iterations)
+        horizon = check_count("horizon", horizon)
+        iterations = check_count("iterations", iterations)
         super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
                          name or "mpc")
         self.horizon, self.iterations = horizon, iterations
