@@ -255,3 +255,13 @@ def test_muscle_excitation_is_clamped_but_nan_is_refused():
     assert muscle.get_excitation() == 0.0
     with pytest.raises(ValueError, match="activation must be a number"):
         muscle.set_activation(NAN)
+
+
+@pytest.mark.parametrize("bad", [NAN, math.inf, "0.1", None])
+def test_rest_lengths_must_be_finite_numbers(bad):
+    spring = Muscle("m", rest_length=0.25)
+    with pytest.raises(ValueError, match="rest_length must be"):
+        spring.set_rest_length(bad)
+    assert spring.get_rest_length() == 0.25
+    with pytest.raises(ValueError, match="rest_length must be"):
+        Muscle("m", rest_length=bad)

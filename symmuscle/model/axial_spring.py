@@ -25,6 +25,8 @@ equations, which the model DAE stacks into its residual.
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 
 from ..activation import activation_rate
@@ -35,15 +37,27 @@ from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMater
 from ..materials.properties import POSITIVE, Property
 
 
-def _clamp_unit(name, value) -> float:
-    """A number clamped to [0, 1] (as ArtiSynth does); NaN and non-numbers raise."""
+def _number(name, value, allowed) -> float:
+    """``value`` as a float; ``ValueError`` for NaN, strings and non-numbers."""
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number (clamped to [0, 1]), got {value!r}") from None
-    if isinstance(value, (str, bytes)) or number != number:
-        raise ValueError(f"{name} must be a number (clamped to [0, 1]), got {value!r}")
-    return min(max(number, 0.0), 1.0)
+        number = math.nan
+    if isinstance(value, (str, bytes, bool)) or math.isnan(number):
+        raise ValueError(f"{name} must be a number ({allowed}), got {value!r}")
+    return number
+
+
+def _clamp_unit(name, value) -> float:
+    """A number clamped to [0, 1] (as ArtiSynth does); NaN and non-numbers raise."""
+    return min(max(_number(name, value, "clamped to [0, 1]"), 0.0), 1.0)
+
+
+def _finite(name, value) -> float:
+    number = _number(name, value, "finite")
+    if math.isinf(number):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return number
 
 
 class AxialSpring(CheckedAttributes):
@@ -55,7 +69,7 @@ class AxialSpring(CheckedAttributes):
 
     def __init__(self, name=None, rest_length=0.0, material=None):
         self.name = name
-        self.rest_length = float(rest_length)
+        self.rest_length = _finite("rest_length", rest_length)
         self._material = None
         self._points = (None, None)
         self._muscle_length = None
@@ -151,7 +165,7 @@ class AxialSpring(CheckedAttributes):
         return self._material
 
     def set_rest_length(self, l0):
-        self.rest_length = float(l0)
+        self.rest_length = _finite("rest_length", l0)
 
     def get_rest_length(self):
         return self.rest_length
