@@ -12,8 +12,9 @@ or ArtiSynth's spelling).
 Known names are those of the class hierarchy (properties, descriptors,
 methods) and the attributes the object already has; private names (leading
 underscore) are never checked.  Code running in a method of the object itself
-(``__init__`` of any subclass, setters, ...) may create new attributes, so
-subclasses need no declaration of their own.
+(``__init__`` of any subclass, setters, ...) and code of the package may
+create new attributes, so subclasses need no declaration of their own: only
+assignments from user code are checked.
 """
 
 from __future__ import annotations
@@ -117,8 +118,17 @@ def unknown_attribute_message(obj, name) -> str:
         (f", setters {setters}" if setters else "")
 
 
-def _assigned_by_own_method(obj, frame) -> bool:
-    """True when ``frame`` runs a method of ``obj`` (its first argument is ``obj``)."""
+#: Packages whose code may create attributes on any object (their own objects'
+#: bookkeeping, e.g. a joint recording itself on the bodies it connects).
+_INTERNAL_PACKAGES = ("symmuscle", "ocp")
+
+
+def _assigned_internally(obj, frame) -> bool:
+    """True when ``frame`` runs a method of ``obj`` (its first argument is ``obj``)
+    or code of the package itself."""
+    module = frame.f_globals.get("__name__", "")
+    if module.split(".")[0] in _INTERNAL_PACKAGES:
+        return True
     code = frame.f_code
     if code.co_argcount == 0:
         return False
@@ -133,7 +143,7 @@ class CheckedAttributes:
     def __setattr__(self, name, value):
         if name.startswith("_") or name in self.__dict__ or \
                 any(name in vars(klass) for klass in type(self).__mro__) or \
-                _assigned_by_own_method(self, sys._getframe(1)):
+                _assigned_internally(self, sys._getframe(1)):
             object.__setattr__(self, name, value)
             return
         raise AttributeError(unknown_attribute_message(self, name))

@@ -179,3 +179,13 @@ def test_copies_keep_working():
     assert duplicate == m and duplicate is not m
     with pytest.raises(AttributeError):
         duplicate.fiber_damping = 0.2
+
+
+def test_package_code_may_record_attributes_on_other_objects():
+    namespace = {"__name__": "symmuscle.model.example_joint"}
+    exec("def attach(body, joint):\n    body.parent_joint = joint\n", namespace)
+    body = RigidBody("b")
+    namespace["attach"](body, "hinge")          # e.g. a joint recording itself on a body
+    assert body.parent_joint == "hinge"
+    with pytest.raises(AttributeError, match="did you mean 'parent_joint'"):
+        body.parent_jont = "slider"             # user code is still checked
