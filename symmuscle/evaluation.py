@@ -169,7 +169,7 @@ def evaluate_symbolic(build, args, names, parameters=()):
     return propagate_nan(outputs, guarded) if guarded else outputs
 
 
-def evaluate_numeric(function, args):
+def evaluate_numeric(function, args, names=None):
     """Evaluate a scalar-input ``casadi.Function`` elementwise on numbers.
 
     Returns a list with one result per output: floats for scalar inputs,
@@ -177,12 +177,15 @@ def evaluate_numeric(function, args):
     Every output is NaN where an input is NaN; arguments named in
     :data:`BOUNDED_ARGUMENTS` are checked; arrays with the same number of
     elements must have the same shape (a column (n, 1) and a vector (n,)
-    would broadcast to an n x n grid).
+    would broadcast to an n x n grid).  ``names`` are the argument names
+    (default: the function's input names).
     """
+    names = function.name_in() if names is None else names
+    if all(type(a) is float or type(a) is int for a in args):
+        return _evaluate_floats(function, args, names)
     if any(isinstance(a, ca.DM) for a in args):
         plain = [np.asarray(a) if isinstance(a, ca.DM) else a for a in args]
-        return [ca.DM(r) for r in evaluate_numeric(function, plain)]
-    names = function.name_in()
+        return [ca.DM(r) for r in evaluate_numeric(function, plain, names)]
     values = [_as_float_array(a, name) for a, name in zip(args, names)]
     check_bounded_arguments(values, names)
     _check_broadcast(values, names)
@@ -200,6 +203,20 @@ def evaluate_numeric(function, args):
         for out in outputs:
             out[undefined] = math.nan
     return outputs
+
+
+def _evaluate_floats(function, args, names):
+    """The common case of :func:`evaluate_numeric`: Python numbers only."""
+    for arg, name in zip(args, names):
+        bounds = BOUNDED_ARGUMENTS.get(name)
+        if bounds is not None and not bounds[0] <= arg <= bounds[1] and arg == arg:
+            raise ValueError(f"{name} must be in [{bounds[0]:g}, {bounds[1]:g}] (NaN "
+                             f"propagates), got {float(arg)!r}")
+    results = function(*args)
+    results = results if isinstance(results, tuple) else (results,)
+    if any(arg != arg for arg in args):
+        return [math.nan] * len(results)
+    return [float(r) for r in results]
 
 
 def _check_broadcast(arrays, names):
@@ -266,7 +283,7 @@ class Law:
         values = self._bind(args, kwargs)
         if symbol_type(values) is not None:
             return self.build(*values)
-        results = evaluate_numeric(self.function(), values)
+        results = evaluate_numeric(self.function(), values, self.names)
         return results[0] if len(results) == 1 else tuple(results)
 
     def __repr__(self):

@@ -107,7 +107,7 @@ class AxialMaterial(CheckedAttributes):
         if self.has_symbolic_properties() or any(is_symbolic(a) for a in args):
             return evaluate_symbolic(self._outputs, args, ARGUMENT_NAMES,
                                      self.properties().values())
-        return evaluate_numeric(self.function(), args)
+        return evaluate_numeric(self.function(), args, ARGUMENT_NAMES)
 
     def compute_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
         """Tension F(l, ldot, l0, excitation)."""
