@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..simulation.integrators import build_step_function
 from ..evaluation import nan_guarded
+from ..simulation.integrators import build_step_function
 from .base import check_count, check_positive
 
 #: Maximum Newton iterations of the generated step.

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..attributes import CheckedAttributes
-
 from .axial_spring import AxialSpring
 from .points import FrameMarker, Particle, as_vector3
 from .rigid_body import RigidBody
