@@ -189,3 +189,15 @@ def test_package_code_may_record_attributes_on_other_objects():
     assert body.parent_joint == "hinge"
     with pytest.raises(AttributeError, match="did you mean 'parent_joint'"):
         body.parent_jont = "slider"             # user code is still checked
+
+
+def test_the_opensim_name_table_agrees_with_the_model_file_importer():
+    from symmuscle.opensim_io.mapping import SUPPORTED_CLASSES
+
+    for material_class, mappings in SUPPORTED_CLASSES.values():
+        for mapping in mappings:
+            if mapping.symmuscle is None:
+                continue
+            assert OPENSIM_NAMES.get(mapping.opensim, mapping.opensim) == mapping.symmuscle, \
+                mapping.opensim
+            assert mapping.symmuscle in material_class.property_descriptors()
