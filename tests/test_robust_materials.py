@@ -265,3 +265,32 @@ def test_rest_lengths_must_be_finite_numbers(bad):
     assert spring.get_rest_length() == 0.25
     with pytest.raises(ValueError, match="rest_length must be"):
         Muscle("m", rest_length=bad)
+
+
+def test_inverse_force_gives_nan_for_nan_input_not_a_clamped_excitation():
+    from symmuscle.controllers import InverseForce
+
+    rigid = InverseForce(_rigid(sm.Millard2012AxialMuscle))
+    assert all(math.isfinite(v) for v in rigid(0.3, 0.0, 0.0, 300.0))
+    for args in [(0.3, 0.0, 0.0, NAN), (NAN, 0.0, 0.0, 300.0), (0.3, NAN, 0.0, 300.0)]:
+        assert all(math.isnan(v) for v in rigid(*args))
+    compliant = InverseForce(sm.Millard2012AxialMuscle())
+    assert all(math.isfinite(v) for v in compliant(0.3, 0.1, 0.01, 300.0))
+    for args in [(0.3, 0.1, 0.0, 300.0), (0.3, 0.1, -0.01, 300.0), (0.3, 0.1, 0.01, NAN)]:
+        assert all(math.isnan(v) for v in compliant(*args))
+
+
+@pytest.mark.parametrize("kind", ["inverse", "tracking", "mpc"])
+def test_controller_functions_give_nan_for_a_nan_state(kind):
+    controller = make_controller(kind, "demo", 0.01)
+    inputs = controller.example_inputs()
+    good = controller.evaluate(*inputs)
+    assert np.all(np.isfinite(good[0])) and np.all((good[0] >= 0) & (good[0] <= 1))
+    x = np.array(inputs[0], dtype=float)
+    x[0] = NAN
+    try:
+        bad = controller.evaluate(x, *inputs[1:])
+    except RuntimeError as error:       # the MPC's SQP solver stops on NaN itself
+        assert kind == "mpc" and "failed" in str(error)
+        return
+    assert all(np.all(np.isnan(out)) for out in bad)

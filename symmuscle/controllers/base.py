@@ -95,7 +95,9 @@ class ModelController(CheckedAttributes, Controller):
     and the time ``t``, first output the excitations) and define
     :meth:`inputs` and optionally :meth:`record` and :meth:`check`.
     ``h`` is the step the controller plans with; :meth:`apply` raises
-    ``ValueError`` when the simulator's step differs.
+    ``ValueError`` when the simulator's step differs or the state, the times
+    or the targets are not finite.  The subclasses' functions return NaN in
+    every output for an input with NaN (also as generated C).
     """
 
     def __init__(self, model, h, name):

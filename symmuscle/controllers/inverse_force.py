@@ -31,6 +31,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..evaluation import nan_guarded
 from ..materials import AxialMaterial, EquilibriumAxialMuscle
 from .base import ModelController, check_count, check_finite, muscles_of
 from .solve import ITERATIONS, bracketed_newton, is_linear_in
@@ -70,7 +71,8 @@ class InverseForce:
       (``material.step_function()``).
 
     ``tension`` is the force the returned (possibly clamped) excitation
-    produces.  :attr:`linear` tells whether the closed form was used.
+    produces.  Every output is NaN when an input is NaN (or h <= 0), never a
+    clamped excitation.  :attr:`linear` tells whether the closed form was used.
     Raises ``ValueError`` for a law that does not depend on the excitation.
     """
 
@@ -85,7 +87,10 @@ class InverseForce:
         self.compliant = isinstance(material, EquilibriumAxialMuscle) and \
             not material.rigid_tendon
         self.name = name or f"{type(material).__name__}_inverse"
-        self.function = self._build_compliant() if self.compliant else self._build_direct()
+        if self.compliant:     # NaN for any NaN input, and for h <= 0
+            self.function = nan_guarded(self._build_compliant(), lambda inputs: inputs[2] > 0)
+        else:
+            self.function = nan_guarded(self._build_direct())
 
     def _build_direct(self) -> ca.Function:
         # MX: the iterations stay calls of one function (compact C)
@@ -157,7 +162,7 @@ class InverseForceController(ModelController):
         for muscle in self.muscles:     # muscles with equal materials share one function
             same = [i for i in self.inverses if i.material == muscle.material]
             self.inverses.append(same[0] if same else InverseForce(muscle.material, iterations))
-        self.function = self._build()
+        self.function = nan_guarded(self._build())
         self.evaluator = self.function
 
     def _build(self) -> ca.Function:

@@ -33,6 +33,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..evaluation import nan_guarded
 from .base import ControllerError, check_count, check_positive
 from .discretization import backward_euler_residual
 from .tracking import QRQP_OPTIONS, TargetController
@@ -77,7 +78,7 @@ class MPCController(TargetController):
         self.horizon, self.iterations = horizon, iterations
         self.sqp_options = dict(sqp_options or {})
         self.tolerance = None if tolerance is None else check_positive("tolerance", tolerance)
-        self.function = self._build()
+        self.function = nan_guarded(self._build())
         self.evaluator = self.function
         self._guess = None
 

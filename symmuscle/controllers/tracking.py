@@ -32,6 +32,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..evaluation import nan_guarded
 from .base import (ControllerError, ModelController, check_finite, check_nonnegative,
                    check_positive)
 from .discretization import backward_euler_step
@@ -113,7 +114,7 @@ class TrackingController(TargetController):
         super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
                          name or "tracking")
         self.tolerance = check_positive("tolerance", tolerance)
-        self.function = self._build()
+        self.function = nan_guarded(self._build())
         self.evaluator = self.function
 
     def _predictions(self):
