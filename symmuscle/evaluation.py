@@ -55,17 +55,20 @@ def symbol_type(values):
 
 
 def defined(*args):
-    """Condition (elementwise): no argument is NaN.  ``x <= inf`` is false only
-    for NaN, and CasADi does not simplify it away (unlike ``x == x``)."""
-    condition = args[0] <= ca.inf
+    """Condition (elementwise): no argument is NaN (nor are +inf and -inf mixed).
+
+    The arguments' sum is NaN exactly then, and ``x <= inf`` is false only for
+    NaN; CasADi does not simplify it away (unlike ``x == x``)."""
+    total = args[0]
     for arg in args[1:]:
-        condition = ca.logic_and(condition, arg <= ca.inf)
-    return condition
+        total = total + arg
+    return total <= ca.inf
 
 
 def nan_unless(condition, value):
-    """``value`` where ``condition`` holds, NaN elsewhere (symbolic, code-generable)."""
-    return ca.if_else(condition, value, math.nan)
+    """``value`` where ``condition`` holds, NaN elsewhere (symbolic, code-generable):
+    ``value + if_else(condition, 0, nan)``, one addition per element."""
+    return value + ca.if_else(condition, 0, math.nan)
 
 
 def propagate_nan(outputs, arguments):
@@ -76,8 +79,8 @@ def propagate_nan(outputs, arguments):
 
 def all_defined(value):
     """Condition: no entry of the (vector or matrix) expression ``value`` is NaN
-    (the sum of absolute values is NaN exactly then)."""
-    return ca.sum1(ca.fabs(ca.vec(value))) <= ca.inf
+    (nor are +inf and -inf mixed): their sum is NaN exactly then."""
+    return ca.sum1(ca.vec(value)) <= ca.inf
 
 
 def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
