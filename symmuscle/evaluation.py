@@ -83,17 +83,26 @@ def all_defined(value):
     return ca.sum1(ca.vec(value)) <= ca.inf
 
 
-def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
-    """``function`` with every output NaN unless all inputs are free of NaN and
-    ``valid(inputs)`` (an optional extra condition on the list of MX inputs)
-    holds.  Same name, inputs and outputs; code-generable."""
-    inputs = function.mx_in()
+def guarded_function(name, inputs, outputs, name_in, name_out, valid=None) -> ca.Function:
+    """``casadi.Function(name, inputs, outputs, name_in, name_out)`` with every
+    output NaN unless all inputs are free of NaN and the optional condition
+    ``valid`` (an expression of the inputs) holds; code-generable."""
     condition = all_defined(ca.vertcat(*[ca.vec(i) for i in inputs]))
     if valid is not None:
-        condition = ca.logic_and(condition, valid(inputs))
-    outputs = [nan_unless(condition, out) for out in function.call(inputs)]
-    return ca.Function(function.name(), inputs, outputs, function.name_in(),
-                       function.name_out())
+        condition = ca.logic_and(condition, valid)
+    return ca.Function(name, inputs, [nan_unless(condition, out) for out in outputs],
+                       name_in, name_out)
+
+
+def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
+    """``function`` wrapped by :func:`guarded_function`: every output NaN unless
+    all inputs are free of NaN and ``valid(inputs)`` (an optional condition on
+    the list of MX inputs) holds.  Same name, inputs and outputs.  (Building
+    the function with :func:`guarded_function` avoids the extra call.)"""
+    inputs = function.mx_in()
+    return guarded_function(function.name(), inputs, function.call(inputs),
+                            function.name_in(), function.name_out(),
+                            None if valid is None else valid(inputs))
 
 
 def check_bounded_arguments(args, names):

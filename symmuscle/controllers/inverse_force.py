@@ -31,7 +31,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..evaluation import nan_guarded
+from ..evaluation import guarded_function
 from ..materials import AxialMaterial, EquilibriumAxialMuscle
 from .base import ModelController, check_count, check_finite, muscles_of
 from .solve import ITERATIONS, bracketed_newton, is_linear_in
@@ -87,10 +87,7 @@ class InverseForce:
         self.compliant = isinstance(material, EquilibriumAxialMuscle) and \
             not material.rigid_tendon
         self.name = name or f"{type(material).__name__}_inverse"
-        if self.compliant:     # NaN for any NaN input, and for h <= 0
-            self.function = nan_guarded(self._build_compliant(), lambda inputs: inputs[2] > 0)
-        else:
-            self.function = nan_guarded(self._build_direct())
+        self.function = self._build_compliant() if self.compliant else self._build_direct()
 
     def _build_direct(self) -> ca.Function:
         # MX: the iterations stay calls of one function (compact C)
@@ -99,9 +96,9 @@ class InverseForce:
         law = ca.Function("tension", [a, p], [self.material.force(p[0], p[1], p[2], a)])
         parameters = ca.vertcat(l, ldot, l0)
         excitation, self.linear = _excitation_solve(law, parameters, force, self.iterations)
-        return ca.Function(self.name, [l, ldot, l0, force], [excitation, law(excitation,
-                                                                             parameters)],
-                           ["l", "ldot", "l0", "force"], ["excitation", "tension"])
+        return guarded_function(self.name, [l, ldot, l0, force],
+                                [excitation, law(excitation, parameters)],
+                                ["l", "ldot", "l0", "force"], ["excitation", "tension"])
 
     def _build_compliant(self) -> ca.Function:
         m = self.material
@@ -124,8 +121,9 @@ class InverseForce:
             muscle, ca.vertcat(l, lm_star, lm_prev, h), target, self.iterations)
         # 3. what that excitation produces: the simulator's backward-Euler step
         lm_next, tension, _ = m.step_function()(l, lm_prev, h, excitation)
-        return ca.Function(self.name, [l, lm_prev, h, force], [excitation, lm_next, tension],
-                           ["l", "lm_prev", "h", "force"], ["excitation", "lm", "tension"])
+        return guarded_function(self.name, [l, lm_prev, h, force], [excitation, lm_next, tension],
+                                ["l", "lm_prev", "h", "force"], ["excitation", "lm", "tension"],
+                                valid=h > 0)
 
     def __call__(self, *args):
         """Evaluate :attr:`function` on numbers; returns a tuple of floats."""
@@ -162,7 +160,7 @@ class InverseForceController(ModelController):
         for muscle in self.muscles:     # muscles with equal materials share one function
             same = [i for i in self.inverses if i.material == muscle.material]
             self.inverses.append(same[0] if same else InverseForce(muscle.material, iterations))
-        self.function = nan_guarded(self._build())
+        self.function = self._build()
         self.evaluator = self.function
 
     def _build(self) -> ca.Function:
@@ -183,9 +181,9 @@ class InverseForceController(ModelController):
                                               force[i])
             excitations.append(a)
             tensions.append(tension)
-        return ca.Function(f"{dae.name}_inverse_force", [x, t, force],
-                           [ca.vertcat(*excitations), ca.vertcat(*tensions)],
-                           ["x", "t", "force"], ["excitation", "tension"])
+        return guarded_function(f"{dae.name}_inverse_force", [x, t, force],
+                                [ca.vertcat(*excitations), ca.vertcat(*tensions)],
+                                ["x", "t", "force"], ["excitation", "tension"])
 
     def desired_forces(self, t) -> np.ndarray:
         values = []

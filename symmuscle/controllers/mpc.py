@@ -33,7 +33,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..evaluation import nan_guarded
+from ..evaluation import guarded_function
 from .base import ControllerError, check_count, check_positive
 from .discretization import backward_euler_residual
 from .tracking import QRQP_OPTIONS, TargetController
@@ -78,7 +78,7 @@ class MPCController(TargetController):
         self.horizon, self.iterations = horizon, iterations
         self.sqp_options = dict(sqp_options or {})
         self.tolerance = None if tolerance is None else check_positive("tolerance", tolerance)
-        self.function = nan_guarded(self._build())
+        self.function = self._build()
         self.evaluator = self.function
         self._guess = None
 
@@ -167,7 +167,7 @@ class MPCController(TargetController):
         solution = solver(x0=guess, p=parameters, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
         plan = ca.reshape(solution["x"], nu + n, N)
         u_plan = ca.fmin(ca.fmax(plan[:nu, :], 0), 1)
-        return ca.Function(
+        return guarded_function(
             f"{dae.name}_mpc", [x0, t, u_prev, target, u_guess, x_guess],
             [u_plan[:, 0], u_plan, plan[nu:, :], solution["f"], ca.norm_inf(solution["g"])],
             ["x", "t", "u_prev", "target", "u_guess", "x_guess"],

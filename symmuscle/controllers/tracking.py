@@ -32,7 +32,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..evaluation import nan_guarded
+from ..evaluation import guarded_function
 from .base import (ControllerError, ModelController, check_finite, check_nonnegative,
                    check_positive)
 from .discretization import backward_euler_step
@@ -114,7 +114,7 @@ class TrackingController(TargetController):
         super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
                          name or "tracking")
         self.tolerance = check_positive("tolerance", tolerance)
-        self.function = nan_guarded(self._build())
+        self.function = self._build()
         self.evaluator = self.function
 
     def _predictions(self):
@@ -143,9 +143,9 @@ class TrackingController(TargetController):
         u = ca.fmin(ca.fmax(solution["x"], 0), 1)
         residual = ca.norm_inf(u - ca.fmin(ca.fmax(u - (H @ u + g), 0), 1))
         predicted = p0 + J @ (u - u_prev)
-        return ca.Function(f"{dae.name}_tracking", [x, t, u_prev, target],
-                           [u, predicted, residual], ["x", "t", "u_prev", "target"],
-                           ["excitation", "predicted", "qp_residual"])
+        return guarded_function(f"{dae.name}_tracking", [x, t, u_prev, target],
+                                [u, predicted, residual], ["x", "t", "u_prev", "target"],
+                                ["excitation", "predicted", "qp_residual"])
 
     def inputs(self, x, t0, t1):
         return [x, t0, self.previous_excitations(), self.target(t1)]
