@@ -59,17 +59,20 @@ def symbol_type(values: Iterable[Any]) -> type | None:
 
 
 def defined(*args):
-    """Condition (elementwise): no argument is NaN.  ``x <= inf`` is false only
-    for NaN, and CasADi does not simplify it away (unlike ``x == x``)."""
-    condition = args[0] <= ca.inf
+    """Condition (elementwise): no argument is NaN (nor are +inf and -inf mixed).
+
+    The arguments' sum is NaN exactly then, and ``x <= inf`` is false only for
+    NaN; CasADi does not simplify it away (unlike ``x == x``)."""
+    total = args[0]
     for arg in args[1:]:
-        condition = ca.logic_and(condition, arg <= ca.inf)
-    return condition
+        total = total + arg
+    return total <= ca.inf
 
 
 def nan_unless(condition, value):
-    """``value`` where ``condition`` holds, NaN elsewhere (symbolic, code-generable)."""
-    return ca.if_else(condition, value, math.nan)
+    """``value`` where ``condition`` holds, NaN elsewhere (symbolic, code-generable):
+    ``value + if_else(condition, 0, nan)``, one addition per element."""
+    return value + ca.if_else(condition, 0, math.nan)
 
 
 def propagate_nan(outputs, arguments):
@@ -80,21 +83,30 @@ def propagate_nan(outputs, arguments):
 
 def all_defined(value):
     """Condition: no entry of the (vector or matrix) expression ``value`` is NaN
-    (the sum of absolute values is NaN exactly then)."""
-    return ca.sum1(ca.fabs(ca.vec(value))) <= ca.inf
+    (nor are +inf and -inf mixed): their sum is NaN exactly then."""
+    return ca.sum1(ca.vec(value)) <= ca.inf
+
+
+def guarded_function(name, inputs, outputs, name_in, name_out, valid=None) -> ca.Function:
+    """``casadi.Function(name, inputs, outputs, name_in, name_out)`` with every
+    output NaN unless all inputs are free of NaN and the optional condition
+    ``valid`` (an expression of the inputs) holds; code-generable."""
+    condition = all_defined(ca.vertcat(*[ca.vec(i) for i in inputs]))
+    if valid is not None:
+        condition = ca.logic_and(condition, valid)
+    return ca.Function(name, inputs, [nan_unless(condition, out) for out in outputs],
+                       name_in, name_out)
 
 
 def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
-    """``function`` with every output NaN unless all inputs are free of NaN and
-    ``valid(inputs)`` (an optional extra condition on the list of MX inputs)
-    holds.  Same name, inputs and outputs; code-generable."""
+    """``function`` wrapped by :func:`guarded_function`: every output NaN unless
+    all inputs are free of NaN and ``valid(inputs)`` (an optional condition on
+    the list of MX inputs) holds.  Same name, inputs and outputs.  (Building
+    the function with :func:`guarded_function` avoids the extra call.)"""
     inputs = function.mx_in()
-    condition = all_defined(ca.vertcat(*[ca.vec(i) for i in inputs]))
-    if valid is not None:
-        condition = ca.logic_and(condition, valid(inputs))
-    outputs = [nan_unless(condition, out) for out in function.call(inputs)]
-    return ca.Function(function.name(), inputs, outputs, function.name_in(),
-                       function.name_out())
+    return guarded_function(function.name(), inputs, function.call(inputs),
+                            function.name_in(), function.name_out(),
+                            None if valid is None else valid(inputs))
 
 
 def check_bounded_arguments(args, names):
@@ -174,7 +186,8 @@ def evaluate_symbolic(build: Callable, args: Sequence[Value], names: Sequence[st
     return propagate_nan(outputs, guarded) if guarded else outputs
 
 
-def evaluate_numeric(function: ca.Function, args: Sequence[Value]) -> list:
+def evaluate_numeric(function: ca.Function, args: Sequence[Value],
+                     names: Sequence[str] | None = None) -> list:
     """Evaluate a scalar-input ``casadi.Function`` elementwise on numbers.
 
     Returns a list with one result per output: floats for scalar inputs,
@@ -182,12 +195,15 @@ def evaluate_numeric(function: ca.Function, args: Sequence[Value]) -> list:
     Every output is NaN where an input is NaN; arguments named in
     :data:`BOUNDED_ARGUMENTS` are checked; arrays with the same number of
     elements must have the same shape (a column (n, 1) and a vector (n,)
-    would broadcast to an n x n grid).
+    would broadcast to an n x n grid).  ``names`` are the argument names
+    (default: the function's input names).
     """
+    names = function.name_in() if names is None else names
+    if all(type(a) is float or type(a) is int for a in args):
+        return _evaluate_floats(function, args, names)
     if any(isinstance(a, ca.DM) for a in args):
         plain = [np.asarray(a) if isinstance(a, ca.DM) else a for a in args]
-        return [ca.DM(r) for r in evaluate_numeric(function, plain)]
-    names = function.name_in()
+        return [ca.DM(r) for r in evaluate_numeric(function, plain, names)]
     values = [_as_float_array(a, name) for a, name in zip(args, names)]
     check_bounded_arguments(values, names)
     _check_broadcast(values, names)
@@ -205,6 +221,20 @@ def evaluate_numeric(function: ca.Function, args: Sequence[Value]) -> list:
         for out in outputs:
             out[undefined] = math.nan
     return outputs
+
+
+def _evaluate_floats(function, args, names):
+    """The common case of :func:`evaluate_numeric`: Python numbers only."""
+    for arg, name in zip(args, names):
+        bounds = BOUNDED_ARGUMENTS.get(name)
+        if bounds is not None and not bounds[0] <= arg <= bounds[1] and arg == arg:
+            raise ValueError(f"{name} must be in [{bounds[0]:g}, {bounds[1]:g}] (NaN "
+                             f"propagates), got {float(arg)!r}")
+    results = function(*args)
+    results = results if isinstance(results, tuple) else (results,)
+    if any(arg != arg for arg in args):
+        return [math.nan] * len(results)
+    return [float(r) for r in results]
 
 
 def _check_broadcast(arrays, names):
@@ -272,7 +302,7 @@ class Law:
         values = self._bind(args, kwargs)
         if symbol_type(values) is not None:
             return self.build(*values)
-        results = evaluate_numeric(self.function(), values)
+        results = evaluate_numeric(self.function(), values, self.names)
         return results[0] if len(results) == 1 else tuple(results)
 
     def __repr__(self):

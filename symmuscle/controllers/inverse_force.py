@@ -31,6 +31,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..evaluation import guarded_function
 from ..materials import AxialMaterial, EquilibriumAxialMuscle
 from .base import ModelController, check_count, check_finite, muscles_of
 from .solve import ITERATIONS, bracketed_newton, is_linear_in
@@ -70,7 +71,8 @@ class InverseForce:
       (``material.step_function()``).
 
     ``tension`` is the force the returned (possibly clamped) excitation
-    produces.  :attr:`linear` tells whether the closed form was used.
+    produces.  Every output is NaN when an input is NaN (or h <= 0), never a
+    clamped excitation.  :attr:`linear` tells whether the closed form was used.
     Raises ``ValueError`` for a law that does not depend on the excitation.
     """
 
@@ -94,9 +96,9 @@ class InverseForce:
         law = ca.Function("tension", [a, p], [self.material.force(p[0], p[1], p[2], a)])
         parameters = ca.vertcat(l, ldot, l0)
         excitation, self.linear = _excitation_solve(law, parameters, force, self.iterations)
-        return ca.Function(self.name, [l, ldot, l0, force], [excitation, law(excitation,
-                                                                             parameters)],
-                           ["l", "ldot", "l0", "force"], ["excitation", "tension"])
+        return guarded_function(self.name, [l, ldot, l0, force],
+                                [excitation, law(excitation, parameters)],
+                                ["l", "ldot", "l0", "force"], ["excitation", "tension"])
 
     def _build_compliant(self) -> ca.Function:
         m = self.material
@@ -119,8 +121,9 @@ class InverseForce:
             muscle, ca.vertcat(l, lm_star, lm_prev, h), target, self.iterations)
         # 3. what that excitation produces: the simulator's backward-Euler step
         lm_next, tension, _ = m.step_function()(l, lm_prev, h, excitation)
-        return ca.Function(self.name, [l, lm_prev, h, force], [excitation, lm_next, tension],
-                           ["l", "lm_prev", "h", "force"], ["excitation", "lm", "tension"])
+        return guarded_function(self.name, [l, lm_prev, h, force], [excitation, lm_next, tension],
+                                ["l", "lm_prev", "h", "force"], ["excitation", "lm", "tension"],
+                                valid=h > 0)
 
     def __call__(self, *args):
         """Evaluate :attr:`function` on numbers; returns a tuple of floats."""
@@ -178,9 +181,9 @@ class InverseForceController(ModelController):
                                               force[i])
             excitations.append(a)
             tensions.append(tension)
-        return ca.Function(f"{dae.name}_inverse_force", [x, t, force],
-                           [ca.vertcat(*excitations), ca.vertcat(*tensions)],
-                           ["x", "t", "force"], ["excitation", "tension"])
+        return guarded_function(f"{dae.name}_inverse_force", [x, t, force],
+                                [ca.vertcat(*excitations), ca.vertcat(*tensions)],
+                                ["x", "t", "force"], ["excitation", "tension"])
 
     def desired_forces(self, t: float) -> np.ndarray:
         """The desired tension of each muscle at time ``t`` (N)."""

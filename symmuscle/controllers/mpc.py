@@ -33,6 +33,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..evaluation import guarded_function
 from .base import ControllerError, check_count, check_positive
 from .discretization import backward_euler_residual
 from .tracking import QRQP_OPTIONS, TargetController
@@ -70,7 +71,8 @@ class MPCController(TargetController):
     def __init__(self, model, targets, h=0.01, horizon=HORIZON, iterations=ITERATIONS,
                  weights=None, length_scale=0.01, regularization=1e-3, smoothing=0.0,
                  tolerance=1e-6, sqp_options=None, name=None):
-        horizon, iterations = check_count("horizon", horizon), check_count("iterations", iterations)
+        horizon = check_count("horizon", horizon)
+        iterations = check_count("iterations", iterations)
         super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
                          name or "mpc")
         self.horizon, self.iterations = horizon, iterations
@@ -165,7 +167,7 @@ class MPCController(TargetController):
         solution = solver(x0=guess, p=parameters, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
         plan = ca.reshape(solution["x"], nu + n, N)
         u_plan = ca.fmin(ca.fmax(plan[:nu, :], 0), 1)
-        return ca.Function(
+        return guarded_function(
             f"{dae.name}_mpc", [x0, t, u_prev, target, u_guess, x_guess],
             [u_plan[:, 0], u_plan, plan[nu:, :], solution["f"], ca.norm_inf(solution["g"])],
             ["x", "t", "u_prev", "target", "u_guess", "x_guess"],

@@ -32,6 +32,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..evaluation import guarded_function
 from .base import (ControllerError, ModelController, check_finite, check_nonnegative,
                    check_positive)
 from .discretization import backward_euler_step
@@ -142,9 +143,9 @@ class TrackingController(TargetController):
         u = ca.fmin(ca.fmax(solution["x"], 0), 1)
         residual = ca.norm_inf(u - ca.fmin(ca.fmax(u - (H @ u + g), 0), 1))
         predicted = p0 + J @ (u - u_prev)
-        return ca.Function(f"{dae.name}_tracking", [x, t, u_prev, target],
-                           [u, predicted, residual], ["x", "t", "u_prev", "target"],
-                           ["excitation", "predicted", "qp_residual"])
+        return guarded_function(f"{dae.name}_tracking", [x, t, u_prev, target],
+                                [u, predicted, residual], ["x", "t", "u_prev", "target"],
+                                ["excitation", "predicted", "qp_residual"])
 
     def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
         return [x, t0, self.previous_excitations(), self.target(t1)]

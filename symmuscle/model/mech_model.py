@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..attributes import CheckedAttributes
-
 from .axial_spring import AxialSpring
 from .joints import Joint
 from .points import FrameMarker, Particle, as_vector3
