@@ -8,8 +8,10 @@ excitation tracking with Ipopt.
     solution = problem.solve()
 """
 
+from .batch import BatchResult, solve_many
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .problem import FreeTime, OptimalControlProblem
+from .settings import SolverSettings
 from .solution import Solution, SolveError
 from .transcriptions import (HermiteSimpson, MultipleShooting, Radau, Transcription,
                              Trapezoidal)
@@ -18,4 +20,5 @@ __all__ = [
     "OptimalControlProblem", "FreeTime", "Solution", "SolveError",
     "Goal", "FinalTime", "Integral", "Effort", "Tracking", "Endpoint",
     "Transcription", "Trapezoidal", "HermiteSimpson", "Radau", "MultipleShooting",
+    "SolverSettings", "solve_many", "BatchResult",
 ]

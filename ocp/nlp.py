@@ -22,9 +22,10 @@ class TranscribedNLP:
         self.w, self.g, self.f = w, g, f
         self.lbg, self.ubg = lbg, ubg
         self.goal_values, self.blocks = goal_values, blocks
-        self.parameters = parameters            # estimated parameter name -> MX symbol
+        self.parameters = parameters            # estimated parameter name -> symbol
         self.structure_key = structure_key
-        self.P = ca.vertcat(ca.MX(0, 1), *[symbol for symbol, _ in trajectory.parameters])
+        self.symbols = trajectory.symbols       # casadi.SX or casadi.MX
+        self.P = ca.vertcat(self.symbols(0, 1), *[symbol for symbol, _ in trajectory.parameters])
         self._solvers = {}
         self._evaluators = {}
 

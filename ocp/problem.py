@@ -58,7 +58,7 @@ class PointValues:
         if kind == "x":
             return self.point.x[i]
         if kind == "output":
-            return self._outputs(self.point)[name]
+            return self._outputs(self.point, name)
         part = self.point.z if kind == "z" else self.point.u
         if part is None:
             raise ValueError(f"{name!r} is not defined at the initial point of this "
@@ -81,15 +81,16 @@ class Trajectory:
 
     def __init__(self, dae, disc, duration, p):
         self.dae, self.disc, self.duration, self.p = dae, disc, duration, p
-        self._output_columns = None
-        self.parameters = []        # [(MX symbol, function returning its current value)]
+        self._output_columns = {}
+        self.parameters = []        # [(symbol, function returning its current value)]
+        self.symbols = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
 
     def parameter(self, name, value):
         """A symbol of the NLP's parameter vector whose numeric value,
         ``value()``, is read at each solve: what changes between solves
         without rebuilding (tracking references, say)."""
         size = np.asarray(value(), dtype=float).size
-        symbol = ca.MX.sym(name, size)
+        symbol = self.symbols.sym(name, size)
         self.parameters.append((symbol, value))
         return symbol
 
@@ -99,27 +100,38 @@ class Trajectory:
         if point.xdot is not None and point.u is not None:
             return point
         follower = self.disc.points[self.disc.points.index(point) + 1]
-        return type(point)(point.t, point.x, follower.xdot, follower.z, follower.u,
+        xdot = follower.xdot if point.xdot is None else point.xdot
+        return type(point)(point.t, point.x, xdot, follower.z, follower.u,
                            point.weight, point.is_node, point.tau)
 
-    def _all_outputs(self):
-        if self._output_columns is None:
+    def _output_column(self, name):
+        """Output ``name`` at every point, from one mapped call of a function
+        of that output alone (computed once, on first request)."""
+        if name not in self._output_columns:
             points = [self._complete(pt) for pt in self.disc.points]
-            values = map_over_points(self.dae.output_function(), points, self.p)
-            self._output_columns = {id(pt): {name: row[:, k] for name, row in
-                                             zip(self.dae.outputs, values)}
-                                    for k, pt in enumerate(self.disc.points)}
-        return self._output_columns
+            values = map_over_points(self.dae.output_function([name]), points, self.p)[0]
+            self._output_columns[name] = values
+        return self._output_columns[name]
 
-    def _outputs(self, point):
-        table = self._all_outputs()
-        if id(point) in table:
-            return table[id(point)]
-        point = self._complete(point)        # an endpoint built for initial()/final()
-        values = self.dae.output_function()(point.xdot, point.x, point.z, point.u, self.p,
-                                            point.t)
-        values = values if isinstance(values, (list, tuple)) else [values]
-        return dict(zip(self.dae.outputs, values))
+    def _outputs(self, point, name):
+        """Output ``name`` at a point of the discretization (a column of the
+        mapped call)."""
+        return self._output_column(name)[:, self._point_index[id(point)]]
+
+    def _endpoint_outputs(self, point, name):
+        """Output ``name`` at one endpoint: from the column if it exists, else
+        by one call at that point alone."""
+        if name in self._output_columns and id(point) in self._point_index:
+            return self._outputs(point, name)
+        point = self._complete(point)
+        return self.dae.output_function([name])(point.xdot, point.x, point.z, point.u, self.p,
+                                                point.t)
+
+    @property
+    def _point_index(self):
+        if getattr(self, "_index", None) is None or len(self._index) != len(self.disc.points):
+            self._index = {id(pt): k for k, pt in enumerate(self.disc.points)}
+        return self._index
 
     def at(self, point):
         return PointValues(self.dae, point, self.p, self._outputs)
@@ -128,15 +140,17 @@ class Trajectory:
         return [pt for pt in self.disc.points if not _is_zero(pt.weight)]
 
     def initial(self):
-        """Values at t0; controls and algebraics from the first point that has them."""
+        """Values at t0; controls and algebraics from the first point that has
+        them (Radau's initial point has none; its rate is the state polynomial's)."""
         first = self.disc.points[0]
         if first.u is None:
             follower = next(pt for pt in self.disc.points if pt.u is not None)
-            first = type(first)(first.t, first.x, None, follower.z, follower.u, 0.0, True, 0.0)
-        return self.at(first)
+            first = type(first)(first.t, first.x, first.xdot, follower.z, follower.u, 0.0, True,
+                                0.0)
+        return PointValues(self.dae, first, self.p, self._endpoint_outputs)
 
     def final(self):
-        return self.at(self.disc.points[-1])
+        return PointValues(self.dae, self.disc.points[-1], self.p, self._endpoint_outputs)
 
 
 def _is_zero(value):
@@ -370,16 +384,17 @@ class OptimalControlProblem:
     def _transcribe(self):
         """The discretization; ``p`` holds the estimated parameters' symbols
         and, for the fixed ones, entries of the NLP's parameter vector."""
-        self._parameter_symbols = {name: ca.MX.sym(name) for name in self.estimated}
+        sym = self.transcription.symbols
+        self._parameter_symbols = {name: sym.sym(name) for name in self.estimated}
         if isinstance(self.t_final, FreeTime):
-            tf = ca.MX.sym("t_final")
+            tf = sym.sym("t_final")
             duration = tf - self.t_initial
         else:
             tf = None
             duration = self.t_final - self.t_initial
-        trajectory = Trajectory(self.dae, None, duration, None)
+        trajectory = Trajectory(self.dae, None, duration, sym(0, 1))
         fixed = trajectory.parameter("dae_parameters", lambda: self.parameter_values)
-        p = ca.vertcat(ca.MX(0, 1), *[self._parameter_symbols.get(name, fixed[i])
+        p = ca.vertcat(sym(0, 1), *[self._parameter_symbols.get(name, fixed[i])
                                       for i, name in enumerate(self.dae.parameter_names)])
         trajectory.p = p
         disc = self.transcription.discretize(self.dae, self.intervals, self.t_initial, duration, p)
@@ -393,6 +408,7 @@ class OptimalControlProblem:
         if self._nlp is not None and self._nlp.structure_key == key:
             return self._nlp
         disc, tf, trajectory = self._transcribe()
+        sym = self.transcription.symbols
         blocks = list(disc.variables)
         w = [b[1] for b in blocks]
         if tf is not None:
@@ -409,13 +425,13 @@ class OptimalControlProblem:
             else:
                 places = [trajectory.at(pt) for pt in disc.points if pt.u is not None]
             for values in places:
-                expr = ca.MX(function(values))
+                expr = sym(function(values))
                 g.append(expr)
                 lbg.append(np.full(expr.numel(), lower, dtype=float))
                 ubg.append(np.full(expr.numel(), upper, dtype=float))
-        goal_values = [ca.MX(goal.value(trajectory)) for goal in self.goals]
+        goal_values = [sym(goal.value(trajectory)) for goal in self.goals]
         objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
-                        ca.MX(0))
+                        sym(0))
         self._nlp = TranscribedNLP(
             disc=disc, trajectory=trajectory, tf=tf, w=ca.vertcat(*w), g=ca.vertcat(*g),
             f=objective, lbg=np.concatenate(lbg) if lbg else np.zeros(0),

@@ -80,30 +80,89 @@ def linearized_equilibrium_rate(muscle):
                        ["l", "ldot", "ft", "dft", "activation"], ["rate"])
 
 
-def hanging_muscle_problem(intervals=25, transcription="hermite_simpson", muscle=None):
+def hanging_muscle_model(muscle=None, mass=0.5, gravity=9.81):
+    """Moco's exampleHangingMuscle built from model components: a
+    :class:`~symmuscle.model.MechModel` with a fixed ``origin`` particle at
+    x = 0, a ``mass`` particle at x = 0.15 m and gravity along +x, joined by
+    the Muscle ``muscle`` (the material of :func:`hanging_muscle_material`
+    with De Groote's normalized-tendon-force state, and activation dynamics
+    with 15/60 ms time constants)."""
+    from symmuscle.model import MechModel, Muscle, Particle
+
+    material = (muscle or hanging_muscle_material()).copy()
+    material.tendon_force_state = True
+    model = MechModel("hanging_muscle")
+    model.set_gravity(gravity, 0, 0)
+    origin = model.add_particle(Particle("origin", 1.0, 0.0, 0.0, 0.0))
+    origin.set_dynamic(False)
+    body = model.add_particle(Particle("mass", mass, 0.15, 0.0, 0.0))
+    actuator = Muscle("muscle")
+    actuator.set_material(material)
+    actuator.activation_dynamics = True
+    actuator.activation_time_constant = material.activation_time_constant
+    actuator.deactivation_time_constant = material.deactivation_time_constant
+    actuator.activation_smoothing = material.activation_dynamics_smoothing
+    actuator.set_excitation(0.5)
+    model.attach_axial_spring(origin, body, actuator)
+    return model
+
+
+#: Variable names of the two ways to build the hanging muscle.
+HANGING_MUSCLE_NAMES = {
+    "components": {"height": "mass.position.x", "speed": "mass.velocity.x",
+                   "activation": "muscle.activation", "excitation": "muscle.excitation",
+                   "normalized_tendon_force": "muscle.normalized_tendon_force",
+                   "length": "muscle.length", "length_rate": "muscle.length_rate"},
+    "dae": {"height": "height", "speed": "speed", "activation": "activation",
+            "excitation": "excitation", "normalized_tendon_force": "normalized_tendon_force",
+            "length": "height", "length_rate": "speed"},
+}
+
+
+def hanging_muscle_problem(intervals=25, transcription="hermite_simpson", muscle=None,
+                           built_from="components"):
     """Moco's exampleHangingMuscle as an :class:`OptimalControlProblem`:
     raise the mass from 0.15 m to 0.14 m, at rest at both ends, in minimum
     time t_f in [0.05, 1] s, with excitation in [0.01, 1], the initial
     activation equal to the initial excitation, and a 0.001-weighted cost on
-    the initial velocity-equilibrium residual."""
+    the initial velocity-equilibrium residual.
+
+    ``built_from='components'`` (default) builds the model from
+    :func:`hanging_muscle_model` through ``model.dae()``, the path users
+    take (variables ``mass.position.x``, ``muscle.excitation``, ...; the
+    mass starts at rest on the x axis and stays there); ``'dae'`` uses the hand-written
+    four-state :func:`hanging_muscle_dae` (``height``, ``excitation``, ...).
+    Both have the same optimum.  ``HANGING_MUSCLE_NAMES[built_from]`` maps
+    the role names to the variable names."""
+    if built_from not in HANGING_MUSCLE_NAMES:
+        raise ValueError(f"built_from must be one of {sorted(HANGING_MUSCLE_NAMES)}, "
+                         f"got {built_from!r}")
     muscle = muscle or hanging_muscle_material()
-    dae = hanging_muscle_dae(muscle)
-    problem = OptimalControlProblem(dae, t_final=FreeTime(0.05, 1.0), intervals=intervals,
+    names = HANGING_MUSCLE_NAMES[built_from]
+    model = hanging_muscle_model(muscle) if built_from == "components" else \
+        hanging_muscle_dae(muscle)
+    problem = OptimalControlProblem(model, t_final=FreeTime(0.05, 1.0), intervals=intervals,
                                     transcription=transcription)
-    problem.set_bounds("height", 0.14, 0.16)
-    problem.set_initial("height", 0.15)
-    problem.set_final("height", 0.14)
-    problem.set_bounds("speed", -1, 1)
-    problem.set_initial("speed", 0)
-    problem.set_final("speed", 0)
-    problem.set_bounds("excitation", 0.01, 1)
-    problem.set_bounds("activation", 0.0, 1.0)
-    problem.set_bounds("normalized_tendon_force", 0.0, 5.0)
-    problem.add_initial_constraint(lambda v: v["activation"] - v["excitation"])
+    if built_from == "components":
+        for coordinate in "yz":                # no force acts across the x axis
+            problem.set_initial(f"mass.position.{coordinate}", 0.0)
+            problem.set_initial(f"mass.velocity.{coordinate}", 0.0)
+    problem.set_bounds(names["height"], 0.14, 0.16)
+    problem.set_initial(names["height"], 0.15)
+    problem.set_final(names["height"], 0.14)
+    problem.set_bounds(names["speed"], -1, 1)
+    problem.set_initial(names["speed"], 0)
+    problem.set_final(names["speed"], 0)
+    problem.set_bounds(names["excitation"], 0.01, 1)
+    problem.set_bounds(names["activation"], 0.0, 1.0)
+    problem.set_bounds(names["normalized_tendon_force"], 0.0, 5.0)
+    problem.add_initial_constraint(lambda v: v[names["activation"]] - v[names["excitation"]])
     rate = linearized_equilibrium_rate(muscle)
     problem.add_endpoint_cost(
-        lambda v: rate(v["height"], v["speed"], v["normalized_tendon_force"],
-                       v.derivative("normalized_tendon_force"), v["activation"]) ** 2,
+        lambda v: rate(v[names["length"]], v[names["length_rate"]],
+                       v[names["normalized_tendon_force"]],
+                       v.derivative(names["normalized_tendon_force"]),
+                       v[names["activation"]]) ** 2,
         at="initial", weight=0.001, name="initial_velocity_equilibrium")
     problem.minimize_final_time()
     return problem

@@ -28,6 +28,30 @@ class SolveError(RuntimeError):
             f"constraint violation {violation:.3g}); the last iterate is in .solution")
 
 
+class VariableNames:
+    """The names of a DAE's variables and outputs without its expressions
+    (what a :class:`Solution` needs to be read, pickled or sent elsewhere)."""
+
+    def __init__(self, dae):
+        self.state_names = list(dae.state_names)
+        self.algebraic_names = list(dae.algebraic_names)
+        self.control_names = list(dae.control_names)
+        self.parameter_names = list(dae.parameter_names)
+        self.outputs = {name: None for name in dae.outputs}
+
+    def index(self, name):
+        """``(kind, i)`` of a named variable, as :meth:`symmuscle.dae.ImplicitDAE.index`."""
+        for kind, names in (("x", self.state_names), ("z", self.algebraic_names),
+                            ("u", self.control_names)):
+            if name in names:
+                return kind, names.index(name)
+        if name in self.outputs:
+            return "output", name
+        raise ValueError(f"unknown variable {name!r}; states {self.state_names}, algebraics "
+                         f"{self.algebraic_names}, controls {self.control_names}, outputs "
+                         f"{sorted(self.outputs)}")
+
+
 class Solution:
     """Trajectories at every transcription point.
 
@@ -85,9 +109,10 @@ class Solution:
         ``(w, P)`` computing them all; built once per NLP."""
         points = nlp.disc.points
         pending = []          # (key, expression)
+        sym = nlp.symbols
 
         def request(key, expr):
-            pending.append((key, ca.MX(expr)))
+            pending.append((key, sym(expr)))
 
         for k, pt in enumerate(points):
             request(("t", k), pt.t)
@@ -107,8 +132,22 @@ class Solution:
         for name, symbol in nlp.parameters.items():
             request(("parameter", name), symbol)
         evaluate = ca.Function("evaluate", [nlp.w, nlp.P],
-                               [ca.vertcat(ca.MX(0, 1), *[e for _, e in pending])])
+                               [ca.vertcat(sym(0, 1), *[e for _, e in pending])])
         return [(key, expr.numel()) for key, expr in pending], evaluate
+
+    def detached(self) -> "Solution":
+        """A copy without the problem and its CasADi graphs (``problem`` is
+        None), which pickles: what a batch sends back from its workers."""
+        copy = object.__new__(type(self))
+        copy.__dict__.update(self.__dict__)
+        copy.problem = None
+        copy.dae = VariableNames(self.dae)
+        return copy
+
+    def __getstate__(self):
+        if self.problem is not None:
+            return self.detached().__dict__
+        return dict(self.__dict__)
 
     # -- access ----------------------------------------------------------------------
     def series(self, kind):

@@ -17,10 +17,12 @@ integrated.
   Radau IIA, solved by Newton inside the NLP) from node to node, with controls
   held constant over each interval.
 
-The residual ``F = 0`` holds at every point that has ``xdot``.  Decision
-variables are ``casadi.MX`` symbols and the residual enters as calls of the
-DAE's residual function, so that building a problem costs the same for every
-point; the solver may expand the graph to SX for fast evaluation.
+The residual ``F = 0`` holds at every point that has ``xdot``, as one
+mapped call of the DAE's residual function.  Collocation builds its decision
+variables as ``casadi.SX`` symbols (the call inlines the residual: one SX
+graph, fast to evaluate and differentiate); multiple shooting, whose step is
+an implicit function (a rootfinder), builds ``casadi.MX``.  ``Transcription.symbols``
+says which.
 """
 
 from __future__ import annotations
@@ -36,10 +38,10 @@ class Point:
     """One time point of a transcribed trajectory."""
 
     t: object                     # float, or an expression of a free final time
-    x: ca.MX
-    xdot: ca.MX | None
-    z: ca.MX | None
-    u: ca.MX | None
+    x: object                     # casadi.SX or casadi.MX
+    xdot: object | None
+    z: object | None
+    u: object | None
     weight: object                # quadrature weight of the point (0 if none)
     is_node: bool                 # a mesh node (as opposed to an interior point)
     tau: float                    # normalized time in [0, 1] over the horizon
@@ -47,8 +49,9 @@ class Point:
 
 def map_over_points(function, points, p):
     """``function(xdot, x, z, u, p, t)`` at every point, as one mapped call;
-    returns its outputs, one column per point."""
-    stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])  # noqa: E731
+    returns its outputs, one column per point (SX or MX, as ``p``)."""
+    kind = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
+    stack = lambda parts: ca.horzcat(*[kind(part) for part in parts])  # noqa: E731
     mapped = function.map(len(points), "serial")
     values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
                     stack(pt.z for pt in points), stack(pt.u for pt in points),
@@ -61,13 +64,14 @@ class Discretization:
     """Decision variables (blocks with a kind for bounds and guesses),
     constraints and points."""
 
-    variables: list = field(default_factory=list)   # [(kind, MX, tau)]
-    constraints: list = field(default_factory=list)  # [MX] equalities
+    variables: list = field(default_factory=list)   # [(kind, symbol, tau)]
+    constraints: list = field(default_factory=list)  # [expression] equalities
     points: list = field(default_factory=list)
     residual_points: list = field(default_factory=list)  # points where F = 0 holds
+    symbols: type = ca.SX                            # casadi.SX or casadi.MX
 
     def variable(self, kind, n, tau, name):
-        symbol = ca.MX.sym(name, n)
+        symbol = self.symbols.sym(name, n)
         self.variables.append((kind, symbol, tau))
         return symbol
 
@@ -84,9 +88,11 @@ class Discretization:
 
 
 class Transcription:
-    """Base class: ``discretize(dae, intervals, t0, duration)``."""
+    """Base class: ``discretize(dae, intervals, t0, duration, p)``; ``symbols``
+    is the CasADi symbol type the NLP is built from."""
 
     name = "transcription"
+    symbols = ca.SX
 
     def discretize(self, dae, intervals, t0, duration) -> Discretization:
         raise NotImplementedError
@@ -114,7 +120,7 @@ class Trapezoidal(Transcription):
     name = "trapezoidal"
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization()
+        disc = Discretization(symbols=self.symbols)
         h = duration / intervals
         for k in range(intervals + 1):
             tau = k / intervals
@@ -140,7 +146,7 @@ class HermiteSimpson(Transcription):
         self.interpolate_control_midpoints = interpolate_control_midpoints
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization()
+        disc = Discretization(symbols=self.symbols)
         h = duration / intervals
         x, xdot, z, u = self._point_variables(disc, dae, 0.0, "0")
         node = Point(t0, x, xdot, z, u, h / 6, True, 0.0)
@@ -207,7 +213,7 @@ class Radau(Transcription):
         return sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization()
+        disc = Discretization(symbols=self.symbols)
         h = duration / intervals
         x0 = disc.variable("x", dae.nx, 0.0, "x_0")
         start = Point(t0, x0, None, None, None, 0.0, True, 0.0)
@@ -248,6 +254,7 @@ class MultipleShooting(Transcription):
     """
 
     name = "multiple_shooting"
+    symbols = ca.MX
 
     def __init__(self, integrator="backward_euler", steps_per_interval=1, stages=None):
         from symmuscle.simulation.integrators import check_integrator
@@ -266,7 +273,7 @@ class MultipleShooting(Transcription):
             raise ValueError("multiple shooting needs a DAE without algebraic variables")
         step = build_step_function(dae.residual_function(), dae.nx, dae.nu, dae.np, self.stages,
                                    tol=1e-12, max_iter=50, name="shooting_step")
-        disc = Discretization()
+        disc = Discretization(symbols=ca.MX)
         h = duration / intervals
         substep = h / self.steps_per_interval
         nodes = [disc.variable("x", dae.nx, k / intervals, f"x_{k}") for k in range(intervals + 1)]

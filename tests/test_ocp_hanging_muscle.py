@@ -7,7 +7,9 @@ import os
 
 import pytest
 
-from ocp.reference_problems import hanging_muscle_problem
+from ocp.reference_problems import HANGING_MUSCLE_NAMES, hanging_muscle_problem
+
+NAMES = HANGING_MUSCLE_NAMES["components"]
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
@@ -36,19 +38,39 @@ def test_example_tolerance_matches_moco_to_1e_3():
 
 def test_solution_is_physical():
     solution = hanging_muscle_problem().solve(quiet=True, tolerance=1e-8)
+    activation, excitation = solution[NAMES["activation"]], solution[NAMES["excitation"]]
+    height, speed = solution[NAMES["height"]], solution[NAMES["speed"]]
     # initial activation equals initial excitation, both within bounds
-    assert solution["activation"][0] == pytest.approx(solution["excitation"][0], abs=1e-8)
-    assert solution["excitation"].min() >= 0.01 - 1e-8
+    assert activation[0] == pytest.approx(excitation[0], abs=1e-8)
+    assert excitation.min() >= 0.01 - 1e-8
     # rest to rest, 0.15 -> 0.14 m
-    assert solution["height"][0] == pytest.approx(0.15) and solution["height"][-1] == \
-        pytest.approx(0.14)
-    assert abs(solution["speed"][-1]) < 1e-8
+    assert height[0] == pytest.approx(0.15) and height[-1] == pytest.approx(0.14)
+    assert abs(speed[-1]) < 1e-8
     # minimum time: the muscle starts pre-tensioned well above the weight (0.5 kg * 9.81),
     # in velocity equilibrium, then relaxes at once and the mass coasts up to rest
-    assert solution["tendon_force"][0] > 3 * 0.5 * 9.81
-    assert abs(solution.derivative("normalized_tendon_force")[0]) < 0.05
-    assert solution["excitation"][0] > 0.5
-    assert solution["excitation"][2:] == pytest.approx(0.01, abs=1e-6)
+    assert solution["muscle.force"][0] > 3 * 0.5 * 9.81
+    assert abs(solution.derivative(NAMES["normalized_tendon_force"])[0]) < 0.05
+    assert excitation[0] > 0.5
+    assert excitation[2:] == pytest.approx(0.01, abs=1e-6)
+    # the mass stays on the x axis
+    assert abs(solution["mass.position.y"]).max() < 1e-9
+
+
+@pytest.mark.parametrize("transcription", ["hermite_simpson", "radau"])
+def test_components_and_hand_written_dae_reach_the_same_optimum(transcription):
+    ours = hanging_muscle_problem(transcription=transcription).solve(quiet=True, tolerance=1e-8)
+    hand = hanging_muscle_problem(transcription=transcription, built_from="dae").solve(
+        quiet=True, tolerance=1e-8)
+    assert ours.t_final == pytest.approx(hand.t_final, rel=1e-5)
+    assert ours["muscle.excitation"] == pytest.approx(hand["excitation"], abs=1e-4)
+
+
+def test_radau_reaches_moco_within_its_discretization_error():
+    # Radau IIA (order 5) on the same 25 intervals: within 0.5 % of Moco's
+    # Hermite-Simpson optimum
+    reference = moco("1e-8")["final_time"]
+    solution = hanging_muscle_problem(transcription="radau").solve(quiet=True, tolerance=1e-8)
+    assert solution.t_final == pytest.approx(reference, rel=5e-3)
 
 
 def test_multiple_shooting_with_radau_steps_approaches_the_collocation_optimum():

@@ -114,9 +114,10 @@ def test_control_bounds_are_intersected_with_the_physical_range():
 def test_an_excitation_never_leaves_zero_to_one():
     # with bounds [0, 1.5] on the excitation the minimum-time hanging muscle
     # once returned excitation 1.5 as a success
-    problem = hanging_muscle_problem()
-    problem.set_bounds("excitation", 0.01, 1.5)
-    assert problem.bounds["excitation"] == (0.01, 1.0)
+    for built_from, name in (("components", "muscle.excitation"), ("dae", "excitation")):
+        problem = hanging_muscle_problem(built_from=built_from)
+        problem.set_bounds(name, 0.01, 1.5)
+        assert problem.bounds[name] == (0.01, 1.0)
 
 
 def test_physical_bounds_of_model_excitations():
