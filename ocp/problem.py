@@ -384,7 +384,7 @@ class OptimalControlProblem:
     def _transcribe(self):
         """The discretization; ``p`` holds the estimated parameters' symbols
         and, for the fixed ones, entries of the NLP's parameter vector."""
-        sym = self.transcription.symbols
+        sym = self.transcription.symbol_type(self.dae, self.intervals)
         self._parameter_symbols = {name: sym.sym(name) for name in self.estimated}
         if isinstance(self.t_final, FreeTime):
             tf = sym.sym("t_final")
@@ -408,7 +408,7 @@ class OptimalControlProblem:
         if self._nlp is not None and self._nlp.structure_key == key:
             return self._nlp
         disc, tf, trajectory = self._transcribe()
-        sym = self.transcription.symbols
+        sym = trajectory.symbols
         blocks = list(disc.variables)
         w = [b[1] for b in blocks]
         if tf is not None:
@@ -525,6 +525,11 @@ class OptimalControlProblem:
         :class:`SolveError` is raised with the status and the last iterate
         (``raise_on_failure=False`` returns it instead).
 
+        The objective is scaled by the number of mesh intervals for the
+        solver, so that the stopping test means the same on every mesh
+        (:class:`~ocp.settings.SolverSettings`, ``objective_scaling``); the
+        returned objective and goals are unscaled.
+
         ``initial_guess`` may be an earlier solution, also on another mesh or
         with another transcription: its trajectories are interpolated onto this
         mesh in normalized time.  Unless ``quiet``, Ipopt prints each iteration.
@@ -535,7 +540,7 @@ class OptimalControlProblem:
         faster overall.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
-                                  expand, options or {})
+                                  expand, options or {}, objective_scaling=self.intervals)
         start = time.perf_counter()
         nlp = self._symbolic_nlp()
         solver_fn, _ = nlp.solver(settings)

@@ -34,7 +34,14 @@ class SolverSettings:
     * ``max_iterations``: an integer >= 0;
     * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default);
     * ``options``: extra ``nlpsol`` options, merged over the ones derived here
-      (a nested dict such as ``{"ipopt": {...}}`` updates that dict).
+      (a nested dict such as ``{"ipopt": {...}}`` updates that dict);
+    * ``objective_scaling``: Ipopt's ``obj_scaling_factor``.  A transcribed
+      problem passes its number of mesh intervals N: every per-point entry of
+      the Lagrangian gradient carries a quadrature weight h ~ T/N, so an
+      absolute stopping test on it loosens the pointwise optimality
+      conditions by N as the mesh is refined (the hanging muscle once
+      "converged" to t_f = 0.204 s at N = 1000 instead of 0.066 s).  Scaling
+      the objective by N measures those conditions independently of the mesh.
     """
 
     tolerance: float = 1e-6
@@ -44,6 +51,7 @@ class SolverSettings:
     quiet: bool = False
     expand: bool = False
     options: dict = field(default_factory=dict)
+    objective_scaling: float = 1.0
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -63,6 +71,8 @@ class SolverSettings:
             raise ValueError(f"solver must be an available casadi nlpsol plugin such as "
                              f"'ipopt', got {self.solver!r}")
         set_(self, "options", dict(self.options or {}))
+        set_(self, "objective_scaling",
+             _positive_finite(self.objective_scaling, "objective_scaling"))
 
     def nlpsol_options(self) -> dict:
         """The options passed to ``casadi.nlpsol``."""
@@ -70,7 +80,8 @@ class SolverSettings:
         if self.solver == "ipopt":
             ipopt = {"max_iter": self.max_iterations, "print_level": 0 if self.quiet else 5,
                      "mu_strategy": "adaptive", "constr_viol_tol": self.constraint_tolerance,
-                     "acceptable_constr_viol_tol": self.constraint_tolerance}
+                     "acceptable_constr_viol_tol": self.constraint_tolerance,
+                     "obj_scaling_factor": self.objective_scaling}
             for name in ("tol", "dual_inf_tol", "compl_inf_tol", "acceptable_tol",
                          "acceptable_dual_inf_tol", "acceptable_compl_inf_tol"):
                 ipopt[name] = self.tolerance

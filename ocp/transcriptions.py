@@ -18,11 +18,14 @@ integrated.
   held constant over each interval.
 
 The residual ``F = 0`` holds at every point that has ``xdot``, as one
-mapped call of the DAE's residual function.  Collocation builds its decision
-variables as ``casadi.SX`` symbols (the call inlines the residual: one SX
-graph, fast to evaluate and differentiate); multiple shooting, whose step is
-an implicit function (a rootfinder), builds ``casadi.MX``.  ``Transcription.symbols``
-says which.
+mapped call of the DAE's residual function.  The NLP is built from
+``casadi.SX`` symbols (the call inlines the residual: one flat graph, fast to
+evaluate, slow to build when large) or ``casadi.MX`` ones (one node calls
+the residual function for all points: cheap to build whatever the mesh).
+``Transcription.symbol_type`` chooses: ``symbols='auto'`` (default) takes SX
+while points x residual instructions stay below :data:`SX_LIMIT`, measured
+on the hanging muscle (138 instructions) and the Millard antagonists (679);
+multiple shooting, whose step is a rootfinder, always uses MX.
 """
 
 from __future__ import annotations
@@ -87,12 +90,30 @@ class Discretization:
         self.equal(ca.vec(map_over_points(dae.residual_function(), points, p)[0]))
 
 
+#: Largest (points x residual instructions) for which ``symbols='auto'`` builds in SX.
+SX_LIMIT = 20000
+
+
 class Transcription:
-    """Base class: ``discretize(dae, intervals, t0, duration, p)``; ``symbols``
-    is the CasADi symbol type the NLP is built from."""
+    """Base class: ``discretize(dae, intervals, t0, duration, p)`` builds the
+    NLP from symbols of the type of ``p`` (:meth:`symbol_type`)."""
 
     name = "transcription"
-    symbols = ca.SX
+    symbols = "auto"             # 'auto', 'SX' or 'MX'
+    points_per_interval = 1
+
+    def symbol_type(self, dae, intervals):
+        """``casadi.SX`` or ``casadi.MX`` for this DAE and mesh."""
+        if self.symbols == "auto":
+            size = (intervals * self.points_per_interval + 1) * \
+                dae.residual_function().n_instructions()
+            return ca.SX if size <= SX_LIMIT else ca.MX
+        return {"SX": ca.SX, "MX": ca.MX}[self.symbols]
+
+    def _set_symbols(self, symbols):
+        if symbols not in ("auto", "SX", "MX"):
+            raise ValueError(f"symbols must be 'auto', 'SX' or 'MX', got {symbols!r}")
+        self.symbols = symbols
 
     def discretize(self, dae, intervals, t0, duration) -> Discretization:
         raise NotImplementedError
@@ -119,8 +140,11 @@ class Trapezoidal(Transcription):
 
     name = "trapezoidal"
 
+    def __init__(self, symbols="auto"):
+        self._set_symbols(symbols)
+
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization(symbols=self.symbols)
+        disc = Discretization(symbols=type(p))
         h = duration / intervals
         for k in range(intervals + 1):
             tau = k / intervals
@@ -142,11 +166,14 @@ class HermiteSimpson(Transcription):
 
     name = "hermite_simpson"
 
-    def __init__(self, interpolate_control_midpoints=True):
+    points_per_interval = 2
+
+    def __init__(self, interpolate_control_midpoints=True, symbols="auto"):
         self.interpolate_control_midpoints = interpolate_control_midpoints
+        self._set_symbols(symbols)
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization(symbols=self.symbols)
+        disc = Discretization(symbols=type(p))
         h = duration / intervals
         x, xdot, z, u = self._point_variables(disc, dae, 0.0, "0")
         node = Point(t0, x, xdot, z, u, h / 6, True, 0.0)
@@ -170,7 +197,8 @@ class HermiteSimpson(Transcription):
         return disc
 
     def __repr__(self):
-        return f"HermiteSimpson(interpolate_control_midpoints={self.interpolate_control_midpoints})"
+        return (f"HermiteSimpson(interpolate_control_midpoints="
+                f"{self.interpolate_control_midpoints}, symbols={self.symbols!r})")
 
 
 class Radau(Transcription):
@@ -185,10 +213,12 @@ class Radau(Transcription):
 
     name = "radau"
 
-    def __init__(self, degree=3):
+    def __init__(self, degree=3, symbols="auto"):
         if int(degree) != degree or degree < 1:
             raise ValueError(f"Radau degree must be an integer >= 1, got {degree!r}")
         self.degree = int(degree)
+        self.points_per_interval = self.degree
+        self._set_symbols(symbols)
         self.tau = np.append(0.0, ca.collocation_points(self.degree, "radau"))
         self.derivative, self.weights = self._coefficients(self.tau)
 
@@ -213,7 +243,7 @@ class Radau(Transcription):
         return sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization(symbols=self.symbols)
+        disc = Discretization(symbols=type(p))
         h = duration / intervals
         x0 = disc.variable("x", dae.nx, 0.0, "x_0")
         start = Point(t0, x0, None, None, None, 0.0, True, 0.0)
@@ -239,7 +269,7 @@ class Radau(Transcription):
         return disc
 
     def __repr__(self):
-        return f"Radau(degree={self.degree})"
+        return f"Radau(degree={self.degree}, symbols={self.symbols!r})"
 
 
 class MultipleShooting(Transcription):
@@ -254,7 +284,7 @@ class MultipleShooting(Transcription):
     """
 
     name = "multiple_shooting"
-    symbols = ca.MX
+    symbols = "MX"
 
     def __init__(self, integrator="backward_euler", steps_per_interval=1, stages=None):
         from symmuscle.simulation.integrators import check_integrator
