@@ -70,20 +70,34 @@ def measure(t_final=1.0, h=0.0005, noise=0.0, seed=0):
     times and the 'measured' mass position and tendon forces, with relative
     Gaussian noise of standard deviation ``noise`` (0.01 = 1 %)."""
     result = simulate(build_model(TRUE_EXCITATIONS), t_final, h, "radau_iia")
-    rng = np.random.default_rng(seed)
     data = {"mass.position.x": result["mass.position"][:, 0],
             "left.force": result["left.force"], "right.force": result["right.force"]}
+    return result.t, add_noise(data, noise, seed), result
+
+
+def add_noise(data, noise, seed=0):
+    """``data`` with relative Gaussian noise of standard deviation ``noise``
+    (of the position's spread, of each force's magnitude)."""
+    rng = np.random.default_rng(seed)
     noisy = {}
     for name, values in data.items():
         scale = np.std(values) if name.startswith("mass") else np.abs(values)
         noisy[name] = values + noise * scale * rng.standard_normal(values.shape)
-    return result.t, noisy, result
+    return noisy
 
 
 def recover(times, data, intervals=100, transcription="hermite_simpson", quiet=True,
             effort_weight=1e-6):
     """Find excitations reproducing ``data`` (position and tendon forces);
     returns the solution of the tracking problem."""
+    problem = tracking_problem(times, data, intervals, transcription, effort_weight)
+    return problem.solve(quiet=quiet)
+
+
+def tracking_problem(times, data, intervals=100, transcription="hermite_simpson",
+                     effort_weight=1e-6):
+    """The problem :func:`recover` solves; :func:`set_data` gives it other
+    data of the same sample times without rebuilding it."""
     model = build_model()
     dae = model.dae().to_implicit_dae()
     problem = OptimalControlProblem(dae, t_final=float(times[-1]), intervals=intervals,
@@ -98,7 +112,17 @@ def recover(times, data, intervals=100, transcription="hermite_simpson", quiet=T
         problem.set_initial(f"mass.velocity.{coordinate}", 0.0)
     problem.set_initial("mass.velocity.x", 0.0)
     guess_states_from_data(problem, model, times, data)
-    return problem.solve(quiet=quiet)
+    return problem
+
+
+def set_data(problem, times, data):
+    """New measurements (same sample times) for a :func:`tracking_problem`:
+    references and state guesses."""
+    problem.set_reference("mass.position.x", data["mass.position.x"])
+    for name in ("left", "right"):
+        problem.set_reference(f"{name}.force", data[f"{name}.force"])
+    guess_states_from_data(problem, build_model(), times, data)
+    return problem
 
 
 def guess_states_from_data(problem, model, times, data):
