@@ -8,7 +8,6 @@ import csv
 import casadi as ca
 import numpy as np
 
-from .transcriptions import map_over_points
 
 
 class SolveError(RuntimeError):
@@ -89,6 +88,7 @@ class Solution:
             results[key] = values[offset:offset + size]
             offset += size
         points = nlp.disc.points
+        cls._evaluate_outputs(problem.dae, points, results)
         time = np.array([results[("t", k)][0] for k in range(len(points))])
         tau = np.array([pt.tau for pt in points])
         is_node = np.array([pt.is_node for pt in points])
@@ -102,6 +102,28 @@ class Solution:
                  for k, goal in enumerate(problem.goals)}
         parameters = {name: float(results[("parameter", name)][0]) for name in nlp.parameters}
         return cls(problem, time, tau, is_node, series, goals, objective, stats, parameters)
+
+    @staticmethod
+    def _evaluate_outputs(dae, points, results):
+        """The DAE's outputs at every point with rate and controls, by one
+        numeric mapped call (stored as ``results[("output", k)]``)."""
+        where = [k for k in range(len(points)) if ("u", k) in results and ("xdot", k) in results]
+        if not dae.outputs or not where:
+            return
+        def column(kind, size):
+            if size == 0 or any((kind, k) not in results for k in where):
+                return np.zeros((size, len(where)))
+            return np.column_stack([results[(kind, k)] for k in where])
+
+        values = dae.output_function().map(len(where))(
+            column("xdot", dae.nx), column("x", dae.nx), column("z", dae.nz),
+            column("u", dae.nu),
+            np.repeat(results[("p",)].reshape(-1, 1), len(where), axis=1),
+            np.array([[results[("t", k)][0] for k in where]]))
+        values = values if isinstance(values, (list, tuple)) else [values]
+        rows = np.vstack([np.asarray(v).reshape(1, -1) for v in values])
+        for j, k in enumerate(where):
+            results[("output", k)] = rows[:, j]
 
     @staticmethod
     def _layout(problem, nlp):
@@ -119,14 +141,7 @@ class Solution:
             for kind in ("x", "xdot", "z", "u"):
                 if getattr(pt, kind) is not None:
                     request((kind, k), getattr(pt, kind))
-        output_points = [k for k, pt in enumerate(points)
-                         if pt.u is not None and pt.xdot is not None]
-        if problem.dae.outputs and output_points:
-            rows = ca.vertcat(*map_over_points(problem.dae.output_function(),
-                                               [points[k] for k in output_points],
-                                               nlp.trajectory.p))
-            for column, k in enumerate(output_points):
-                request(("output", k), rows[:, column])
+        request(("p",), nlp.trajectory.p)
         for k, value in enumerate(nlp.goal_values):
             request(("goal", k), value)
         for name, symbol in nlp.parameters.items():
