@@ -13,8 +13,14 @@ wall time); the growth exponent is the slope of log(time) against
 log(size), fitted by least squares, for the whole solve and per Ipopt
 iteration (iteration counts vary from problem to problem).
 
-Usage: ``python benchmarks/bench_ocp_scaling.py [--repeat 3] [--quick]``;
-writes ``benchmarks/results/ocp_scaling.json``.
+Variants (measured for the README's table): ``--guess midrange`` starts
+the excitations at 0.5 instead of the model's 0.2 (at which the initial
+muscle lengths are in equilibrium), ``--hessian limited-memory`` uses
+Ipopt's L-BFGS instead of the exact Hessian.
+
+Usage: ``python benchmarks/bench_ocp_scaling.py [--repeat 3] [--quick]
+[--meshes 25 50] [--muscles 1 2 4]``; writes
+``benchmarks/results/ocp_scaling.json``.
 """
 
 from __future__ import annotations
@@ -54,14 +60,23 @@ def star_model(muscles: int) -> MechModel:
         material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
         material.fibre_damping = 0.1        # regularizes the equilibrium at low activation
         muscle.set_material(material)
-        muscle.set_excitation(0.2)
+        muscle.set_excitation(EXCITATION)
         mech.attach_axial_spring(anchor, mass, muscle)
     return mech
 
 
-def circle_problem(muscles: int, intervals: int) -> OptimalControlProblem:
+EXCITATION = 0.2      # the model's excitation: its muscle lengths are in equilibrium there
+
+
+def circle_problem(muscles: int, intervals: int, guess="model") -> OptimalControlProblem:
+    """The tracking problem; ``guess='model'`` starts the excitations at the
+    model's 0.2, consistent with the initial muscle lengths (equilibrium at
+    that excitation), ``'midrange'`` at 0.5."""
     dae = star_model(muscles).dae().to_implicit_dae()
     problem = OptimalControlProblem(dae, t_final=1.0, intervals=intervals)
+    if guess == "model":
+        for i in range(muscles):
+            problem.set_guess(f"m{i}.excitation", EXCITATION)
     t = np.linspace(0, 1, 201)
     problem.track("mass.position.x", t, 0.01 * np.sin(2 * np.pi * t), weight=1e4)
     problem.track("mass.position.y", t, 0.01 * (1 - np.cos(2 * np.pi * t)), weight=1e4)
@@ -72,19 +87,24 @@ def circle_problem(muscles: int, intervals: int) -> OptimalControlProblem:
     return problem
 
 
-def timed_solve(muscles, intervals, repeat):
+def timed_solve(muscles, intervals, repeat, guess="model", hessian="exact"):
     times, iterations = [], None
+    options = {"ipopt": {"hessian_approximation": hessian}} if hessian != "exact" else None
     for _ in range(repeat):
         start = time.perf_counter()
-        solution = circle_problem(muscles, intervals).solve(quiet=True, tolerance=1e-6)
+        solution = circle_problem(muscles, intervals, guess).solve(quiet=True, tolerance=1e-6,
+                                                                   options=options)
         times.append(time.perf_counter() - start)
         iterations = solution.iterations
-    return {"muscles": muscles, "intervals": intervals, "median_s": statistics.median(times),
+    return {"muscles": muscles, "intervals": intervals, "guess": guess, "hessian": hessian,
+            "median_s": statistics.median(times),
             "times_s": times, "iterations": iterations,
             "build_s": solution.stats["build_time"], "status": solution.stats["return_status"]}
 
 
 def growth_exponent(sizes, times):
+    if len(sizes) < 2:
+        return float("nan")
     slope, _ = np.polyfit(np.log(sizes), np.log(times), 1)
     return float(slope)
 
@@ -95,21 +115,27 @@ def main():
     parser.add_argument("--quick", action="store_true", help="smaller sweeps (for a smoke run)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_scaling.json"))
+    parser.add_argument("--meshes", type=int, nargs="*", help="interval counts (2 muscles)")
+    parser.add_argument("--muscles", type=int, nargs="*", help="muscle counts (50 intervals)")
+    parser.add_argument("--guess", choices=["model", "midrange"], default="model",
+                        help="initial excitation guess (default: the model's, consistent)")
+    parser.add_argument("--hessian", choices=["exact", "limited-memory"], default="exact")
     args = parser.parse_args()
-    meshes = [25, 50, 100] if args.quick else [25, 50, 100, 200, 400]
-    counts = [1, 2, 4] if args.quick else [1, 2, 4, 8, 16, 32]
+    meshes = args.meshes or ([25, 50, 100] if args.quick else [25, 50, 100, 200, 400])
+    counts = args.muscles or ([1, 2, 4] if args.quick else [1, 2, 4, 8, 16, 32])
     mesh_rows, muscle_rows = [], []
     for n in meshes:
-        mesh_rows.append(timed_solve(2, n, args.repeat))
+        mesh_rows.append(timed_solve(2, n, args.repeat, args.guess, args.hessian))
         print(f"2 muscles, {n:4d} intervals: {mesh_rows[-1]['median_s']:8.3f} s "
               f"({mesh_rows[-1]['iterations']} iterations, {mesh_rows[-1]['status']})", flush=True)
     for m in counts:
-        muscle_rows.append(timed_solve(m, 50, args.repeat))
+        muscle_rows.append(timed_solve(m, 50, args.repeat, args.guess, args.hessian))
         print(f"{m:2d} muscles,   50 intervals: {muscle_rows[-1]['median_s']:8.3f} s "
               f"({muscle_rows[-1]['iterations']} iterations, {muscle_rows[-1]['status']})",
               flush=True)
     result = {
         "mesh_sweep": mesh_rows, "muscle_sweep": muscle_rows, "repeat": args.repeat,
+        "guess": args.guess, "hessian": args.hessian, "load_average": os.getloadavg(),
         "mesh_growth_exponent": growth_exponent(meshes, [r["median_s"] for r in mesh_rows]),
         "muscle_growth_exponent": growth_exponent(counts, [r["median_s"] for r in muscle_rows]),
         "mesh_growth_exponent_per_iteration": growth_exponent(
