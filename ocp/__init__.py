@@ -5,7 +5,11 @@ excitation tracking with Ipopt.
     problem.set_bounds("height", 0.14, 0.16)
     problem.set_initial("height", 0.15); problem.set_final("height", 0.14)
     problem.minimize_final_time()
-    solution = problem.solve()
+    solution = problem.solve()            # builds the NLP and the solver once
+    problem.set_final("height", 0.145)
+    again = problem.solve()               # numbers only: nothing is rebuilt
+
+    results = solve_many(recipe, arguments)   # a batch on a process pool or a Dask cluster
 """
 
 from .batch import BatchResult, solve_many

@@ -9,6 +9,8 @@ value, bound or initial state needs no new NLP and no new solver.
 
 from __future__ import annotations
 
+import time
+
 import casadi as ca
 import numpy as np
 
@@ -42,8 +44,6 @@ class TranscribedNLP:
     def solver(self, settings):
         """A ``casadi.nlpsol`` for these settings, built on first use; returns
         ``(solver, seconds spent building it now)``."""
-        import time
-
         key = settings.key()
         if key in self._solvers:
             return self._solvers[key], 0.0
