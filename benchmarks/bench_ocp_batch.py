@@ -13,6 +13,10 @@ with 1 % noise, one seed each).  Three ways, in this order, in one run:
   on a local process pool (each worker builds once).
 
 Results must be identical in all three (checked); wall times are reported.
+BLAS runs single-threaded (``OMP_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS``
+default to 1 here): with its own threads in every worker the pool
+oversubscribed the cores and gained nothing, while one serial solve did not
+get faster with them either.
 Usage: ``python benchmarks/bench_ocp_batch.py [--solves 64 --workers 2]``;
 writes ``benchmarks/results/ocp_batch.json``.
 """
@@ -23,11 +27,14 @@ import argparse
 import os
 import time
 
-import numpy as np
+for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")          # before numpy and casadi load BLAS
 
-import ocp
-from common import write_json
-from ocp import excitation_tracking as et
+import numpy as np  # noqa: E402
+
+import ocp  # noqa: E402
+from common import write_json  # noqa: E402
+from ocp import excitation_tracking as et  # noqa: E402
 
 SETTINGS = {"intervals": 25}
 _MEASURED = {}
