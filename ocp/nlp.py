@@ -9,6 +9,8 @@ value, bound or initial state needs no new NLP and no new solver.
 
 from __future__ import annotations
 
+import time
+
 import casadi as ca
 import numpy as np
 
@@ -22,9 +24,10 @@ class TranscribedNLP:
         self.w, self.g, self.f = w, g, f
         self.lbg, self.ubg = lbg, ubg
         self.goal_values, self.blocks = goal_values, blocks
-        self.parameters = parameters            # estimated parameter name -> MX symbol
+        self.parameters = parameters            # estimated parameter name -> symbol
         self.structure_key = structure_key
-        self.P = ca.vertcat(ca.MX(0, 1), *[symbol for symbol, _ in trajectory.parameters])
+        self.symbols = trajectory.symbols       # casadi.SX or casadi.MX
+        self.P = ca.vertcat(self.symbols(0, 1), *[symbol for symbol, _ in trajectory.parameters])
         self._solvers = {}
         self._evaluators = {}
 
@@ -41,8 +44,6 @@ class TranscribedNLP:
     def solver(self, settings):
         """A ``casadi.nlpsol`` for these settings, built on first use; returns
         ``(solver, seconds spent building it now)``."""
-        import time
-
         key = settings.key()
         if key in self._solvers:
             return self._solvers[key], 0.0

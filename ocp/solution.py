@@ -8,7 +8,6 @@ import csv
 import casadi as ca
 import numpy as np
 
-from .transcriptions import map_over_points
 
 
 class SolveError(RuntimeError):
@@ -26,6 +25,30 @@ class SolveError(RuntimeError):
             f"the optimal control solve did not succeed: {status} after "
             f"{stats.get('iter_count', '?')} iterations (objective {solution.objective:.6g}, "
             f"constraint violation {violation:.3g}); the last iterate is in .solution")
+
+
+class VariableNames:
+    """The names of a DAE's variables and outputs without its expressions
+    (what a :class:`Solution` needs to be read, pickled or sent elsewhere)."""
+
+    def __init__(self, dae):
+        self.state_names = list(dae.state_names)
+        self.algebraic_names = list(dae.algebraic_names)
+        self.control_names = list(dae.control_names)
+        self.parameter_names = list(dae.parameter_names)
+        self.outputs = {name: None for name in dae.outputs}
+
+    def index(self, name):
+        """``(kind, i)`` of a named variable, as :meth:`symmuscle.dae.ImplicitDAE.index`."""
+        for kind, names in (("x", self.state_names), ("z", self.algebraic_names),
+                            ("u", self.control_names)):
+            if name in names:
+                return kind, names.index(name)
+        if name in self.outputs:
+            return "output", name
+        raise ValueError(f"unknown variable {name!r}; states {self.state_names}, algebraics "
+                         f"{self.algebraic_names}, controls {self.control_names}, outputs "
+                         f"{sorted(self.outputs)}")
 
 
 class Solution:
@@ -65,6 +88,7 @@ class Solution:
             results[key] = values[offset:offset + size]
             offset += size
         points = nlp.disc.points
+        cls._evaluate_outputs(problem.dae, points, results)
         time = np.array([results[("t", k)][0] for k in range(len(points))])
         tau = np.array([pt.tau for pt in points])
         is_node = np.array([pt.is_node for pt in points])
@@ -80,35 +104,65 @@ class Solution:
         return cls(problem, time, tau, is_node, series, goals, objective, stats, parameters)
 
     @staticmethod
+    def _evaluate_outputs(dae, points, results):
+        """The DAE's outputs at every point with rate and controls, by one
+        numeric mapped call (stored as ``results[("output", k)]``)."""
+        where = [k for k in range(len(points)) if ("u", k) in results and ("xdot", k) in results]
+        if not dae.outputs or not where:
+            return
+        def column(kind, size):
+            if size == 0 or any((kind, k) not in results for k in where):
+                return np.zeros((size, len(where)))
+            return np.column_stack([results[(kind, k)] for k in where])
+
+        values = dae.output_function().map(len(where))(
+            column("xdot", dae.nx), column("x", dae.nx), column("z", dae.nz),
+            column("u", dae.nu),
+            np.repeat(results[("p",)].reshape(-1, 1), len(where), axis=1),
+            np.array([[results[("t", k)][0] for k in where]]))
+        values = values if isinstance(values, (list, tuple)) else [values]
+        rows = np.vstack([np.asarray(v).reshape(1, -1) for v in values])
+        for j, k in enumerate(where):
+            results[("output", k)] = rows[:, j]
+
+    @staticmethod
     def _layout(problem, nlp):
         """Which values a solution reads (keys and sizes) and one function of
         ``(w, P)`` computing them all; built once per NLP."""
         points = nlp.disc.points
         pending = []          # (key, expression)
+        sym = nlp.symbols
 
         def request(key, expr):
-            pending.append((key, ca.MX(expr)))
+            pending.append((key, sym(expr)))
 
         for k, pt in enumerate(points):
             request(("t", k), pt.t)
             for kind in ("x", "xdot", "z", "u"):
                 if getattr(pt, kind) is not None:
                     request((kind, k), getattr(pt, kind))
-        output_points = [k for k, pt in enumerate(points)
-                         if pt.u is not None and pt.xdot is not None]
-        if problem.dae.outputs and output_points:
-            rows = ca.vertcat(*map_over_points(problem.dae.output_function(),
-                                               [points[k] for k in output_points],
-                                               nlp.trajectory.p))
-            for column, k in enumerate(output_points):
-                request(("output", k), rows[:, column])
+        request(("p",), nlp.trajectory.p)
         for k, value in enumerate(nlp.goal_values):
             request(("goal", k), value)
         for name, symbol in nlp.parameters.items():
             request(("parameter", name), symbol)
         evaluate = ca.Function("evaluate", [nlp.w, nlp.P],
-                               [ca.vertcat(ca.MX(0, 1), *[e for _, e in pending])])
+                               [ca.vertcat(sym(0, 1), *[e for _, e in pending])])
         return [(key, expr.numel()) for key, expr in pending], evaluate
+
+    def detached(self) -> "Solution":
+        """A copy without the problem and its CasADi graphs (``problem`` is
+        None), which pickles: what a batch sends back from its workers."""
+        copy = object.__new__(type(self))
+        copy.__dict__.update(self.__dict__)
+        copy.problem = None
+        copy.dae = VariableNames(self.dae)
+        return copy
+
+    def __getstate__(self):
+        if self.problem is not None:
+            return self.detached().__dict__
+        return dict(self.__dict__)
 
     # -- access ----------------------------------------------------------------------
     def series(self, kind):

@@ -17,10 +17,15 @@ integrated.
   Radau IIA, solved by Newton inside the NLP) from node to node, with controls
   held constant over each interval.
 
-The residual ``F = 0`` holds at every point that has ``xdot``.  Decision
-variables are ``casadi.MX`` symbols and the residual enters as calls of the
-DAE's residual function, so that building a problem costs the same for every
-point; the solver may expand the graph to SX for fast evaluation.
+The residual ``F = 0`` holds at every point that has ``xdot``, as one
+mapped call of the DAE's residual function.  The NLP is built from
+``casadi.SX`` symbols (the call inlines the residual: one flat graph, fast to
+evaluate, slow to build when large) or ``casadi.MX`` ones (one node calls
+the residual function for all points: cheap to build whatever the mesh).
+``Transcription.symbol_type`` chooses: ``symbols='auto'`` (default) takes SX
+while points x residual instructions stay below :data:`SX_LIMIT`, measured
+on the hanging muscle (138 instructions) and the Millard antagonists (679);
+multiple shooting, whose step is a rootfinder, always uses MX.
 """
 
 from __future__ import annotations
@@ -36,10 +41,10 @@ class Point:
     """One time point of a transcribed trajectory."""
 
     t: object                     # float, or an expression of a free final time
-    x: ca.MX
-    xdot: ca.MX | None
-    z: ca.MX | None
-    u: ca.MX | None
+    x: object                     # casadi.SX or casadi.MX
+    xdot: object | None
+    z: object | None
+    u: object | None
     weight: object                # quadrature weight of the point (0 if none)
     is_node: bool                 # a mesh node (as opposed to an interior point)
     tau: float                    # normalized time in [0, 1] over the horizon
@@ -47,8 +52,9 @@ class Point:
 
 def map_over_points(function, points, p):
     """``function(xdot, x, z, u, p, t)`` at every point, as one mapped call;
-    returns its outputs, one column per point."""
-    stack = lambda parts: ca.horzcat(*[ca.MX(part) for part in parts])  # noqa: E731
+    returns its outputs, one column per point (SX or MX, as ``p``)."""
+    kind = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
+    stack = lambda parts: ca.horzcat(*[kind(part) for part in parts])  # noqa: E731
     mapped = function.map(len(points), "serial")
     values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
                     stack(pt.z for pt in points), stack(pt.u for pt in points),
@@ -61,13 +67,14 @@ class Discretization:
     """Decision variables (blocks with a kind for bounds and guesses),
     constraints and points."""
 
-    variables: list = field(default_factory=list)   # [(kind, MX, tau)]
-    constraints: list = field(default_factory=list)  # [MX] equalities
+    variables: list = field(default_factory=list)   # [(kind, symbol, tau)]
+    constraints: list = field(default_factory=list)  # [expression] equalities
     points: list = field(default_factory=list)
     residual_points: list = field(default_factory=list)  # points where F = 0 holds
+    symbols: type = ca.SX                            # casadi.SX or casadi.MX
 
     def variable(self, kind, n, tau, name):
-        symbol = ca.MX.sym(name, n)
+        symbol = self.symbols.sym(name, n)
         self.variables.append((kind, symbol, tau))
         return symbol
 
@@ -83,10 +90,30 @@ class Discretization:
         self.equal(ca.vec(map_over_points(dae.residual_function(), points, p)[0]))
 
 
+#: Largest (points x residual instructions) for which ``symbols='auto'`` builds in SX.
+SX_LIMIT = 20000
+
+
 class Transcription:
-    """Base class: ``discretize(dae, intervals, t0, duration)``."""
+    """Base class: ``discretize(dae, intervals, t0, duration, p)`` builds the
+    NLP from symbols of the type of ``p`` (:meth:`symbol_type`)."""
 
     name = "transcription"
+    symbols = "auto"             # 'auto', 'SX' or 'MX'
+    points_per_interval = 1
+
+    def symbol_type(self, dae, intervals):
+        """``casadi.SX`` or ``casadi.MX`` for this DAE and mesh."""
+        if self.symbols == "auto":
+            size = (intervals * self.points_per_interval + 1) * \
+                dae.residual_function().n_instructions()
+            return ca.SX if size <= SX_LIMIT else ca.MX
+        return {"SX": ca.SX, "MX": ca.MX}[self.symbols]
+
+    def _set_symbols(self, symbols):
+        if symbols not in ("auto", "SX", "MX"):
+            raise ValueError(f"symbols must be 'auto', 'SX' or 'MX', got {symbols!r}")
+        self.symbols = symbols
 
     def discretize(self, dae, intervals, t0, duration) -> Discretization:
         raise NotImplementedError
@@ -113,8 +140,11 @@ class Trapezoidal(Transcription):
 
     name = "trapezoidal"
 
+    def __init__(self, symbols="auto"):
+        self._set_symbols(symbols)
+
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization()
+        disc = Discretization(symbols=type(p))
         h = duration / intervals
         for k in range(intervals + 1):
             tau = k / intervals
@@ -136,11 +166,14 @@ class HermiteSimpson(Transcription):
 
     name = "hermite_simpson"
 
-    def __init__(self, interpolate_control_midpoints=True):
+    points_per_interval = 2
+
+    def __init__(self, interpolate_control_midpoints=True, symbols="auto"):
         self.interpolate_control_midpoints = interpolate_control_midpoints
+        self._set_symbols(symbols)
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization()
+        disc = Discretization(symbols=type(p))
         h = duration / intervals
         x, xdot, z, u = self._point_variables(disc, dae, 0.0, "0")
         node = Point(t0, x, xdot, z, u, h / 6, True, 0.0)
@@ -164,7 +197,8 @@ class HermiteSimpson(Transcription):
         return disc
 
     def __repr__(self):
-        return f"HermiteSimpson(interpolate_control_midpoints={self.interpolate_control_midpoints})"
+        return (f"HermiteSimpson(interpolate_control_midpoints="
+                f"{self.interpolate_control_midpoints}, symbols={self.symbols!r})")
 
 
 class Radau(Transcription):
@@ -179,10 +213,12 @@ class Radau(Transcription):
 
     name = "radau"
 
-    def __init__(self, degree=3):
+    def __init__(self, degree=3, symbols="auto"):
         if int(degree) != degree or degree < 1:
             raise ValueError(f"Radau degree must be an integer >= 1, got {degree!r}")
         self.degree = int(degree)
+        self.points_per_interval = self.degree
+        self._set_symbols(symbols)
         self.tau = np.append(0.0, ca.collocation_points(self.degree, "radau"))
         self.derivative, self.weights = self._coefficients(self.tau)
 
@@ -207,7 +243,7 @@ class Radau(Transcription):
         return sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
 
     def discretize(self, dae, intervals, t0, duration, p):
-        disc = Discretization()
+        disc = Discretization(symbols=type(p))
         h = duration / intervals
         x0 = disc.variable("x", dae.nx, 0.0, "x_0")
         start = Point(t0, x0, None, None, None, 0.0, True, 0.0)
@@ -233,7 +269,7 @@ class Radau(Transcription):
         return disc
 
     def __repr__(self):
-        return f"Radau(degree={self.degree})"
+        return f"Radau(degree={self.degree}, symbols={self.symbols!r})"
 
 
 class MultipleShooting(Transcription):
@@ -248,6 +284,7 @@ class MultipleShooting(Transcription):
     """
 
     name = "multiple_shooting"
+    symbols = "MX"
 
     def __init__(self, integrator="backward_euler", steps_per_interval=1, stages=None):
         from symmuscle.simulation.integrators import check_integrator
@@ -266,7 +303,7 @@ class MultipleShooting(Transcription):
             raise ValueError("multiple shooting needs a DAE without algebraic variables")
         step = build_step_function(dae.residual_function(), dae.nx, dae.nu, dae.np, self.stages,
                                    tol=1e-12, max_iter=50, name="shooting_step")
-        disc = Discretization()
+        disc = Discretization(symbols=ca.MX)
         h = duration / intervals
         substep = h / self.steps_per_interval
         nodes = [disc.variable("x", dae.nx, k / intervals, f"x_{k}") for k in range(intervals + 1)]
