@@ -157,13 +157,17 @@ def _symbolic_shape(args):
 
 
 def evaluate_symbolic(build: Callable, args: Sequence[Value], names: Sequence[str],
-                      parameters: Sequence[Any] = ()) -> list:
+                      parameters: Sequence[Any] = (), per_output_guard: bool = False) -> list:
     """Evaluate ``build`` on symbolic arguments.
 
     ``build(*symbols)`` returns a list of expressions; the arguments are
     substituted into them.  Arguments of mixed kinds (floats with SX, say) are
     promoted to the symbolic type, which is MX if any argument or any of the
     ``parameters`` (symbolic properties used inside ``build``) is MX, else SX.
+    Every output is NaN where any argument is NaN; with ``per_output_guard``
+    each output is guarded only by the arguments it depends on (for laws that
+    return several quantities, e.g. a residual of a rate and a tension that
+    must stay a function of the state alone).
     """
     check_bounded_arguments(args, names)
     kind = symbol_type(list(args) + list(parameters)) or ca.SX
@@ -180,10 +184,13 @@ def evaluate_symbolic(build: Callable, args: Sequence[Value], names: Sequence[st
             v = ca.repmat(v, shape[0] // v.shape[0], shape[1] // v.shape[1])
         values.append(v)
     # NaN guards on the symbolic arguments (and on numbers that are NaN)
-    guarded = [v for a, v in zip(args, values)
+    guarded = [i for i, a in enumerate(args)
                if is_symbolic(a) or np.isnan(np.asarray(a, dtype=float)).any()]
+    uses = [[i for i in guarded if not per_output_guard or ca.depends_on(out, symbols[i])]
+            for out in outputs]
     outputs = ca.substitute(outputs, symbols, values)
-    return propagate_nan(outputs, guarded) if guarded else outputs
+    return [propagate_nan([out], [values[i] for i in used])[0] if used else out
+            for out, used in zip(outputs, uses)]
 
 
 def evaluate_numeric(function: ca.Function, args: Sequence[Value],

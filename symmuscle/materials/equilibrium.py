@@ -375,8 +375,9 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
             def build(l, lm, vm, a):
                 residual, tension = self._regularized_pair(l, lm, vm, a)
                 return [residual, self.max_iso_force * tension]
+            # the tension must not depend on the rate vm (it is an output of the state)
             return tuple(evaluate_symbolic(build, args, RESIDUAL_ARGUMENTS,
-                                           self.properties().values()))
+                                           self.properties().values(), per_output_guard=True))
         return tuple(evaluate_numeric(self._compiled_function(("regularized_pair",)), args))
 
     # -- rigid tendon -----------------------------------------------------------
