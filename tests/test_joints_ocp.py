@@ -30,7 +30,7 @@ def test_minimum_time_on_a_slider_is_bang_bang():
     model = slider_model()
     problem = ocp.OptimalControlProblem(model, ocp.FreeTime(0.1, 3.0, 1.0), intervals=40)
     assert problem.bounds["rail_z.value"] == (-0.1, 1.0)       # the coordinate's range
-    assert problem.bounds["push.control"] == (-1.0, 1.0)
+    assert problem.physical_bounds["push.control"] == (-1.0, 1.0)   # the control range
     for name, start, end in (("rail_z.value", 0.0, 0.8), ("rail_z.speed", 0.0, 0.0)):
         problem.set_initial(name, start)
         problem.set_final(name, end)

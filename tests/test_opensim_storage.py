@@ -216,7 +216,7 @@ def test_moco_accepts_our_arm_simulation_for_the_arm_model():
 
 def test_solution_writer_on_a_fresh_solve(tmp_path):
     from ocp.reference_problems import hanging_muscle_problem
-    solution = hanging_muscle_problem(intervals=8).solve(quiet=True)
+    solution = hanging_muscle_problem(intervals=8, built_from="dae").solve(quiet=True)
     assert solution.success
     rename = {"height": "/jointset/slider/height/value",
               "excitation": "/forceset/muscle"}

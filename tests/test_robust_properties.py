@@ -14,6 +14,7 @@ import symmuscle as sm
 from symmuscle import materials
 from symmuscle.attributes import OPENSIM_NAMES
 from symmuscle.controllers import make_controller
+from symmuscle.materials.millard2012 import OptionalProperty
 from symmuscle.model import AxialSpring, FrameMarker, MechModel, Muscle, Particle, RigidBody
 
 MATERIAL_CLASSES = [getattr(materials, n) for n in materials.__all__
@@ -40,6 +41,8 @@ def test_every_concrete_material_is_covered():
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "1.5", True, None, [1.0, 2.0],
                                  np.array([1.0, 2.0])], ids=repr)
 def test_float_properties_refuse_non_finite_and_non_numbers(cls, name, bad):
+    if bad is None and isinstance(cls.property_descriptors()[name], OptionalProperty):
+        pytest.skip("None means 'not set' for an optional property (OpenSim's fitted value)")
     material = cls()
     old = getattr(material, name)
     with pytest.raises(ValueError) as info:
@@ -195,9 +198,11 @@ def test_the_opensim_name_table_agrees_with_the_model_file_importer():
     from symmuscle.opensim_io.mapping import SUPPORTED_CLASSES
 
     for material_class, mappings in SUPPORTED_CLASSES.values():
+        if not isinstance(material_class, type):   # a factory of the OpenSim variant
+            material_class = type(material_class())
         for mapping in mappings:
-            if mapping.symmuscle is None:
-                continue
+            if mapping.symmuscle is None or "/" in mapping.opensim:
+                continue   # unmapped, or a property of a curve object (not a muscle attribute)
             assert OPENSIM_NAMES.get(mapping.opensim, mapping.opensim) == mapping.symmuscle, \
                 mapping.opensim
             assert mapping.symmuscle in material_class.property_descriptors()

@@ -71,12 +71,15 @@ def test_nan_excitation_from_the_command_line_fails_and_writes_nothing(tmp_path)
     assert not (tmp_path / "simple_muscle.csv").exists()
 
 
-def test_nan_rest_length_fails_at_the_first_step():
-    with pytest.raises(SimulationError, match="not finite") as failure:
-        simulate(falling_particle(rest_length=math.nan), 1.0, 0.01)
-    error = failure.value
-    assert error.time == 0 and error.step == (0.0, 0.01) and math.isnan(error.residual_norm)
-    assert len(error.result.t) == 1      # only the initial sample
+def test_nan_rest_length_is_refused_by_the_spring():
+    with pytest.raises(ValueError, match="rest_length"):
+        falling_particle(rest_length=math.nan)
+
+
+def test_nan_from_the_start_is_refused_before_the_first_step():
+    """A driven point that is NaN from t = 0 (nothing a component can refuse)."""
+    with pytest.raises(ValueError, match="initial outputs .* are not finite"):
+        simulate(falling_particle(prescribed=lambda t: [t * ca.DM.nan(), 0, 0]), 1.0, 0.01)
 
 
 SIMULATOR = Simulator(falling_particle(), 0.01)
@@ -99,9 +102,9 @@ def test_non_finite_initial_state_is_refused(value, index):
 
 def test_infinite_damping_is_a_failure_not_a_frozen_body():
     model = falling_particle()
-    model.get("spring").material.damping = math.inf
     with pytest.raises((SimulationError, ValueError)):
-        simulate(model, 0.5, 0.01)
+        model.get("spring").material.damping = math.inf     # refused as a property, or
+        simulate(model, 0.5, 0.01)                           # a failed step, never a result
 
 
 @pytest.mark.parametrize("t_bad", [0.305, 1.37])

@@ -47,7 +47,10 @@ def test_a_nan_region_never_gives_a_length_with_a_nan_residual(root, hole, width
 @pytest.mark.parametrize("name, value", [("fibre_damping", math.inf)])
 def test_stepping_with_an_infinite_property_raises(name, value):
     m = sm.Millard2012AxialMuscle(10.0, LO, T, 0.3)
-    setattr(m, name, value)
+    try:
+        setattr(m, name, value)
+    except ValueError:
+        return      # refused as a property: fine too
     with pytest.raises(RootSolveError, match="NaN"):
         m.compute_f(1.0, 0.0, 0.0, 1.0)
 
