@@ -48,7 +48,8 @@ BLOCKS = python_blocks()
 
 def test_the_readme_has_its_python_blocks():
     assert [heading for heading, _ in BLOCKS] == [
-        "Using the materials", "Optimal control (`ocp`)", "Parameter estimation"]
+        "Using the materials", "Jointed models", "Optimal control (`ocp`)",
+        "Parameter estimation"]
 
 
 @pytest.mark.parametrize("heading, code", BLOCKS, ids=[h for h, _ in BLOCKS])
@@ -56,6 +57,8 @@ def test_python_block_runs_on_its_own(heading, code, tmp_path):
     """Each block in a fresh process, plus a line printing what it computed."""
     checks = {"Using the materials": "print(repr(muscle.compute_f(0.5, 0.0)), "
                                      "type(peck.compute_dfdl(l, 0.0, 0.0, 1.0)).__name__)",
+              "Jointed models": "print(model.coordinate('elbow_theta').default_value, "
+                                "len(model.dae().state_names))",
               "Optimal control (`ocp`)": "print(solution.t_final)",
               "Parameter estimation": "print(repr(solution.parameters['Fo_left']))"}
     result = run_python(code + "\n" + checks[heading] + "\n", tmp_path)
@@ -63,6 +66,8 @@ def test_python_block_runs_on_its_own(heading, code, tmp_path):
     printed = result.stdout.split()
     if heading == "Using the materials":
         assert printed[-2:] == ["15.0", "SX"]           # as the comments say
+    elif heading == "Jointed models":
+        assert printed[-2:] == ["0.5", "4"]             # two hinges: value and speed each
     elif heading.startswith("Optimal control"):
         assert 0.05 <= float(printed[-1]) < 0.07        # seconds, Moco's 0.066 with its costs
         assert (tmp_path / "solution.png").stat().st_size > 10000
@@ -97,6 +102,15 @@ EXERCISED = {
     "python -m symmuscle verify":
         "tests/test_verification.py::test_verify_command_prints_every_table",
     "python -m symmuscle codegen ...": "the codegen commands below",
+    "codegen material": "the codegen material command below (named in prose)",
+    "python -m symmuscle demo arm": "tests/test_arm_demo.py::test_demo_arm_writes_csv_and_plot",
+    "python -m symmuscle demo double_pendulum": [["demo", "double_pendulum", "--t-final", "0.2"]],
+    "python tools/check_opensim_models.py DIR --opensim-python /path/to/opensim-venv/bin/python":
+        "needs a directory of third-party OpenSim models (the public opensim-models "
+        "repository): not run by the tests",
+    "python tools/check_osim_files.py DIR --opensim /path/to/opensim-venv/bin/python":
+        "needs a directory of third-party OpenSim models (the public opensim-models "
+        "repository): not run by the tests",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
