@@ -69,14 +69,26 @@ def test_unconstrained_lengths_are_invariant_about_and_along_the_axis(c1, c2, tu
     assert SPHERES["all"](*turned) == pytest.approx(SPHERES["all"](p1, p2), abs=1e-12)
 
 
+@st.composite
+def wrapping_pairs(draw):
+    """Two end points whose straight segment crosses the cylinder: their angular
+    separation about the axis exceeds the sum of their tangent angles."""
+    c1 = draw(coordinates)
+    d2, z2 = draw(st.floats(1.05 * RADIUS, 4 * RADIUS)), draw(st.floats(-0.1, 0.1))
+    seen = math.acos(RADIUS / c1[0]) + math.acos(RADIUS / d2)
+    separation = seen + draw(st.floats(0.02, 0.98)) * (2 * math.pi - 2 * seen)
+    return c1, (d2, c1[1] + separation, z2)
+
+
 @settings(max_examples=40, deadline=None)
-@given(coordinates, coordinates,
+@given(wrapping_pairs(),
        st.lists(st.tuples(st.floats(0, 1), st.floats(-0.05, 0.05), st.floats(0, 1),
                           st.floats(-0.05, 0.05)), min_size=5, max_size=5))
-def test_cylinder_geodesic_is_shorter_than_any_other_path_over_the_surface(c1, c2, changes):
+def test_cylinder_geodesic_is_shorter_than_any_other_path_over_the_surface(pair, changes):
     """Paths p1 -> r1 -> helix -> r2 -> p2 through other surface points that each end
     point sees (angle within its tangent angle), winding the same way round, are never
     shorter than the closed-form wrap."""
+    c1, c2 = pair
     p1, p2 = outside_point(*c1), outside_point(*c2)
     ours = CYLINDERS["all"](p1, p2)
     assume(ours > np.linalg.norm(p2 - p1) + 1e-9)          # the segment wraps
