@@ -8,6 +8,8 @@ import csv
 import casadi as ca
 import numpy as np
 
+from symmuscle.dae import variable_index
+
 
 
 class SolveError(RuntimeError):
@@ -40,15 +42,7 @@ class VariableNames:
 
     def index(self, name):
         """``(kind, i)`` of a named variable, as :meth:`symmuscle.dae.ImplicitDAE.index`."""
-        for kind, names in (("x", self.state_names), ("z", self.algebraic_names),
-                            ("u", self.control_names)):
-            if name in names:
-                return kind, names.index(name)
-        if name in self.outputs:
-            return "output", name
-        raise ValueError(f"unknown variable {name!r}; states {self.state_names}, algebraics "
-                         f"{self.algebraic_names}, controls {self.control_names}, outputs "
-                         f"{sorted(self.outputs)}")
+        return variable_index(self, name)
 
 
 class Solution:

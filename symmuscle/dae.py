@@ -153,12 +153,20 @@ class ImplicitDAE:
 
     def index(self, name):
         """``(kind, i)`` of a named variable, kind in 'x', 'z', 'u', 'output'."""
-        for kind, names in (("x", self.state_names), ("z", self.algebraic_names),
-                            ("u", self.control_names)):
-            if name in names:
-                return kind, names.index(name)
-        if name in self.outputs:
-            return "output", name
-        raise ValueError(f"unknown variable {name!r}; states {self.state_names}, algebraics "
-                         f"{self.algebraic_names}, controls {self.control_names}, outputs "
-                         f"{sorted(self.outputs)}")
+        return variable_index(self, name)
+
+
+def variable_index(variables, name):
+    """``(kind, i)`` of the variable ``name`` of anything with ``state_names``,
+    ``algebraic_names``, ``control_names`` and ``outputs`` (a DAE, or the names
+    a solution keeps): kind in 'x', 'z', 'u' (i its index) or 'output' (i the
+    name); ``ValueError`` listing the known names otherwise."""
+    for kind, names in (("x", variables.state_names), ("z", variables.algebraic_names),
+                        ("u", variables.control_names)):
+        if name in names:
+            return kind, names.index(name)
+    if name in variables.outputs:
+        return "output", name
+    raise ValueError(f"unknown variable {name!r}; states {variables.state_names}, algebraics "
+                     f"{variables.algebraic_names}, controls {variables.control_names}, "
+                     f"outputs {sorted(variables.outputs)}")

@@ -24,17 +24,9 @@ import math
 
 import casadi as ca
 
+from .points import finite_number
+
 ROTATIONAL, TRANSLATIONAL = "rotational", "translational"
-
-
-def _finite(value, name) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return value
 
 
 def _as_symbolic_scalar(value, name):
@@ -75,17 +67,17 @@ class Coordinate:
     # -- defaults and current state ------------------------------------------------
     def set_default_value(self, value):
         """Initial value (also resets the current value)."""
-        self.default_value = _finite(value, f"Coordinate {self.name!r} default_value")
+        self.default_value = finite_number(value, f"Coordinate {self.name!r} default_value")
         self._value = self.default_value
 
     def set_default_speed(self, speed):
         """Initial speed (also resets the current speed)."""
-        self.default_speed = _finite(speed, f"Coordinate {self.name!r} default_speed")
+        self.default_speed = finite_number(speed, f"Coordinate {self.name!r} default_speed")
         self._speed = self.default_speed
 
     def set_value(self, value):
         """The current value (clamped into the range when ``clamped``)."""
-        value = _finite(value, f"Coordinate {self.name!r} value")
+        value = finite_number(value, f"Coordinate {self.name!r} value")
         if self.clamped:
             value = min(max(value, self._range[0]), self._range[1])
         self._value = value
@@ -94,7 +86,7 @@ class Coordinate:
         return self._value
 
     def set_speed(self, speed):
-        self._speed = _finite(speed, f"Coordinate {self.name!r} speed")
+        self._speed = finite_number(speed, f"Coordinate {self.name!r} speed")
 
     def get_speed(self) -> float:
         return self._speed

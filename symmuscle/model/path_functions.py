@@ -10,19 +10,9 @@ the exact first derivative.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-
-def _finite(value, name) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return value
+from .points import finite_number
 
 
 class PathFunction:
@@ -43,7 +33,7 @@ class PolynomialFunction(PathFunction):
         coefficients = [coefficients] if np.ndim(coefficients) == 0 else list(coefficients)
         if not coefficients:
             raise ValueError("PolynomialFunction.coefficients must hold at least one number")
-        self.coefficients = tuple(_finite(c, "PolynomialFunction.coefficients entry")
+        self.coefficients = tuple(finite_number(c, "PolynomialFunction.coefficients entry")
                                   for c in coefficients)
 
     def __call__(self, x):
@@ -68,8 +58,8 @@ class LinearFunction(PolynomialFunction):
     ``coefficients = "slope intercept"``)."""
 
     def __init__(self, slope=1.0, intercept=0.0):
-        super().__init__([_finite(slope, "LinearFunction.slope"),
-                          _finite(intercept, "LinearFunction.intercept")])
+        super().__init__([finite_number(slope, "LinearFunction.slope"),
+                          finite_number(intercept, "LinearFunction.intercept")])
 
     @property
     def slope(self) -> float:
@@ -87,7 +77,7 @@ class Constant(PolynomialFunction):
     """``Constant(value=0)``: the same value for every x."""
 
     def __init__(self, value=0.0):
-        super().__init__([_finite(value, "Constant.value")])
+        super().__init__([finite_number(value, "Constant.value")])
 
     @property
     def value(self) -> float:

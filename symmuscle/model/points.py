@@ -8,10 +8,23 @@ model's states, parameters and time (see :mod:`symmuscle.model.residual`).
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
 from ..attributes import CheckedAttributes
+
+
+def finite_number(value, name) -> float:
+    """``value`` as a finite float, or ``ValueError`` naming ``name``."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return number
 
 
 def as_vector3(value, name) -> np.ndarray:
