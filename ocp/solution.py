@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from symmuscle.dae import variable_index
+from symmuscle.simulation.results import with_unit
 
 
 
@@ -215,11 +216,12 @@ class Solution:
         return variables + [name for name in self.dae.outputs if name not in set(variables)]
 
     def to_csv(self, path):
-        """All variables at every point (empty where a variable is undefined)."""
+        """All variables at every point (empty where a variable is undefined);
+        headers carry units where known (``time (s)``, ``mus.force (N)``)."""
         names = self.names()
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
-            writer.writerow(["time", "is_node"] + names)
+            writer.writerow(["time (s)", "is_node"] + [with_unit(name) for name in names])
             columns = {}
             for name in names:
                 kind, _ = self._lookup(name)
@@ -256,7 +258,7 @@ class Solution:
                     color="tab:blue")
             if name in references:
                 ax.legend(loc="best", fontsize=8)
-            ax.set_ylabel(name, fontsize=8)
+            ax.set_ylabel(with_unit(name), fontsize=8)
             ax.grid(True, alpha=0.3)
         axes[-1, 0].set_xlabel("time (s)")
         fig.suptitle(title or f"optimal control solution ({self.stats.get('return_status')}, "

@@ -8,6 +8,7 @@ import pytest
 
 from ocp import OptimalControlProblem
 from ocp import excitation_tracking as et
+from symmuscle.simulation.results import with_unit
 
 TRUE_FO, TRUE_T = 100.0, 0.2
 
@@ -62,7 +63,7 @@ def test_max_iso_force_is_recovered_within_1e_3(fo_estimate):
 def test_csv_is_unaffected(fo_estimate, tmp_path):
     _, solution = fo_estimate
     header = solution.to_csv(tmp_path / "s.csv").read_text().splitlines()[0].split(",")
-    assert header == ["time", "is_node"] + solution.names()
+    assert header == ["time (s)", "is_node"] + [with_unit(name) for name in solution.names()]
     assert "Fo_left" not in header
 
 

@@ -132,7 +132,7 @@ def test_solution_exports_csv_and_plots(tmp_path):
     path = solution.to_csv(tmp_path / "solution.csv")
     with open(path) as fh:
         rows = list(csv.reader(fh))
-    assert rows[0] == ["time", "is_node", "q", "v", "f", "energy"]
+    assert rows[0] == ["time (s)", "is_node", "q", "v", "f", "energy (J)"]
     assert len(rows) == 1 + 17     # nodes and midpoints
     assert float(rows[-1][2]) == pytest.approx(1.0)
     png = tmp_path / "solution.png"

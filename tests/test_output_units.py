@@ -47,3 +47,11 @@ def test_plot_axes_are_labelled_with_units(result):
     assert fig.axes[-1].get_xlabel() == "time (s)"
     fig = plot_columns(None, result.t, {"a": result["spr.force"]}, ylabel="tension (N)")
     assert fig.axes[0].get_ylabel() == "tension (N)"
+
+
+def test_jointed_outputs_and_ocp_columns_have_units():
+    assert unit_of("BIClong.moment_arm.r_elbow_flex") == "m"
+    assert unit_of("BIClong.lengthening_speed") == "m/s"
+    assert unit_of("push.control") == "-"
+    assert unit_of("elbow.reaction_torque.z") == "N m"
+    assert unit_of("r_elbow_flex.value") is None        # rad or m: depends on the joint

@@ -27,6 +27,8 @@ UNITS = {
     "force": "N", "force_norm": "N", "tension": "N",
     "excitation": "-", "activation": "-", "normalized_tendon_force": "F/Fo",
     "energy": "J", "kinetic_energy": "J", "potential_energy": "J",
+    "lengthening_speed": "m/s", "control": "-", "rotation": "-",
+    "reaction_force": "N", "reaction_torque": "N m",
 }
 _COMPONENT = re.compile(r"(\.[xyzw]|\[\d+\])$")
 _UNIT_SUFFIX = re.compile(r" \([^()]*\)$")
@@ -36,7 +38,10 @@ def unit_of(name: str) -> str | None:
     """The unit of a named quantity (``"mass.position.x"`` -> ``"m"``), or None
     when the name is not one of :data:`UNITS`."""
     base = _COMPONENT.sub("", name)
-    return UNITS.get(base.rsplit(".", 1)[-1])
+    parts = base.split(".")
+    if len(parts) >= 3 and parts[-2] == "moment_arm":      # MUSCLE.moment_arm.COORDINATE
+        return "m"
+    return UNITS.get(parts[-1])
 
 
 def with_unit(name: str) -> str:
