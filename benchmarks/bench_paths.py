@@ -11,7 +11,7 @@ poses in one call, and JIT-compiled to C and mapped.  OpenSim: the arm as
 OpenSim built it (tests/data/osim/arm.osim), per pose setValue of both
 coordinates, realizePosition, GeometryPath.getLength and computeMomentArm for
 both coordinates of every muscle; it runs in OpenSim's own environment
-(/work/osim-venv, or --opensim-python), started by this script.  Poses are
+(see --opensim-python), started by this script.  Poses are
 random over both coordinate ranges (fixed seed).  Medians of ``--repeat``
 runs go to benchmarks/results/paths.json.
 """

@@ -3,7 +3,7 @@
 Runs in symmuscle's environment, from the repository root; OpenSim runs in
 its own environment (a separate process, never imported here)::
 
-    python tools/check_opensim_models.py MODELS_DIR --opensim-python /work/osim-venv/bin/python
+    python tools/check_opensim_models.py MODELS_DIR --opensim-python /path/to/opensim-venv/bin/python
     python tools/check_opensim_models.py MODELS_DIR --reference eq.json   # reuse a run
 
 The OpenSim side is tools/opensim_model_equilibria.py: every

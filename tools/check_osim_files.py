@@ -2,7 +2,7 @@
 
 Run from the repository root with symmuscle's environment::
 
-    python tools/check_osim_files.py DIR [--opensim /work/osim-venv/bin/python]
+    python tools/check_osim_files.py DIR [--opensim /path/to/opensim-venv/bin/python]
                                          [--json report.json]
 
 For each file it reports whether the XML parses (symmuscle.opensim_io.xml),

@@ -2,7 +2,7 @@
 
 Runs only in OpenSim's own virtual environment (see tools/opensim_reference.py)::
 
-    /work/osim-venv/bin/python tools/opensim_model_equilibria.py MODELS_DIR --out eq.json
+    /path/to/opensim-venv/bin/python tools/opensim_model_equilibria.py MODELS_DIR --out eq.json
 
 For every ``.osim`` file under MODELS_DIR (or each file given) with
 Millard2012EquilibriumMuscle or Thelen2003Muscle muscles, and for a few poses

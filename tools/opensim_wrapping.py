@@ -4,7 +4,7 @@ them, as reference data for symmuscle's wrapping (symmuscle/model/wrapping*.py).
 Runs only inside OpenSim's own virtual environment (never in the same process
 as symmuscle's casadi). From the repository root::
 
-    /work/osim-venv/bin/python tools/opensim_wrapping.py --out tests/data/opensim_wrapping.json
+    /path/to/opensim-venv/bin/python tools/opensim_wrapping.py --out tests/data/opensim_wrapping.json
 
 Each case family is one model built here: every path point sits at the origin
 of its own body on a FreeJoint (rotations 0), so setting a body's three
