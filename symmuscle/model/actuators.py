@@ -17,16 +17,7 @@ from __future__ import annotations
 import math
 
 from .coordinates import Coordinate
-
-
-def _positive(value, name) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in (0, inf), got {value!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
-    return value
+from .points import positive_number
 
 
 class Actuator:
@@ -34,7 +25,7 @@ class Actuator:
 
     def __init__(self, name=None, optimal_force=1.0, min_control=-1.0, max_control=1.0):
         self.name = name
-        self.optimal_force = _positive(optimal_force, "optimal_force")
+        self.optimal_force = positive_number(optimal_force, "optimal_force")
         low, high = float(min_control), float(max_control)
         if math.isnan(low) or math.isnan(high) or low > high:
             raise ValueError(f"control bounds must satisfy min_control <= max_control, got "

@@ -27,6 +27,17 @@ def finite_number(value, name) -> float:
     return number
 
 
+def positive_number(value, name) -> float:
+    """``value`` as a float in (0, inf), or ``ValueError`` naming ``name``."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number in (0, inf), got {value!r}") from None
+    if not (math.isfinite(number) and number > 0):
+        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
+    return number
+
+
 def as_vector3(value, name) -> np.ndarray:
     """``value`` as a float array of shape (3,), or ``ValueError`` naming ``name``."""
     try:

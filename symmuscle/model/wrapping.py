@@ -71,7 +71,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from .points import as_vector3
+from .points import as_vector3, positive_number
 
 
 def body_xyz_rotation(angles) -> np.ndarray:
@@ -98,13 +98,6 @@ def parse_quadrant(quadrant):
         raise ValueError(f"quadrant must be 'all' or one of x, +x, -x, y, +y, -y, z, +z, -z, "
                          f"got {quadrant!r}")
     return "xyz".index(axis), sign
-
-
-def _positive(value, name) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
-    return value
 
 
 class CircleWrap:
@@ -167,7 +160,7 @@ class WrapSurface:
     def __init__(self, name, radius, frame=None, translation=(0.0, 0.0, 0.0),
                  xyz_body_rotation=(0.0, 0.0, 0.0), quadrant="all", rotation=None):
         self.name = name
-        self.radius = _positive(radius, f"{type(self).__name__}.radius")
+        self.radius = positive_number(radius, f"{type(self).__name__}.radius")
         self.frame = frame
         self.translation = as_vector3(translation, f"{type(self).__name__}.translation")
         if rotation is not None:
@@ -260,7 +253,7 @@ class RigidCylinder(WrapSurface):
                  xyz_body_rotation=(0.0, 0.0, 0.0), quadrant="all", rotation=None):
         super().__init__(name, radius, frame, translation, xyz_body_rotation, quadrant,
                          rotation)
-        self.length = _positive(length, "RigidCylinder.length")
+        self.length = positive_number(length, "RigidCylinder.length")
         if self.quadrant is not None and self.quadrant[0] == 2:
             raise ValueError(f"RigidCylinder.quadrant must be about x or y (z is the cylinder "
                              f"axis), got {quadrant!r}")
