@@ -33,6 +33,7 @@ import numpy as np
 
 from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import Muscle
+from .paths import moment_arms
 from .rigid_body import quaternion_rate, rotation_matrix
 
 #: 5-point Gauss-Legendre nodes and weights on [0, 1] (elastic potential by quadrature).
@@ -362,7 +363,7 @@ class Springs(ComponentGroup):
             for c in b.tree.coordinates:
                 q = b.tree.coordinate_value(c)
                 if ca.depends_on(l, q):
-                    b.outputs[f"{spring.name}.moment_arm.{c.name}"] = -ca.jacobian(l, q)
+                    b.outputs[f"{spring.name}.moment_arm.{c.name}"] = moment_arms(l, q)
         if isinstance(spring, Muscle):
             b.add_outputs(spring, excitation=excitation)
 

@@ -182,11 +182,6 @@ class WrapSurface:
         p, R = kinematics.frame_pose(self.frame)
         return p + R @ ca.DM(self.translation), R @ ca.DM(self.rotation)
 
-    def to_local(self, kinematics, points):
-        """World points (3x1 SX each) expressed in the surface frame W."""
-        origin, R_w = self.pose(kinematics)
-        return [R_w.T @ (x - origin) for x in points]
-
     def plane_long_way(self, p1, p2, long_r1, long_r2):
         """OpenSim's side choice for a wrap in the plane through the centre (sphere,
         ellipsoid): when an end point is on the inactive side, the long way round iff

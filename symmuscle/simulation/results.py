@@ -117,11 +117,12 @@ def plot_columns(path: str | Path | None, t: np.ndarray,
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.2 + 1.8 * len(panels)),
                              sharex=True, squeeze=False)
     for ax, values in zip(axes[:, 0], panels):
-        for name, column in expand_columns(values).items():
+        columns = expand_columns(values)
+        for name, column in columns.items():
             ax.plot(t, column, label=name)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-        label = ylabel or _axis_label(list(expand_columns(values)))
+        label = ylabel or _axis_label(list(columns))
         if label:
             ax.set_ylabel(label)
     axes[-1, 0].set_xlabel("time (s)")

@@ -51,6 +51,8 @@ class _StepFailure(Exception):
 def _non_finite(names, values) -> list:
     """The names whose values are NaN or infinite."""
     values = np.asarray(values, dtype=float).reshape(-1)
+    if np.all(np.isfinite(values)):       # the usual case, checked once per step
+        return []
     return [f"{name} = {value!r}" for name, value in zip(names, values.tolist())
             if not math.isfinite(value)]
 
