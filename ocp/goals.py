@@ -127,6 +127,17 @@ class Tracking(Integral):
         return (values[self.variable] - reference) ** 2
 
 
+def _interpolate_symbolic(t, times, values):
+    """Piecewise-linear interpolation of samples at a symbolic time (constant
+    outside the samples); ``values`` numbers or a symbol of their size."""
+    result = values[0] + 0 * t
+    for k in range(len(times) - 1):
+        slope = (values[k + 1] - values[k]) / (times[k + 1] - times[k])
+        segment = values[k] + slope * (t - times[k])
+        result = ca.if_else(t >= times[k], segment, result)
+    return ca.if_else(t >= times[-1], values[-1], result)
+
+
 class Endpoint(Goal):
     """``function(values)`` at the initial (``at='initial'``) or final point."""
 

@@ -94,3 +94,19 @@ def test_tracking_a_marker_recovers_the_torque():
     angle = np.interp(solution.time_of("pin_theta.value"), truth.t, truth["pin_theta.value"])
     assert np.ptp(angle) > 0.5                                   # a real swing
     assert np.max(np.abs(solution["pin_theta.value"] - angle)) <= 1e-4
+
+
+def test_tracking_with_a_free_final_time():
+    """Track z(t) = 0.2 t^2 (constant force 0.8 N, control 0.08) to z = 0.8: the
+    reference is met exactly only for t_f = 2 s (the points' times are symbolic)."""
+    model = slider_model()
+    problem = ocp.OptimalControlProblem(model, ocp.FreeTime(0.5, 3.0, 1.0), intervals=30)
+    times = np.linspace(0.0, 3.0, 61)
+    problem.track("rail_z.value", times, 0.2 * times ** 2)
+    for name, value in (("rail_z.value", 0.0), ("rail_z.speed", 0.0)):
+        problem.set_initial(name, value)
+    problem.set_final("rail_z.value", 0.8)
+    solution = problem.solve(quiet=True)
+    assert solution.t_final == pytest.approx(2.0, rel=1e-3)
+    t = solution.time_of("rail_z.value")
+    assert np.max(np.abs(solution["rail_z.value"] - 0.2 * t ** 2)) < 5e-4   # samples 0.05 s apart
