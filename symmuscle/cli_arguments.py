@@ -59,37 +59,27 @@ def count(low=1):
     return parse
 
 
-def directory_problem(path, create=False) -> str | None:
-    """Why ``path`` cannot take output files (``None`` if it can).
-
-    Without ``create``: it must be a writable directory, or its nearest
-    existing parent must be one (permission bits only).  With ``create`` the
+def directory_problem(path) -> str | None:
+    """Why ``path`` cannot take output files (``None`` if it can): the
     directory is created if needed and a scratch file is written and removed
-    in it: the only test that also holds for the superuser and for special
+    in it, the only test that also holds for the superuser and for special
     file systems."""
     path = os.path.abspath(path)
     if os.path.exists(path) and not os.path.isdir(path):
         return f"{path} is a file, not a directory"
-    if create:
-        try:
-            os.makedirs(path, exist_ok=True)
-            with tempfile.TemporaryFile(dir=path):
-                pass
-        except OSError as error:
-            return f"directory {path} is not writable ({error.strerror})"
-        return None
-    existing = path
-    while existing and not os.path.exists(existing):
-        existing = os.path.dirname(existing)
-    if not (os.path.isdir(existing) and os.access(existing, os.W_OK | os.X_OK)):
-        return f"directory {path} cannot be written: {existing} is not a writable directory"
+    try:
+        os.makedirs(path, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as error:
+        return f"directory {path} is not writable ({error.strerror})"
     return None
 
 
 def output_directory(text: str) -> str:
     """An argparse type: a directory for output files, created if needed and
     checked by writing a scratch file in it (see :func:`directory_problem`)."""
-    problem = directory_problem(text, create=True)
+    problem = directory_problem(text)
     if problem is not None:
         raise argparse.ArgumentTypeError(problem)
     return text

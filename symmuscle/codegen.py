@@ -437,7 +437,7 @@ def check_output_directory(directory, name, main=True, example=True, overwrite=F
     """``ValueError`` unless ``directory`` can take the generated files: it is
     a writable directory (created if needed), and, unless ``overwrite``, none
     of the files exists yet."""
-    problem = directory_problem(directory, create=True)
+    problem = directory_problem(directory)
     if problem is not None:
         raise ValueError(f"output {problem}")
     existing = [f for f in generated_files(name, main, example)
@@ -471,8 +471,7 @@ def generate(functions, directory, name="symmuscle_generated", main=True,
     if len(set(names)) != len(names):
         raise ValueError(f"function names must be unique, got {names}")
     numbers = flatten_inputs(functions[0], example) if example is not None else None
-    check_output_directory(directory, name, main, example is not None, overwrite)
-    os.makedirs(directory, exist_ok=True)
+    check_output_directory(directory, name, main, example is not None, overwrite)  # creates it
     generator = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_int": "long long int",
                                                "codegen_scalars": True})
     for function in functions:

@@ -133,4 +133,4 @@ def test_count_accepts_whole_numbers_from_its_minimum(value):
 def test_assignment_and_directory_checks():
     assert assignment("opt_length=0.5") == ("opt_length", 0.5)
     assert assignment(" rigid_tendon = True ") == ("rigid_tendon", True)
-    assert directory_problem("/proc/no/such/dir", create=True) is not None
+    assert directory_problem("/proc/no/such/dir") is not None

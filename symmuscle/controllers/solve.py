@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import casadi as ca
 
+from .base import check_count
+
 #: Default number of safeguarded Newton steps (bisection alone reaches a
 #: relative width of 2^-40 ~ 1e-12 in 40 steps; Newton converges far sooner).
 ITERATIONS = 40
@@ -60,8 +62,7 @@ def bracketed_newton(g: ca.Function, p: ca.SX | ca.MX, lo: ca.SX | ca.MX | float
     ``iterations`` safeguarded Newton steps from ``guess`` (default the
     midpoint; clamped to the interval).  Returns ``(x, g(x, p))``.
     """
-    if not (isinstance(iterations, int) and iterations >= 1):
-        raise ValueError(f"iterations must be an integer in [1, inf), got {iterations!r}")
+    iterations = check_count("iterations", iterations)
     step = _iteration(g)
     guess = 0.5 * (lo + hi) if guess is None else ca.fmin(ca.fmax(guess, lo), hi)
     state = ca.vertcat(guess, lo, hi)
