@@ -69,21 +69,11 @@ def _floats(pairs):
     return [_Mapping(o, s, parse_float, "a number") for o, s in pairs]
 
 
-def _optional_float(text: str):
-    """A number, or None for an empty element (an optional property not set)."""
-    return None if not text.strip() else parse_float(text)
-
-
-#: Optional curve properties: OpenSim computes them when they are empty.
-_OPTIONAL_CURVE_PROPERTIES = {"stiffness_at_low_force", "stiffness_at_one_norm_force",
-                              "norm_force_at_toe_end", "curviness"}
-
-
 def _curve(curve, pairs):
-    """Properties of a Millard2012 curve element (``curve/property`` paths)."""
-    return [_Mapping(f"{curve}/{o}", s, _optional_float, "a number or empty")
-            if o in _OPTIONAL_CURVE_PROPERTIES and curve != "ForceVelocityCurve"
-            else _Mapping(f"{curve}/{o}", s, parse_float, "a number") for o, s in pairs]
+    """Properties of a Millard2012 curve element (``curve/property`` paths); an
+    empty optional property is dropped when the file is read (OpenSim then fits
+    it), so a property that is present is a number."""
+    return [_Mapping(f"{curve}/{o}", s, parse_float, "a number") for o, s in pairs]
 
 
 #: Millard2012EquilibriumMuscle's curve objects -> the material's curve properties.
