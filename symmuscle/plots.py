@@ -168,8 +168,7 @@ def comparison_figure(path: str | os.PathLike, comparison) -> Path:
                    label=f"tolerance {c.tolerance:.3g}")
     bottom.set_ylabel(c.error_label)
     bottom.set_xlabel(c.x_label)
-    verdict = "pass" if c.passed else "FAIL"
-    bottom.set_title(f"worst {c.worst:.3g} ({verdict}); exact zeros drawn at {floor:.0e}",
+    bottom.set_title(f"worst {c.worst:.3g} ({c.verdict}); exact zeros drawn at {floor:.0e}",
                      fontsize=10)
     bottom.grid(True, alpha=0.3, which="both")
     bottom.legend(fontsize=8)

@@ -91,6 +91,11 @@ class Comparison:
         return self.worst <= self.tolerance
 
     @property
+    def verdict(self) -> str:
+        """``"pass"`` or ``"FAIL"``."""
+        return "pass" if self.passed else "FAIL"
+
+    @property
     def points(self) -> int:
         return int(np.count_nonzero(~np.isnan(self.errors)))
 
@@ -333,10 +338,6 @@ def _equilibrium_comparisons():
 
 # -- reports --------------------------------------------------------------------------------
 
-def _verdict(comparison: Comparison) -> str:
-    return "pass" if comparison.passed else "FAIL"
-
-
 def report(results: list[Comparison] | None = None) -> str:
     """All verification tables as text, then one line per comparison."""
     results = comparisons() if results is None else results
@@ -358,7 +359,7 @@ def report(results: list[Comparison] | None = None) -> str:
     lines.append("Summary (worst figure against its tolerance)")
     for c in results:
         known = " (known difference)" if c.known_difference else ""
-        lines.append(f"  {_verdict(c):4s} {c.title}: {c.error_label} {c.worst:.2e} "
+        lines.append(f"  {c.verdict:4s} {c.title}: {c.error_label} {c.worst:.2e} "
                      f"<= {c.tolerance:.2g}{known}")
     failed = sum(not c.passed for c in results)
     lines.append(f"{len(results) - failed} of {len(results)} comparisons pass")
@@ -385,14 +386,14 @@ def write_report(directory: str | os.PathLike, results: list[Comparison] | None 
     for c in results:
         lines.append(f"| [{c.title}](#{c.key}) | {c.reference} | {c.points} | "
                      f"{c.error_label} | {c.worst:.3g} | {c.tolerance:.3g} | "
-                     f"{_verdict(c)}{' (known difference)' if c.known_difference else ''} |")
+                     f"{c.verdict}{' (known difference)' if c.known_difference else ''} |")
     for c in results:
         figure = comparison_figure(directory / f"{c.key}.png", c)
         lines += ["", f'<a id="{c.key}"></a>', f"## {c.title}", "",
                   f"- reference: {c.reference}",
                   f"- {c.points} points; worst {c.error_label}: **{c.worst:.3g}** at "
                   f"{c.x_label.split(' (')[0]} = {c.worst_x:.4g}; tolerance {c.tolerance:.3g}: "
-                  f"**{_verdict(c)}**"]
+                  f"**{c.verdict}**"]
         if c.known_difference:
             lines.append(f"- known difference: {c.known_difference}")
         lines += ["", f"![{c.title}]({figure.name})"]

@@ -144,10 +144,12 @@ class Simulator:
             probe.record(result)
         return result
 
+    def _non_finite_inputs(self, u, p) -> list:
+        """The inputs and parameters that are NaN or infinite."""
+        return _non_finite(self.dae.input_names, u) + _non_finite(self.dae.parameter_names, p)
+
     def _require_finite(self, x, u, p, when):
-        dae = self.dae
-        bad = _non_finite(dae.state_names, x) + _non_finite(dae.input_names, u) + \
-            _non_finite(dae.parameter_names, p)
+        bad = _non_finite(self.dae.state_names, x) + self._non_finite_inputs(u, p)
         if bad:
             raise ValueError(f"simulate: the {when} state, inputs and parameters must be finite "
                              f"numbers (in (-inf, inf)); got {', '.join(bad)}")
@@ -228,7 +230,7 @@ class Simulator:
 
     def _check_inputs(self, k, u, p):
         """Inputs and parameters set by the controllers for step ``k`` must be finite."""
-        bad = _non_finite(self.dae.input_names, u) + _non_finite(self.dae.parameter_names, p)
+        bad = self._non_finite_inputs(u, p)
         if bad:
             raise _StepFailure(k, "the controllers set non-finite inputs or parameters "
                                f"({', '.join(bad)})", math.nan)
