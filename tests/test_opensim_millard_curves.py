@@ -134,12 +134,12 @@ def test_dense_samples_of_opensim(index):
     curve = _curve_factories()[record["class"]](**record["parameters"])
     x = np.array(record["x"])
     y, dydx = np.array(record["y"]), np.array(record["dydx"])
-    assert np.max(np.abs(curve(x) - y)) <= 1e-9
-    assert np.max(np.abs(curve.slope(x) - dydx)) <= 1e-7 * np.maximum(1, np.abs(dydx)).max()
+    assert np.max(np.abs(curve(x) - y)) <= 5e-12          # README: 5.2e-13
+    assert np.max(np.abs(curve.slope(x) - dydx)) <= 8e-10 * np.maximum(1, np.abs(dydx)).max()
     s = ca.SX.sym("x")
     slope = ca.Function("d", [s], [ca.jacobian(curve(s), s)])
     ad = np.array(slope.map(x.size)(x.reshape(1, -1))).ravel()
-    assert np.max(np.abs(ad - dydx)) <= 1e-7 * np.maximum(1, np.abs(dydx)).max()
+    assert np.max(np.abs(ad - dydx)) <= 8e-10 * np.maximum(1, np.abs(dydx)).max()  # README: 7.6e-11
     x_start, x_end = curve.domain
     assert x.min() < x_start and x.max() > x_end   # samples go beyond the domain
 
@@ -153,12 +153,13 @@ def test_dense_samples_cover_every_curve_class_and_customised_sets():
 # --- independent root of x(u) = x ---------------------------------------------------
 
 def build_or_reject(factory, *args):
-    """The curve, or reject the example when OpenSim would refuse the
-    parameters (no valid corner), as its factories do."""
+    """The curve, or reject the example when the parameters are refused (no
+    valid corner, or a corner whose x would not increase), as the factories
+    document; any other error fails the test."""
     try:
         return factory(*args)
     except ValueError as error:
-        assume("no corner" not in str(error))
+        assume("no corner" not in str(error) and "is not a graph" not in str(error))
         raise
 
 

@@ -82,7 +82,7 @@ def test_static_tendon_force_equals_equilibrate_muscles(index):
     assert len(converged) == len(case["records"])
     for r in converged:
         lm, force = static_tendon_force(material, r["l"], r["activation"])
-        assert abs(force - r["tendon_force"]) <= 1e-6 * fo, r
+        assert abs(force - r["tendon_force"]) <= 1e-7 * fo, r    # README: 9.8e-9 Fo
         if r["tendon_force"] > 1e-4 * fo:   # a unique fibre length
             assert lm == pytest.approx(r["lm"], abs=1e-6 * material.opt_fibre_length), r
 
@@ -98,7 +98,8 @@ def test_cases_reach_the_minimum_fibre_length_and_both_models():
                                   if c["muscle"] == "Millard2012EquilibriumMuscle"],
                          ids=lambda c: c["variant"])
 def test_polished_default_equilibria(case):
-    """The polished references (|residual| <= 1e-13 Fo): agreement to 1e-11 Fo."""
+    """The polished references (|residual| <= 1e-13 Fo): agreement to 1e-12 Fo
+    (README: 9.7e-14 Fo)."""
     p, settings = case["parameters"], case["opensim_settings"]
     material = sm.Millard2012AxialMuscle(p["max_isometric_force"], p["optimal_fiber_length"],
                                          p["tendon_slack_length"],
@@ -108,7 +109,7 @@ def test_polished_default_equilibria(case):
     for r in case["records"]:
         if r["converged"]:
             _, force = static_tendon_force(material, r["l"], r["activation"])
-            assert abs(force - r["tendon_force"]) <= 1e-11 * p["max_isometric_force"], r
+            assert abs(force - r["tendon_force"]) <= 1e-12 * p["max_isometric_force"], r
 
 
 def test_symbolic_static_solve_agrees_with_the_numeric_one():
