@@ -14,7 +14,8 @@ from .joints import (FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint, Sol
                      SphericalJoint, UniversalJoint)
 from .controllers import Controller, ExcitationController
 from .mech_model import MechModel
-from .path_functions import Constant, LinearFunction, PolynomialFunction
+from .path_functions import (Constant, LinearFunction, MultiplierFunction, NaturalCubicSpline,
+                             PiecewiseLinearFunction, PolynomialFunction, SimmSpline)
 from .paths import (ConditionalPathPoint, MovingPathPoint, MultiPointMuscle, MultiPointSpring,
                     PathPoint, moment_arms)
 from .points import FrameMarker, Particle, Point
@@ -31,6 +32,7 @@ __all__ = [
     "rotation_matrix", "quaternion_from_rotation",
     "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",
     "MovingPathPoint", "moment_arms", "Constant", "LinearFunction", "PolynomialFunction",
+    "SimmSpline", "NaturalCubicSpline", "PiecewiseLinearFunction", "MultiplierFunction",
     "RigidEllipsoid",
     "RigidCylinder", "RigidSphere",
     "Coordinate", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",

@@ -20,7 +20,15 @@ joint               coordinates (default names)     X_FM
 ``SphericalJoint``  quaternion ``orientation``      rotation by the quaternion
 ``FreeJoint``       ``x``, ``y``, ``z`` + quaternion translation in F, rotation
 ``SolidJoint``      none                            identity (a weld)
+``CustomJoint``     named in its six transform axes OpenSim's SpatialTransform
 =================== =============================== ===========================
+
+:class:`CustomJoint` is OpenSim's: six :class:`TransformAxis` (three
+rotations, three translations), each a function of at most one coordinate
+about / along its own axis (see the class).  :func:`opensim_joint` builds
+OpenSim's other joint types (``PinJoint``, ``SliderJoint``,
+``UniversalJoint``, ``GimbalJoint``, ``BallJoint``, ``PlanarJoint``,
+``FreeJoint``, ``WeldJoint``) with OpenSim's axes and coordinate order.
 
 Scalar coordinates are :class:`~symmuscle.model.coordinates.Coordinate`
 objects with speeds ``u = qdot``.  The rotation of ``SphericalJoint`` and
@@ -37,6 +45,7 @@ import casadi as ca
 import numpy as np
 
 from .coordinates import ROTATIONAL, TRANSLATIONAL, Coordinate
+from .path_functions import Constant, LinearFunction
 from .points import as_vector3
 from .rigid_body import RigidBody, _as_orientation, quaternion_rate, rotation_matrix
 
@@ -221,3 +230,186 @@ class SolidJoint(Joint):
 
 JOINT_TYPES = {cls.__name__: cls for cls in (HingeJoint, SliderJoint, UniversalJoint,
                                              PlanarJoint, SphericalJoint, FreeJoint, SolidJoint)}
+
+
+# -- OpenSim's CustomJoint ------------------------------------------------------------------
+
+#: OpenSim's motion type of a CustomJoint coordinate that no axis uses with slope +-1
+COUPLED = "coupled"
+
+
+def _rotation_about_axis(axis: np.ndarray, angle):
+    """Rotation by ``angle`` about the unit vector ``axis`` (Rodrigues; exact
+    coordinate-axis matrices for x, y, z)."""
+    for k in range(3):
+        if np.array_equal(axis, np.eye(3)[k]):
+            return _rotation_about(k, angle)
+    n = ca.skew(ca.DM(axis))
+    return ca.SX.eye(3) + ca.sin(angle) * n + (1 - ca.cos(angle)) * ca.mtimes(n, n)
+
+
+class TransformAxis:
+    """One axis of a :class:`CustomJoint`: ``TransformAxis(coordinate, axis,
+    function=None)``.
+
+    ``coordinate`` is the name of the coordinate driving the axis, or ``None``
+    (a fixed value); ``axis`` a 3-vector (normalized here); ``function`` a
+    :mod:`~symmuscle.model.path_functions` function of the coordinate value
+    giving the angle (rotation axes, radians) or the displacement (translation
+    axes, metres).  Without a function: ``LinearFunction(1, 0)`` (the value
+    itself) with a coordinate, ``Constant(0)`` without, as OpenSim.  An axis
+    without a coordinate is evaluated at 0.
+    """
+
+    def __init__(self, coordinate, axis, function=None):
+        if coordinate is not None and (not isinstance(coordinate, str) or not coordinate):
+            raise ValueError(f"TransformAxis.coordinate must be a coordinate name or None, got "
+                             f"{coordinate!r}")
+        axis = as_vector3(axis, "TransformAxis.axis")
+        norm = float(np.linalg.norm(axis))
+        if not norm > 0:
+            raise ValueError(f"TransformAxis.axis must be a nonzero vector, got {axis.tolist()}")
+        if function is None:
+            function = LinearFunction(1.0, 0.0) if coordinate is not None else Constant(0.0)
+        if not callable(function) or not callable(getattr(function, "derivative", None)):
+            raise ValueError(f"TransformAxis.function must be a path function (callable with a "
+                             f"derivative), got {function!r}")
+        self.coordinate, self.axis, self.function = coordinate, axis / norm, function
+
+    def value(self, coordinate_value):
+        return self.function(0.0 if coordinate_value is None else coordinate_value)
+
+    def drives_linearly(self) -> bool:
+        """True when the axis uses its coordinate through a slope +-1 LinearFunction
+        (OpenSim's test for a rotational or translational coordinate)."""
+        f = self.function
+        return isinstance(f, LinearFunction) and abs(f.slope) == 1.0
+
+    def __repr__(self):
+        return f"TransformAxis({self.coordinate!r}, {self.axis.tolist()}, {self.function!r})"
+
+
+class CustomJoint(Joint):
+    """OpenSim's CustomJoint: ``CustomJoint(name, parent, child, axes, ...)``
+    with ``axes`` six :class:`TransformAxis` (rotation1, rotation2, rotation3,
+    translation1, translation2, translation3) and the frame arguments of
+    :class:`Joint`.
+
+    With values ``v_k`` of the axes and unit axes ``a_k``,
+    ``R_FM = Rot(v1, a1) Rot(v2, a2) Rot(v3, a3)`` (each later axis in the
+    frame already rotated by the earlier ones) and
+    ``p_FM = v4 a4 + v5 a5 + v6 a6`` (in F).  Any smooth functions work: the
+    dynamics differentiate this transform.
+
+    The coordinates are those named by the axes, in order of first
+    appearance (one may drive several axes); ``coordinates`` may give
+    :class:`Coordinate` objects (or names) in that order.  Their kind follows
+    OpenSim's motion type: scanning the axes in order, each that uses the
+    coordinate through a slope +-1 ``LinearFunction`` makes it rotational
+    (rotation axis) or translational (translation axis), the last one
+    winning.  A coordinate with no such axis is OpenSim's "Coupled"
+    (:meth:`motion_type`); it gets the kind of the first axis it drives
+    (rotational for the patella angles of the public models).  Speeds are
+    always ``u = qdot``.
+    """
+
+    def __init__(self, name, parent, child, axes, location_in_parent=(0, 0, 0),
+                 orientation_in_parent=None, location_in_child=(0, 0, 0),
+                 orientation_in_child=None, coordinates=None):
+        axes = list(axes)
+        if len(axes) != 6 or not all(isinstance(a, TransformAxis) for a in axes):
+            raise ValueError(f"CustomJoint {name!r}: axes must be six TransformAxis (rotation1..3, "
+                             f"translation1..3), got {axes!r}")
+        self.axes = axes
+        names = list(dict.fromkeys(a.coordinate for a in axes if a.coordinate is not None))
+        self._motion_types = {n: self._scan_motion_type(n) for n in names}
+        self.COORDINATES = tuple((n, self._kind(n)) for n in names)
+        if coordinates is None:
+            coordinates = names
+        else:
+            coordinates = list(coordinates)
+            given = [c.name if isinstance(c, Coordinate) else c for c in coordinates]
+            if given != names:
+                raise ValueError(f"CustomJoint {name!r}: coordinates must be named {names} (the "
+                                 f"order of first appearance in the axes), got {given}")
+        super().__init__(name, parent, child, location_in_parent, orientation_in_parent,
+                         location_in_child, orientation_in_child, coordinates)
+
+    def _scan_motion_type(self, coordinate):
+        motion = COUPLED
+        for k, axis in enumerate(self.axes):
+            if axis.coordinate == coordinate and axis.drives_linearly():
+                motion = ROTATIONAL if k < 3 else TRANSLATIONAL
+        return motion
+
+    def _kind(self, coordinate):
+        motion = self._motion_types[coordinate]
+        if motion != COUPLED:
+            return motion
+        first = next(k for k, a in enumerate(self.axes) if a.coordinate == coordinate)
+        return ROTATIONAL if first < 3 else TRANSLATIONAL
+
+    def motion_type(self, coordinate_name) -> str:
+        """OpenSim's motion type: ``"rotational"``, ``"translational"`` or ``"coupled"``."""
+        if coordinate_name not in self._motion_types:
+            raise KeyError(f"joint {self.name!r} has no coordinate {coordinate_name!r}")
+        return self._motion_types[coordinate_name]
+
+    def transform(self, values, quaternion=None):
+        index = {c.name: k for k, c in enumerate(self.coordinates)}
+        v = [axis.value(None if axis.coordinate is None else values[index[axis.coordinate]])
+             for axis in self.axes]
+        R = ca.SX.eye(3)
+        for k in range(3):
+            R = ca.mtimes(R, _rotation_about_axis(self.axes[k].axis, v[k]))
+        p = ca.SX.zeros(3)
+        for k in range(3, 6):
+            p = p + v[k] * ca.DM(self.axes[k].axis)
+        return p, R
+
+
+#: OpenSim joint type -> (coordinate axes in order: ("r" | "t", axis index)), built as
+#: CustomJoints; WeldJoint is a SolidJoint
+OPENSIM_JOINT_AXES = {
+    "PinJoint": (("r", 2),),
+    "SliderJoint": (("t", 0),),
+    "UniversalJoint": (("r", 0), ("r", 1)),
+    "GimbalJoint": (("r", 0), ("r", 1), ("r", 2)),
+    "BallJoint": (("r", 0), ("r", 1), ("r", 2)),
+    "PlanarJoint": (("r", 2), ("t", 0), ("t", 1)),
+    "FreeJoint": (("r", 0), ("r", 1), ("r", 2), ("t", 0), ("t", 1), ("t", 2)),
+    "WeldJoint": (),
+}
+
+
+def opensim_joint(kind, name, parent, child, coordinates=(), **frames) -> Joint:
+    """OpenSim's joint ``kind`` (a key of :data:`OPENSIM_JOINT_AXES`) with the
+    given coordinate names (or :class:`Coordinate` objects) in OpenSim's
+    order; ``frames`` are the frame arguments of :class:`Joint`.
+
+    Rotations are body-fixed Euler angles about the listed axes of F,
+    translations along axes of F (OpenSim's SliderJoint moves along x, its
+    UniversalJoint is Rx Ry).  OpenSim's BallJoint and FreeJoint use the
+    angular velocity as speeds; here all speeds are the angle rates
+    ``u = qdot`` (the same motion, other speed coordinates; Euler angles are
+    singular at a middle angle of +-90 degrees, where OpenSim's are not).
+    """
+    if kind not in OPENSIM_JOINT_AXES:
+        raise ValueError(f"joint {name!r}: OpenSim joint type must be one of "
+                         f"{sorted(OPENSIM_JOINT_AXES)}, got {kind!r}")
+    layout = OPENSIM_JOINT_AXES[kind]
+    coordinates = list(coordinates)
+    if len(coordinates) != len(layout):
+        raise ValueError(f"{kind} {name!r} has {len(layout)} coordinates, got "
+                         f"{len(coordinates)}")
+    if not layout:
+        return SolidJoint(name, parent, child, **frames)
+    names = [c.name if isinstance(c, Coordinate) else c for c in coordinates]
+    driven = list(zip(layout, names))
+    # rotation slots: the joint's rotations in its order, then fixed (zero) ones
+    rotations = [TransformAxis(c, np.eye(3)[k]) for (motion, k), c in driven if motion == "r"]
+    rotations += [TransformAxis(None, np.eye(3)[k]) for k in range(len(rotations), 3)]
+    moved = {k: c for (motion, k), c in driven if motion == "t"}
+    translations = [TransformAxis(moved.get(k), np.eye(3)[k]) for k in range(3)]
+    ordered = rotations + translations
+    return CustomJoint(name, parent, child, ordered, coordinates=coordinates, **frames)

@@ -1,16 +1,22 @@
 """Functions of one coordinate value, as OpenSim's ``Constant``,
-``LinearFunction`` and ``PolynomialFunction``.
+``LinearFunction``, ``PolynomialFunction``, ``SimmSpline`` (and its alias
+``NaturalCubicSpline``), ``PiecewiseLinearFunction`` and ``MultiplierFunction``.
 
 They give the local coordinates of a :class:`~symmuscle.model.paths.MovingPathPoint`
-(and later joint transforms).  Each is a callable ``f(x)`` that accepts a
-float, a NumPy array (elementwise) or a CasADi SX/MX and returns the same
-kind, so a path length stays one symbolic expression; ``f.derivative(x)`` is
-the exact first derivative.
+and the axis values of a :class:`~symmuscle.model.joints.CustomJoint`.  Each is
+a callable ``f(x)`` that accepts a float, a NumPy array (elementwise) or a
+CasADi SX/MX and returns the same kind, so a path length stays one symbolic
+expression; ``f.derivative(x)`` is the exact first derivative.  Piecewise
+functions select their piece with ``casadi.if_else`` (NumPy: ``numpy.where``),
+so they stay symbolic, differentiable and code-generable.
 """
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
+
+from ..evaluation import is_symbolic
 
 from .points import finite_number
 
@@ -95,3 +101,178 @@ def as_path_function(f, name) -> PathFunction:
         raise ValueError(f"{name} must be a number or a function of the coordinate value, "
                          f"got {f!r}")
     return f
+
+
+# -- piecewise cubic functions (SimmSpline, PiecewiseLinearFunction) -----------------
+
+MIN_GAP = 1e-7          # OpenSim's lower bound on a knot gap in slopes and spline equations
+END_SNAP = 2e-13        # SimmSpline returns the end value within this distance of an end knot
+
+
+def _select(condition, if_true, if_false):
+    """``if_true`` where ``condition`` holds, else ``if_false`` (CasADi or NumPy)."""
+    if any(is_symbolic(v) for v in (condition, if_true, if_false)):
+        return ca.if_else(condition, if_true, if_false)
+    return np.where(condition, if_true, if_false)
+
+
+def _as_float(x, value):
+    """A NumPy 0-d result as a float when the argument was a plain number."""
+    return float(value) if not is_symbolic(x) and np.ndim(value) == 0 else value
+
+
+def _knots(x, y, kind, minimum):
+    try:
+        x = np.asarray(x, dtype=float).reshape(-1)
+        y = np.asarray(y, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{kind}.x and {kind}.y must be sequences of numbers") from None
+    if x.size != y.size:
+        raise ValueError(f"{kind}.x and {kind}.y must have the same length, got {x.size} and "
+                         f"{y.size}")
+    if x.size < minimum:
+        raise ValueError(f"{kind}.x must hold at least {minimum} knots, got {x.size}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError(f"{kind}.x and {kind}.y must be finite")
+    if np.any(np.diff(x) <= 0):
+        k = int(np.argmax(np.diff(x) <= 0))
+        raise ValueError(f"{kind}.x must be strictly increasing, got x[{k}] = {x[k]!r} >= "
+                         f"x[{k + 1}] = {x[k + 1]!r}")
+    return x, y
+
+
+class PiecewiseCubic(PathFunction):
+    """A function made of cubic pieces ``y_k + t (b_k + t (c_k + t d_k))``,
+    ``t = x - x_k`` on ``[x_k, x_k+1]``, extended linearly with the end slopes
+    ``b_0`` (left) and ``b_n-1`` (right) outside the knots.  Subclasses compute
+    the coefficients; ``snap`` returns the end values exactly within
+    :data:`END_SNAP` of the end knots (numeric arguments only: for a symbolic
+    argument the pieces are used, so the derivative stays exact there; they
+    differ from the end values by at most 2e-13 times the end slope)."""
+
+    snap = False
+
+    def __init__(self, x, y, b, c, d):
+        self.x, self.y = x, y
+        self.b, self.c, self.d = b, c, d
+
+    def _pieces(self, x, derivative):
+        x0, xn = self.x[0], self.x[-1]
+        if derivative:
+            result = 0.0 * x + self.b[0]
+        else:
+            result = self.y[0] + (x - x0) * self.b[0]
+        for k in range(len(self.x) - 1):
+            t = x - self.x[k]
+            if derivative:
+                piece = self.b[k] + t * (2 * self.c[k] + 3 * t * self.d[k])
+            else:
+                piece = self.y[k] + t * (self.b[k] + t * (self.c[k] + t * self.d[k]))
+            result = _select(x >= self.x[k], piece, result)
+        right = 0.0 * x + self.b[-1] if derivative else self.y[-1] + (x - xn) * self.b[-1]
+        result = _select(x > xn, right, result)
+        if self.snap and not derivative and not is_symbolic(x):
+            result = _select(np.abs(x - x0) <= END_SNAP, self.y[0], result)
+            result = _select(np.abs(x - xn) <= END_SNAP, self.y[-1], result)
+        return _as_float(x, result)
+
+    def __call__(self, x):
+        return self._pieces(x, False)
+
+    def derivative(self, x):
+        return self._pieces(x, True)
+
+    def __repr__(self):
+        return f"{type(self).__name__}(x={self.x.tolist()!r}, y={self.y.tolist()!r})"
+
+
+class PiecewiseLinearFunction(PiecewiseCubic):
+    """``PiecewiseLinearFunction(x, y)`` (OpenSim's): straight pieces between
+    the knots (slopes with gaps bounded below by 1e-7), extended with the
+    first slope on the left and the last one on the right; at least 2 knots,
+    ``x`` strictly increasing."""
+
+    def __init__(self, x, y):
+        x, y = _knots(x, y, "PiecewiseLinearFunction", 2)
+        b = np.diff(y) / np.maximum(MIN_GAP, np.diff(x))
+        b = np.append(b, b[-1])
+        zeros = np.zeros_like(b)
+        super().__init__(x, y, b, zeros, zeros)
+
+
+class SimmSpline(PiecewiseCubic):
+    """``SimmSpline(x, y)``: OpenSim's interpolating cubic spline (at least 2
+    knots, ``x`` strictly increasing).
+
+    Two knots give a straight line, three the parabola through them; with
+    four or more, the third derivative at each end equals that of the cubic
+    through the four end knots (so a cubic is reproduced exactly).  Outside
+    the knots it continues linearly with the end slopes.  OpenSim's
+    ``NaturalCubicSpline`` is read as this spline (OpenSim does the same):
+    see :data:`NaturalCubicSpline`.
+    """
+
+    snap = True
+
+    def __init__(self, x, y):
+        x, y = _knots(x, y, "SimmSpline", 2)
+        n = x.size
+        h = np.maximum(MIN_GAP, np.diff(x))
+        D = np.diff(y) / h
+        if n == 2:
+            b = np.array([D[0], D[0]])
+            super().__init__(x, y, b, np.zeros(2), np.zeros(2))
+            return
+        s = np.linalg.solve(*self._system(x, h, D))
+        b = np.empty(n)
+        b[:-1] = D - h * (s[1:] + 2 * s[:-1])
+        b[-1] = D[-1] + h[-1] * (s[-2] + 2 * s[-1])
+        c = 3 * s
+        d = np.empty(n)
+        d[:-1] = np.diff(s) / h
+        d[-1] = d[-2]
+        super().__init__(x, y, b, c, d)
+
+    @staticmethod
+    def _system(x, h, D):
+        """The linear equations of ``s_i`` (a sixth of the second derivatives)."""
+        n = x.size
+        A, rhs = np.zeros((n, n)), np.zeros(n)
+        for i in range(1, n - 1):
+            A[i, i - 1:i + 2] = h[i - 1], 2 * (h[i - 1] + h[i]), h[i]
+            rhs[i] = D[i] - D[i - 1]
+        A[0, :2] = -h[0], h[0]
+        A[-1, -2:] = h[-1], -h[-1]
+        if n >= 4:
+            def gap(i, j):
+                return max(MIN_GAP, x[j] - x[i])
+
+            rhs[0] = h[0] ** 2 * ((D[2] - D[1]) / gap(1, 3) - (D[1] - D[0]) / gap(0, 2)) \
+                / gap(0, 3)
+            rhs[-1] = -h[-1] ** 2 * ((D[-1] - D[-2]) / gap(n - 3, n - 1)
+                                     - (D[-2] - D[-3]) / gap(n - 4, n - 2)) / gap(n - 4, n - 1)
+        return A, rhs
+
+
+NaturalCubicSpline = SimmSpline
+"""OpenSim 4.x reads a ``NaturalCubicSpline`` element as a :class:`SimmSpline`."""
+
+
+class MultiplierFunction(PathFunction):
+    """``MultiplierFunction(function, scale=1)``: ``scale * function(x)``."""
+
+    def __init__(self, function, scale=1.0):
+        if not callable(function) or not callable(getattr(function, "derivative", None)):
+            raise ValueError(f"MultiplierFunction.function must be a PathFunction (callable with "
+                             f"a derivative), got {function!r}")
+        self.function = function
+        self.scale = finite_number(scale, "MultiplierFunction.scale")
+
+    def __call__(self, x):
+        return self.scale * self.function(x)
+
+    def derivative(self, x):
+        return self.scale * self.function.derivative(x)
+
+    def __repr__(self):
+        return f"MultiplierFunction({self.function!r}, {self.scale!r})"
