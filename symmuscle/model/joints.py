@@ -311,11 +311,16 @@ class CustomJoint(Joint):
     (:meth:`motion_type`); it gets the kind of the first axis it drives
     (rotational for the patella angles of the public models).  Speeds are
     always ``u = qdot``.
+
+    ``reverse=True`` inverts the transform (``X_FM(q)^-1``): the joint as
+    seen from the other side, for a tree whose parent is the OpenSim child
+    (a tree rooted at the foot).
     """
 
     def __init__(self, name, parent, child, axes, location_in_parent=(0, 0, 0),
                  orientation_in_parent=None, location_in_child=(0, 0, 0),
-                 orientation_in_child=None, coordinates=None):
+                 orientation_in_child=None, coordinates=None, reverse=False):
+        self.reverse = bool(reverse)
         axes = list(axes)
         if len(axes) != 6 or not all(isinstance(a, TransformAxis) for a in axes):
             raise ValueError(f"CustomJoint {name!r}: axes must be six TransformAxis (rotation1..3, "
@@ -365,6 +370,8 @@ class CustomJoint(Joint):
         p = ca.SX.zeros(3)
         for k in range(3, 6):
             p = p + v[k] * ca.DM(self.axes[k].axis)
+        if self.reverse:
+            return -ca.mtimes(R.T, p), R.T
         return p, R
 
 
@@ -382,7 +389,7 @@ OPENSIM_JOINT_AXES = {
 }
 
 
-def opensim_joint(kind, name, parent, child, coordinates=(), **frames) -> Joint:
+def opensim_joint(kind, name, parent, child, coordinates=(), reverse=False, **frames) -> Joint:
     """OpenSim's joint ``kind`` (a key of :data:`OPENSIM_JOINT_AXES`) with the
     given coordinate names (or :class:`Coordinate` objects) in OpenSim's
     order; ``frames`` are the frame arguments of :class:`Joint`.
@@ -393,6 +400,7 @@ def opensim_joint(kind, name, parent, child, coordinates=(), **frames) -> Joint:
     angular velocity as speeds; here all speeds are the angle rates
     ``u = qdot`` (the same motion, other speed coordinates; Euler angles are
     singular at a middle angle of +-90 degrees, where OpenSim's are not).
+    ``reverse``: see :class:`CustomJoint`.
     """
     if kind not in OPENSIM_JOINT_AXES:
         raise ValueError(f"joint {name!r}: OpenSim joint type must be one of "
@@ -412,4 +420,5 @@ def opensim_joint(kind, name, parent, child, coordinates=(), **frames) -> Joint:
     moved = {k: c for (motion, k), c in driven if motion == "t"}
     translations = [TransformAxis(moved.get(k), np.eye(3)[k]) for k in range(3)]
     ordered = rotations + translations
-    return CustomJoint(name, parent, child, ordered, coordinates=coordinates, **frames)
+    return CustomJoint(name, parent, child, ordered, coordinates=coordinates, reverse=reverse,
+                       **frames)

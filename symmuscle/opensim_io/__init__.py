@@ -102,7 +102,9 @@ Deliberate differences (what the imported material does not reproduce):
 """
 
 from .defaults import OPENSIM_DEFAULTS
+from .functions import read_function
 from .mapping import SUPPORTED_CLASSES
+from .model_reader import OsimFrame, OsimFrames, OsimModelInfo, Unsupported, read_osim_model
 from .reader import (OsimImportWarning, OsimMuscle, OsimPathPoint, muscle_from_osim,
                      read_osim_muscles)
 from .storage import StorageTable, read_storage, write_storage
@@ -114,4 +116,5 @@ __all__ = ["OsimMuscle", "OsimPathPoint", "OsimImportWarning", "read_osim_muscle
            "muscle_from_osim", "SUPPORTED_CLASSES", "OPENSIM_DEFAULTS",
            "StorageTable", "read_storage", "write_storage", "opensim_paths", "symmuscle_names",
            "write_simulation_sto", "write_solution_sto", "read_tracking_reference",
-           "XmlReadError", "parse_xml"]
+           "XmlReadError", "parse_xml", "read_osim_model", "read_function", "OsimFrame",
+           "OsimFrames", "OsimModelInfo", "Unsupported"]
