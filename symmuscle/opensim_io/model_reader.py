@@ -34,6 +34,7 @@ markers on ground, ...) is listed in ``model.opensim.unsupported``
 :class:`~symmuscle.opensim_io.OsimImportWarning` each, or raises
 ``ValueError`` with ``strict=True``.
 
+The model's name is the file's, made a valid CasADi name (:func:`model_name`).
 ``model.opensim`` (:class:`OsimModelInfo`) also holds ``source``,
 ``frames`` (an :class:`OsimFrames` resolver of socket paths, used for path
 points and wrap objects) and ``coordinates`` (name -> Coordinate).
@@ -41,7 +42,7 @@ points and wrap objects) and ``coordinates`` (name -> Coordinate).
 
 from __future__ import annotations
 
-import math
+import re
 import warnings
 import xml.etree.ElementTree as ET
 from collections import namedtuple
@@ -106,6 +107,14 @@ def _join_path(path: str, owner_path: str) -> str:
             continue
         parts.append(part)
     return "/" + "/".join(p for p in parts if p)
+
+
+def model_name(name) -> str:
+    """A model name usable as a CasADi function name: letters, digits and single
+    underscores, starting with a letter (``3DGaitModel2392`` -> ``model_3DGaitModel2392``,
+    ``gait10dof18musc.osim`` -> ``gait10dof18musc_osim``)."""
+    cleaned = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", name or "osim_model")).strip("_")
+    return cleaned if cleaned[:1].isalpha() else f"model_{cleaned}"
 
 
 def _text(element, tag, default=None):
@@ -198,6 +207,11 @@ class OsimFrames:
         self._raw_cache[path] = result
         return result
 
+    def body_names(self) -> list:
+        """The names of the model's OpenSim bodies (BodySet order)."""
+        return [p.split("/")[2] for p in self.elements if p.count("/") == 2
+                and p.startswith("/bodyset/")]
+
     # -- placed frames: on symmuscle bodies -------------------------------------------
     def place(self, body_name, body, rotation, origin):
         """Body ``body_name``'s OpenSim origin frame is fixed in ``body``
@@ -240,7 +254,7 @@ class _Reader:
         self.source = str(path)
         self.strict = strict
         self.root = _parse_model(self.source)
-        self.model = MechModel(self.root.get("name") or "osim_model")
+        self.model = MechModel(model_name(self.root.get("name")))
         self.frames = OsimFrames(self.source, self.root)
         self.unsupported = []
         self.coordinates = {}
