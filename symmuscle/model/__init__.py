@@ -9,9 +9,9 @@ controllers; ``MechModel.dae()`` turns it into one implicit DAE residual
 from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import AxialSpring, Muscle
 from .coordinate_forces import CoordinateLimitForce
-from .coordinates import Coordinate
-from .joints import (FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint, SolidJoint,
-                     SphericalJoint, UniversalJoint)
+from .coordinates import Coordinate, CoordinateCoupler
+from .joints import (CustomJoint, FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint,
+                     SolidJoint, SphericalJoint, TransformAxis, UniversalJoint, opensim_joint)
 from .controllers import Controller, ExcitationController
 from .mech_model import MechModel
 from .path_functions import (Constant, LinearFunction, MultiplierFunction, NaturalCubicSpline,
@@ -35,7 +35,7 @@ __all__ = [
     "SimmSpline", "NaturalCubicSpline", "PiecewiseLinearFunction", "MultiplierFunction",
     "RigidEllipsoid",
     "RigidCylinder", "RigidSphere",
-    "Coordinate", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
-    "SphericalJoint", "FreeJoint", "SolidJoint", "CoordinateActuator", "PointToPointActuator",
+    "Coordinate", "CoordinateCoupler", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
+    "SphericalJoint", "FreeJoint", "SolidJoint", "CustomJoint", "TransformAxis", "opensim_joint", "CoordinateActuator", "PointToPointActuator",
     "CoordinateLimitForce", "build_model",
 ]

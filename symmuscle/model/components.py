@@ -360,7 +360,7 @@ class Springs(ComponentGroup):
                       force_norm=ca.fabs(tension) / spring.force_scaling())
         if is_path(spring) or b.tree.coordinates:
             b.add_outputs(spring, lengthening_speed=ldot)
-            for c in b.tree.coordinates:
+            for c in (c for c in b.tree.coordinates if not b.tree.is_dependent(c)):
                 q = b.tree.coordinate_value(c)
                 if ca.depends_on(l, q):
                     b.outputs[f"{spring.name}.moment_arm.{c.name}"] = moment_arms(l, q)

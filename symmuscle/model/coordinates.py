@@ -15,7 +15,10 @@ a hinge, a displacement of a slider).  In a model's DAE a free coordinate
   (:meth:`Coordinate.set_prescribed_motion`); speed and acceleration are its
   exact time derivatives unless given.  The coordinate has no state, and its
   equation of motion is dropped; the generalized force the motion needs is an
-  output (``c.prescribed_force``).
+  output (``c.prescribed_force``);
+* coupled: a :class:`CoordinateCoupler` (``MechModel.add_coordinate_coupler``)
+  makes the coordinate a function of another one (OpenSim's
+  CoordinateCouplerConstraint); it has no state and no residual row either.
 """
 
 from __future__ import annotations
@@ -63,6 +66,7 @@ class Coordinate:
         self.clamped = bool(clamped)
         self.locked = bool(locked)
         self._motion = None
+        self.coupler = None             # the CoordinateCoupler making it dependent, if any
 
     # -- defaults and current state ------------------------------------------------
     def set_default_value(self, value):
@@ -139,8 +143,9 @@ class Coordinate:
 
     @property
     def is_free(self) -> bool:
-        """True when the coordinate is a state (neither locked nor prescribed)."""
-        return not self.locked and self._motion is None
+        """True when the coordinate is a state (neither locked, prescribed nor
+        the dependent of a coupler)."""
+        return not self.locked and self._motion is None and self.coupler is None
 
     def prescribed_motion(self, t):
         """(value, speed, acceleration) of the prescribed motion at ``t`` (SX scalars)."""
@@ -153,7 +158,62 @@ class Coordinate:
         return value, speed, acceleration
 
     def __repr__(self):
-        state = "locked" if self.locked else "prescribed" if self._motion else "free"
+        state = "locked" if self.locked else "prescribed" if self._motion else \
+            "coupled" if self.coupler else "free"
         joint = getattr(self.joint, "name", None)
         return f"Coordinate({self.name!r}, {self.kind}, value={self._value!r}, " \
                f"range={list(self._range)}, {state}, joint={joint!r})"
+
+
+class CoordinateCoupler:
+    """OpenSim's CoordinateCouplerConstraint:
+    ``CoordinateCoupler(name, dependent, independent, function, scale_factor=1)``
+    makes ``dependent = scale_factor * function(independent)``.
+
+    ``dependent`` and ``independent`` are :class:`Coordinate` objects or
+    coordinate names (resolved by ``MechModel.add_coordinate_coupler``);
+    ``function`` a :mod:`~symmuscle.model.path_functions` function (or any
+    callable on CasADi values).  The constraint is eliminated, not enforced
+    by a force: the dependent coordinate has no state; its value, speed
+    ``s f'(q) u`` and acceleration are expressions of the independent
+    coordinate's, so the bodies it moves follow the independent speed and
+    every generalized force on the dependent direction acts on the
+    independent coordinate.  Its ``value`` and ``speed`` stay outputs;
+    moment arms about the independent coordinate include the coupled motion
+    (OpenSim's ``computeMomentArm``), and there is none about the dependent.
+    """
+
+    def __init__(self, name, dependent, independent, function, scale_factor=1.0):
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"CoordinateCoupler.name must be a non-empty string, got {name!r}")
+        for role, c in (("dependent", dependent), ("independent", independent)):
+            if not isinstance(c, (Coordinate, str)):
+                raise ValueError(f"CoordinateCoupler {name!r}: {role} must be a Coordinate or a "
+                                 f"coordinate name, got {c!r}")
+        if _name_of(dependent) == _name_of(independent):
+            raise ValueError(f"CoordinateCoupler {name!r}: a coordinate cannot be coupled to "
+                             f"itself ({_name_of(dependent)!r})")
+        if not callable(function):
+            raise ValueError(f"CoordinateCoupler {name!r}: function must be a function of the "
+                             f"independent value, got {function!r}")
+        self.name, self.dependent, self.independent = name, dependent, independent
+        self.function = function
+        self.scale_factor = finite_number(scale_factor, f"CoordinateCoupler {name!r} "
+                                          "scale_factor")
+
+    def motion(self, value, speed, acceleration):
+        """(value, speed, acceleration) of the dependent coordinate from those of
+        the independent one (SX scalars)."""
+        dependent = self.scale_factor * _as_symbolic_scalar(
+            self.function(value), f"CoordinateCoupler {self.name!r} function")
+        rate = ca.jtimes(dependent, value, speed)
+        return dependent, rate, ca.jtimes(rate, ca.vertcat(value, speed),
+                                          ca.vertcat(speed, acceleration))
+
+    def __repr__(self):
+        return f"CoordinateCoupler({self.name!r}: {_name_of(self.dependent)} = " \
+               f"{self.scale_factor!r} * {self.function!r}({_name_of(self.independent)}))"
+
+
+def _name_of(coordinate):
+    return coordinate.name if isinstance(coordinate, Coordinate) else coordinate

@@ -26,7 +26,7 @@ class MechModel(CheckedAttributes):
         self.name = name
         self.gravity = np.array([0.0, 0.0, -9.8])
         self._components = {"particle": [], "body": [], "marker": [], "spring": [],
-                            "joint": [], "actuator": [], "force": []}
+                            "joint": [], "actuator": [], "force": [], "coupler": []}
         self._controllers = []
         self._output_probes = []
         self._parameters = {}
@@ -87,6 +87,47 @@ class MechModel(CheckedAttributes):
                 raise ValueError(f"model {self.name!r} already has a component or coordinate "
                                  f"named {coordinate.name!r}; names must be unique")
         return self._add("joint", joint, Joint)
+
+    def add_coordinate_coupler(self, coupler):
+        """Add a :class:`~symmuscle.model.coordinates.CoordinateCoupler`: its
+        dependent coordinate follows its independent one.  Coordinates given
+        by name are looked up in the model (their joints must be added first).
+        Refused: a coordinate not in the model, a dependent that is locked,
+        prescribed or already coupled, and chains (a dependent that is the
+        independent of another coupler, or the reverse)."""
+        from .coordinates import Coordinate, CoordinateCoupler
+
+        if not isinstance(coupler, CoordinateCoupler):
+            raise ValueError(f"expected a CoordinateCoupler, got {type(coupler).__name__}")
+        label = f"CoordinateCoupler {coupler.name!r}"
+        ends = []
+        for role in ("dependent", "independent"):
+            given = getattr(coupler, role)
+            name = given.name if isinstance(given, Coordinate) else given
+            found = next((c for c in self.coordinates() if c.name == name), None)
+            if found is None or (isinstance(given, Coordinate) and found is not given):
+                raise ValueError(f"{label}: the {role} coordinate {name!r} is not a coordinate "
+                                 f"of model {self.name!r} (add its joint first)")
+            ends.append(found)
+        dependent, independent = ends
+        if dependent.locked or dependent.has_prescribed_motion():
+            raise ValueError(f"{label}: the dependent coordinate {dependent.name!r} is locked or "
+                             "prescribed; a coupled coordinate must be otherwise free")
+        if dependent.coupler is not None:
+            raise ValueError(f"{label}: coordinate {dependent.name!r} is already the dependent "
+                             f"of {dependent.coupler.name!r}")
+        for other in self._components["coupler"]:
+            if other.independent is dependent or other.dependent is independent:
+                raise ValueError(f"{label}: chains of couplers are not supported "
+                                 f"({other.name!r} couples {other.dependent.name!r} to "
+                                 f"{other.independent.name!r})")
+        self._add("coupler", coupler, CoordinateCoupler)
+        coupler.dependent, coupler.independent = dependent, independent
+        dependent.coupler = coupler
+        return coupler
+
+    def coordinate_couplers(self) -> list:
+        return list(self._components["coupler"])
 
     def add_actuator(self, actuator):
         """Add a :class:`~symmuscle.model.actuators.CoordinateActuator` or

@@ -27,7 +27,12 @@ bodies, come from that product too.
 
 The kinematics are written with one symbol per coordinate (value, speed,
 acceleration); at the end each symbol is replaced by its state, its
-prescribed function of time, or its locked value.
+prescribed function of time, or its locked value.  The dependent coordinate
+of a :class:`~symmuscle.model.coordinates.CoordinateCoupler` has no symbols:
+its value, speed and acceleration are expressions of the independent
+coordinate's symbols, so the body velocities are functions of the
+independent speeds only and ``(dV/du)^T W`` puts the generalized force of the
+dependent direction on the independent coordinate.
 """
 
 from __future__ import annotations
@@ -50,6 +55,26 @@ class TreeDynamics:
         self.joints = self._topological(joints)
         self.children = {id(j.child) for j in self.joints}
         self.coordinates = [c for j in self.joints for c in j.coordinates]
+        self.couplers = self._check_couplers(model.coordinate_couplers())
+
+    def _check_couplers(self, couplers):
+        """``{id(dependent): coupler}`` after checking each coupler against the tree."""
+        known = {id(c) for c in self.coordinates}
+        for coupler in couplers:
+            for coordinate in (coupler.dependent, coupler.independent):
+                if id(coordinate) not in known:
+                    raise ValueError(f"CoordinateCoupler {coupler.name!r}: coordinate "
+                                     f"{coordinate.name!r} belongs to no joint of model "
+                                     f"{self.model.name!r}")
+            if coupler.dependent.locked or coupler.dependent.has_prescribed_motion():
+                raise ValueError(f"CoordinateCoupler {coupler.name!r}: the dependent coordinate "
+                                 f"{coupler.dependent.name!r} is locked or prescribed; unlock it "
+                                 "or remove the coupler")
+        return {id(coupler.dependent): coupler for coupler in couplers}
+
+    def is_dependent(self, coordinate) -> bool:
+        """True for the dependent coordinate of a coupler (it has no symbols)."""
+        return id(coordinate) in self.couplers
 
     def _topological(self, joints):
         bodies = {id(b) for b in self.model.rigid_bodies()}
@@ -91,7 +116,7 @@ class TreeDynamics:
         ``JOINT.orientation``, ``JOINT.angular_velocity`` of quaternion joints."""
         for joint in self.joints:
             for c in joint.coordinates:
-                if c.is_free:
+                if c.is_free and not self.is_dependent(c):
                     builder.add_state(c, "value", 1, c.get_value,
                                       lambda v, c=c: c.set_value(float(v[0])))
                     builder.add_state(c, "speed", 1, c.get_speed,
@@ -110,6 +135,9 @@ class TreeDynamics:
         for joint in self.joints:
             values = []
             for c in joint.coordinates:
+                if self.is_dependent(c):
+                    values.append(None)         # filled below, from the independent symbols
+                    continue
                 self._index[id(c)] = len(self.q)
                 values.append(ca.SX.sym(f"{c.name}_q"))
                 speed = ca.SX.sym(f"{c.name}_u")
@@ -139,13 +167,23 @@ class TreeDynamics:
                 self.u.append(twist)
                 self.udot.append(ca.SX.sym(f"{joint.name}_virtual_twist_rate", 6))
             self.joint_values[id(joint)] = (values, quaternion, displacement)
+        self._dependent = {key: coupler.motion(*self.coordinate_symbols(coupler.independent))
+                           for key, coupler in self.couplers.items()}
+        for joint in self.joints:
+            values = self.joint_values[id(joint)][0]
+            for k, c in enumerate(joint.coordinates):
+                if self.is_dependent(c):
+                    values[k] = self._dependent[id(c)][0]
         self.q_vector = ca.vertcat(ca.SX(0, 1), *self.q)
         self.u_vector = ca.vertcat(ca.SX(0, 1), *self.u)
         self.qdot_vector = ca.vertcat(ca.SX(0, 1), *self.qdot)
         self.udot_vector = ca.vertcat(ca.SX(0, 1), *self.udot)
 
     def coordinate_value(self, coordinate):
-        """The symbol of a coordinate's value (replaced at the end, see :meth:`substitution`)."""
+        """The symbol of a coordinate's value (replaced at the end, see
+        :meth:`substitution`); for a coupled dependent coordinate, its expression."""
+        if self.is_dependent(coordinate):
+            return self._dependent[id(coordinate)][0]
         try:
             return self.q[self._index[id(coordinate)]]
         except KeyError:
@@ -261,6 +299,8 @@ class TreeDynamics:
         symbols, values = [], []
         for joint in self.joints:
             for c in joint.coordinates:
+                if self.is_dependent(c):
+                    continue
                 q, u, udot = self.coordinate_symbols(c)
                 if c.is_free:
                     value, speed = builder.state(c, "value"), builder.state(c, "speed")
@@ -284,7 +324,10 @@ class TreeDynamics:
         return symbols, values
 
     def coordinate_symbols(self, coordinate):
-        """The (value, speed, acceleration) symbols of a coordinate."""
+        """The (value, speed, acceleration) symbols of a coordinate (expressions
+        of the independent coordinate's for a coupled dependent one)."""
+        if self.is_dependent(coordinate):
+            return self._dependent[id(coordinate)]
         k = self._index[id(coordinate)]
         return self.q[k], self.u[k], self.udot[k]
 
@@ -300,7 +343,7 @@ class TreeDynamics:
         in M)."""
         out, start = [], 0
         for joint in self.joints:
-            for c in joint.coordinates:
+            for c in (c for c in joint.coordinates if not self.is_dependent(c)):
                 out.append((joint, "coordinate", c, slice(start, start + 1)))
                 start += 1
             if joint.HAS_QUATERNION:

@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.coordinates import Coordinate
+from ..model.coordinates import Coordinate, CoordinateCoupler
 from ..model.joints import OPENSIM_JOINT_AXES, CustomJoint, TransformAxis, opensim_joint
 from ..model.mech_model import MechModel
 from ..model.points import FrameMarker
@@ -486,7 +486,27 @@ class _Reader:
                           "CoordinateCouplerConstraint are not imported")
 
     def coupler(self, element):
-        self.note(element.tag, element.get("name"), "coordinate couplers are not imported yet")
+        name = element.get("name")
+        where = f"{self.source}: {self.where(element)}"
+        independent = (_text(element, "independent_coordinate_names") or "").split()
+        dependent = _text(element, "dependent_coordinate_name")
+        if len(independent) != 1 or dependent is None:
+            raise ValueError(f"{where}: needs one independent coordinate and a dependent one, "
+                             f"got {independent} and {dependent!r} (functions of several "
+                             "coordinates are not supported)")
+        holder = element.find("coupled_coordinates_function")
+        inner = [] if holder is None else list(holder)
+        if len(inner) != 1:
+            raise ValueError(f"{where}: <coupled_coordinates_function> must hold one function")
+        function = read_function(inner[0], f"{where} coupled_coordinates_function")
+        scale = numbers(element, "scale_factor", where, [1.0], 1)[0]
+        for coordinate in (dependent, independent[0]):
+            if coordinate not in self.coordinates:
+                raise ValueError(f"{where}: coordinate {coordinate!r} is not a coordinate of "
+                                 "the model")
+        self.model.add_coordinate_coupler(CoordinateCoupler(
+            name, self.coordinates[dependent], self.coordinates[independent[0]], function,
+            scale))
 
     def markers(self):
         for element in _set_objects(self.root, "MarkerSet"):
