@@ -143,14 +143,19 @@ def _knots(x, y, kind, minimum):
 
 class PiecewiseCubic(PathFunction):
     """A function made of cubic pieces ``y_k + t (b_k + t (c_k + t d_k))``,
-    ``t = x - x_k`` on ``[x_k, x_k+1]``, extended linearly with the end slopes
-    ``b_0`` (left) and ``b_n-1`` (right) outside the knots.  Subclasses compute
-    the coefficients; ``snap`` returns the end values exactly within
-    :data:`END_SNAP` of the end knots (numeric arguments only: for a symbolic
-    argument the pieces are used, so the derivative stays exact there; they
-    differ from the end values by at most 2e-13 times the end slope)."""
+    ``t = x - x_k``, piece k on ``[x_k, x_k+1)``, extended linearly with the
+    end slopes ``b_0`` (left) and ``b_n-1`` (right) outside the knots.  (At an
+    inner knot of a piecewise linear function, where the slope jumps,
+    OpenSim's binary search returns the slope of either side; here the right
+    one.)
+    Subclasses compute the coefficients.
 
-    snap = False
+    As OpenSim, a numeric argument within :data:`END_SNAP` inside the end
+    knots gets the end value and the end slope exactly.  A symbolic argument
+    uses the pieces there (they differ from the end values by at most 2e-13
+    times the end slope), so that its AD derivative stays the slope at an end
+    knot itself.
+    """
 
     def __init__(self, x, y, b, c, d):
         self.x, self.y = x, y
@@ -158,10 +163,9 @@ class PiecewiseCubic(PathFunction):
 
     def _pieces(self, x, derivative):
         x0, xn = self.x[0], self.x[-1]
-        if derivative:
-            result = 0.0 * x + self.b[0]
-        else:
-            result = self.y[0] + (x - x0) * self.b[0]
+        left = 0.0 * x + self.b[0] if derivative else self.y[0] + (x - x0) * self.b[0]
+        right = 0.0 * x + self.b[-1] if derivative else self.y[-1] + (x - xn) * self.b[-1]
+        result = left
         for k in range(len(self.x) - 1):
             t = x - self.x[k]
             if derivative:
@@ -169,11 +173,11 @@ class PiecewiseCubic(PathFunction):
             else:
                 piece = self.y[k] + t * (self.b[k] + t * (self.c[k] + t * self.d[k]))
             result = _select(x >= self.x[k], piece, result)
-        right = 0.0 * x + self.b[-1] if derivative else self.y[-1] + (x - xn) * self.b[-1]
         result = _select(x > xn, right, result)
-        if self.snap and not derivative and not is_symbolic(x):
-            result = _select(np.abs(x - x0) <= END_SNAP, self.y[0], result)
-            result = _select(np.abs(x - xn) <= END_SNAP, self.y[-1], result)
+        if not is_symbolic(x):
+            start, end = (self.b[0], self.b[-1]) if derivative else (self.y[0], self.y[-1])
+            result = _select((x >= x0) & (x - x0 <= END_SNAP), start, result)
+            result = _select((x <= xn) & (xn - x <= END_SNAP), end, result)
         return _as_float(x, result)
 
     def __call__(self, x):
@@ -211,8 +215,6 @@ class SimmSpline(PiecewiseCubic):
     ``NaturalCubicSpline`` is read as this spline (OpenSim does the same):
     see :data:`NaturalCubicSpline`.
     """
-
-    snap = True
 
     def __init__(self, x, y):
         x, y = _knots(x, y, "SimmSpline", 2)
