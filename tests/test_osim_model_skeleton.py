@@ -162,3 +162,34 @@ def test_a_kinematic_loop_is_refused(tmp_path):
         warnings.simplefilter("ignore", OsimImportWarning)
         with pytest.raises(ValueError, match="closes a kinematic loop"):
             read_osim_model(path)
+
+
+def test_coordinate_properties_prescribed_and_locked(tmp_path):
+    text = _with(MODEL.read_text(), '<Coordinate name="pelvis_tx">',
+                 '<Coordinate name="pelvis_tx"><default_speed_value>0.25</default_speed_value>'
+                 '<range>-0.4 0.6</range><clamped>true</clamped><prescribed>true</prescribed>'
+                 '<prescribed_function><PolynomialFunction><coefficients>0.5 0.2 0.1'
+                 '</coefficients></PolynomialFunction></prescribed_function>')
+    text = _with(text, '<Coordinate name="ankle_angle">',
+                 '<Coordinate name="ankle_angle"><default_value>-0.3</default_value>'
+                 '<locked>true</locked>')
+    path = tmp_path / "properties.osim"
+    path.write_text(text)
+    model = read_osim_model(path, strict=True)
+    pelvis, ankle = model.coordinate("pelvis_tx"), model.coordinate("ankle_angle")
+    assert pelvis.range == (-0.4, 0.6) and pelvis.clamped and pelvis.default_speed == 0.25
+    assert pelvis.has_prescribed_motion() and ankle.locked and ankle.get_value() == -0.3
+    dae = model.dae()
+    assert ("pelvis_tx", "value") not in dae.states and ("ankle_angle", "value") not in dae.states
+    y = dae.evaluate_outputs(dae.x0, t=2.0)
+    assert y["pelvis_tx.value"] == pytest.approx(0.5 * 4 + 0.2 * 2 + 0.1, abs=1e-15)
+    assert y["pelvis_tx.speed"] == pytest.approx(2 * 0.5 * 2 + 0.2, abs=1e-15)
+    assert y["ankle_angle.value"] == -0.3
+
+
+def test_prescribed_without_a_function_is_listed(tmp_path):
+    path = _edited(tmp_path, '<Coordinate name="pelvis_tx">',
+                   '<Coordinate name="pelvis_tx"><prescribed>true</prescribed>')
+    with pytest.warns(OsimImportWarning, match="prescribed without a prescribed_function"):
+        model = read_osim_model(path)
+    assert model.coordinate("pelvis_tx").is_free
