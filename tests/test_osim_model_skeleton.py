@@ -2,6 +2,10 @@
 body poses, markers, the coupler and a gravity-only simulation against OpenSim 4.6."""
 
 import json
+import os
+import re
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -193,3 +197,35 @@ def test_prescribed_without_a_function_is_listed(tmp_path):
     with pytest.warns(OsimImportWarning, match="prescribed without a prescribed_function"):
         model = read_osim_model(path)
     assert model.coordinate("pelvis_tx").is_free
+
+
+ROOT = Path(__file__).resolve().parent.parent
+OPENSIM_PYTHON = os.environ.get("SYMMUSCLE_OPENSIM_PYTHON", "/work/osim-venv/bin/python")
+
+
+def _check_tool(reference):
+    return subprocess.run([sys.executable, str(ROOT / "tools" / "check_osim_model.py"),
+                           str(MODEL), str(reference), "--tolerance", "1e-12"],
+                          capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+
+
+def test_check_tool_reports_the_leg():
+    result = _check_tool(DATA / "opensim_leg_skeleton.json")
+    assert result.returncode == 0, result.stdout + result.stderr
+    errors = [float(v) for v in re.findall(r"worst \w+ error ([0-9.e+-]+)", result.stdout)]
+    assert len(errors) == 3 and max(errors) <= 1e-12 and max(errors) > 0
+
+
+@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
+                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+def test_pose_tool_and_check_tool_agree_on_the_leg(tmp_path):
+    reference = tmp_path / "leg_poses.json"
+    result = subprocess.run([OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_model_poses.py"),
+                             str(MODEL), str(reference), "--poses", "6"], cwd=ROOT / "tools",
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    poses = json.loads(reference.read_text())["poses"]
+    assert len(poses) == 6 and poses[3]["coordinates"]["patella_beta"] != 0.0
+    checked = _check_tool(reference)
+    assert checked.returncode == 0, checked.stdout + checked.stderr

@@ -111,6 +111,10 @@ EXERCISED = {
     "python tools/check_osim_files.py DIR --opensim /path/to/opensim-venv/bin/python":
         "needs a directory of third-party OpenSim models (the public opensim-models "
         "repository): not run by the tests",
+    "/path/to/opensim-venv/bin/python tools/opensim_model_poses.py MODEL.osim REF.json "
+    "--poses 20": "tests/test_osim_model_skeleton.py::test_pose_tool_and_check_tool_agree_on_the_leg",
+    "python tools/check_osim_model.py MODEL.osim REF.json":
+        "tests/test_osim_model_skeleton.py::test_check_tool_reports_the_leg",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
