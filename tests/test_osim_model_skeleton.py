@@ -229,3 +229,15 @@ def test_pose_tool_and_check_tool_agree_on_the_leg(tmp_path):
     assert len(poses) == 6 and poses[3]["coordinates"]["patella_beta"] != 0.0
     checked = _check_tool(reference)
     assert checked.returncode == 0, checked.stdout + checked.stderr
+
+
+def test_a_body_without_a_joint_is_a_free_body(tmp_path):
+    text = MODEL.read_text()
+    start = text.index('<FreeJoint name="float_free">')
+    end = text.index("</FreeJoint>", start) + len("</FreeJoint>")
+    path = tmp_path / "free.osim"
+    path.write_text(text[:start] + text[end:])
+    model = read_osim_model(path, strict=True)
+    dae = model.dae()
+    assert ("float", "orientation") in dae.states and "float_tx" not in \
+        {c.name for c in model.coordinates()}

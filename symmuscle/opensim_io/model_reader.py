@@ -18,7 +18,9 @@
   ``FreeJoint``, ``WeldJoint`` (:func:`~symmuscle.model.joints.opensim_joint`;
   all speeds are angle rates, also for BallJoint and FreeJoint).  The tree is
   built from the sockets, rooted at ground, whatever the file order; a joint
-  whose child is the body nearer to ground is used reversed.
+  whose child is the body nearer to ground is used reversed.  Bodies joined
+  to ground by no chain of joints move freely (a free body: OpenSim adds a
+  FreeJoint); a closed loop of joints is an error.
 * coordinates with OpenSim's names: ``default_value``,
   ``default_speed_value``, ``range``, ``clamped``, ``locked``, and
   ``prescribed`` with a ``prescribed_function`` of time;
@@ -56,7 +58,7 @@ from ..model.mech_model import MechModel
 from ..model.points import FrameMarker
 from ..model.rigid_body import RigidBody
 from ..model.wrapping import body_xyz_rotation
-from .functions import FUNCTION_TAGS, numbers, read_function
+from .functions import numbers, read_function
 from .reader import OsimImportWarning, _parse_model
 
 Unsupported = namedtuple("Unsupported", "kind name reason")
@@ -64,7 +66,6 @@ Unsupported.__doc__ = """An element that was not imported: its kind (the XML tag
 
 #: the Model's sets whose components are read by their own code (or ignored: visual only)
 _READ_SETS = ("BodySet", "JointSet", "ConstraintSet", "MarkerSet", "ForceSet")
-_VISUAL = ("attached_geometry", "FrameGeometry", "WrapObjectSet")
 
 
 @dataclass(frozen=True)
@@ -354,13 +355,13 @@ class _Reader:
                 return top, R_t @ R, R_t @ p + p_t
             return host, R, p
 
-        self.merged_joints = set(self.merged.values())
         return {name: final(name) for name in hosts}
 
     # -- joints ----------------------------------------------------------------------
     def joints(self):
+        merged_welds = set(self.merged.values())
         elements = [j for j in _set_objects(self.root, "JointSet")
-                    if j.get("name") not in self.merged_joints]
+                    if j.get("name") not in merged_welds]
         ends = {id(j): self.joint_ends(j) for j in elements}
 
         def host(name):
