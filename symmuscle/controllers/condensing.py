@@ -52,7 +52,8 @@ def condense(dynamics_sparsity: list, residual_sparsity: list, n: int, nu: int,
         C_k = ca.SX(n, nu * N)
         C_k[:, inputs] = C[:, inputs]
         A_k = A[:, states]
-        E = -ca.solve(B[:, states], ca.horzcat(c[:, k] + A_k @ a_prev, A_k @ S_prev + C_k))
+        E = -ca.solve(B[:, states], ca.SX.eye(n)) @ ca.horzcat(c[:, k] + A_k @ a_prev,
+                                                               A_k @ S_prev + C_k)
         a_k, S_k = E[:, 0], E[:, 1:]
         Ru_k = ca.SX(Ru.shape[0], nu * N)
         Ru_k[:, inputs] = Ru[:, inputs]
@@ -64,7 +65,8 @@ def condense(dynamics_sparsity: list, residual_sparsity: list, n: int, nu: int,
         S_blocks.append(S_k)
         a_prev, S_prev = a_k, S_k
     G, r0 = ca.vertcat(*G_blocks), ca.vertcat(*r_blocks)
+    H = ca.tril2symm(ca.tril(G.T @ G))        # only the lower triangle is computed
     return ca.Function("mpc_condense", [c, A, B, C, r, Rx, Ru, Rp],
-                       [ca.horzcat(*a_blocks), ca.vertcat(*S_blocks), ca.densify(G.T @ G),
+                       [ca.horzcat(*a_blocks), ca.vertcat(*S_blocks), ca.densify(H),
                         G.T @ r0], ["c", "A", "B", "C", "r", "Rx", "Ru", "Rp"],
                        ["a", "S", "H", "grad"])
