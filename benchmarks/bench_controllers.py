@@ -1,11 +1,14 @@
 """Benchmark of the controllers: microseconds per call in C and in Python.
 
-    python benchmarks/bench_controllers.py [--repeat N] [--t-final T]
+    python benchmarks/bench_controllers.py [--repeat N] [--t-final T] [--only CASE]
 
 Cases: the inverse-force controller of the demo model (four rigid-tendon
 Millard2012 muscles) and of the compliant model (two compliant-tendon
 Millard2012 muscles), the tracking controller and the model-predictive
-controller (horizon 8, at most 20 SQP iterations) of the demo model.
+controller (horizon 8, at most 10 SQP iterations) of the demo model, the
+latter with its default solver (condensed box QPs) and with
+``solver="sqpmethod"`` (CasADi's sqpmethod and qrqp), measured in the same
+run as the competitor; the ratios sqpmethod / condensed are reported.
 
 For each case the Python controller first drives the simulator for
 ``--t-final`` seconds (h = 0.01) and the inputs of every call are recorded
@@ -20,16 +23,23 @@ is evaluated on all recorded inputs
 ``--repeat`` times (default 5); the medians of the mean time per call are
 written to benchmarks/results/controllers.json, with the largest difference
 between the C and Python outputs over the recorded inputs, the C compile
-time, and, for tracking and MPC, the closed-loop RMS tracking errors with the
-Python and with the C controller.
+time, for tracking and MPC the closed-loop RMS tracking errors with the
+Python and with the C controller, and, when valgrind is installed, the
+machine instructions per call of the example program (callgrind: the
+difference between 11 calls and 1 call, over 10; unaffected by the load of
+the machine, whose load averages are recorded at the start and the end).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
+import re
+import shutil
 import statistics
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -43,8 +53,12 @@ from symmuscle.controllers import build_model, make_controller
 from symmuscle.controllers.catalog import default_targets
 from symmuscle.simulation import Simulator
 
-CASES = {"inverse/demo": ("inverse", "demo"), "inverse/compliant": ("inverse", "compliant"),
-         "tracking/demo": ("tracking", "demo"), "mpc/demo": ("mpc", "demo")}
+CASES = {"inverse/demo": ("inverse", "demo", {}),
+         "inverse/compliant": ("inverse", "compliant", {}),
+         "tracking/demo": ("tracking", "demo", {}), "mpc/demo": ("mpc", "demo", {}),
+         "mpc-sqpmethod/demo": ("mpc", "demo", {"solver": "sqpmethod"})}
+#: (case, competitor): the ratios competitor / case are reported.
+COMPARISONS = [("mpc/demo", "mpc-sqpmethod/demo")]
 H = 0.01
 
 
@@ -59,10 +73,10 @@ class Recorder:
         return self.function(*inputs)
 
 
-def closed_loop(kind, model_name, t_final, evaluator=None):
+def closed_loop(kind, model_name, options, t_final, evaluator=None):
     """Run the simulator with the controller; returns (result, controller)."""
     model = build_model(model_name)
-    controller = model.add_controller(make_controller(kind, model, H))
+    controller = model.add_controller(make_controller(kind, model, H, **options))
     if evaluator is not None:
         controller.use(evaluator(controller))
     return Simulator(model, h=H).run(t_final), controller
@@ -91,13 +105,29 @@ def largest_difference(function, compiled, calls) -> float:
     return worst
 
 
-def run_case(kind, model_name, args, directory):
-    result, controller = closed_loop(kind, model_name, args.t_final,
+def instructions_per_call(code) -> float | None:
+    """Machine instructions per call of the example program (callgrind), or
+    None without valgrind."""
+    if shutil.which("valgrind") is None:
+        return None
+    counts = []
+    for repeats in (1, 11):
+        result = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null"]
+                                + code.main_command(repeats=repeats), capture_output=True,
+                                text=True, check=True)
+        counts.append(int(re.search(r"refs:\s+([0-9,]+)", result.stderr).group(1)
+                          .replace(",", "")))
+    return (counts[1] - counts[0]) / 10
+
+
+def run_case(kind, model_name, options, args, directory):
+    result, controller = closed_loop(kind, model_name, options, args.t_final,
                                      lambda c: Recorder(c.function))
     calls = controller.evaluator.calls
     function = controller.function
     middle = calls[len(calls) // 2]
-    code = codegen.generate(function, directory / kind / model_name, kind, example=middle)
+    code = codegen.generate(function, directory / kind / model_name / "_".join(options.values()),
+                            kind, example=middle)
     start = time.perf_counter()
     code.build()
     compile_time = time.perf_counter() - start
@@ -113,8 +143,9 @@ def run_case(kind, model_name, args, directory):
             "compile_s": compile_time, "c_source_bytes": (Path(code.directory)
                                                           / f"{kind}.c").stat().st_size}
     case["speedup_c_main"] = case["python_us"] / case["c_main_us"]
+    case["instructions_per_call"] = instructions_per_call(code)
     if kind != "inverse":
-        c_result, _ = closed_loop(kind, model_name, args.t_final,
+        c_result, _ = closed_loop(kind, model_name, options, args.t_final,
                                   lambda c: code.load()[c.function.name()])
         case["rms_tracking_error_python"] = rms_error(result, model_name)
         case["rms_tracking_error_c"] = rms_error(c_result, model_name)
@@ -126,15 +157,20 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--t-final", type=float, default=2.0,
                         help="closed-loop run whose inputs are timed (s)")
+    parser.add_argument("--only", choices=sorted(CASES), action="append",
+                        help="run only this case (repeatable; default: all)")
     parser.add_argument("--out", default=str(Path(__file__).parent / "results"
                                              / "controllers.json"))
     args = parser.parse_args(argv)
     report = {"python": platform.python_version(), "casadi": casadi.__version__,
-              "machine": platform.machine(), "repeat": args.repeat, "h": H,
-              "t_final": args.t_final, "c_flags": codegen.C_FLAGS, "cases": {}}
+              "machine": platform.machine(), "cpus": os.cpu_count(), "repeat": args.repeat,
+              "h": H, "t_final": args.t_final, "c_flags": codegen.C_FLAGS,
+              "load_average_start": os.getloadavg(), "cases": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, (kind, model_name) in CASES.items():
-            case = run_case(kind, model_name, args, Path(tmp))
+        for name, (kind, model_name, options) in CASES.items():
+            if args.only and name not in args.only:
+                continue
+            case = run_case(kind, model_name, options, args, Path(tmp))
             report["cases"][name] = case
             line = (f"{name:18s} python {case['python_us']:8.1f} us  C/ctypes "
                     f"{case['c_ctypes_us']:8.1f} us  C/main {case['c_main_us']:8.1f} us  "
@@ -144,6 +180,18 @@ def main(argv=None):
                 line += (f"  RMS error python {case['rms_tracking_error_python']:.3e} m, "
                          f"C {case['rms_tracking_error_c']:.3e} m")
             print(line)
+    report["load_average_end"] = os.getloadavg()
+    for name, competitor in COMPARISONS:
+        cases = report["cases"]
+        if name in cases and competitor in cases:
+            ratios = {key: cases[competitor][key] / cases[name][key] for key in
+                      ("python_us", "c_ctypes_us", "c_main_us", "instructions_per_call")
+                      if cases[name].get(key)}
+            report.setdefault("ratios", {})[f"{competitor} / {name}"] = ratios
+            print(f"{competitor} / {name}: " + ", ".join(f"{k} x{v:.2f}"
+                                                         for k, v in ratios.items()))
+    print(f"load average {report['load_average_start']} -> {report['load_average_end']} "
+          f"on {report['cpus']} CPUs")
     write_json(args.out, report)
 
 

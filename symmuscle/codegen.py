@@ -497,6 +497,7 @@ def generate(functions, directory, name="symmuscle_generated", main=True,
 def add_cli_arguments(parser):
     """Arguments of ``python -m symmuscle codegen``."""
     from .controllers.models import MODELS
+    from .controllers.mpc import SOLVERS
 
     sub = parser.add_subparsers(dest="kind", required=True)
     material = sub.add_parser("material", help="a material's force function (default "
@@ -516,6 +517,8 @@ def add_cli_arguments(parser):
     controller.add_argument("--horizon", type=count(1), default=None, help="mpc: horizon steps")
     controller.add_argument("--iterations", type=count(1), default=None,
                             help="mpc: SQP iterations; inverse: Newton iterations")
+    controller.add_argument("--solver", choices=SOLVERS, default=None,
+                            help="mpc: condensed box QPs (default) or CasADi's sqpmethod")
     model = sub.add_parser("model", help="a demo model's DAE residual or backward-Euler step")
     model.add_argument("name", choices=("residual", "step"))
     for p in (controller, model):
@@ -579,6 +582,10 @@ def _controller_function(args):
         if args.name != "mpc":
             raise ValueError("--horizon applies to the mpc controller only")
         options["horizon"] = args.horizon
+    if args.solver is not None:
+        if args.name != "mpc":
+            raise ValueError("--solver applies to the mpc controller only")
+        options["solver"] = args.solver
     if args.iterations is not None:
         if args.name == "tracking":
             raise ValueError("--iterations applies to the inverse and mpc controllers")

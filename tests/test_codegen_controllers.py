@@ -124,6 +124,16 @@ def test_codegen_command_builds_materials_and_controllers(tmp_path):
         main(["codegen", "material", "NoSuchMaterial", "--out", str(tmp_path / "x")])
 
 
+def test_codegen_command_chooses_the_mpc_solver(tmp_path):
+    assert main(["codegen", "controller", "mpc", "--solver", "sqpmethod", "--horizon", "2",
+                 "--out", str(tmp_path / "old")]) == 0
+    with open(tmp_path / "old" / "mpc.c") as handle:
+        assert "qrqp" in handle.read()
+    with pytest.raises(SystemExit, match="--solver applies to the mpc controller only"):
+        main(["codegen", "controller", "tracking", "--solver", "condensed", "--out",
+              str(tmp_path / "t")])
+
+
 def test_flatten_inputs_checks_shapes():
     step = backward_euler_step(make_controller("inverse").dae)
     with pytest.raises(ValueError, match="takes 6 inputs"):

@@ -11,21 +11,39 @@ subject to the model's backward-Euler equations
 (:func:`~symmuscle.controllers.discretization.backward_euler_residual`)
 between consecutive states (direct transcription: the states are decision
 variables, so no Newton solve sits inside the problem).  ``p_i`` are the
-target points' positions, ``u_{-1}`` the excitations applied last.  The
-problem is solved by CasADi's ``sqpmethod`` with the code-generable QP solver
-``qrqp``, a Gauss-Newton Hessian (the Hessian of the objective, which is
-convex; the curvature of the dynamics is left out), full steps (no line
-search: warm-started from the previous plan, shifted by one step, the
-iteration starts close to the solution, and the merit-function line search
-was seen to stall on the strongly curved muscle force-length curves) and at
-most ``iterations`` SQP iterations.  The first excitation ``u_0`` is applied.
+target points' positions, ``u_{-1}`` the excitations applied last.  The first
+excitation ``u_0`` is applied.
+
+Both solvers run the same SQP: a Gauss-Newton Hessian (the Hessian of the
+objective, which is convex; the curvature of the dynamics is left out), full
+steps (no line search: warm-started from the previous plan, shifted by one
+step, the iteration starts close to the solution, and the merit-function line
+search was seen to stall on the strongly curved muscle force-length curves)
+and at most ``iterations`` iterations; they differ in how the QP of each
+iteration is solved.
+
+* ``solver="condensed"`` (default): the states are eliminated from each QP by
+  the linearized dynamics (:mod:`~symmuscle.controllers.condensing`), which
+  leaves a dense QP in the N n_u excitations with box bounds, solved by a
+  primal active-set method (:mod:`~symmuscle.controllers.box_qp`) warm-started
+  from the current excitations.  The iteration stops when the dynamics are
+  violated by at most ``TOL_PR`` and the projected gradient of the condensed
+  objective is at most ``TOL_DU``.  Every part is SX code with a fixed amount
+  of work, and the iterations are ``casadi.Function.if_else`` switches, so
+  that a converged solve skips the remaining ones, in Python and in C.
+* ``solver="sqpmethod"``: CasADi's ``sqpmethod`` with the code-generable
+  sparse QP solver ``qrqp`` on the full transcription (the same QPs with the
+  states kept; the same tolerances on its own measures), about ten times as
+  many instructions per solve.
 
 The solve is one ``casadi.Function`` ``mpc(x, t, u_prev, target, u_guess,
-x_guess) -> (excitation, u_plan, x_plan, cost, infeasibility)`` with
-``target`` the 3 n_targets x N matrix of r_i(t + k h), k = 1..N, the guesses
-and the plans (n_u x N and n_x x N; :func:`shifted_plan` turns a plan into
-the next step's guess), and ``infeasibility`` the largest violation of the
-dynamics at the returned point (what the Python controller checks).
+x_guess) -> (excitation, u_plan, x_plan, cost, infeasibility, stationarity)``
+with ``target`` the 3 n_targets x N matrix of r_i(t + k h), k = 1..N, the
+guesses and the plans (n_u x N and n_x x N; :func:`shifted_plan` turns a plan
+into the next step's guess), ``infeasibility`` the largest violation of the
+dynamics and ``stationarity`` the infinity norm of the projected gradient of
+the condensed objective in the excitations (0 at a first-order optimal plan),
+both at the returned plan (what the Python controller checks).
 """
 
 from __future__ import annotations
@@ -65,14 +83,17 @@ class MPCController(TargetController):
 
     ``MPCController(model, targets, h=0.01, horizon=8, iterations=10,
     weights=None, length_scale=0.01, regularization=1e-3, smoothing=0.0,
-    tolerance=1e-6, sqp_options=None)``: ``targets``, ``weights`` and the
-    scales as in :class:`~symmuscle.controllers.tracking.TargetController`.
-    :meth:`apply` raises :class:`ControllerError` when the returned plan
-    violates the dynamics by more than ``tolerance`` (``None``: never).  The
+    tolerance=1e-6, sqp_options=None, name=None, solver="condensed",
+    optimality_tolerance=None)``: ``targets``, ``weights`` and the scales as in
+    :class:`~symmuscle.controllers.tracking.TargetController`; ``solver`` one of
+    :data:`SOLVERS` (module documentation).  :meth:`apply` raises
+    :class:`ControllerError` when the returned plan violates the dynamics by
+    more than ``tolerance``, or its stationarity exceeds
+    ``optimality_tolerance`` (``None``: never).  The
     first solve (and the first after :meth:`reset`) starts from
     :meth:`initial_guess`, the others from the previous plan shifted by one
     step.  ``sqp_options`` are passed on to ``sqpmethod`` (they override the
-    defaults described above).
+    defaults described above; ``solver="sqpmethod"`` only).
     """
 
     def __init__(self, model, targets, h=0.01, horizon=HORIZON, iterations=ITERATIONS,
