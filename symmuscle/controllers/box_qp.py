@@ -20,9 +20,9 @@ fixed amount of work, so each iteration is one SX function).
 
 The solver is a ``casadi.Function`` ``(h, g, lo, hi, x0) -> (x, iterations)``
 with ``iterations`` the number of iterations taken; :func:`kkt_residual`
-tells how well ``x`` solves the QP.  The iterations are ``casadi.Function.if_else`` switches: once the
-solution is found, the remaining ones only copy their input, in Python and
-in the generated C alike.
+tells how well ``x`` solves the QP.  The iterations are
+``casadi.Function.if_else`` switches: once the solution is found, the
+remaining ones only copy their input, in Python and in the generated C alike.
 """
 
 from __future__ import annotations

@@ -105,7 +105,8 @@ class MPCController(TargetController):
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {list(SOLVERS)}, got {solver!r}")
         if sqp_options and solver != "sqpmethod":
-            raise ValueError(f"sqp_options apply to solver='sqpmethod' only, got solver={solver!r}")
+            raise ValueError(f"sqp_options apply to solver='sqpmethod' only, got "
+                             f"solver={solver!r}")
         super().__init__(model, targets, h, weights, length_scale, regularization, smoothing,
                          name or "mpc")
         self.horizon, self.iterations, self.solver = horizon, iterations, solver
@@ -227,28 +228,33 @@ class MPCController(TargetController):
             ["x", "t", "u_prev", "target", "u_guess", "x_guess"],
             ["excitation", "u_plan", "x_plan", "cost", "infeasibility", "stationarity"])
 
+    def _qp_step(self, linearization: ca.Function) -> ca.Function:
+        """``(converged, U, X, a, S, H, grad) -> (U, X)``: the plan after the
+        condensed QP's step (the box QP warm-started from U, the states by the
+        linearized dynamics), or the plan itself when ``converged``."""
+        n, N = self.dae.states.size, self.horizon
+        (U, X), _ = self._symbols()
+        a, S = ca.MX.sym("a", n, N), ca.MX.sym("S", linearization.sparsity_out(1))
+        H, grad = ca.MX.sym("H", linearization.sparsity_out(2)), ca.MX.sym("grad", U.numel())
+        qp = box_qp(U.numel(), name="mpc_box_qp")
+        u = ca.vec(U)
+        u_next = qp(H, grad - H @ u, 0, 1, u)[0]
+        X_next = X + a + ca.reshape(S @ (u_next - u), n, N)
+        step_in = [U, X, a, S, H, grad]
+        step = ca.Function("mpc_qp_step", step_in, [ca.reshape(u_next, U.shape), X_next])
+        keep = ca.Function("mpc_keep_plan", step_in, [U, X])
+        return ca.Function.if_else("mpc_step_unless_converged", keep, step)
+
     def _condensed_sqp(self, linearization, U, X, *data):
         """The SQP on the condensed QPs (module documentation) from the plan
-        (U, X): returns the plan, its cost, infeasibility and stationarity."""
-        n, N = self.dae.states.size, self.horizon
+        (U, X): returns the plan, its cost, infeasibility and stationarity.
+        The iterations carry (U, X, done, cost, infeasibility, stationarity)."""
         (U_s, X_s), data_s = self._symbols()
-        a, S = ca.MX.sym("a", n, N), ca.MX.sym("S", linearization.sparsity_out(1))
-        H, grad = ca.MX.sym("H", linearization.sparsity_out(2)), ca.MX.sym("grad", U_s.numel())
-        qp = box_qp(U_s.numel(), name="mpc_box_qp")
-        u = ca.vec(U_s)
-        u_next = qp(H, grad - H @ u, 0, 1, u)[0]
-        X_next = X_s + a + ca.reshape(S @ (u_next - u), n, N)
-        step_in = [U_s, X_s, a, S, H, grad]
-        step = ca.Function("mpc_qp_step", step_in, [ca.reshape(u_next, U_s.shape), X_next])
-        keep_plan = ca.Function("mpc_keep_plan", step_in, [U_s, X_s])
-        step_unless_converged = ca.Function.if_else("mpc_step_unless_converged", keep_plan, step)
-
         a, S, H, grad, cost, infeasibility, stationarity = linearization(U_s, X_s, *data_s)
         converged = ca.logic_and(infeasibility <= TOL_PR, stationarity <= TOL_DU)
-        plan = list(step_unless_converged(converged, U_s, X_s, a, S, H, grad))
-        done = ca.MX.sym("done")
+        plan = list(self._qp_step(linearization)(converged, U_s, X_s, a, S, H, grad))
         measures = [ca.MX.sym(label) for label in ("cost", "infeasibility", "stationarity")]
-        state = [U_s, X_s, done] + measures
+        state = [U_s, X_s, ca.MX.sym("done")] + measures
         iteration = ca.Function("mpc_sqp_iteration", state + data_s,
                                 plan + [converged, cost, infeasibility, stationarity])
         keep = ca.Function("mpc_converged", state + data_s, state)
