@@ -33,8 +33,9 @@ iteration is solved.
   that a converged solve skips the remaining ones, in Python and in C.
 * ``solver="sqpmethod"``: CasADi's ``sqpmethod`` with the code-generable
   sparse QP solver ``qrqp`` on the full transcription (the same QPs with the
-  states kept; the same tolerances on its own measures), about ten times as
-  many instructions per solve.
+  states kept; the same tolerance values on its own measures), which takes
+  about 14 times as many machine instructions per solve of the demo model's
+  MPC (``benchmarks/bench_controllers.py``).
 
 The solve is one ``casadi.Function`` ``mpc(x, t, u_prev, target, u_guess,
 x_guess) -> (excitation, u_plan, x_plan, cost, infeasibility, stationarity)``
