@@ -191,7 +191,8 @@ class AxialSpring(CheckedAttributes):
         return getattr(self._material, "force_scaling", 1.0)
 
     def get_force_norm(self, l, ldot=0.0):
-        """|F| / force_scaling, ArtiSynth's ``forceNorm`` output."""
+        """|F| / force_scaling in N, ArtiSynth's ``forceNorm`` output (not F/Fo:
+        see :meth:`Muscle.get_normalized_force`)."""
         f = self.compute_f(l, ldot)
         return (ca.fabs(f) if is_symbolic(f) else abs(f)) / self.force_scaling()
 
@@ -255,6 +256,21 @@ class Muscle(AxialSpring):
 
     def get_excitation(self):
         return self._excitation
+
+    def max_iso_force(self):
+        """The material's maximum isometric force Fo (N), or None when it has none
+        (ArtiSynth's simple muscles and linear materials)."""
+        return getattr(self.material, "max_iso_force", None)
+
+    def get_normalized_force(self, l, ldot=0.0):
+        """Tension over the maximum isometric force, F/Fo (dimensionless; the
+        model output ``normalized_force``); ``ValueError`` for a material
+        without Fo."""
+        fo = self.max_iso_force()
+        if fo is None:
+            raise ValueError(f"muscle {self.name!r}: material {type(self.material).__name__} "
+                             f"has no max_iso_force, so F/Fo is undefined")
+        return self.compute_f(l, ldot) / fo
 
     def internal_states(self) -> list:
         return (["activation"] if self.activation_dynamics else []) + super().internal_states()

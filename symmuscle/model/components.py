@@ -366,6 +366,8 @@ class Springs(ComponentGroup):
                     b.outputs[f"{spring.name}.moment_arm.{c.name}"] = moment_arms(l, q)
         if isinstance(spring, Muscle):
             b.add_outputs(spring, excitation=excitation)
+            if spring.max_iso_force() is not None:
+                b.add_outputs(spring, normalized_force=tension / spring.max_iso_force())
 
     def rows(self, b):
         return [row for spring in self.springs for row in self.state_rows[id(spring)]]

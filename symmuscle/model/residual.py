@@ -34,9 +34,11 @@ Named outputs (functions of ``x, u, p, t``): ``NAME.position`` and
 ``NAME.velocity`` of every particle, marker and body (free bodies also
 ``orientation``, jointed ones ``rotation``, and world-frame
 ``angular_velocity``); ``value`` and ``speed`` of coordinates; ``length``,
-``length_rate``, ``force`` (tension) and ``force_norm`` of every spring, and
+``length_rate``, ``force`` (tension, N) and ``force_norm`` (ArtiSynth's
+``forceNorm``: |F| in N, not F/Fo) of every spring, and
 ``lengthening_speed`` and ``moment_arm.COORD`` in jointed models or along
-paths; ``excitation`` of muscles; ``muscle_length`` of compliant equilibrium
+paths; ``excitation`` of muscles, and ``normalized_force`` (F/Fo) of muscles
+whose material has a ``max_iso_force``; ``muscle_length`` of compliant equilibrium
 muscles; ``control`` and ``force`` of actuators; and
 ``MODEL.kinetic_energy``, ``MODEL.potential_energy`` (gravity plus the
 elastic energy of springs without a muscle-length state, by 5-point

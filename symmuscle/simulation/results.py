@@ -3,7 +3,9 @@
 CSV headers and plot axes carry SI units, looked up from the last part of a
 quantity's name (:data:`UNITS`, :func:`unit_of`): ``t (s)``,
 ``mus1.force_norm (N)``, ``mass.position.x (m)``.  ``force_norm`` is
-ArtiSynth's ``forceNorm``: the magnitude of the tension in N, not F/Fo.
+ArtiSynth's ``forceNorm``: the magnitude of the tension in N, not F/Fo; the
+OpenSim reading, tension over the maximum isometric force, is the muscle
+output ``normalized_force`` (unit ``F/Fo``).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ UNITS = {
     "position": "m", "velocity": "m/s", "orientation": "-", "angular_velocity": "rad/s",
     "length": "m", "length_rate": "m/s", "muscle_length": "m",
     "force": "N", "force_norm": "N", "tension": "N",
-    "excitation": "-", "activation": "-", "normalized_tendon_force": "F/Fo",
+    "excitation": "-", "activation": "-", "normalized_tendon_force": "F/Fo", "normalized_force": "F/Fo",
     "energy": "J", "kinetic_energy": "J", "potential_energy": "J",
     "lengthening_speed": "m/s", "control": "-", "rotation": "-",
     "reaction_force": "N", "reaction_torque": "N m",
