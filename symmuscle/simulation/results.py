@@ -1,7 +1,8 @@
 """Simulation results and output probes: NumPy arrays, CSV files, PNG plots.
 
-CSV headers and plot axes carry SI units, looked up from the last part of a
-quantity's name (:data:`UNITS`, :func:`unit_of`): ``t (s)``,
+CSV headers and plot axes carry SI units (:mod:`symmuscle.simulation.units`),
+by the last part of a quantity's name and, for quantities of joint
+coordinates (rad or m), from the model the results came from: ``t (s)``,
 ``mus1.force_norm (N)``, ``mass.position.x (m)``.  ``force_norm`` is
 ArtiSynth's ``forceNorm``: the magnitude of the tension in N, not F/Fo; the
 OpenSim reading, tension over the maximum isometric force, is the muscle
@@ -17,39 +18,12 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
+from .units import UNITS, model_units, quantity_label, unit_of, with_unit  # noqa: F401
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-#: Unit of a quantity by the last part of its name (vector components
-#: ``.x .y .z .w`` and ``[i]`` removed); "-" for dimensionless quantities.
-UNITS = {
-    "t": "s", "time": "s",
-    "position": "m", "velocity": "m/s", "orientation": "-", "angular_velocity": "rad/s",
-    "length": "m", "length_rate": "m/s", "muscle_length": "m",
-    "force": "N", "force_norm": "N", "tension": "N",
-    "excitation": "-", "activation": "-", "normalized_tendon_force": "F/Fo", "normalized_force": "F/Fo",
-    "energy": "J", "kinetic_energy": "J", "potential_energy": "J",
-    "lengthening_speed": "m/s", "control": "-", "rotation": "-",
-    "reaction_force": "N", "reaction_torque": "N m",
-}
-_COMPONENT = re.compile(r"(\.[xyzw]|\[\d+\])$")
 _UNIT_SUFFIX = re.compile(r" \([^()]*\)$")
-
-
-def unit_of(name: str) -> str | None:
-    """The unit of a named quantity (``"mass.position.x"`` -> ``"m"``), or None
-    when the name is not one of :data:`UNITS`."""
-    base = _COMPONENT.sub("", name)
-    parts = base.split(".")
-    if len(parts) >= 3 and parts[-2] == "moment_arm":      # MUSCLE.moment_arm.COORDINATE
-        return "m"
-    return UNITS.get(parts[-1])
-
-
-def with_unit(name: str) -> str:
-    """``"NAME (unit)"``, or the name alone when its unit is unknown."""
-    unit = unit_of(name)
-    return f"{name} ({unit})" if unit else name
 
 
 def expand_columns(values: dict) -> dict:
@@ -68,15 +42,17 @@ def expand_columns(values: dict) -> dict:
     return columns
 
 
-def write_csv(path: str | Path, t: np.ndarray, values: Mapping[str, np.ndarray]) -> Path:
+def write_csv(path: str | Path, t: np.ndarray, values: Mapping[str, np.ndarray],
+              units: Mapping[str, str] | None = None) -> Path:
     """Write a time column and ``values`` (see :func:`expand_columns`) as CSV;
-    each header names its column and unit, e.g. ``t (s)``, ``mus.force (N)``.
+    each header names its column and unit, e.g. ``t (s)``, ``mus.force (N)``
+    (``units``: see :func:`~symmuscle.simulation.units.unit_of`).
     Numbers are written with 17 significant digits (exact round trip)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = expand_columns(values)
     table = np.column_stack([np.asarray(t)] + list(columns.values()))
-    header = ",".join(with_unit(name) for name in ["t"] + list(columns))
+    header = ",".join(with_unit(name, units) for name in ["t"] + list(columns))
     np.savetxt(path, table, delimiter=",", header=header, comments="", fmt="%.17g")
     return path
 
@@ -90,25 +66,17 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     return {name: data[:, i] for i, name in enumerate(names)}
 
 
-def _axis_label(names: Sequence[str]) -> str | None:
-    """A y-axis label from the quantities' common unit, or None if they differ."""
-    units = {unit_of(name) for name in names}
-    if len(units) != 1 or None in units:
-        return None
-    quantity = {_COMPONENT.sub("", name).rsplit(".", 1)[-1].replace("_", " ") for name in names}
-    what = quantity.pop() if len(quantity) == 1 else "value"
-    return f"{what} ({units.pop()})"
-
-
 def plot_columns(path: str | Path | None, t: np.ndarray,
                  panels: Mapping[str, np.ndarray] | Sequence[Mapping[str, np.ndarray]],
-                 title: str | None = None, ylabel: str | None = None) -> Figure:
+                 title: str | None = None, ylabel: str | None = None,
+                 units: Mapping[str, str] | None = None) -> Figure:
     """Plot columns against ``t`` (s); save PNG if ``path``; return the figure.
 
     ``panels`` is one dict ``label -> array`` (one axes) or a list of such
     dicts (one axes each, stacked, sharing the time axis); vector arrays are
     split by :func:`expand_columns`.  Without ``ylabel`` each axes is labelled
-    with its quantities' unit when they share one.
+    with its quantities' unit when they share one (``units``: see
+    :func:`~symmuscle.simulation.units.unit_of`).
     """
     import matplotlib
 
@@ -124,7 +92,7 @@ def plot_columns(path: str | Path | None, t: np.ndarray,
             ax.plot(t, column, label=name)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-        label = ylabel or _axis_label(list(columns))
+        label = ylabel or quantity_label(list(columns), units)
         if label:
             ax.set_ylabel(label)
     axes[-1, 0].set_xlabel("time (s)")
@@ -150,10 +118,13 @@ class SimulationResult:
       build_time (DAE and step function construction), step_time (the
       steps), output_time (evaluating the outputs).
 
+    ``units`` maps names to the units that depend on the model (coordinate
+    values in rad or m: :func:`~symmuscle.simulation.units.model_units`).
     ``result[name]`` looks up an output, a state or an input by name.
     """
 
-    def __init__(self, t, states, inputs, outputs, state_names, input_names, stats):
+    def __init__(self, t, states, inputs, outputs, state_names, input_names, stats,
+                 units=None):
         self.t = np.asarray(t)
         self.states = np.asarray(states)
         self.inputs = np.asarray(inputs)
@@ -161,6 +132,11 @@ class SimulationResult:
         self.state_names = list(state_names)
         self.input_names = list(input_names)
         self.stats = dict(stats)
+        self.units = dict(units or {})
+
+    def unit(self, name: str) -> str | None:
+        """The unit of a named quantity (None when unknown)."""
+        return unit_of(name, self.units)
 
     def names(self) -> list:
         """The names of the outputs."""
@@ -186,7 +162,7 @@ class SimulationResult:
 
     def to_csv(self, path: str | Path, names: str | Sequence[str] | None = None) -> Path:
         """Write ``t`` and the named outputs (all by default) as CSV."""
-        return write_csv(path, self.t, self.select(names))
+        return write_csv(path, self.t, self.select(names), self.units)
 
     def plot(self, path: str | Path | None = None, names: str | Sequence | None = None,
              title: str | None = None, ylabel: str | None = None) -> Figure:
@@ -198,8 +174,8 @@ class SimulationResult:
         if names is not None and not isinstance(names, str) and \
                 any(not isinstance(n, str) for n in names):
             return plot_columns(path, self.t, [self.select(group) for group in names], title,
-                                ylabel)
-        return plot_columns(path, self.t, self.select(names), title, ylabel)
+                                ylabel, self.units)
+        return plot_columns(path, self.t, self.select(names), title, ylabel, self.units)
 
     def __repr__(self):
         return f"SimulationResult({len(self.t) - 1} steps to t = {self.t[-1]:g}, " \
@@ -225,20 +201,23 @@ class OutputProbe:
         self.start, self.stop = float(start), float(stop)
         self.t = np.zeros(0)
         self.values = {q: np.zeros(0) for q in self.quantities}
+        self.units = {}
 
     def record(self, result: SimulationResult) -> None:
         """Copy this probe's quantities from ``result`` (``KeyError`` if unknown)."""
         keep = (result.t >= self.start - 1e-12) & (result.t <= self.stop + 1e-12)
         self.t = result.t[keep]
         self.values = {q: np.asarray(result[q])[keep] for q in self.quantities}
+        self.units = dict(result.units)
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the probe's samples as CSV (see :func:`write_csv`)."""
-        return write_csv(path, self.t, self.values)
+        return write_csv(path, self.t, self.values, self.units)
 
     def plot(self, path: str | Path | None = None, title: str | None = None,
              ylabel: str | None = None) -> Figure:
-        return plot_columns(path, self.t, self.values, title or self.name, ylabel)
+        """Plot the probe's samples against time; save PNG if ``path``."""
+        return plot_columns(path, self.t, self.values, title or self.name, ylabel, self.units)
 
     def __repr__(self):
         return f"OutputProbe({self.name!r}, {self.quantities}, {len(self.t)} samples)"

@@ -18,6 +18,7 @@ import numpy as np
 
 from .integrators import Stepper
 from .results import SimulationResult
+from .units import model_units
 
 
 class SimulationError(RuntimeError):
@@ -139,7 +140,7 @@ class Simulator:
                  "step_time": step_time,
                  "output_time": output_time + time.perf_counter() - start}
         result = SimulationResult(times, states, inputs, outputs, dae.state_names,
-                                  dae.input_names, stats)
+                                  dae.input_names, stats, model_units(self.model))
         for probe in self.model.output_probes():
             probe.record(result)
         return result
