@@ -18,6 +18,7 @@ import math
 
 from .coordinates import Coordinate
 from .points import positive_number
+from .wrapping import safe_norm
 
 
 class Actuator:
@@ -74,6 +75,12 @@ class PointToPointActuator(Actuator):
             raise ValueError("PointToPointActuator needs two distinct points")
         super().__init__(name, optimal_force, min_control, max_control)
         self.points = (point0, point1)
+
+    @staticmethod
+    def length(x0, x1):
+        """The distance between the points at positions ``x0``, ``x1`` (symbolic),
+        with a finite derivative (0) where they coincide."""
+        return safe_norm(x1 - x0)
 
     def __repr__(self):
         return f"PointToPointActuator({self.name!r}, {[p.name for p in self.points]}, " \

@@ -474,7 +474,7 @@ class Actuators(ComponentGroup):
                 b.path_powers.append((speed, -force))
                 continue
             (x0, _), (x1, _) = (b.point[id(p)] for p in actuator.points)
-            length = ca.norm_2(x1 - x0)
+            length = actuator.length(x0, x1)
             b.path_powers.append((b.tree.velocity(length), force))
             b.add_outputs(actuator, length=length)
 
