@@ -106,7 +106,7 @@ class Property:
             if value.numel() != 1:
                 raise ValueError(f"{owner_name}.{self.name} must be a scalar")
             return value
-        number = _real_number(value)
+        number = real_number(value)
         if number is None:
             raise ValueError(f"{owner_name}.{self.name} must be a real number in "
                              f"{self.allowed or Range()}, got {value!r}")
@@ -119,7 +119,7 @@ class Property:
         return number
 
 
-def _real_number(value):
+def real_number(value):
     """``value`` as a float when it is a real number (int, float, NumPy scalar,
     one-element array or ``casadi.DM``; not a bool or a string), else ``None``."""
     if isinstance(value, (bool, np.bool_, str, bytes)):

@@ -28,8 +28,6 @@ equations, which the model DAE stacks into its residual.
 
 from __future__ import annotations
 
-import math
-
 import casadi as ca
 
 from ..activation import activation_rate, opensim_activation_rate
@@ -38,29 +36,12 @@ from ..evaluation import is_symbolic
 from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMaterial,
                          SimpleAxialMuscle)
 from ..materials.properties import POSITIVE, Property, Range
-
-
-def _number(name, value, allowed) -> float:
-    """``value`` as a float; ``ValueError`` for NaN, strings and non-numbers."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
-    if isinstance(value, (str, bytes, bool)) or math.isnan(number):
-        raise ValueError(f"{name} must be a number ({allowed}), got {value!r}")
-    return number
+from .points import checked_number, finite_number
 
 
 def _clamp_unit(name, value) -> float:
-    """A number clamped to [0, 1] (as ArtiSynth does); NaN and non-numbers raise."""
-    return min(max(_number(name, value, "clamped to [0, 1]"), 0.0), 1.0)
-
-
-def _finite(name, value) -> float:
-    number = _number(name, value, "finite")
-    if math.isinf(number):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return number
+    """A finite number clamped to [0, 1] (as ArtiSynth does); NaN and non-numbers raise."""
+    return min(max(finite_number(value, name), 0.0), 1.0)
 
 
 class AxialSpring(CheckedAttributes):
@@ -72,7 +53,7 @@ class AxialSpring(CheckedAttributes):
 
     def __init__(self, name=None, rest_length=0.0, material=None):
         self.name = name
-        self.rest_length = _finite("rest_length", rest_length)
+        self.rest_length = finite_number(rest_length, "rest_length")
         self._material = None
         self._points = (None, None)
         self._muscle_length = None
@@ -101,11 +82,7 @@ class AxialSpring(CheckedAttributes):
         """Initial muscle length lm of a compliant equilibrium material (as
         ArtiSynth's ``material.setMuscleLength``); ``None`` means "the
         zero-velocity equilibrium at the initial length"."""
-        if lm is not None:
-            lm = float(lm)
-            if not lm >= 0:
-                raise ValueError(f"muscle_length must be in [0, inf), got {lm!r}")
-        self._muscle_length = lm
+        self._muscle_length = None if lm is None else checked_number(lm, "muscle_length", 0)
 
     def get_muscle_length(self):
         return self._muscle_length
@@ -169,7 +146,7 @@ class AxialSpring(CheckedAttributes):
         return self._material
 
     def set_rest_length(self, l0):
-        self.rest_length = _finite("rest_length", l0)
+        self.rest_length = finite_number(l0, "rest_length")
 
     def get_rest_length(self):
         return self.rest_length

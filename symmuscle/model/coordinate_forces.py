@@ -24,6 +24,7 @@ import math
 import casadi as ca
 
 from .coordinates import Coordinate
+from .points import checked_number, positive_number
 
 
 def _ramp(d, transition):
@@ -44,16 +45,6 @@ def _engagement(d, transition):
     return x * x * (3 - 2 * x)
 
 
-def _non_negative(value, name) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in [0, inf), got {value!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be in [0, inf), got {value!r}")
-    return value
-
-
 class CoordinateLimitForce:
     """``CoordinateLimitForce(coordinate, stiffness, damping=0, transition=0.05,
     lower=None, upper=None, name=None)``: springs past the coordinate's limits
@@ -65,11 +56,9 @@ class CoordinateLimitForce:
             raise ValueError(f"CoordinateLimitForce needs a Coordinate, got "
                              f"{type(coordinate).__name__}")
         self.coordinate, self.name = coordinate, name
-        self.stiffness = _non_negative(stiffness, "CoordinateLimitForce.stiffness")
-        self.damping = _non_negative(damping, "CoordinateLimitForce.damping")
-        self.transition = _non_negative(transition, "CoordinateLimitForce.transition")
-        if self.transition == 0:
-            raise ValueError("CoordinateLimitForce.transition must be in (0, inf), got 0")
+        self.stiffness = checked_number(stiffness, "CoordinateLimitForce.stiffness", 0)
+        self.damping = checked_number(damping, "CoordinateLimitForce.damping", 0)
+        self.transition = positive_number(transition, "CoordinateLimitForce.transition")
         low = coordinate.range[0] if lower is None else float(lower)
         high = coordinate.range[1] if upper is None else float(upper)
         if math.isnan(low) or math.isnan(high) or low > high:

@@ -14,28 +14,30 @@ import casadi as ca
 import numpy as np
 
 from ..attributes import CheckedAttributes
+from ..materials.properties import Range, real_number
 
 
-def finite_number(value, name) -> float:
-    """``value`` as a finite float, or ``ValueError`` naming ``name``."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
+def checked_number(value, name: str, lower: float = -math.inf, low_open: bool = False) -> float:
+    """``value`` as a finite float in ``[lower, inf)`` (``(lower, inf)`` with
+    ``low_open``), or ``ValueError`` naming ``name`` and the range.  Strings,
+    booleans, NaN and non-numbers are refused (as material properties are)."""
+    allowed = Range(lower, low_open=low_open)
+    number = real_number(value)
+    if number is None or math.isnan(number):
+        raise ValueError(f"{name} must be a number in {allowed}, got {value!r}")
+    if not allowed.contains(number):
+        raise ValueError(f"{name} must be in {allowed}, got {value!r}")
     return number
 
 
-def positive_number(value, name) -> float:
-    """``value`` as a float in (0, inf), or ``ValueError`` naming ``name``."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in (0, inf), got {value!r}") from None
-    if not (math.isfinite(number) and number > 0):
-        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
-    return number
+def finite_number(value, name: str) -> float:
+    """``value`` as a finite float (:func:`checked_number`)."""
+    return checked_number(value, name)
+
+
+def positive_number(value, name: str) -> float:
+    """``value`` as a float in (0, inf) (:func:`checked_number`)."""
+    return checked_number(value, name, 0, low_open=True)
 
 
 def as_vector3(value, name) -> np.ndarray:
