@@ -48,9 +48,11 @@ class MechModel(CheckedAttributes):
             raise ValueError(f"{component!r} is already in model {self.name!r}")
         if component.name is None:
             component.name = f"{kind}{len(self._components[kind])}"
-        if self.find(component.name) is not None:
-            raise ValueError(f"model {self.name!r} already has a component named "
-                             f"{component.name!r}; names must be unique")
+        names = [component.name] + [c.name for c in getattr(component, "coordinates", [])]
+        for i, name in enumerate(names):
+            if self._name_in_use(name) or name in names[:i]:
+                raise ValueError(f"model {self.name!r} already has a component or coordinate "
+                                 f"named {name!r}; names must be unique")
         self._components[kind].append(component)
         return component
 
@@ -163,6 +165,10 @@ class MechModel(CheckedAttributes):
                 if component.name == name:
                     return component
         return None
+
+    def _name_in_use(self, name) -> bool:
+        """True when a component or a joint coordinate is called ``name``."""
+        return self.find(name) is not None or any(c.name == name for c in self.coordinates())
 
     def get(self, name):
         """The component called ``name`` (``KeyError`` if there is none)."""
