@@ -70,6 +70,15 @@ class AxialMaterial(CheckedAttributes):
 
     def _property_changed(self, name):
         self._function = None
+        self._constants = {}
+
+    def _constant(self, key: str, build):
+        """``build()``, computed once per property set (what depends on the
+        properties only: curves, bounds); an exception is raised each time."""
+        constants = self.__dict__.setdefault("_constants", {})
+        if key not in constants:
+            constants[key] = build()
+        return constants[key]
 
     def has_symbolic_properties(self) -> bool:
         return any(is_symbolic(v) for v in self.properties().values())
@@ -147,6 +156,7 @@ class AxialMaterial(CheckedAttributes):
         duplicate = copy.copy(self)
         duplicate.__dict__ = dict(self.__dict__)
         duplicate._function = None
+        duplicate._constants = {}
         return duplicate
 
     def __eq__(self, other):

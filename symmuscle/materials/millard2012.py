@@ -219,7 +219,11 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
     def curves_in_use(self) -> dict:
         """The four OpenSim curves this muscle uses (``curves="opensim"``), by
         the names of :meth:`curve_parameters_in_use`.  ``ValueError`` naming
-        the property for parameters OpenSim would reject."""
+        the property for parameters OpenSim would reject.  Built once per
+        property set."""
+        return dict(self._constant("curves_in_use", self._build_curves))
+
+    def _build_curves(self) -> dict:
         factories = {"active_force_length": bezier.active_force_length_curve,
                      "passive_force_length": bezier.fiber_force_length_curve,
                      "tendon_force_length": bezier.tendon_force_length_curve,

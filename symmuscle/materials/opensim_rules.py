@@ -11,6 +11,7 @@ curves and these rules in force.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
@@ -78,9 +79,13 @@ class OpenSimRules:
         return max(active, pennation)
 
     def _minimum_muscle_length(self):
-        """lm at the minimum fibre length, sqrt(lmin^2 - H^2) (0 without OpenSim's rules)."""
+        """lm at the minimum fibre length, sqrt(lmin^2 - H^2) (0 without OpenSim's
+        rules); computed once per property set."""
         if not self._follows_opensim():
             return 0.0
+        return self._constant("minimum_muscle_length", self._build_minimum_muscle_length)
+
+    def _build_minimum_muscle_length(self):
         lmin, H = self.minimum_fibre_length(), self.fibre_height
         if is_symbolic(lmin) or is_symbolic(H):
             return ca.sqrt(ca.fmax(lmin * lmin - H * H, 0))
@@ -89,6 +94,7 @@ class OpenSimRules:
     def _find_lm(self, g, l, what):
         if not self._follows_opensim():
             return super()._find_lm(g, l, what)
+        g = functools.lru_cache(maxsize=None)(g)    # the polish starts from G(lm) known
         low = self._minimum_muscle_length()
         lm = low + super()._find_lm(lambda s: g(s + low), l - low, what)
         return self._polish(g, lm, low, l - self.tendon_slack_length)
