@@ -10,7 +10,7 @@ import casadi as ca
 
 from ..attributes import CheckedAttributes
 from ..evaluation import (elementwise_derivative, evaluate_numeric, evaluate_symbolic,
-                          is_symbolic, propagate_nan)
+                          guarded_function, is_symbolic)
 from .properties import Property, Range
 
 ARGUMENT_NAMES = ("l", "ldot", "l0", "excitation")
@@ -145,9 +145,9 @@ class AxialMaterial(CheckedAttributes):
         if self._function is None:
             self.check_properties()
             symbols = [ca.SX.sym(n) for n in ARGUMENT_NAMES]
-            self._function = ca.Function(
-                type(self).__name__, symbols, propagate_nan(self._outputs(*symbols), symbols),
-                list(ARGUMENT_NAMES), ["F", "dFdl", "dFdldot"])
+            self._function = guarded_function(type(self).__name__, symbols,
+                                              self._outputs(*symbols), list(ARGUMENT_NAMES),
+                                              ["F", "dFdl", "dFdldot"])
         return self._function
 
     # -- housekeeping ------------------------------------------------------

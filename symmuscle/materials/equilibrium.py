@@ -67,10 +67,10 @@ import threading
 
 import casadi as ca
 
-from ..evaluation import evaluate_numeric, evaluate_symbolic, is_symbolic
+from ..evaluation import evaluate_numeric, evaluate_symbolic, guarded_function, is_symbolic
 from .base import AxialMaterial
 from .equilibrium_solve import (GTOL, CompiledFunction, check_scalar, find_muscle_length,
-                                guard_solve_outputs, symbolic_muscle_length)
+                                solve_inputs_in_range, symbolic_muscle_length)
 from .equilibrium_stepping import ArtiSynthStepping
 from .properties import Property, Range
 
@@ -529,9 +529,9 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         l_sx, lm_sx = ca.SX.sym("l"), ca.SX.sym("lm")
         tendon = ca.Function("tendon_force", [l_sx, lm_sx],
                              [self.max_iso_force * self._tendon_part(l_sx, lm_sx)])
-        outputs = guard_solve_outputs(inputs, [root, tendon(l, root), g])
-        return ca.Function(name, list(inputs), outputs,
-                           [str(s) for s in inputs], ["lm", "F", "residual"])
+        return guarded_function(name, list(inputs), [root, tendon(l, root), g],
+                                [str(s) for s in inputs], ["lm", "F", "residual"],
+                                solve_inputs_in_range(inputs))
 
     def _build_step_function(self, iterations):
         inputs = [ca.MX.sym(n) for n in ("l", "lm_prev", "h", "excitation")]

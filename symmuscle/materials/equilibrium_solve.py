@@ -11,7 +11,8 @@ Two solvers for the same problem, "find lm in [0, l - T] with G(lm) = 0":
 * :func:`symbolic_muscle_length` - the same fallbacks and a fixed number of
   bracketed (safeguarded) Newton steps written as a CasADi expression with
   ``if_else``, so a step can be embedded in a larger CasADi graph and
-  generated as C.  :func:`guard_solve_outputs` makes such a solve return NaN
+  generated as C.  Built with :func:`symmuscle.evaluation.guarded_function`
+  and the condition :func:`solve_inputs_in_range`, such a solve returns NaN
   for inputs outside their range (:data:`SOLVE_INPUT_RANGES`: h <= 0, an
   excitation outside [0, 1], a negative length, any NaN), where the numeric
   solves raise ``ValueError``.
@@ -29,7 +30,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..evaluation import defined, is_symbolic, nan_unless
+from ..evaluation import is_symbolic
 
 #: Tolerance on the normalized residual G (ArtiSynth's ``GTOL``).
 GTOL = 2.5e-10
@@ -260,23 +261,17 @@ SOLVE_INPUT_RANGES = {
 }
 
 
-def solve_inputs_valid(inputs):
-    """The condition "every input is defined and inside its range" for the named
-    symbolic ``inputs`` (MX or SX symbols named as in :data:`SOLVE_INPUT_RANGES`)."""
-    condition = defined(*inputs)
+def solve_inputs_in_range(inputs):
+    """The condition "every input is inside its range" for the named symbolic
+    ``inputs`` (MX or SX symbols named as in :data:`SOLVE_INPUT_RANGES`; a NaN
+    is in no range): a symbolic solve given h = 0 or an excitation of 2
+    returns NaN, never a plausible force."""
+    condition = ca.DM(1)
     for symbol in inputs:
         low, high, low_open = SOLVE_INPUT_RANGES.get(symbol.name(), (-math.inf, math.inf, False))
         above = symbol > low if low_open else symbol >= low
         condition = ca.logic_and(condition, ca.logic_and(above, symbol <= high))
     return condition
-
-
-def guard_solve_outputs(inputs, outputs) -> list:
-    """``outputs`` made NaN unless :func:`solve_inputs_valid` holds for ``inputs``:
-    a symbolic solve given h = 0, an excitation of 2 or a NaN returns NaN, never
-    a plausible force."""
-    condition = solve_inputs_valid(inputs)
-    return [nan_unless(condition, out) for out in outputs]
 
 
 def check_scalar(name, value, low=-math.inf, high=math.inf) -> float:
