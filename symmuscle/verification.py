@@ -58,7 +58,8 @@ class Comparison:
     figure that must stay within ``tolerance``.  ``known_difference`` marks
     comparisons whose difference is explained and bounded (not rounding).
     ``trace`` optionally holds our values between the compared points (x, y),
-    for the figure.
+    for the figure; ``details`` optional summary rows (dicts) per group of
+    points, e.g. per parameter set, for the text report.
     """
 
     key: str
@@ -74,6 +75,7 @@ class Comparison:
     tolerance: float
     known_difference: str = ""
     trace: tuple | None = None
+    details: tuple = ()
 
     @property
     def worst(self) -> float:
@@ -278,25 +280,27 @@ def _equilibrium_points(case):
     return np.array(points)
 
 
+def _difference_row(case, points) -> dict:
+    """A parameter set's summary: points, the largest difference over Fo and the
+    largest relative difference among points carrying at least 5 % of Fo."""
+    fo = case["parameters"]["max_isometric_force"]
+    difference = np.abs(points[:, 2] - points[:, 3])
+    loaded = points[:, 3] >= 0.05 * fo
+    return {"variant": case["variant"], "parameters": case["parameters"],
+            "points": len(points), "max_difference_over_fo": float(np.max(difference) / fo),
+            "max_relative_difference":
+                float(np.max(difference[loaded] / points[loaded, 3], initial=0.0))}
+
+
 def opensim_equilibrium_differences() -> list[dict]:
     """Tendon force at static equilibrium, symmuscle vs OpenSim, per case.
 
     Uses the exact static solve (``static_solve_function``: a bracketed Newton
-    iteration to the root).  Returns rows with the case, the number of points,
-    the largest difference divided by Fo, and the largest relative difference
-    among points carrying at least 5 % of Fo."""
-    rows = []
-    for case in load_reference("opensim_equilibrium.json")["cases"]:
-        points = _equilibrium_points(case)
-        fo = case["parameters"]["max_isometric_force"]
-        difference = np.abs(points[:, 2] - points[:, 3])
-        loaded = points[:, 3] >= 0.05 * fo
-        rows.append({"variant": case["variant"], "parameters": case["parameters"],
-                     "points": len(points),
-                     "max_difference_over_fo": float(np.max(difference) / fo),
-                     "max_relative_difference":
-                         float(np.max(difference[loaded] / points[loaded, 3], initial=0.0))})
-    return rows
+    iteration to the root).  Returns rows (by variant, then in file order)
+    with the case, the number of points, the largest difference divided by
+    Fo, and the largest relative difference among points carrying at least
+    5 % of Fo (the ``details`` of the equilibrium comparisons)."""
+    return [row for c in _equilibrium_comparisons() for row in c.details]
 
 
 @register_check
@@ -307,10 +311,11 @@ def _equilibrium_comparisons():
     for case in data["cases"]:
         variants.setdefault(case["variant"], []).append(case)
     for variant, cases in variants.items():
-        x, ours, theirs, errors = [], [], [], []
+        x, ours, theirs, errors, rows = [], [], [], [], []
         same_curves = variant.startswith("Thelen")
         for case in cases:
             points = _equilibrium_points(case)
+            rows.append(_difference_row(case, points))
             fo = case["parameters"]["max_isometric_force"]
             x.append(points[:, 0] / (case["parameters"]["optimal_fiber_length"]
                                      + case["parameters"]["tendon_slack_length"]))
@@ -333,7 +338,8 @@ def _equilibrium_comparisons():
             else "|difference| / Fo",
             tolerance=2e-11 if same_curves else 0.09,
             known_difference="" if same_curves else
-            "ArtiSynth's cubic Millard curves differ from OpenSim's quintic ones")
+            "ArtiSynth's cubic Millard curves differ from OpenSim's quintic ones",
+            details=tuple(rows))
 
 
 # -- reports --------------------------------------------------------------------------------
@@ -348,7 +354,7 @@ def report(results: list[Comparison] | None = None) -> str:
     for name, difference, x in opensim_curve_differences():
         lines.append(f"  {name:28s} max |difference| {difference:.4f} at x = {x:.4g}")
     lines.append("Static equilibrium tendon force against OpenSim 4.6 equilibrateMuscles")
-    for row in opensim_equilibrium_differences():
+    for row in (row for c in results for row in c.details):
         p = row["parameters"]
         lines.append(
             f"  {row['variant']:38s} Fo {p['max_isometric_force']:6g}"
