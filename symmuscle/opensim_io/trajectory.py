@@ -182,12 +182,8 @@ def write_solution_sto(path, solution, coordinates=None, *, muscles=None, rename
 
     def on_points(name):
         column = np.full(len(time), np.nan)
-        defined = np.isin(time, solution.time_of(name))
-        values = np.asarray(solution[name], dtype=float)
-        if np.count_nonzero(defined) != values.size:
-            raise ValueError(f"the solution's times are not unique: cannot place {name!r} "
-                             "on them")
-        column[defined] = values
+        column[_point_indices(time, solution.time_of(name), name)] = \
+            np.asarray(solution[name], dtype=float)
         return column[keep]
 
     dae = solution.dae
@@ -197,6 +193,28 @@ def write_solution_sto(path, solution, coordinates=None, *, muscles=None, rename
                                                         muscles, rename, unmapped)
     return write_storage(path, time[keep], columns, in_degrees=in_degrees,
                          rotational=rotational, metadata=_moco_metadata(n_states, n_controls))
+
+
+def _point_indices(time: np.ndarray, times, name: str) -> np.ndarray:
+    """The indices of the points of ``time`` at ``times`` (a variable's times):
+    the nearest point, within a rounding tolerance, so that times computed
+    differently (0.1 + 0.2 and 0.3) still meet; ``ValueError`` when a time has
+    no point or two times share one."""
+    times = np.asarray(times, dtype=float).reshape(-1)
+    order = np.argsort(time, kind="stable")
+    ordered = time[order]
+    right = np.clip(np.searchsorted(ordered, times), 0, len(time) - 1)
+    left = np.clip(right - 1, 0, len(time) - 1)
+    nearer = np.where(np.abs(ordered[left] - times) <= np.abs(ordered[right] - times),
+                      left, right)
+    indices = order[nearer]
+    tolerance = 1e-9 * max(1.0, float(np.max(np.abs(time), initial=0.0)))
+    far = np.abs(time[indices] - times) > tolerance
+    if np.any(far) or len(np.unique(indices)) != len(indices):
+        what = f"time {float(times[far][0])!r} is not one of them" if np.any(far) else \
+            "two of its times fall on one point (the solution's times are not unique)"
+        raise ValueError(f"cannot place {name!r} on the solution's points: {what}")
+    return indices
 
 
 def read_tracking_reference(path, names: Iterable[str] | None = None, coordinates=None,
