@@ -201,14 +201,19 @@ def build_double_pendulum(length=1.0, mass=1.0, angles=(2.0, -1.0)) -> MechModel
     return model
 
 
+#: The arm's muscles (symmuscle/data/arm.json): elbow flexors, then extensors.
+ARM_FLEXORS = ("BIClong", "BICshort", "BRA")
+ARM_EXTENSORS = ("TRIlong", "TRIlat")
+ARM_MUSCLES = ARM_FLEXORS + ARM_EXTENSORS
+
+
 def arm_excitation(t):
     """The arm demo's excitations: co-contraction 0.2 (the arm has no joint-limit
     forces, so the muscles keep the elbow in its range), a flexor pulse at
     0.2-0.6 s, then a triceps pulse at 0.8-1.2 s."""
     flex = 0.2 + 0.1 * (ca.tanh(20 * (t - 0.2)) - ca.tanh(20 * (t - 0.6))) / 2
     extend = 0.2 + 0.15 * (ca.tanh(20 * (t - 0.8)) - ca.tanh(20 * (t - 1.2))) / 2
-    return {"BIClong": flex, "BICshort": flex, "BRA": flex, "TRIlong": extend,
-            "TRIlat": extend}
+    return {**{name: flex for name in ARM_FLEXORS}, **{name: extend for name in ARM_EXTENSORS}}
 
 
 def build_arm(excitations=arm_excitation, lock_shoulder=True) -> MechModel:
@@ -217,7 +222,7 @@ def build_arm(excitations=arm_excitation, lock_shoulder=True) -> MechModel:
     the shoulder is locked at 0 (upper arm hanging) unless ``lock_shoulder`` is off."""
     model = build_model("arm")
     model.coordinate("r_shoulder_elev").set_locked(lock_shoulder)
-    for name in ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat"):
+    for name in ARM_MUSCLES:
         muscle = model.axial_spring(name)
         model.add_controller(ExcitationController(
             muscle, lambda t, n=name: float(excitations(t)[n])))
@@ -357,13 +362,15 @@ def run_double_pendulum(out_dir="demo_output", t_final=5.0, h=0.01,
 def run_arm(out_dir="demo_output", t_final=1.5, h=0.005, integrator="radau_iia",
             progress=False) -> dict:
     """Simulate the arm under :func:`arm_excitation`; write arm.csv and arm.png
-    (joint angles, excitations, muscle forces, elbow moment arms)."""
+    (joint angles, excitations, muscle forces: in N in the CSV, as F/Fo in the
+    figure, which compares muscles of different strength; elbow moment arms)."""
     result = simulate(build_arm(), t_final, h, integrator, progress=progress)
-    muscles = ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat")
     groups = [["r_shoulder_elev.value", "r_elbow_flex.value"],
-              [f"{m}.excitation" for m in muscles], [f"{m}.force" for m in muscles],
-              [f"{m}.moment_arm.r_elbow_flex" for m in muscles]]
-    csv = result.to_csv(_out(out_dir, "arm.csv"), [n for g in groups for n in g])
+              [f"{m}.excitation" for m in ARM_MUSCLES],
+              [f"{m}.normalized_force" for m in ARM_MUSCLES],
+              [f"{m}.moment_arm.r_elbow_flex" for m in ARM_MUSCLES]]
+    csv = result.to_csv(_out(out_dir, "arm.csv"), [n for g in groups for n in g]
+                        + [f"{m}.force" for m in ARM_MUSCLES])
     png = _out(out_dir, "arm.png")
     result.plot(png, groups, title=f"Arm: elbow flexion, then extension ({integrator}, "
                                    f"h = {h:g})")
@@ -387,4 +394,4 @@ __all__ = ["DEMOS", "build_rigid_body_spring", "build_simple_muscle",
            "build_equilibrium_muscle_demo", "LengthController", "end_point_x",
            "ramp_excitation", "run_rigid_body_spring", "run_simple_muscle",
            "run_equilibrium_muscle", "build_double_pendulum", "build_arm", "arm_excitation",
-           "run_double_pendulum", "run_arm"]
+           "run_double_pendulum", "run_arm", "ARM_MUSCLES", "ARM_FLEXORS", "ARM_EXTENSORS"]
