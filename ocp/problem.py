@@ -9,6 +9,8 @@ import time
 import casadi as ca
 import numpy as np
 
+from symmuscle.simulation.units import model_units
+
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
 from .settings import SolverSettings
@@ -196,6 +198,9 @@ class OptimalControlProblem:
     def __init__(self, model, t_final=1.0, intervals=50, transcription="hermite_simpson",
                  t_initial=0.0):
         self.dae = as_implicit_dae(model)
+        #: units of the model's coordinate quantities (CSV headers, plot axes)
+        self.units = model_units(model) if callable(getattr(model, "coordinates", None)) \
+            else {}
         if isinstance(intervals, bool) or int(intervals) != intervals or intervals < 1:
             raise ValueError(f"intervals must be an integer >= 1, got {intervals!r}")
         self.intervals = int(intervals)

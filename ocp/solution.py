@@ -60,6 +60,7 @@ class Solution:
                  parameters=None):
         self.problem = problem
         self.dae = problem.dae
+        self.units = dict(getattr(problem, "units", {}))
         self.time = time
         self.tau = tau
         self.is_node = is_node
@@ -221,7 +222,7 @@ class Solution:
         names = self.names()
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
-            writer.writerow(["time (s)", "is_node"] + [with_unit(name) for name in names])
+            writer.writerow(["time (s)", "is_node"] + [with_unit(name, self.units) for name in names])
             columns = {}
             for name in names:
                 kind, _ = self._lookup(name)
@@ -258,7 +259,7 @@ class Solution:
                     color="tab:blue")
             if name in references:
                 ax.legend(loc="best", fontsize=8)
-            ax.set_ylabel(with_unit(name), fontsize=8)
+            ax.set_ylabel(with_unit(name, self.units), fontsize=8)
             ax.grid(True, alpha=0.3)
         axes[-1, 0].set_xlabel("time (s)")
         fig.suptitle(title or f"optimal control solution ({self.stats.get('return_status')}, "

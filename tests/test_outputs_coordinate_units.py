@@ -75,3 +75,26 @@ def test_model_units_name_every_coordinate_quantity(joint_class):
     assert unit_of("drive.force", units) == kind["force"] and unit_of("drive.force") == "N"
     assert unit_of("body.position.x", units) == "m"
     assert unit_of(f"{c.name}.value") is None          # rad or m: only the model knows
+
+
+@pytest.mark.parametrize("joint_class", [HingeJoint, SliderJoint])
+def test_optimal_control_solutions_carry_the_coordinates_units(joint_class, tmp_path):
+    import ocp
+
+    model, c = one_joint_model(joint_class)
+    problem = ocp.OptimalControlProblem(model, 0.2, intervals=4)
+    problem.set_initial(f"{c.name}.value", 0.0)
+    problem.set_initial(f"{c.name}.speed", 0.0)
+    problem.minimize_effort()
+    solution = problem.solve(quiet=True)
+    units = EXPECTED[joint_class]
+    solution.to_csv(tmp_path / "s.csv")
+    header = (tmp_path / "s.csv").read_text().splitlines()[0].split(",")
+    for name, unit in [(f"{c.name}.value", units["value"]), (f"{c.name}.speed", units["speed"]),
+                       ("drive.force", units["force"]),
+                       (f"spring.moment_arm.{c.name}", units["moment_arm"])]:
+        assert f"{name} ({unit})" in header
+    fig = solution.plot(None, [f"{c.name}.value", "drive.force"])
+    assert [ax.get_ylabel() for ax in fig.axes] == [f"{c.name}.value ({units['value']})",
+                                                   f"drive.force ({units['force']})"]
+    assert solution.detached().units == solution.units      # kept by a pickled copy
