@@ -38,6 +38,9 @@ BOUNDED_ARGUMENTS = {"excitation": (0.0, 1.0)}
 #: What a law accepts and returns: a float, a NumPy array, or a CasADi DM, SX or MX.
 Value = Union[float, np.ndarray, ca.DM, ca.SX, ca.MX]
 
+#: A CasADi expression (conditions, symbolic solves): SX or MX.
+Symbolic = Union[ca.SX, ca.MX]
+
 
 def is_symbolic(value: Any) -> bool:
     """True for CasADi SX or MX values (symbols or expressions)."""

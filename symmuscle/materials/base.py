@@ -9,7 +9,7 @@ import warnings
 import casadi as ca
 
 from ..attributes import CheckedAttributes
-from ..evaluation import (elementwise_derivative, evaluate_numeric, evaluate_symbolic,
+from ..evaluation import (Value, elementwise_derivative, evaluate_numeric, evaluate_symbolic,
                           guarded_function, is_symbolic)
 from .properties import Property, Range
 
@@ -55,7 +55,7 @@ class AxialMaterial(CheckedAttributes):
         """Current property values, by snake_case name."""
         return {name: getattr(self, name) for name in self.property_descriptors()}
 
-    def set_properties(self, **values):
+    def set_properties(self, **values: Value) -> AxialMaterial:
         """Set several properties at once; all are checked before any is changed."""
         descriptors = self.property_descriptors()
         checked = {}
@@ -81,20 +81,21 @@ class AxialMaterial(CheckedAttributes):
         return constants[key]
 
     def has_symbolic_properties(self) -> bool:
+        """True when a property is a CasADi symbol (parameter estimation)."""
         return any(is_symbolic(v) for v in self.properties().values())
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         """Check relations between properties (each property's own range is
         checked when it is set).  Raises ``ValueError``."""
 
-    def require_positive(self, name, purpose):
+    def require_positive(self, name: str, purpose: str) -> None:
         """``ValueError`` unless property ``name`` is > 0 (symbols pass), for ``purpose``."""
         value = getattr(self, name)
         if not is_symbolic(value) and value <= 0:
             raise ValueError(f"{type(self).__name__}.{name} must be in (0, inf) {purpose}, "
                              f"got {value!r}")
 
-    def require_greater(self, larger, smaller):
+    def require_greater(self, larger: str, smaller: str) -> None:
         """``ValueError`` unless property ``larger`` exceeds property ``smaller``."""
         big, small = getattr(self, larger), getattr(self, smaller)
         if not (is_symbolic(big) or is_symbolic(small)) and big <= small:
@@ -102,7 +103,7 @@ class AxialMaterial(CheckedAttributes):
                              f"(got {larger}={big!r}, {smaller}={small!r})")
 
     # -- the law -----------------------------------------------------------
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         """The tension as a CasADi expression of scalar symbols."""
         raise NotImplementedError
 
@@ -118,19 +119,22 @@ class AxialMaterial(CheckedAttributes):
                                      self.properties().values())
         return evaluate_numeric(self.function(), args, ARGUMENT_NAMES)
 
-    def compute_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_f(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                  excitation: Value = 0.0) -> Value:
         """Tension F(l, ldot, l0, excitation)."""
         return self._evaluate(l, ldot, l0, excitation)[0]
 
-    def compute_dfdl(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_dfdl(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                     excitation: Value = 0.0) -> Value:
         """dF/dl, by automatic differentiation of :meth:`force`."""
         return self._evaluate(l, ldot, l0, excitation)[1]
 
-    def compute_dfdldot(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_dfdldot(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                        excitation: Value = 0.0) -> Value:
         """dF/dldot, by automatic differentiation of :meth:`force`."""
         return self._evaluate(l, ldot, l0, excitation)[2]
 
-    def compute_passive_f(self, l, ldot=0.0, l0=0.0):
+    def compute_passive_f(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0) -> Value:
         """The force with zero excitation (ArtiSynth's ``computePassiveF``)."""
         return self.compute_f(l, ldot, l0, 0.0)
 
@@ -151,7 +155,7 @@ class AxialMaterial(CheckedAttributes):
         return self._function
 
     # -- housekeeping ------------------------------------------------------
-    def copy(self):
+    def copy(self) -> AxialMaterial:
         """An independent copy (what ``set_material`` stores)."""
         duplicate = copy.copy(self)
         duplicate.__dict__ = dict(self.__dict__)
@@ -192,7 +196,7 @@ class ScaledMuscleMaterial(AxialMaterial):
             warnings.warn(f"{type(self).__name__}.force_scaling is deprecated; keep it at 1 and "
                           "scale max_force and damping instead", DeprecationWarning, stacklevel=3)
 
-    def normalized_passive_length(self, l):
+    def normalized_passive_length(self, l: Value) -> Value:
         """r = (l - lopt)/(lmax - lopt) limited to [0, 1] (manual eqs. 4.3, 4.6)."""
         lopt, lmax = self.opt_length, self.max_length
         ramp = (l - lopt) / (lmax - lopt)

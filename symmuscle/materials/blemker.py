@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..curves import blemker
+from ..evaluation import Value
 from .base import AxialMaterial
 from .properties import Property, Range
 
@@ -29,10 +30,10 @@ class BlemkerAxialMuscle(AxialMaterial):
         self.set_properties(max_length=lmax, opt_length=lopt, max_force=fmax,
                             exp_stress_coeff=ecoef, uncrimping_factor=uncrimp)
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         self.require_greater("max_length", "opt_length")
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         lopt = self.opt_length
         passive = blemker.passive_force_length(l, lopt, self.max_length, self.exp_stress_coeff,
                                                self.uncrimping_factor)

@@ -36,6 +36,7 @@ import casadi as ca
 
 from ..activation import activation_rate
 from ..curves import degroote2016
+from ..evaluation import Value
 from .equilibrium import EquilibriumAxialMuscle
 from .properties import Property, Range
 
@@ -72,18 +73,18 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
         "implicit formulation) instead of the muscle length", kind=bool)
 
     # -- curves ---------------------------------------------------------------
-    def active_force_length(self, ln):
+    def active_force_length(self, ln: Value) -> Value:
         return degroote2016.active_force_length(ln, self.active_force_width_scale)
 
-    def passive_force_length(self, ln):
+    def passive_force_length(self, ln: Value) -> Value:
         if self.ignore_passive_fibre_force:
             return 0 * ln
         return degroote2016.passive_force_length(ln, self.passive_fibre_strain_at_one_norm_force)
 
-    def force_velocity(self, vn, activation):
+    def force_velocity(self, vn: Value, activation: Value) -> Value:
         return degroote2016.force_velocity(vn)
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
         force = degroote2016.tendon_force_length(ltn, self.tendon_strain_at_one_norm_force)
         return ca.fmax(force, 0) if self.clip_negative_tendon_force else force
 
@@ -92,7 +93,7 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
         return bool(self.clip_negative_tendon_force) and super()._slack_regularized()
 
     # -- activation dynamics --------------------------------------------------
-    def activation_derivative(self, excitation, activation):
+    def activation_derivative(self, excitation: Value, activation: Value) -> Value:
         """da/dt of :func:`symmuscle.activation.activation_rate` with this
         muscle's time constants and smoothing."""
         return activation_rate(excitation, activation, self.activation_time_constant,
@@ -100,25 +101,26 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
                                self.activation_dynamics_smoothing)
 
     # -- implicit tendon-force formulation -------------------------------------
-    def tendon_length_from_force(self, ft):
+    def tendon_length_from_force(self, ft: Value) -> Value:
         """lT = T fT^-1(ft) (T for ft <= 0 with ``clip_negative_tendon_force``)."""
         if self.clip_negative_tendon_force:
             ft = ca.fmax(ft, 0)
         return self.tendon_slack_length * degroote2016.tendon_force_length_inverse(
             ft, self.tendon_strain_at_one_norm_force)
 
-    def tension_from_tendon_force(self, ft):
+    def tension_from_tendon_force(self, ft: Value) -> Value:
         """The tension of the tendon-force state ``ft``: ``Fo ft`` (``Fo max(ft, 0)``
         with ``clip_negative_tendon_force``)."""
         if self.clip_negative_tendon_force:
             ft = ca.fmax(ft, 0)
         return self.max_iso_force * ft
 
-    def muscle_length_from_tendon_force(self, l, ft):
+    def muscle_length_from_tendon_force(self, l: Value, ft: Value) -> Value:
         """lm = l - lT(ft)."""
         return l - self.tendon_length_from_force(ft)
 
-    def muscle_velocity_from_tendon_force_rate(self, l, ldot, ft, dft):
+    def muscle_velocity_from_tendon_force_rate(self, l: Value, ldot: Value, ft: Value,
+                                               dft: Value) -> Value:
         """vm = ldot - dlT/dt, with dlT/dt = T dft / fT'(lT/T); for this
         exponential curve fT' = kT (ft + c3).  With ``clip_negative_tendon_force``
         dlT/dt = 0 while ft <= 0 (lT = T)."""
@@ -129,7 +131,8 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
             stretch_rate = ca.if_else(ft > 0, stretch_rate, 0)
         return ldot - stretch_rate
 
-    def implicit_tendon_force_residual(self, l, ldot, ft, dft, excitation):
+    def implicit_tendon_force_residual(self, l: Value, ldot: Value, ft: Value, dft: Value,
+                                       excitation: Value) -> Value:
         """ff(lm, vm, a) cos(phi) - ft with lm, vm from (ft, dft): zero at equilibrium."""
         lm = self.muscle_length_from_tendon_force(l, ft)
         vm = self.muscle_velocity_from_tendon_force_rate(l, ldot, ft, dft)

@@ -67,7 +67,7 @@ import threading
 
 import casadi as ca
 
-from ..evaluation import evaluate_numeric, evaluate_symbolic, guarded_function, is_symbolic
+from ..evaluation import Value, evaluate_numeric, evaluate_symbolic, guarded_function, is_symbolic
 from .base import AxialMaterial
 from .equilibrium_solve import (GTOL, CompiledFunction, check_scalar, find_muscle_length,
                                 solve_inputs_in_range, symbolic_muscle_length)
@@ -131,19 +131,25 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
                             tendon_slack_length=tslack, opt_pennation_angle=opt_pen_ang)
 
     # -- curves (subclasses) ----------------------------------------------
-    def active_force_length(self, ln):
+    def active_force_length(self, ln: Value) -> Value:
+        """fL(ln), the active force-length curve at normalized fibre length ``ln``."""
         raise NotImplementedError
 
-    def passive_force_length(self, ln):
+    def passive_force_length(self, ln: Value) -> Value:
+        """fP(ln), the passive force-length curve."""
         raise NotImplementedError
 
-    def force_velocity(self, vn, activation):
+    def force_velocity(self, vn: Value, activation: Value) -> Value:
+        """fV(vn), the force-velocity curve at normalized fibre velocity ``vn``
+        (``activation`` for curves that depend on it, as Thelen's)."""
         raise NotImplementedError
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
+        """fT(ltn), the tendon force-length curve at normalized tendon length ``ltn``."""
         raise NotImplementedError
 
-    def check_properties(self):
+    def check_properties(self) -> None:
+        """A compliant tendon needs a positive slack length."""
         if not self.rigid_tendon:
             self._require_compliant_tendon()
 
@@ -157,7 +163,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
 
     # -- the law, as CasADi expressions of scalars ----------------------------
     @property
-    def fibre_height(self):
+    def fibre_height(self) -> Value:
         """H = lo sin(phi_o), the constant fibre height."""
         angle = self.opt_pennation_angle
         sin = ca.sin(angle) if is_symbolic(angle) else math.sin(angle)
@@ -311,63 +317,70 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
                                      self.properties().values())[0]
         return evaluate_numeric(self._compiled_function(("law", name)), args)[0]
 
-    def fibre_length(self, lm):
+    def fibre_length(self, lm: Value) -> Value:
         """lf = sqrt(H^2 + lm^2) (lf = lm without pennation)."""
         return self._law("fibre_length", 0.0, lm, 0.0, 0.0)
 
-    def cos_pennation(self, lm):
+    def cos_pennation(self, lm: Value) -> Value:
         """ca = cos(phi) = lm / lf (1 without pennation)."""
         return self._law("cos_pennation", 0.0, lm, 0.0, 0.0)
 
-    def normalized_fibre_force(self, lm, vm, excitation):
+    def normalized_fibre_force(self, lm: Value, vm: Value, excitation: Value) -> Value:
         """ff = a fL fV + fP + beta vn (eq. 4.13 divided by Fo)."""
         return self._law("normalized_fibre_force", 0.0, lm, vm, excitation)
 
-    def pennation_angle(self, l, lm, vm=0.0, excitation=0.0):
+    def pennation_angle(self, l: Value, lm: Value, vm: Value = 0.0,
+                        excitation: Value = 0.0) -> Value:
         """phi = acos(lm / lf)."""
         return self._law("pennation_angle", l, lm, vm, excitation)
 
-    def normalized_fibre_length(self, l, lm, vm=0.0, excitation=0.0):
+    def normalized_fibre_length(self, l: Value, lm: Value, vm: Value = 0.0,
+                                excitation: Value = 0.0) -> Value:
         """ln = lf / lo."""
         return self._law("normalized_fibre_length", l, lm, vm, excitation)
 
-    def normalized_fibre_velocity(self, l, lm, vm, excitation=0.0):
+    def normalized_fibre_velocity(self, l: Value, lm: Value, vm: Value,
+                                  excitation: Value = 0.0) -> Value:
         """vn = vm ca / (lo Vmax)."""
         return self._law("normalized_fibre_velocity", l, lm, vm, excitation)
 
-    def normalized_tendon_length(self, l, lm, vm=0.0, excitation=0.0):
+    def normalized_tendon_length(self, l: Value, lm: Value, vm: Value = 0.0,
+                                 excitation: Value = 0.0) -> Value:
         """ltn = (l - lm) / T."""
         return self._law("normalized_tendon_length", l, lm, vm, excitation)
 
-    def muscle_force(self, l, lm, vm, excitation):
+    def muscle_force(self, l: Value, lm: Value, vm: Value, excitation: Value) -> Value:
         """Fm = Fo ff ca, the fibre force projected on the line of action."""
         return self._law("muscle_force", l, lm, vm, excitation)
 
-    def tendon_force(self, l, lm, vm=0.0, excitation=0.0):
+    def tendon_force(self, l: Value, lm: Value, vm: Value = 0.0, excitation: Value = 0.0) -> Value:
         """Ft = Fo fT((l - lm)/T)."""
         return self._law("tendon_force", l, lm, vm, excitation)
 
-    def passive_muscle_force(self, l, lm, vm=0.0, excitation=0.0):
+    def passive_muscle_force(self, l: Value, lm: Value, vm: Value = 0.0,
+                             excitation: Value = 0.0) -> Value:
         """Fo ca (fP + beta vn): the muscle force at zero activation."""
         return self._law("passive_muscle_force", l, lm, vm, excitation)
 
-    def equilibrium_residual(self, l, lm, vm, excitation):
+    def equilibrium_residual(self, l: Value, lm: Value, vm: Value, excitation: Value) -> Value:
         """G = ff ca - fT((l - lm)/T): muscle minus tendon force, divided by Fo."""
         return self._law("equilibrium_residual", l, lm, vm, excitation)
 
-    def regularized_residual(self, l, lm, vm, excitation):
+    def regularized_residual(self, l: Value, lm: Value, vm: Value, excitation: Value) -> Value:
         """R = ff ca - fR(e): the equilibrium residual of a model DAE, equal to
         :meth:`equilibrium_residual` where the tendon strain is at least
         ``slack_transition_strain`` and regularized below it so that a slack
         tendon holds ``lm = max(l - T, 0)`` (see the module documentation)."""
         return self._law("regularized_residual", l, lm, vm, excitation)
 
-    def regularized_tendon_force(self, l, lm, vm=0.0, excitation=0.0):
+    def regularized_tendon_force(self, l: Value, lm: Value, vm: Value = 0.0,
+                                 excitation: Value = 0.0) -> Value:
         """The tension of a model DAE: ``Fo fR(e)`` while the tendon is taut
         (:meth:`tendon_force` above the transition strain), 0 while slack."""
         return self._law("regularized_tendon_force", l, lm, vm, excitation)
 
-    def regularized_equilibrium(self, l, lm, vm, excitation):
+    def regularized_equilibrium(self, l: Value, lm: Value, vm: Value,
+                                excitation: Value) -> tuple[Value, Value]:
         """``(regularized_residual, regularized_tendon_force)`` from one
         evaluation of the regularized tendon curve (what a model DAE uses)."""
         args = (l, lm, vm, excitation)
@@ -381,13 +394,13 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         return tuple(evaluate_numeric(self._compiled_function(("regularized_pair",)), args))
 
     # -- rigid tendon -----------------------------------------------------------
-    def rigid_tendon_force(self, l, ldot, excitation):
+    def rigid_tendon_force(self, l: Value, ldot: Value, excitation: Value) -> Value:
         """Closed form with lm = l - T, vm = ldot; 0 when ca < 0."""
         lm = l - self.tendon_slack_length
         fm = self.max_iso_force * self._muscle_part(lm, ldot, excitation)
         return ca.if_else(self._cos_pennation(lm) < 0, 0, fm)
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         if self.rigid_tendon:
             return self.rigid_tendon_force(l, ldot, excitation)
         raise NotImplementedError(
@@ -463,7 +476,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         return find_muscle_length(g, l, self.tendon_slack_length, self.opt_fibre_length,
                                   what=f"{type(self).__name__} {what}")
 
-    def compute_lm_with_constant_vm(self, l, vm, excitation):
+    def compute_lm_with_constant_vm(self, l: float, vm: float, excitation: float) -> float:
         """The muscle length with G(l, lm, vm, a) = 0 for a fixed muscle velocity
         (ArtiSynth's ``computeLmWithConstantVm``).
 
@@ -481,7 +494,8 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         return self._find_lm(self._residual_of_lm(l, vm, a), l,
                              f"muscle length at l={l!r}, vm={vm!r}, a={a!r}")
 
-    def compute_lm_with_vm_from_lm(self, l, ldot, excitation, h):
+    def compute_lm_with_vm_from_lm(self, l: float, ldot: float, excitation: float,
+                                   h: float) -> float:
         """The muscle length with G(l, lm, (lm - lm_prev)/h, a) = 0: one
         backward-Euler step of the muscle length from the stored ``lm_prev``
         (ArtiSynth's ``computeLmWithVmFromLm``; ``ldot`` is unused there too)."""
@@ -496,7 +510,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         return self._find_lm(g, l, f"step at l={l!r} from lm_prev={lm_prev!r}, h={h!r}")
 
     # -- the implicit step as a casadi.Function -------------------------------------
-    def step_function(self, iterations=STEP_ITERATIONS) -> ca.Function:
+    def step_function(self, iterations: int = STEP_ITERATIONS) -> ca.Function:
         """One backward-Euler step of the muscle length as a ``casadi.Function``
         ``(l, lm_prev, h, excitation) -> (lm, F, residual)``.
 
@@ -508,7 +522,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         """
         return self._compiled_function(("step", int(iterations)))
 
-    def static_solve_function(self, iterations=STATIC_ITERATIONS) -> ca.Function:
+    def static_solve_function(self, iterations: int = STATIC_ITERATIONS) -> ca.Function:
         """The constant-velocity solve as a ``casadi.Function``
         ``(l, vm, excitation) -> (lm, F, residual)`` (bracketed Newton from the
         middle of [0, l - T]; see :meth:`step_function`)."""

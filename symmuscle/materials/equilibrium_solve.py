@@ -26,11 +26,12 @@ interpolation is out of range or too slow.
 from __future__ import annotations
 
 import math
+from typing import Any, Callable, Sequence
 
 import casadi as ca
 import numpy as np
 
-from ..evaluation import is_symbolic
+from ..evaluation import Symbolic, Value, is_symbolic
 
 #: Tolerance on the normalized residual G (ArtiSynth's ``GTOL``).
 GTOL = 2.5e-10
@@ -89,8 +90,8 @@ def _interpolation_step(a, fa, b, fb, c, fc, m):
     return p, q
 
 
-def brent_root(fn, a, fa, b, fb, xtol, ftol, max_iter=MAX_BRENT_ITERATIONS,
-               what="root"):
+def brent_root(fn: Callable[[float], float], a: float, fa: float, b: float, fb: float, xtol: float,
+               ftol: float, max_iter: int = MAX_BRENT_ITERATIONS, what: str = "root") -> float:
     """A root of ``fn`` in the bracket [a, b] (``fa = fn(a)`` and ``fb = fn(b)``
     of opposite signs, or one of them within ``ftol`` of zero).
 
@@ -140,7 +141,8 @@ def brent_root(fn, a, fa, b, fb, xtol, ftol, max_iter=MAX_BRENT_ITERATIONS,
 
 # --- the equilibrium solve (ArtiSynth's findLm) ------------------------------------
 
-def find_muscle_length(g, l, tendon_slack_length, opt_fibre_length, what="muscle length"):
+def find_muscle_length(g: Callable[[float], float], l: float, tendon_slack_length: float,
+                       opt_fibre_length: float, what: str = "muscle length") -> float:
     """The muscle length lm in [0, l - T] with G(lm) = 0, as ArtiSynth's ``findLm``.
 
     * G(0) >= -GTOL: 0 (a root at 0, or a muscle that pushes even at lm = 0);
@@ -225,8 +227,9 @@ def _newton_iteration(residual: ca.Function, xtol):
                        [ca.vertcat(x_next, lo, hi, step_taken)])
 
 
-def symbolic_muscle_length(residual: ca.Function, parameters, l, tendon_slack_length,
-                           opt_fibre_length, guess, iterations):
+def symbolic_muscle_length(residual: ca.Function, parameters: Symbolic, l: Symbolic,
+                           tendon_slack_length: Value, opt_fibre_length: Value, guess: Symbolic,
+                           iterations: int) -> tuple[Symbolic, Symbolic]:
     """The muscle length lm in [0, l - T] with G(lm) = 0, as a CasADi expression.
 
     ``residual`` is a ``casadi.Function`` (lm, p) -> G; ``parameters`` the value
@@ -261,7 +264,7 @@ SOLVE_INPUT_RANGES = {
 }
 
 
-def solve_inputs_in_range(inputs):
+def solve_inputs_in_range(inputs: Sequence[Symbolic]) -> Symbolic:
     """The condition "every input is inside its range" for the named symbolic
     ``inputs`` (MX or SX symbols named as in :data:`SOLVE_INPUT_RANGES`; a NaN
     is in no range): a symbolic solve given h = 0 or an excitation of 2
@@ -274,7 +277,7 @@ def solve_inputs_in_range(inputs):
     return condition
 
 
-def check_scalar(name, value, low=-math.inf, high=math.inf) -> float:
+def check_scalar(name: str, value: Any, low: float = -math.inf, high: float = math.inf) -> float:
     """``value`` as a float, or ``ValueError`` naming ``name`` and the allowed range."""
     if is_symbolic(value):
         raise TypeError(f"{name} must be a number here, not a CasADi symbol")

@@ -18,7 +18,7 @@ import math
 
 import casadi as ca
 
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from .equilibrium_solve import RootSolveError, check_scalar
 
 
@@ -45,13 +45,14 @@ class ArtiSynthStepping:
         return not self.rigid_tendon
 
     def requires_advance(self) -> bool:
+        """True when the material has stepping state (a compliant tendon)."""
         return not self.rigid_tendon
 
     def get_state(self) -> dict:
         """The stepping state, as a dict (for :meth:`set_state`)."""
         return {name: getattr(self, "_" + name) for name in self._STATE_FIELDS}
 
-    def set_state(self, state: dict):
+    def set_state(self, state: dict) -> None:
         """Restore a state returned by :meth:`get_state`."""
         unknown = set(state) - set(self._STATE_FIELDS)
         if unknown:
@@ -64,7 +65,7 @@ class ArtiSynthStepping:
         """The current muscle length lm."""
         return self._muscle_length
 
-    def set_muscle_length(self, lm):
+    def set_muscle_length(self, lm: float) -> None:
         """Set the muscle length and its previous-step value (ArtiSynth's
         ``setMuscleLength``; like ArtiSynth, the first :meth:`compute_f` still
         re-initializes ``lm_prev`` from its own arguments)."""
@@ -72,6 +73,7 @@ class ArtiSynthStepping:
         self._muscle_length = self._muscle_length_prev = lm
 
     def get_muscle_length_prev(self) -> float:
+        """The muscle length at the start of the current step."""
         return self._muscle_length_prev
 
     def get_length(self) -> float:
@@ -79,10 +81,12 @@ class ArtiSynthStepping:
         return self._length
 
     def get_tendon_length(self) -> float:
+        """The tendon length of the last solve (T with a rigid tendon)."""
         return self.tendon_slack_length if self.rigid_tendon \
             else self._length - self._muscle_length
 
     def get_muscle_velocity(self) -> float:
+        """The muscle velocity vm of the last solve."""
         return self._muscle_vel
 
     def get_pennation_angle(self) -> float:
@@ -98,7 +102,7 @@ class ArtiSynthStepping:
         """h of the current step (-1 before the first :meth:`advance_state`)."""
         return self._h
 
-    def advance_state(self, t0, t1):
+    def advance_state(self, t0: float, t1: float) -> None:
         """Start the step [t0, t1]: h = t1 - t0, lm_prev = lm (compliant tendon only)."""
         if self.rigid_tendon:
             return
@@ -111,7 +115,7 @@ class ArtiSynthStepping:
         self._length_prev = self._length
         self._length_valid = False
 
-    def copy(self):
+    def copy(self) -> ArtiSynthStepping:
         """An independent copy, state included (like ArtiSynth's ``clone``, the
         cached solve is marked invalid so derivatives are recomputed)."""
         duplicate = super().copy()
@@ -126,7 +130,7 @@ class ArtiSynthStepping:
         (_, self._dm, self._dv, self._dt, self._tendon_norm,
          self._passive_norm) = (float(v) for v in values)
 
-    def compute_vm_from_ldot(self, ldot):
+    def compute_vm_from_ldot(self, ldot: float) -> float:
         """Muscle velocity estimated from ldot and the stored derivatives:
         Dt ldot / (Dm + Dt); ldot itself when the previous tendon was slack or
         Dm + Dt = 0; 0 when lm_prev = 0 (ArtiSynth's ``computeVmFromLdot``)."""
@@ -139,7 +143,7 @@ class ArtiSynthStepping:
             return ldot
         return self._dt * ldot / denominator
 
-    def initialize_lm_prev_from_ldot(self, l, ldot, excitation):
+    def initialize_lm_prev_from_ldot(self, l: float, ldot: float, excitation: float) -> None:
         """Seed lm_prev for the first solve: three passes of the equilibrium at
         l_prev = l - ldot h, first with vm = 0, then with vm from
         :meth:`compute_vm_from_ldot` (ArtiSynth's ``initializeLmPrevFromLdot``;
@@ -197,7 +201,8 @@ class ArtiSynthStepping:
         denominator = self._dm + self._dt
         return self.max_iso_force * derivative * self._dt / denominator if denominator else 0.0
 
-    def compute_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_f(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                  excitation: Value = 0.0) -> Value:
         """Tension.  Compliant tendon: solve the equilibrium for this step
         (always, as ArtiSynth) and return the tendon force Fo fT((l - lm)/T)."""
         if self.rigid_tendon:
@@ -209,7 +214,8 @@ class ArtiSynthStepping:
         self._length_valid = True
         return self.max_iso_force * self._tendon_norm
 
-    def compute_dfdl(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_dfdl(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                     excitation: Value = 0.0) -> Value:
         """dF/dl.  Compliant tendon: Fo Dm Dt/(Dm + Dt) at the last solve (the
         derivative at fixed muscle velocity), with Dm, Dt by AD."""
         if self.rigid_tendon:
@@ -217,7 +223,8 @@ class ArtiSynthStepping:
         self._ensure_solved(*self._step_arguments("compute_dfdl", l, ldot, excitation))
         return self._series(self._dm)
 
-    def compute_dfdldot(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_dfdldot(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                        excitation: Value = 0.0) -> Value:
         """dF/dldot.  Compliant tendon: Fo Dv Dt/(Dm + Dt) at the last solve, with
         Dv = d(ff ca)/dvm by AD (ArtiSynth drops the fV slope from Dv when vn is
         exactly 0; here it is kept)."""
@@ -226,7 +233,8 @@ class ArtiSynthStepping:
         self._ensure_solved(*self._step_arguments("compute_dfdldot", l, ldot, excitation))
         return self._series(self._dv)
 
-    def compute_passive_f(self, l, ldot=0.0, l0=0.0, excitation=0.0):
+    def compute_passive_f(self, l: Value, ldot: Value = 0.0, l0: Value = 0.0,
+                          excitation: Value = 0.0) -> Value:
         """Force with zero activation.  Compliant tendon: Fo ca (fP + beta vn) at
         the current solved muscle length and velocity (solving first if needed)."""
         if self.rigid_tendon:
@@ -235,6 +243,8 @@ class ArtiSynthStepping:
         return self.max_iso_force * self._passive_norm
 
     def function(self) -> ca.Function:
+        """The closed-form ``(l, ldot, l0, excitation) -> (F, dF/dl, dF/dldot)``; rigid
+        tendon only (a compliant tendon has state: use :meth:`step_function`)."""
         if not self.rigid_tendon:
             raise ValueError(
                 f"{type(self).__name__} with a compliant tendon has state; use step_function() "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..evaluation import Value
 from .base import AxialMaterial
 from .properties import Property, Range
 
@@ -29,10 +30,10 @@ class Blankevoort1991AxialLigament(AxialMaterial):
         self.set_properties(linear_stiffness=stiffness, slack_length=slack_length,
                             damping=damping)
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         self.require_positive("slack_length", "to evaluate the ligament")
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         slack, k, et = self.slack_length, self.linear_stiffness, self.transition_strain
         strain = (l - slack) / slack
         strain_rate = ldot / slack

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from .base import AxialMaterial
 from .properties import Property, Range
 
@@ -23,10 +23,10 @@ class LinearAxialMaterial(AxialMaterial):
         super().__init__()
         self.set_properties(stiffness=stiffness, damping=damping)
 
-    def elastic_force(self, l, l0):
+    def elastic_force(self, l: Value, l0: Value) -> Value:
         return self.stiffness * (l - l0)
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         return self.elastic_force(l, l0) + self.damping * ldot
 
 
@@ -47,7 +47,7 @@ class SimpleAxialMuscle(LinearAxialMaterial):
         super().__init__(stiffness, damping)
         self.set_properties(max_force=fmax)
 
-    def elastic_force(self, l, l0):
+    def elastic_force(self, l: Value, l0: Value) -> Value:
         dl = l - l0
         if self.unilateral:
             dl = ca.if_else(l < l0, 0, dl)
@@ -59,5 +59,5 @@ class SimpleAxialMuscle(LinearAxialMaterial):
         linear = sign * ((k / tau) * tau * tau / 2 + (ca.fabs(dl) - tau) * k)
         return ca.if_else(ca.fabs(dl) < tau, quadratic, linear)
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         return super().force(l, ldot, l0, excitation) + self.max_force * excitation

@@ -5,12 +5,13 @@ curves (the default) or OpenSim's quintic Bezier curves and equilibrium
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import casadi as ca
 
 from ..curves import millard2012
 from ..curves import opensim_millard2012 as bezier
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from .equilibrium import EquilibriumAxialMuscle
 from .opensim_rules import OpenSimRules
 from .properties import Property, Range
@@ -32,7 +33,7 @@ class OptionalProperty(Property):
     """A property whose value may also be ``None`` ("not set": OpenSim then
     computes it from the other curve parameters)."""
 
-    def check(self, owner_name, value):
+    def check(self, owner_name: str, value: Any) -> Any:
         return None if value is None else super().check(owner_name, value)
 
 
@@ -139,22 +140,22 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
             self._muscle_length = self._muscle_length_prev = initial
 
     # -- the curves -------------------------------------------------------------
-    def active_force_length(self, ln):
+    def active_force_length(self, ln: Value) -> Value:
         if self.opensim_curves:
             return self.curves_in_use()["active_force_length"](ln)
         return millard2012.active_force_length(ln)
 
-    def passive_force_length(self, ln):
+    def passive_force_length(self, ln: Value) -> Value:
         if self.opensim_curves:
             return self.curves_in_use()["passive_force_length"](ln)
         return millard2012.passive_force_length(ln)
 
-    def force_velocity(self, vn, activation):
+    def force_velocity(self, vn: Value, activation: Value) -> Value:
         if self.opensim_curves:
             return self.curves_in_use()["force_velocity"](vn)
         return millard2012.force_velocity(vn)
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
         if self.opensim_curves:
             return self.curves_in_use()["tendon_force_length"](ltn)
         return millard2012.tendon_force_length(ltn)
@@ -239,7 +240,7 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
                                  f"{prefixes[name]}*): {error}") from None
         return curves
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         super().check_properties()
         if not self.opensim_curves:
             return

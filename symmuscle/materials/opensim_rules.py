@@ -16,7 +16,7 @@ import math
 
 import casadi as ca
 
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from .properties import Property, Range
 
 #: Newton steps after the bracketing solve when OpenSim's rules are in force,
@@ -65,7 +65,7 @@ class OpenSimRules:
             return ca.fmin(ca.fmax(a, floor), 1)
         return a
 
-    def minimum_fibre_length(self):
+    def minimum_fibre_length(self) -> Value:
         """OpenSim's minimum fibre length when its rules apply (else 0):
         max(lo sin(phi_o)/sin(maximum_pennation_angle), the active minimum)."""
         if not self._follows_opensim():
@@ -120,7 +120,7 @@ class OpenSimRules:
             lm, value = trial, trial_value
         return lm
 
-    def rigid_tendon_force(self, l, ldot, excitation):
+    def rigid_tendon_force(self, l: Value, ldot: Value, excitation: Value) -> Value:
         """Closed form with lm = l - T, vm = ldot; with OpenSim's rules the fibre
         gives no force below its minimum length and never pushes."""
         if not self._follows_opensim():

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -34,7 +35,9 @@ class Range:
         self.low_open, self.high_open = low_open, high_open
         self.infinite = infinite
 
-    def contains(self, value) -> bool:
+    def contains(self, value: float) -> bool:
+        """True when ``value`` is in the range (never for NaN; infinities only with
+        ``infinite``)."""
         if math.isnan(value) or (math.isinf(value) and not self.infinite):
             return False
         above = value > self.low if self.low_open else value >= self.low
@@ -93,7 +96,7 @@ class Property:
         obj.__dict__[self.name] = value
         obj._property_changed(self.name)
 
-    def check(self, owner_name: str, value):
+    def check(self, owner_name: str, value: Any) -> Any:
         """Return ``value`` converted to the property's kind, or raise ``ValueError``."""
         if self.kind is bool:
             if isinstance(value, (bool, np.bool_)):
@@ -119,7 +122,7 @@ class Property:
         return number
 
 
-def real_number(value):
+def real_number(value: Any) -> float | None:
     """``value`` as a float when it is a real number (int, float, NumPy scalar,
     one-element array or ``casadi.DM``; not a bool or a string), else ``None``."""
     if isinstance(value, (bool, np.bool_, str, bytes)):

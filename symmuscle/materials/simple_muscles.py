@@ -10,6 +10,7 @@ import math
 
 import casadi as ca
 
+from ..evaluation import Value
 from .base import ScaledMuscleMaterial
 
 
@@ -24,10 +25,11 @@ class ConstantAxialMuscle(ScaledMuscleMaterial):
         self.set_properties(max_force=fmax, passive_fraction=pfrac, damping=damping)
 
     @classmethod
-    def create(cls, fmax=1.0):
+    def create(cls, fmax: float = 1.0) -> ConstantAxialMuscle:
+        """ArtiSynth's ``ConstantAxialMuscle.create(fmax)``."""
         return cls(fmax)
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         fmax, s = self.max_force, self.force_scaling
         return s * (fmax * (excitation + self.passive_fraction) + self.damping * ldot)
 
@@ -47,15 +49,17 @@ class LinearAxialMuscle(ScaledMuscleMaterial):
                             passive_fraction=pfrac, damping=damping)
 
     @classmethod
-    def create(cls, fmax=1.0, lrest=None):
+    def create(cls, fmax: float = 1.0, lrest: float | None = None) -> LinearAxialMuscle:
+        """ArtiSynth's ``create(fmax, lrest)``: optimal length ``lrest``, maximum
+        length 1.5 ``lrest``, passive fraction 1 (the defaults without ``lrest``)."""
         if lrest is None:
             return cls(fmax)
         return cls(fmax, lrest, 1.5 * lrest, 1.0)
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         self.require_greater("max_length", "opt_length")
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         r = self.normalized_passive_length(l)
         fmax, s = self.max_force, self.force_scaling
         return s * (fmax * (r * excitation + r * self.passive_fraction) + self.damping * ldot)
@@ -77,20 +81,22 @@ class PeckAxialMuscle(ScaledMuscleMaterial):
                             tendon_ratio=tratio, passive_fraction=pfrac, damping=damping)
 
     @classmethod
-    def create(cls, fmax=1.0, lopt=0.0, lmax=1.0, tratio=0.0, pfrac=0.0, damping=0.0):
+    def create(cls, fmax: float = 1.0, lopt: float = 0.0, lmax: float = 1.0, tratio: float = 0.0,
+               pfrac: float = 0.0, damping: float = 0.0) -> PeckAxialMuscle:
+        """ArtiSynth's ``PeckAxialMuscle.create``, the constructor's arguments."""
         return cls(fmax, lopt, lmax, tratio, pfrac, damping)
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         self.require_greater("max_length", "opt_length")
         self.require_positive("opt_length", "to evaluate the active curve")
 
-    def active_force_length(self, l):
+    def active_force_length(self, l: Value) -> Value:
         lopt, tr = self.opt_length, self.tendon_ratio
         lnf = (l - lopt * tr) / (lopt * (1 - tr))
         inside = ca.logic_and(lnf > 0.5, lnf < 1.5)
         return ca.if_else(inside, 0.5 * (1 + ca.cos(2 * math.pi * lnf)), 0)
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         fmax, s = self.max_force, self.force_scaling
         active = self.active_force_length(l)
         passive = self.normalized_passive_length(l)

@@ -4,6 +4,7 @@ spring being the tendon."""
 from __future__ import annotations
 
 from ..curves import millard2012, thelen2003
+from ..evaluation import Value
 from .base import AxialMaterial
 from .properties import Property, Range
 
@@ -18,10 +19,10 @@ class TendonMaterial(AxialMaterial):
         super().__init__()
         self.set_properties(max_iso_force=fmax, tendon_slack_length=tslack)
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
         raise NotImplementedError
 
-    def force(self, l, ldot, l0, excitation):
+    def force(self, l: Value, ldot: Value, l0: Value, excitation: Value) -> Value:
         return self.max_iso_force * self.tendon_force_length(l / self.tendon_slack_length)
 
 
@@ -29,7 +30,7 @@ class Millard2012AxialTendon(TendonMaterial):
     """Manual eq. (4.18) with the Millard2012 tendon curve.
     ``Millard2012AxialTendon(fmax=1000, tslack=0.2)``."""
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
         return millard2012.tendon_force_length(ltn)
 
 
@@ -40,5 +41,5 @@ class Thelen2003AxialTendon(TendonMaterial):
     fmax_tendon_strain = Property(0.04, "tendon strain at maximum isometric force e0T",
                                   Range(0.0, low_open=True))
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
         return thelen2003.tendon_force_length(ltn, self.fmax_tendon_strain)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from ..curves import thelen2003
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from .equilibrium import EquilibriumAxialMuscle
 from .opensim_rules import OpenSimRules
 from .properties import Property, Range
@@ -53,7 +53,7 @@ class Thelen2003AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
         super().__init__(fmax, lopt, tslack, opt_pen_ang)
         self._set_curves(curves, OPENSIM_SETTINGS)
 
-    def check_properties(self):
+    def check_properties(self) -> None:
         super().check_properties()
         flen, threshold = self.flen, self.fv_linear_extrap_threshold
         if not (is_symbolic(flen) or is_symbolic(threshold)) and flen * threshold <= 1:
@@ -61,16 +61,16 @@ class Thelen2003AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
                 "Thelen2003AxialMuscle.fv_linear_extrap_threshold must be in "
                 f"(1/flen, 1) = ({1 / flen!r}, 1), got {threshold!r}")
 
-    def active_force_length(self, ln):
+    def active_force_length(self, ln: Value) -> Value:
         return thelen2003.active_force_length(ln, self.k_shape_active)
 
-    def passive_force_length(self, ln):
+    def passive_force_length(self, ln: Value) -> Value:
         return thelen2003.passive_force_length(ln, self.k_shape_passive, self.fmax_muscle_strain)
 
-    def force_velocity(self, vn, activation):
+    def force_velocity(self, vn: Value, activation: Value) -> Value:
         law = thelen2003.opensim_force_velocity if self.opensim_curves \
             else thelen2003.force_velocity
         return law(vn, activation, self.af, self.flen, self.fv_linear_extrap_threshold)
 
-    def tendon_force_length(self, ltn):
+    def tendon_force_length(self, ltn: Value) -> Value:
         return thelen2003.tendon_force_length(ltn, self.fmax_tendon_strain)
