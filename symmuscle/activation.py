@@ -28,8 +28,10 @@ def activation_rate(excitation: Value, activation: Value,
             + (0.5 - f) * z / deactivation_time_constant) * (e - a)
 
 
-def opensim_activation_rate(excitation, activation, activation_time_constant=0.01,
-                            deactivation_time_constant=0.04, minimum_activation=0.01):
+def opensim_activation_rate(excitation: Value, activation: Value,
+                            activation_time_constant: Value = 0.01,
+                            deactivation_time_constant: Value = 0.04,
+                            minimum_activation: Value = 0.01) -> Value:
     """da/dt of OpenSim's Millard2012EquilibriumMuscle and Thelen2003Muscle:
     with ac = a clamped to [minimum_activation, 1] and z = 1/2 + 3 ac/2,
     (e - ac)/(tau_a z) when e > ac, else (e - ac) z / tau_d (e is not clamped)."""

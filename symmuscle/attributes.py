@@ -54,7 +54,7 @@ OPENSIM_NAMES = {
 _INVERTED = {"ignore_activation_dynamics"}
 
 
-def known_names(obj) -> set:
+def known_names(obj: object) -> set:
     """The public attribute names ``obj`` accepts: its class hierarchy's and its own."""
     names = {n for klass in type(obj).__mro__ for n in vars(klass)}
     names.update(getattr(obj, "__dict__", {}))
@@ -93,7 +93,7 @@ def _translation(obj, name):
     return None, None
 
 
-def unknown_attribute_message(obj, name) -> str:
+def unknown_attribute_message(obj: object, name: str) -> str:
     """The error text for an assignment of unknown attribute ``name`` to ``obj``."""
     cls = type(obj).__name__
     settable = _settable_names(obj)

@@ -9,6 +9,7 @@ import argparse
 import math
 import os
 import tempfile
+from typing import Callable
 
 
 def _number(text: str) -> float:
@@ -21,7 +22,8 @@ def _number(text: str) -> float:
     return value
 
 
-def number_in(low=-math.inf, high=math.inf, low_open=False):
+def number_in(low: float = -math.inf, high: float = math.inf,
+              low_open: bool = False) -> Callable[[str], float]:
     """An argparse type: a finite float in [low, high] (``(low, high]`` with ``low_open``)."""
     left = "(" if low_open or low == -math.inf else "["
     right = ")" if high == math.inf else "]"
@@ -43,7 +45,7 @@ def number_in(low=-math.inf, high=math.inf, low_open=False):
 positive_number = number_in(0.0, low_open=True)
 
 
-def count(low=1):
+def count(low: int = 1) -> Callable[[str], int]:
     """An argparse type: a whole number >= ``low``."""
 
     def parse(text: str) -> int:
@@ -59,7 +61,7 @@ def count(low=1):
     return parse
 
 
-def directory_problem(path) -> str | None:
+def directory_problem(path: str | os.PathLike) -> str | None:
     """Why ``path`` cannot take output files (``None`` if it can): the
     directory is created if needed and a scratch file is written and removed
     in it, the only test that also holds for the superuser and for special

@@ -11,11 +11,14 @@ write CSV and PNG files.  ``python -m symmuscle demo NAME`` runs one
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
+from typing import Callable, Mapping
 
 import casadi as ca
 import numpy as np
 
+from .evaluation import Value
 from .materials import (LinearAxialMaterial, Millard2012AxialMuscle, Millard2012AxialTendon,
                         SimpleAxialMuscle)
 from .model import (AxialSpring, Controller, ExcitationController, FrameMarker, HingeJoint,
@@ -44,14 +47,14 @@ def _box_on_a_spring(spring) -> MechModel:
     return mech
 
 
-def build_rigid_body_spring(stiffness=20.0, damping=10.0) -> MechModel:
+def build_rigid_body_spring(stiffness: float = 20.0, damping: float = 10.0) -> MechModel:
     """RigidBodySpring: spring "spr", LinearAxialMaterial(20, 10), rest length 0."""
     spring = AxialSpring("spr", 0.0)
     spring.set_material(LinearAxialMaterial(stiffness, damping))
     return _box_on_a_spring(spring)
 
 
-def build_simple_muscle(excitation=0.0) -> MechModel:
+def build_simple_muscle(excitation: float = 0.0) -> MechModel:
     """SimpleMuscle: muscle "mus", SimpleAxialMuscle(20, 10, 10), rest length 0.
 
     ``excitation`` is a number or a function of time (then an
@@ -69,7 +72,7 @@ def build_simple_muscle(excitation=0.0) -> MechModel:
     return mech
 
 
-def ramp_excitation(t, start=1.0, stop=2.0, peak=0.6):
+def ramp_excitation(t: Value, start: float = 1.0, stop: float = 2.0, peak: float = 0.6) -> Value:
     """0 until ``start``, rising linearly to ``peak`` at ``stop``, then held (the
     simple_muscle demo's default).
 
@@ -87,7 +90,7 @@ EQUILIBRIUM_DEMO = {"max_iso_force": 10.0, "opt_fibre_length": 0.5, "tendon_slac
                     "speed": 1.0}
 
 
-def end_point_x(t, len0=0.75, run_time=1.5, speed=1.0):
+def end_point_x(t: Value, len0: float = 0.75, run_time: float = 1.5, speed: float = 1.0) -> Value:
     """The driven end points' x(t): extend at ``speed`` until run_time/2,
     contract until run_time, then hold (CasADi ops: works on floats and symbols)."""
     return ca.if_else(t <= run_time / 2, len0 + speed * t,
@@ -102,7 +105,8 @@ class LengthController(Controller):
         self.points, self.len0, self.run_time, self.speed = list(points), len0, run_time, speed
         self.name = "length_controller"
 
-    def apply(self, t0, t1):
+    def apply(self, t0: float, t1: float) -> None:
+        """Drive the points to x(t1), with the velocity of the current phase."""
         if t1 <= self.run_time / 2:
             x, v = self.len0 + self.speed * t1, self.speed
         elif t1 <= self.run_time:
@@ -125,8 +129,8 @@ def _millard(rigid_tendon=False, ignore_force_velocity=False):
     return material
 
 
-def build_equilibrium_muscle_demo(ignore_force_velocity=False, excitation=1.0,
-                                  controller="prescribed") -> MechModel:
+def build_equilibrium_muscle_demo(ignore_force_velocity: bool = False, excitation: float = 1.0,
+                                  controller: str = "prescribed") -> MechModel:
     """EquilibriumMuscleDemo: two Millard muscles driven from 0.75 to 1.5 and back.
 
     Top: rigid-tendon muscle "mus0" (T = 0) from fixed pl0 to the 1e-5 kg
@@ -181,7 +185,8 @@ def build_equilibrium_muscle_demo(ignore_force_velocity=False, excitation=1.0,
 
 
 # -- jointed models ------------------------------------------------------------------
-def build_double_pendulum(length=1.0, mass=1.0, angles=(2.0, -1.0)) -> MechModel:
+def build_double_pendulum(length: float = 1.0, mass: float = 1.0,
+                          angles: tuple[float, float] = (2.0, -1.0)) -> MechModel:
     """Two uniform rods (``length``, ``mass``, thin: I = m L^2 / 12 about the
     centre) on hinges about z, gravity -9.81 along y; coordinates
     ``shoulder_theta`` (from hanging straight down) and ``elbow_theta``
@@ -207,7 +212,7 @@ ARM_EXTENSORS = ("TRIlong", "TRIlat")
 ARM_MUSCLES = ARM_FLEXORS + ARM_EXTENSORS
 
 
-def arm_excitation(t):
+def arm_excitation(t: Value) -> dict[str, Value]:
     """The arm demo's excitations: co-contraction 0.2 (the arm has no joint-limit
     forces, so the muscles keep the elbow in its range), a flexor pulse at
     0.2-0.6 s, then a triceps pulse at 0.8-1.2 s."""
@@ -216,7 +221,8 @@ def arm_excitation(t):
     return {**{name: flex for name in ARM_FLEXORS}, **{name: extend for name in ARM_EXTENSORS}}
 
 
-def build_arm(excitations=arm_excitation, lock_shoulder=True) -> MechModel:
+def build_arm(excitations: Callable[[float], Mapping[str, Value]] = arm_excitation,
+              lock_shoulder: bool = True) -> MechModel:
     """The packaged arm (:func:`symmuscle.model.build_model`), excited by
     ``excitations(t) -> {muscle: value}`` through an ExcitationController;
     the shoulder is locked at 0 (upper arm hanging) unless ``lock_shoulder`` is off."""
@@ -236,8 +242,9 @@ def _out(out_dir, name) -> Path:
     return path / name
 
 
-def run_rigid_body_spring(out_dir="demo_output", t_final=5.0, h=0.01,
-                          integrator="backward_euler", damping=10.0, progress=False) -> dict:
+def run_rigid_body_spring(out_dir: str | os.PathLike = "demo_output", t_final: float = 5.0,
+                          h: float = 0.01, integrator: str = "backward_euler",
+                          damping: float = 10.0, progress: bool = False) -> dict:
     """Simulate RigidBodySpring; write rigid_body_spring.csv and .png."""
     result = simulate(build_rigid_body_spring(damping=damping), t_final, h, integrator,
                       progress=progress)
@@ -249,8 +256,10 @@ def run_rigid_body_spring(out_dir="demo_output", t_final=5.0, h=0.01,
     return {"result": result, "files": [csv, png]}
 
 
-def run_simple_muscle(out_dir="demo_output", t_final=5.0, h=0.01, integrator="backward_euler",
-                      excitation=ramp_excitation, progress=False) -> dict:
+def run_simple_muscle(out_dir: str | os.PathLike = "demo_output", t_final: float = 5.0,
+                      h: float = 0.01, integrator: str = "backward_euler",
+                      excitation: float | Callable[[float], Value] = ramp_excitation,
+                      progress: bool = False) -> dict:
     """Simulate SimpleMuscle with ``excitation`` (number or function of t) and
     with excitation 0; write simple_muscle.csv and .png comparing the two."""
     results = {}
@@ -289,9 +298,10 @@ def _plot_simple_muscle(path, t, results):
     plt.close(fig)
 
 
-def run_equilibrium_muscle(out_dir="demo_output", t_final=2.0, h=0.01,
-                           integrator="backward_euler", controller="prescribed",
-                           progress=False, excitation=1.0) -> dict:
+def run_equilibrium_muscle(out_dir: str | os.PathLike = "demo_output", t_final: float = 2.0,
+                           h: float = 0.01, integrator: str = "backward_euler",
+                           controller: str = "prescribed", progress: bool = False,
+                           excitation: float = 1.0) -> dict:
     """Simulate EquilibriumMuscleDemo with force-velocity on and off; write
     equilibrium_muscle.csv and the Figure 4.14 equivalent equilibrium_muscle.png.
 
@@ -347,8 +357,9 @@ def _plot_equilibrium(path, t, results, integrator, h):
     plt.close(fig)
 
 
-def run_double_pendulum(out_dir="demo_output", t_final=5.0, h=0.01,
-                        integrator="radau_iia", progress=False) -> dict:
+def run_double_pendulum(out_dir: str | os.PathLike = "demo_output", t_final: float = 5.0,
+                        h: float = 0.01, integrator: str = "radau_iia",
+                        progress: bool = False) -> dict:
     """Simulate the double pendulum; write double_pendulum.csv and .png (angles and
     the energy, which an undamped pendulum keeps)."""
     result = simulate(build_double_pendulum(), t_final, h, integrator, progress=progress)
@@ -359,8 +370,8 @@ def run_double_pendulum(out_dir="demo_output", t_final=5.0, h=0.01,
     return {"result": result, "files": [csv, png]}
 
 
-def run_arm(out_dir="demo_output", t_final=1.5, h=0.005, integrator="radau_iia",
-            progress=False) -> dict:
+def run_arm(out_dir: str | os.PathLike = "demo_output", t_final: float = 1.5, h: float = 0.005,
+            integrator: str = "radau_iia", progress: bool = False) -> dict:
     """Simulate the arm under :func:`arm_excitation`; write arm.csv and arm.png
     (joint angles, excitations, muscle forces: in N in the CSV, as F/Fo in the
     figure, which compares muscles of different strength; elbow moment arms)."""

@@ -61,7 +61,7 @@ def symbol_type(values: Iterable[Any]) -> type | None:
     return found
 
 
-def defined(*args):
+def defined(*args: Value) -> Value:
     """Condition (elementwise): no argument is NaN (nor are +inf and -inf mixed).
 
     The arguments' sum is NaN exactly then, and ``x <= inf`` is false only for
@@ -72,25 +72,27 @@ def defined(*args):
     return total <= ca.inf
 
 
-def nan_unless(condition, value):
+def nan_unless(condition: Value, value: Value) -> Value:
     """``value`` where ``condition`` holds, NaN elsewhere (symbolic, code-generable):
     ``value + if_else(condition, 0, nan)``, one addition per element."""
     return value + ca.if_else(condition, 0, math.nan)
 
 
-def propagate_nan(outputs, arguments):
+def propagate_nan(outputs: Sequence[Value], arguments: Sequence[Value]) -> list:
     """``outputs`` (a list of expressions) made NaN wherever an argument is NaN."""
     condition = defined(*arguments)
     return [nan_unless(condition, out) for out in outputs]
 
 
-def all_defined(value):
+def all_defined(value: Value) -> Value:
     """Condition: no entry of the (vector or matrix) expression ``value`` is NaN
     (nor are +inf and -inf mixed): their sum is NaN exactly then."""
     return ca.sum1(ca.vec(value)) <= ca.inf
 
 
-def guarded_function(name, inputs, outputs, name_in, name_out, valid=None) -> ca.Function:
+def guarded_function(name: str, inputs: Sequence[Symbolic], outputs: Sequence[Symbolic],
+                     name_in: Sequence[str], name_out: Sequence[str],
+                     valid: Symbolic | None = None) -> ca.Function:
     """``casadi.Function(name, inputs, outputs, name_in, name_out)`` with every
     output NaN unless all inputs are free of NaN and the optional condition
     ``valid`` (an expression of the inputs) holds; code-generable."""
@@ -101,7 +103,8 @@ def guarded_function(name, inputs, outputs, name_in, name_out, valid=None) -> ca
                        name_in, name_out)
 
 
-def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
+def nan_guarded(function: ca.Function,
+                valid: Callable[[list], Symbolic] | None = None) -> ca.Function:
     """``function`` wrapped by :func:`guarded_function`: every output NaN unless
     all inputs are free of NaN and ``valid(inputs)`` (an optional condition on
     the list of MX inputs) holds.  Same name, inputs and outputs.  (Building
@@ -112,7 +115,7 @@ def nan_guarded(function: ca.Function, valid=None) -> ca.Function:
                             None if valid is None else valid(inputs))
 
 
-def check_bounded_arguments(args, names):
+def check_bounded_arguments(args: Sequence[Value], names: Sequence[str]) -> None:
     """``ValueError`` when a numeric argument named in :data:`BOUNDED_ARGUMENTS`
     has a value outside its range (NaN passes: it propagates)."""
     for arg, name in zip(args, names):

@@ -7,11 +7,15 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import materials
 from .curves import millard2012, thelen2003
+
+if TYPE_CHECKING:
+    from .verification import Comparison
 
 
 def _pyplot():
@@ -139,7 +143,7 @@ def write_curve_figures(out_dir: str | os.PathLike = "curves") -> list:
     return [draw(os.path.join(out_dir, name)) for name, draw in FIGURES.items()]
 
 
-def comparison_figure(path: str | os.PathLike, comparison) -> Path:
+def comparison_figure(path: str | os.PathLike, comparison: Comparison) -> Path:
     """Two panels for a :class:`~symmuscle.verification.Comparison`: ours and
     the reference on top (they often coincide), the per-point error measure
     below on a log scale with the tolerance as a dashed line."""

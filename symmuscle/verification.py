@@ -90,6 +90,7 @@ class Comparison:
 
     @property
     def passed(self) -> bool:
+        """True when the worst error is within the tolerance."""
         return self.worst <= self.tolerance
 
     @property
@@ -99,6 +100,7 @@ class Comparison:
 
     @property
     def points(self) -> int:
+        """The number of points that count (errors not NaN)."""
         return int(np.count_nonzero(~np.isnan(self.errors)))
 
 

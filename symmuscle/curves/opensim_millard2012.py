@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..evaluation import Law
+from ..evaluation import Law, Value
 
 #: SimTK's SqrtEps and SignificantReal (eps^(7/8)), as OpenSim uses them.
 SQRT_EPS = math.sqrt(2.220446049250313e-16)
@@ -142,7 +142,8 @@ class QuinticBezierSegment:
     ys: tuple
 
 
-def corner_segment(x0, y0, k0, x1, y1, k1, curviness) -> QuinticBezierSegment:
+def corner_segment(x0: float, y0: float, k0: float, x1: float, y1: float, k1: float,
+                   curviness: float) -> QuinticBezierSegment:
     """The segment from (x0, y0) with slope k0 to (x1, y1) with slope k1.
 
     Control points (P0, A, A, B, B, P1) with A and B a fraction
@@ -207,12 +208,12 @@ class SegmentedQuinticBezierCurve:
         self._slope = Law(self._build_slope, ["x"], name=name + "_slope")
 
     @property
-    def domain(self):
+    def domain(self) -> tuple[float, float]:
         """(x_start, x_end): where the Bezier segments are."""
         return self.segments[0].xs[0], self.segments[-1].xs[-1]
 
     @property
-    def knots(self):
+    def knots(self) -> list[tuple[float, float]]:
         """The segment end points (x, y)."""
         points = [(s.xs[0], s.ys[0]) for s in self.segments]
         return points + [(self.segments[-1].xs[-1], self.segments[-1].ys[-1])]
@@ -274,7 +275,7 @@ class SegmentedQuinticBezierCurve:
         """The curve value y(x)."""
         return self._value(x)
 
-    def slope(self, x):
+    def slope(self, x: Value) -> Value:
         """dy/dx = y'(u)/x'(u) (the end slopes outside the domain)."""
         return self._slope(x)
 
@@ -302,11 +303,11 @@ def _curve_from_knots(knots, curvinesses, name):
 
 
 @functools.lru_cache(maxsize=256)
-def active_force_length_curve(min_norm_active_fiber_length=0.4441,
-                              transition_norm_fiber_length=0.73,
-                              max_norm_active_fiber_length=1.8123,
-                              shallow_ascending_slope=0.8616,
-                              minimum_value=0.1) -> SegmentedQuinticBezierCurve:
+def active_force_length_curve(min_norm_active_fiber_length: float = 0.4441,
+                              transition_norm_fiber_length: float = 0.73,
+                              max_norm_active_fiber_length: float = 1.8123,
+                              shallow_ascending_slope: float = 0.8616,
+                              minimum_value: float = 0.1) -> SegmentedQuinticBezierCurve:
     """OpenSim's ActiveForceLengthCurve (x = l/lopt): five corners (curviness 1)
     through a peak of 1 at x = 1, ``minimum_value`` at and beyond both ends."""
     x0, x1 = min_norm_active_fiber_length, transition_norm_fiber_length
@@ -333,9 +334,11 @@ def active_force_length_curve(min_norm_active_fiber_length=0.4441,
 
 
 @functools.lru_cache(maxsize=256)
-def fiber_force_length_curve(strain_at_zero_force=0.0, strain_at_one_norm_force=0.7,
-                             stiffness_at_low_force=None, stiffness_at_one_norm_force=None,
-                             curviness=None) -> SegmentedQuinticBezierCurve:
+def fiber_force_length_curve(strain_at_zero_force: float = 0.0,
+                             strain_at_one_norm_force: float = 0.7,
+                             stiffness_at_low_force: float | None = None,
+                             stiffness_at_one_norm_force: float | None = None,
+                             curviness: float | None = None) -> SegmentedQuinticBezierCurve:
     """OpenSim's FiberForceLengthCurve (passive, x = l/lopt): 0 up to
     1 + strain_at_zero_force, 1 at 1 + strain_at_one_norm_force, linear beyond.
     The last three parameters are all given or all ``None`` (OpenSim's fitted
@@ -364,9 +367,10 @@ def fiber_force_length_curve(strain_at_zero_force=0.0, strain_at_one_norm_force=
 
 
 @functools.lru_cache(maxsize=256)
-def tendon_force_length_curve(strain_at_one_norm_force=0.049, stiffness_at_one_norm_force=None,
-                              norm_force_at_toe_end=None, curviness=None
-                              ) -> SegmentedQuinticBezierCurve:
+def tendon_force_length_curve(strain_at_one_norm_force: float = 0.049,
+                              stiffness_at_one_norm_force: float | None = None,
+                              norm_force_at_toe_end: float | None = None,
+                              curviness: float | None = None) -> SegmentedQuinticBezierCurve:
     """OpenSim's TendonForceLengthCurve (x = lT/T): 0 up to 1, a toe region up
     to ``norm_force_at_toe_end``, linear beyond (1 at 1 + strain_at_one_norm_force).
     The last three parameters are all given or all ``None`` (stiffness
@@ -420,12 +424,13 @@ def _force_velocity_knots(kC, kNC, kIso, kE, kNE, fE, concentric_curviness,
 
 
 @functools.lru_cache(maxsize=256)
-def force_velocity_curve(concentric_slope_at_vmax=0.0, concentric_slope_near_vmax=0.25,
-                         isometric_slope=5.0, eccentric_slope_at_vmax=0.0,
-                         eccentric_slope_near_vmax=0.15,
-                         max_eccentric_velocity_force_multiplier=1.4,
-                         concentric_curviness=0.6, eccentric_curviness=0.9
-                         ) -> SegmentedQuinticBezierCurve:
+def force_velocity_curve(concentric_slope_at_vmax: float = 0.0,
+                         concentric_slope_near_vmax: float = 0.25, isometric_slope: float = 5.0,
+                         eccentric_slope_at_vmax: float = 0.0,
+                         eccentric_slope_near_vmax: float = 0.15,
+                         max_eccentric_velocity_force_multiplier: float = 1.4,
+                         concentric_curviness: float = 0.6,
+                         eccentric_curviness: float = 0.9) -> SegmentedQuinticBezierCurve:
     """OpenSim's ForceVelocityCurve (x = v/(lopt vmax), negative = shortening):
     0 at -1, 1 at 0, the eccentric multiplier at 1, linear beyond +-1."""
     knots, curvinesses = _force_velocity_knots(
@@ -436,12 +441,14 @@ def force_velocity_curve(concentric_slope_at_vmax=0.0, concentric_slope_near_vma
 
 
 @functools.lru_cache(maxsize=256)
-def force_velocity_inverse_curve(concentric_slope_at_vmax=0.1, concentric_slope_near_vmax=0.25,
-                                 isometric_slope=5.0, eccentric_slope_at_vmax=0.1,
-                                 eccentric_slope_near_vmax=0.15,
-                                 max_eccentric_velocity_force_multiplier=1.4,
-                                 concentric_curviness=0.6, eccentric_curviness=0.9
-                                 ) -> SegmentedQuinticBezierCurve:
+def force_velocity_inverse_curve(concentric_slope_at_vmax: float = 0.1,
+                                 concentric_slope_near_vmax: float = 0.25,
+                                 isometric_slope: float = 5.0,
+                                 eccentric_slope_at_vmax: float = 0.1,
+                                 eccentric_slope_near_vmax: float = 0.15,
+                                 max_eccentric_velocity_force_multiplier: float = 1.4,
+                                 concentric_curviness: float = 0.6,
+                                 eccentric_curviness: float = 0.9) -> SegmentedQuinticBezierCurve:
     """OpenSim's ForceVelocityInverseCurve: the force-velocity curve of the same
     parameters with x and y swapped (x = force multiplier, y = velocity).
     The end slopes must be positive (defaults 0.1, as OpenSim's)."""

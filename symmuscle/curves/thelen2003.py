@@ -88,7 +88,8 @@ def _force_velocity(vn, activation, af, flen, fv_linear_extrap_threshold, beta_d
 
 
 @law
-def opensim_force_velocity(vn, activation, af=0.25, flen=1.4, fv_linear_extrap_threshold=0.95):
+def opensim_force_velocity(vn: Value, activation: Value, af: Value = 0.25, flen: Value = 1.4,
+                           fv_linear_extrap_threshold: Value = 0.95) -> Value:
     """fV(vn, a) of OpenSim's Thelen2003Muscle: the curve of :func:`force_velocity`
     with beta = alpha (flen - 1)/(2 + 2/af), continued below vn = -alpha with
     its slope there, 1/(alpha (1 + 1/af)), into negative values, as OpenSim's

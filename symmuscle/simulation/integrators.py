@@ -26,15 +26,18 @@ stage residuals, compiled into a single ``casadi.Function``
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import casadi as ca
 import numpy as np
+
+from ..evaluation import Symbolic
 
 INTEGRATORS = {"backward_euler": 1, "radau_iia": 3}
 MAX_STAGES = 9
 
 
-def radau_iia_tableau(stages: int):
+def radau_iia_tableau(stages: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes ``c`` and Butcher matrix ``A`` of the ``stages``-stage Radau IIA method."""
     c = np.array(ca.collocation_points(stages, "radau"), dtype=float)
     A = np.zeros((stages, stages))
@@ -46,7 +49,7 @@ def radau_iia_tableau(stages: int):
     return c, A
 
 
-def check_integrator(integrator: str, stages=None) -> int:
+def check_integrator(integrator: str, stages: int | None = None) -> int:
     """The stage count for ``integrator`` (``ValueError`` for unknown names or counts)."""
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {sorted(INTEGRATORS)}, got {integrator!r}")
@@ -59,7 +62,8 @@ def check_integrator(integrator: str, stages=None) -> int:
     return stages
 
 
-def residual_scale_terms(residual, x, z, u, p, t):
+def residual_scale_terms(residual: ca.Function, x: ca.SX, z: ca.SX, u: ca.SX, p: ca.SX,
+                         t: ca.SX) -> tuple[ca.SX, ca.SX]:
     """The magnitudes behind each residual row's scale (see
     :func:`build_step_function`): ``|F(0, x)|``, the row without its rate
     terms (the forces, the velocities), and ``|dF/dxdot(0, x)|``."""
@@ -70,14 +74,16 @@ def residual_scale_terms(residual, x, z, u, p, t):
     return ca.fabs(at_rest), ca.fabs(rate_jacobian)
 
 
-def finite_norm(values):
+def finite_norm(values: Symbolic) -> Symbolic:
     """``norm_inf(values)``, but NaN when any entry is NaN or infinite
     (``casadi.norm_inf`` skips NaN, which would let a NaN residual pass)."""
     return ca.if_else(ca.sumsqr(values) < math.inf, ca.norm_inf(values), ca.DM.nan())
 
 
-def build_step_function(residual, n, nu, npar, stages=1, tol=1e-10, max_iter=50, project=None,
-                        name="implicit_step", rootfinder="newton") -> ca.Function:
+def build_step_function(residual: ca.Function, n: int, nu: int, npar: int, stages: int = 1,
+                        tol: float = 1e-10, max_iter: int = 50,
+                        project: Callable[[ca.SX], ca.SX] | None = None,
+                        name: str = "implicit_step", rootfinder: str = "newton") -> ca.Function:
     """One ``stages``-stage Radau IIA step (backward Euler for 1 stage) of the
     implicit residual ``residual(xdot, x, z, u, p, t)`` (no algebraics), solved
     by ``casadi.rootfinder(rootfinder)``: ``step(x0, t0, h, u, p0, p1) -> (x1,

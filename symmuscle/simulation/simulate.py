@@ -13,12 +13,16 @@ from __future__ import annotations
 import math
 import sys
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .integrators import Stepper
 from .results import SimulationResult
 from .units import model_units
+
+if TYPE_CHECKING:
+    from ..model import MechModel
 
 
 class SimulationError(RuntimeError):
@@ -94,7 +98,7 @@ class Simulator:
         self.build_time = time.perf_counter() - start
         self.x0 = self.dae.x0.copy()
 
-    def run(self, t_final, progress=False) -> SimulationResult:
+    def run(self, t_final: float, progress: bool = False) -> SimulationResult:
         """Simulate from :attr:`x0` to ``t_final``.
 
         Raises ``ValueError`` if the initial state, the inputs or the
@@ -279,8 +283,9 @@ class _Progress:
             self.next = k + self.every
 
 
-def simulate(model, t_final, h=0.01, integrator="backward_euler", *, stages=None, tol=1e-10,
-             max_iter=50, progress=False) -> SimulationResult:
+def simulate(model: MechModel, t_final: float, h: float = 0.01, integrator: str = "backward_euler",
+             *, stages: int | None = None, tol: float = 1e-10, max_iter: int = 50,
+             progress: bool = False) -> SimulationResult:
     """Simulate ``model`` from its current state to ``t_final`` with fixed steps ``h``.
 
     ``integrator`` is ``"backward_euler"`` (ArtiSynth's default) or

@@ -10,7 +10,10 @@ for one model, and every function here takes such a mapping as ``units``.
 from __future__ import annotations
 
 import re
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
+
+if TYPE_CHECKING:
+    from ..model import MechModel
 
 #: Unit of a quantity by the last part of its name (vector components
 #: ``.x .y .z .w`` and ``[i]`` removed); "-" for dimensionless quantities.
@@ -36,7 +39,7 @@ COORDINATE_UNITS = {
 _COMPONENT = re.compile(r"(\.[xyzw]|\[\d+\])$")
 
 
-def model_units(model) -> dict[str, str]:
+def model_units(model: MechModel) -> dict[str, str]:
     """``name -> unit`` of the quantities of ``model`` (a MechModel) whose unit
     depends on a coordinate's kind: ``C.value``, ``C.speed``,
     ``C.constraint_force`` and ``C.prescribed_force`` of every coordinate C,
