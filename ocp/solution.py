@@ -222,7 +222,8 @@ class Solution:
         names = self.names()
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
-            writer.writerow(["time (s)", "is_node"] + [with_unit(name, self.units) for name in names])
+            writer.writerow(["time (s)", "is_node"]
+                            + [with_unit(name, self.units) for name in names])
             columns = {}
             for name in names:
                 kind, _ = self._lookup(name)

@@ -48,7 +48,8 @@ class MechModel(CheckedAttributes):
             raise ValueError(f"{component!r} is already in model {self.name!r}")
         if component.name is None:
             component.name = f"{kind}{len(self._components[kind])}"
-        names = [component.name] + [c.name for c in getattr(component, "coordinates", [])]
+        names = [component.name] + ([c.name for c in component.coordinates]
+                                    if isinstance(component, Joint) else [])
         for i, name in enumerate(names):
             if self._name_in_use(name) or name in names[:i]:
                 raise ValueError(f"model {self.name!r} already has a component or coordinate "
