@@ -11,11 +11,12 @@ curves and these rules in force.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
 
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from .properties import Property, Range
 
 #: Newton steps after the bracketing solve when OpenSim's rules are in force,
@@ -64,7 +65,7 @@ class OpenSimRules:
             return ca.fmin(ca.fmax(a, floor), 1)
         return a
 
-    def minimum_fibre_length(self):
+    def minimum_fibre_length(self) -> Value:
         """OpenSim's minimum fibre length when its rules apply (else 0):
         max(lo sin(phi_o)/sin(maximum_pennation_angle), the active minimum)."""
         if not self._follows_opensim():
@@ -78,9 +79,13 @@ class OpenSimRules:
         return max(active, pennation)
 
     def _minimum_muscle_length(self):
-        """lm at the minimum fibre length, sqrt(lmin^2 - H^2) (0 without OpenSim's rules)."""
+        """lm at the minimum fibre length, sqrt(lmin^2 - H^2) (0 without OpenSim's
+        rules); computed once per property set."""
         if not self._follows_opensim():
             return 0.0
+        return self._constant("minimum_muscle_length", self._build_minimum_muscle_length)
+
+    def _build_minimum_muscle_length(self):
         lmin, H = self.minimum_fibre_length(), self.fibre_height
         if is_symbolic(lmin) or is_symbolic(H):
             return ca.sqrt(ca.fmax(lmin * lmin - H * H, 0))
@@ -89,6 +94,7 @@ class OpenSimRules:
     def _find_lm(self, g, l, what):
         if not self._follows_opensim():
             return super()._find_lm(g, l, what)
+        g = functools.lru_cache(maxsize=None)(g)    # the polish starts from G(lm) known
         low = self._minimum_muscle_length()
         lm = low + super()._find_lm(lambda s: g(s + low), l - low, what)
         return self._polish(g, lm, low, l - self.tendon_slack_length)
@@ -114,7 +120,7 @@ class OpenSimRules:
             lm, value = trial, trial_value
         return lm
 
-    def rigid_tendon_force(self, l, ldot, excitation):
+    def rigid_tendon_force(self, l: Value, ldot: Value, excitation: Value) -> Value:
         """Closed form with lm = l - T, vm = ldot; with OpenSim's rules the fibre
         gives no force below its minimum length and never pushes."""
         if not self._follows_opensim():

@@ -366,6 +366,8 @@ class Springs(ComponentGroup):
                     b.outputs[f"{spring.name}.moment_arm.{c.name}"] = moment_arms(l, q)
         if isinstance(spring, Muscle):
             b.add_outputs(spring, excitation=excitation)
+            if spring.max_iso_force() is not None:
+                b.add_outputs(spring, normalized_force=tension / spring.max_iso_force())
 
     def rows(self, b):
         return [row for spring in self.springs for row in self.state_rows[id(spring)]]
@@ -472,7 +474,7 @@ class Actuators(ComponentGroup):
                 b.path_powers.append((speed, -force))
                 continue
             (x0, _), (x1, _) = (b.point[id(p)] for p in actuator.points)
-            length = ca.norm_2(x1 - x0)
+            length = actuator.length(x0, x1)
             b.path_powers.append((b.tree.velocity(length), force))
             b.add_outputs(actuator, length=length)
 
