@@ -262,7 +262,10 @@ def test_regularized_residual_derivatives_match_finite_differences(strain, vm, a
     residual = material.regularized_residual(l, x, v, a)
     gradient = ca.Function("g", [x, v], [ca.jacobian(residual, ca.vertcat(x, v))])
     value = ca.Function("r", [x, v], [residual])
-    d = 1e-7
+    # inside the slack transition (strains 0 to e0 = 1e-4, i.e. T e0 = 5e-5 m of
+    # muscle length) the curvature is large (d2r/dlm2 about 1e4, the third
+    # derivative about 1e9): the central difference needs a step far below T e0
+    d = 1e-8
     fd_lm = (float(value(lm + d, vm)) - float(value(lm - d, vm))) / (2 * d)
     fd_vm = (float(value(lm, vm + d)) - float(value(lm, vm - d))) / (2 * d)
     ad = np.array(gradient(lm, vm)).reshape(-1)
