@@ -48,12 +48,16 @@ class MechModel(CheckedAttributes):
             raise ValueError(f"{component!r} is already in model {self.name!r}")
         if component.name is None:
             component.name = f"{kind}{len(self._components[kind])}"
-        names = [component.name] + ([c.name for c in component.coordinates]
-                                    if isinstance(component, Joint) else [])
-        for i, name in enumerate(names):
-            if self._name_in_use(name) or name in names[:i]:
-                raise ValueError(f"model {self.name!r} already has a component or coordinate "
-                                 f"named {name!r}; names must be unique")
+        if self.find(component.name) is not None:
+            raise ValueError(f"model {self.name!r} already has a component named "
+                             f"{component.name!r}; component names must be unique")
+        if isinstance(component, Joint):
+            taken = {c.name for c in self.coordinates()}
+            for coordinate in component.coordinates:
+                if coordinate.name in taken:
+                    raise ValueError(f"model {self.name!r} already has a coordinate named "
+                                     f"{coordinate.name!r}; coordinate names must be unique")
+                taken.add(coordinate.name)
         self._components[kind].append(component)
         return component
 
@@ -82,13 +86,12 @@ class MechModel(CheckedAttributes):
 
     def add_joint(self, joint: Joint) -> Joint:
         """Add a joint (:mod:`symmuscle.model.joints`); its bodies must be in the
-        model when :meth:`dae` is called, and its coordinates' names must be
-        unique among all component and coordinate names."""
-        for coordinate in getattr(joint, "coordinates", []):
-            if self.find(coordinate.name) is not None or \
-                    any(coordinate.name == c.name for c in self.coordinates()):
-                raise ValueError(f"model {self.name!r} already has a component or coordinate "
-                                 f"named {coordinate.name!r}; names must be unique")
+        model when :meth:`dae` is called.  Its name must be unique among the
+        components, and its coordinates' names among the model's coordinates.
+        A component may share a coordinate's name (OpenSim names coordinate
+        actuators after their coordinates); their variables differ
+        (``elbow.value`` and ``elbow.control``), and :meth:`dae` refuses any
+        two variables with one name."""
         return self._add("joint", joint, Joint)
 
     def add_coordinate_coupler(self, coupler):
@@ -207,10 +210,6 @@ class MechModel(CheckedAttributes):
                 if component.name == name:
                     return component
         return None
-
-    def _name_in_use(self, name) -> bool:
-        """True when a component or a joint coordinate is called ``name``."""
-        return self.find(name) is not None or any(c.name == name for c in self.coordinates())
 
     def get(self, name):
         """The component called ``name`` (``KeyError`` if there is none)."""

@@ -65,6 +65,10 @@ from .points import Particle
 VECTOR_LABELS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
 
 
+def _joined(owner: str, field: str | None) -> str:
+    return owner if field is None else f"{owner}.{field}"
+
+
 class Layout:
     """Named blocks ``(owner, field)`` of a flat vector."""
 
@@ -73,10 +77,15 @@ class Layout:
         self.names = []
 
     def add(self, owner: str, field: str | None, size: int) -> slice:
-        """A block named ``owner.field`` (just ``owner`` when ``field`` is None)."""
+        """A block named ``owner.field`` (just ``owner`` when ``field`` is None);
+        two blocks with one name are refused (two components whose variables
+        would be confused)."""
+        if (owner, field) in self._blocks:
+            raise ValueError(f"two model variables are named {_joined(owner, field)!r}; "
+                             "rename one of the components")
         start = len(self.names)
         labels = VECTOR_LABELS.get(size) if size > 1 else None
-        head = owner if field is None else f"{owner}.{field}"
+        head = _joined(owner, field)
         for i in range(size):
             suffix = f".{labels[i]}" if labels else (f"[{i}]" if size > 1 else "")
             self.names.append(f"{head}{suffix}")
@@ -280,7 +289,11 @@ class _Builder:
 
     def add_outputs(self, owner, **values):
         for name, value in values.items():
-            self.outputs[f"{owner.name}.{name}"] = value
+            key = f"{owner.name}.{name}"
+            if key in self.outputs:
+                raise ValueError(f"two model outputs are named {key!r}; rename one of the "
+                                 "components")
+            self.outputs[key] = value
 
     def numeric_material(self, spring):
         """The spring's material with each property symbol replaced by its value
