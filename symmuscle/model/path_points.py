@@ -14,7 +14,7 @@ from typing import Any, Protocol, Union
 import casadi as ca
 
 from .path_functions import as_path_function
-from .points import as_vector3
+from .points import as_rotation, as_vector3
 
 Symbolic = Union[ca.SX, ca.MX]
 
@@ -103,21 +103,30 @@ class ConditionalPathPoint(PathPoint):
 
 class MovingPathPoint(PathPoint):
     """A point whose frame coordinates are functions of one coordinate:
-    ``MovingPathPoint(frame, coordinate, fx, fy, fz, name=None)``.
+    ``MovingPathPoint(frame, coordinate, fx, fy, fz, name=None, translation=(0, 0, 0),
+    rotation=None)``.
 
     ``fx``, ``fy``, ``fz`` are numbers (constants) or CasADi-expressible
     callables of the coordinate value (:mod:`symmuscle.model.path_functions`).
     As in OpenSim they are evaluated at the coordinate value clamped to the
-    coordinate's ``range``, so the point stops at the range ends.
+    coordinate's ``range``, so the point stops at the range ends.  The
+    functions may be given in a frame offset from ``frame`` (an OpenSim offset
+    frame, or a body frame whose origin is not the centre of mass): the
+    location in ``frame`` is then ``translation + rotation @ f`` (``rotation``
+    a 3x3 rotation matrix, default the identity).
     """
 
-    def __init__(self, frame, coordinate, fx, fy, fz, name=None):
+    def __init__(self, frame, coordinate, fx, fy, fz, name=None, translation=(0.0, 0.0, 0.0),
+                 rotation=None):
         self.name = name
         self.frame = frame
         self.coordinate = coordinate
         self.coordinate_range = _coordinate_range(coordinate, "MovingPathPoint")
         self.functions = tuple(as_path_function(f, f"MovingPathPoint.f{axis}")
                                for f, axis in zip((fx, fy, fz), "xyz"))
+        self.translation = as_vector3(translation, "MovingPathPoint.translation")
+        self.rotation = None if rotation is None else as_rotation(rotation,
+                                                                  "MovingPathPoint.rotation")
 
     @property
     def location(self):
@@ -127,7 +136,10 @@ class MovingPathPoint(PathPoint):
     def local_location(self, kinematics: Kinematics) -> Symbolic:
         lo, hi = self.coordinate_range
         q = ca.fmin(ca.fmax(kinematics.coordinate_value(self.coordinate), lo), hi)
-        return ca.vertcat(*(f(q) for f in self.functions))
+        local = ca.vertcat(*(f(q) for f in self.functions))
+        if self.rotation is not None:
+            local = ca.DM(self.rotation) @ local
+        return ca.DM(self.translation) + local if self.translation.any() else local
 
     def __repr__(self):
         frame = getattr(self.frame, "name", self.frame)

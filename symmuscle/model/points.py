@@ -49,6 +49,21 @@ def as_vector3(value, name) -> np.ndarray:
     return vector.copy()
 
 
+def as_rotation(value, name) -> np.ndarray:
+    """``value`` as a 3x3 rotation matrix (orthonormal, det +1), or ``ValueError``
+    naming ``name``."""
+    try:
+        matrix = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        matrix = np.zeros(0)
+    if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)) \
+            or not np.allclose(matrix.T @ matrix, np.eye(3), atol=1e-9) \
+            or np.linalg.det(matrix) < 0:
+        raise ValueError(f"{name} must be a 3x3 rotation matrix (orthonormal, det +1), "
+                         f"got {value!r}")
+    return matrix.copy()
+
+
 def _as_symbolic_vector3(value, name):
     """A prescribed motion's result (SX, list of 3, ...) as a 3x1 SX column."""
     if isinstance(value, (list, tuple)):

@@ -71,7 +71,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from .points import as_vector3, positive_number
+from .points import as_rotation, as_vector3, positive_number
 
 
 def body_xyz_rotation(angles) -> np.ndarray:
@@ -164,13 +164,7 @@ class WrapSurface:
         self.frame = frame
         self.translation = as_vector3(translation, f"{type(self).__name__}.translation")
         if rotation is not None:
-            rotation = np.asarray(rotation, dtype=float)
-            if rotation.shape != (3, 3) or not np.allclose(rotation.T @ rotation, np.eye(3),
-                                                           atol=1e-9) \
-                    or np.linalg.det(rotation) < 0:
-                raise ValueError(f"{type(self).__name__}.rotation must be a 3x3 rotation "
-                                 f"matrix, got {rotation.tolist()}")
-            self.rotation = rotation
+            self.rotation = as_rotation(rotation, f"{type(self).__name__}.rotation")
         else:
             self.rotation = body_xyz_rotation(xyz_body_rotation)
         self.quadrant = parse_quadrant(quadrant)

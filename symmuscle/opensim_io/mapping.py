@@ -20,7 +20,7 @@ def parse_float(text: str) -> float:
     return value
 
 
-def _parse_bool(text: str) -> bool:
+def parse_bool(text: str) -> bool:
     lowered = text.strip().lower()
     if lowered in ("true", "1"):
         return True
@@ -54,10 +54,10 @@ _COMMON_MAPPINGS = [
     _Mapping("pennation_angle_at_optimal", "opt_pennation_angle", parse_float, "a number"),
     _Mapping("max_contraction_velocity", "max_contraction_velocity", parse_float,
              "a number"),
-    _Mapping("ignore_tendon_compliance", "rigid_tendon", _parse_bool, "true or false"),
+    _Mapping("ignore_tendon_compliance", "rigid_tendon", parse_bool, "true or false"),
 ]
 _DAMPING = _Mapping("fiber_damping", "fibre_damping", parse_float, "a number")
-_ACTIVATION_SWITCH = _Mapping("ignore_activation_dynamics", None, _parse_bool,
+_ACTIVATION_SWITCH = _Mapping("ignore_activation_dynamics", None, parse_bool,
                               "true or false")
 _TIME_CONSTANTS = [
     _Mapping("activation_time_constant", None, parse_float, "a number"),
@@ -149,7 +149,7 @@ SUPPORTED_CLASSES = {
             ("deactivation_time_constant", "deactivation_time_constant"),
             ("activation_dynamics_smoothing", "activation_dynamics_smoothing"),
         ]),
-        _Mapping("ignore_passive_fiber_force", "ignore_passive_fibre_force", _parse_bool,
+        _Mapping("ignore_passive_fiber_force", "ignore_passive_fibre_force", parse_bool,
                  "true or false"),
         _Mapping("tendon_compliance_dynamics_mode", "tendon_force_state", _parse_mode,
                  "'implicit' or 'explicit'", to_material=lambda mode: mode == "implicit"),

@@ -118,10 +118,8 @@ def read_osim_muscles(path, names: Iterable[str] | None = None,
         selected = list(supported.values())
     else:
         selected = [_select(name, supported, unsupported, source) for name in names]
-    muscles = []
-    for element in selected:
-        muscles.append(_read_muscle(element, source, strict, file_defaults))
-    return muscles
+    return [read_muscle_element(element, source, strict, file_defaults)
+            for element in selected]
 
 
 def _parse_model(source: str) -> ET.Element:
@@ -186,9 +184,13 @@ def _where(source, element) -> str:
     return f"{source}: {element.tag} {element.get('name')!r}"
 
 
-def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=None):
-    """The :class:`OsimMuscle` of one supported muscle element;
-    ``file_defaults`` is the model's ``<defaults>`` element (or None)."""
+def read_muscle_element(element: ET.Element, source: str, strict: bool = False,
+                        file_defaults=None, path: bool = True) -> OsimMuscle:
+    """The :class:`OsimMuscle` of one muscle element of a supported class
+    (``source`` names the file in errors); ``file_defaults`` is the model's
+    ``<defaults>`` element (or None).  ``path=False`` skips the fixed-point
+    path reading (``path_points`` and ``unsupported_path`` stay empty), for a
+    caller that reads the whole GeometryPath itself."""
     opensim_class = element.tag
     if element.get("name") is None:
         raise ValueError(f"{source}: a <{opensim_class}> has no name attribute")
@@ -199,7 +201,7 @@ def _read_muscle(element: ET.Element, source: str, strict: bool, file_defaults=N
     default_object = None if file_defaults is None else file_defaults.find(opensim_class)
     values, defaulted = _read_properties(element, all_mappings, where, default_object)
     material = _build_material(material_class, mappings, values, where)
-    path_points, unsupported_path = _read_path(element, where, strict)
+    path_points, unsupported_path = _read_path(element, where, strict) if path else ([], [])
     ignored = _ignored_properties(element, all_mappings)
     muscle = OsimMuscle(
         name=element.get("name"), opensim_class=opensim_class, material=material,
@@ -357,9 +359,18 @@ def muscle_from_osim(osim_muscle: OsimMuscle, activation_dynamics: bool | None =
     ``minimum_activation`` (``Muscle.opensim_activation``); the time constants
     are the file's.
     """
+    muscle = Muscle(osim_muscle.name, rest_length=rest_length, material=osim_muscle.material)
+    return set_osim_activation(muscle, osim_muscle, activation_dynamics)
+
+
+def set_osim_activation(muscle: Muscle, osim_muscle: OsimMuscle,
+                        activation_dynamics: bool | None = None) -> Muscle:
+    """Give ``muscle`` (a :class:`~symmuscle.model.Muscle` or
+    :class:`~symmuscle.model.MultiPointMuscle` with the material of
+    ``osim_muscle``) the activation dynamics of the file, as described in
+    :func:`muscle_from_osim`; returns ``muscle``."""
     material = osim_muscle.material
     is_degroote = isinstance(material, DeGrooteFregly2016AxialMuscle)
-    muscle = Muscle(osim_muscle.name, rest_length=rest_length, material=material)
     if activation_dynamics is None:
         activation_dynamics = osim_muscle.activation_dynamics
     muscle.activation_dynamics = bool(activation_dynamics)
