@@ -144,7 +144,6 @@ SYNTHETIC = """<OpenSimDocument Version="40000"><Model name="synthetic">
     </objects></WrapObjectSet>
   </Body>
 </objects></BodySet>
-<ControllerSet><objects><PrescribedController name="drive"/></objects></ControllerSet>
 <ForceSet><objects>
   <DeGrooteFregly2016Muscle name="m1">
     <GeometryPath name="path"><PathPointSet><objects>
@@ -205,8 +204,7 @@ def test_synthetic_file_lists_what_it_leaves_out():
     model, unsupported, _ = synthetic()
     assert all(isinstance(u, UnsupportedForce) for u in unsupported)
     kinds = {(u.kind, u.name): u.reason for u in unsupported}
-    assert set(kinds) == {("Thelen2003Muscle", "m2"), ("HuntCrossleyForce", "contact"),
-                          ("PrescribedController", "drive")}
+    assert set(kinds) == {("Thelen2003Muscle", "m2"), ("HuntCrossleyForce", "contact")}
     assert "WrapTorus 'ring'" in kinds[("Thelen2003Muscle", "m2")]
     assert "contact" in kinds[("HuntCrossleyForce", "contact")]
     assert model.find("m2") is None and model.find("contact") is None

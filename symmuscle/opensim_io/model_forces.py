@@ -24,11 +24,10 @@ skeleton (bodies, joints, coordinates) is already built:
 Everything else is returned as :class:`UnsupportedForce` entries (kind,
 name, reason) and left out: other force classes (contact, point and torque
 actuators, CoordinateLimitForce, expression-based forces, PathSpring,
-PathActuator), muscles whose path the project cannot represent (a WrapTorus
-or another wrap object class, a path that is not a GeometryPath, a moving
-point whose x, y, z follow different coordinates), and controllers (the
-imported model's inputs are the muscles' excitations and the actuators'
-controls).
+PathActuator) and muscles whose path the project cannot represent (a
+WrapTorus or another wrap object class, a path that is not a GeometryPath, a
+moving point whose x, y, z follow different coordinates).  The model's
+inputs are the muscles' excitations and the actuators' controls.
 
 Where the geometry deliberately differs from OpenSim 4.6 (see
 :mod:`symmuscle.model.wrapping` and :mod:`symmuscle.model.wrapping_ellipsoid`):
@@ -115,15 +114,6 @@ def add_osim_forces(model, root: ET.Element, frames, coordinates: dict, source: 
                 raise ValueError(f"{source}: {entry.kind} {entry.name!r} is not supported: "
                                  f"{entry.reason}") from None
             unsupported.append(entry)
-    for controller in _set_objects(root, "ControllerSet"):
-        unsupported.append(UnsupportedForce(
-            controller.tag, controller.get("name", ""),
-            "controllers are not imported: the model's inputs are the muscle excitations "
-            "and actuator controls"))
-    if strict and unsupported:
-        entry = unsupported[0]
-        raise ValueError(f"{source}: {entry.kind} {entry.name!r} is not supported: "
-                         f"{entry.reason}")
     return unsupported
 
 
