@@ -33,6 +33,7 @@ import re
 import sys
 import warnings
 
+import casadi as ca
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -71,16 +72,62 @@ def our_moment_arm(out, muscle, coordinate, slopes):
     return float(value)
 
 
-def compare(model_path, reference) -> dict:
+class PerMuscle:
+    """Lengths, speeds and moment arms one muscle at a time, each from its own
+    CasADi function of the coordinates (the kinematics of the model's DAE
+    builder, without building the DAE): for models whose paths are too large
+    to hold all at once (arm26's TRIlong, three wraps with an ellipsoid)."""
+
+    def __init__(self, model, skip=()):
+        from symmuscle.model.residual import _Builder
+        builder = _Builder(model)
+        builder._each("check")
+        builder.allocate()
+        builder.symbols()
+        builder.pose, builder.point = {}, {}
+        builder._each("kinematics")
+        self.names = [c.name for c in model.coordinates()]
+        q = ca.vertcat(*(builder.coordinate_value(c) for c in model.coordinates()))
+        self.functions = {}
+        for spring in model.axial_springs():
+            if spring.name in skip:
+                continue
+            length = spring.path_length(builder)
+            self.functions[spring.name] = ca.Function(spring.name, [q],
+                                                      [length, ca.jacobian(length, q)])
+            print(f"  built {spring.name}: {self.functions[spring.name].n_nodes()} nodes",
+                  flush=True)
+
+    def evaluate_outputs(self, pose):
+        q = [pose["q"][n] for n in self.names]
+        qdot = np.array([pose["qdot"][n] for n in self.names])
+        out = {}
+        for name, function in self.functions.items():
+            length, gradient = function(q)
+            gradient = np.array(gradient).ravel()
+            out[f"{name}.length"] = float(length)
+            out[f"{name}.lengthening_speed"] = float(gradient @ qdot)
+            for coordinate, value in zip(self.names, gradient):
+                out[f"{name}.moment_arm.{coordinate}"] = -float(value)
+        return out
+
+
+def compare(model_path, reference, per_muscle=False, skip=()) -> dict:
     """{muscle: {"wraps": bool, quantity: (worst |difference|, pose index)}}."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", OsimImportWarning)
         model = read_osim_model(model_path)
     model.name = re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_") or "model"
-    dae = model.dae()
+    if per_muscle:
+        paths = PerMuscle(model, skip)
+        evaluate = paths.evaluate_outputs
+    else:
+        dae = model.dae()
+        def evaluate(pose):
+            return dae.evaluate_outputs(_state(dae, pose))
     results = {}
     for index, pose in enumerate(reference["poses"]):
-        out = dae.evaluate_outputs(_state(dae, pose))
+        out = evaluate(pose)
         slopes = _coupler_slopes(reference, pose)
         for muscle, expected in pose["muscles"].items():
             entry = results.setdefault(muscle, {"wraps": expected["wraps"] > 0,
@@ -138,10 +185,15 @@ def main():
     parser.add_argument("model", help="the OpenSim model file (.osim)")
     parser.add_argument("reference", help="JSON written by tools/opensim_model_paths.py")
     parser.add_argument("--json", help="also write the worst differences to this JSON file")
+    parser.add_argument("--per-muscle", action="store_true",
+                        help="evaluate each path in its own function instead of the "
+                             "model's DAE (for very large paths)")
+    parser.add_argument("--skip", nargs="*", default=(),
+                        help="with --per-muscle: muscles not evaluated")
     args = parser.parse_args()
     with open(args.reference) as f:
         reference = json.load(f)
-    results = compare(args.model, reference)
+    results = compare(args.model, reference, args.per_muscle, set(args.skip))
     print(report(results, reference, args.model))
     if args.json:
         with open(args.json, "w") as f:
