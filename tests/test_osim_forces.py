@@ -8,6 +8,7 @@ reader gives, so only the force import is under test.
 
 import json
 import math
+import warnings
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,12 +20,15 @@ from symmuscle.model import (CoordinateActuator, HingeJoint, MechModel, MovingPa
                              MultiPointMuscle, RigidBody, RigidCylinder, RigidEllipsoid,
                              RigidSphere, build_model)
 from symmuscle.model.coordinates import Coordinate
+from symmuscle.opensim_io import OsimImportWarning, read_osim_model
 from symmuscle.opensim_io.model_forces import UnsupportedForce, add_osim_forces
 from symmuscle.opensim_io.xml import parse_xml, parse_xml_bytes
 
 ROOT = Path(__file__).parent.parent
 REFERENCE = json.loads((ROOT / "tests" / "data" / "opensim_arm.json").read_text())
 ARM_OSIM = ROOT / "tests" / "data" / "osim" / "arm.osim"
+ELBOW_RANGE = next(c["range"] for j in REFERENCE["model"]["joints"] for c in j["coordinates"]
+                   if c["name"] == "r_elbow_flex")
 
 
 class Frames:
@@ -68,10 +72,11 @@ def arm():
     return model, model.dae(), unsupported, frames
 
 
-def _state(dae, q):
+def _state(dae, pose):
     x = np.zeros(dae.states.size)
-    for name, value in q.items():
+    for name, value in pose["q"].items():
         x[dae.states.slice(name, "value")] = value
+        x[dae.states.slice(name, "speed")] = pose["qdot"][name]
     return x
 
 
@@ -93,17 +98,34 @@ def test_arm_imports_every_muscle_with_its_path(arm):
     assert "/forceset/TRIlat/path/TRIlat-P2" in frames.owners
 
 
-def test_arm_paths_match_opensim(arm):
+@pytest.fixture(scope="module")
+def whole_arm():
+    """tests/data/osim/arm.osim read whole by read_osim_model."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", OsimImportWarning)     # nothing is left out
+        model = read_osim_model(ARM_OSIM)
+    return model, model.dae()
+
+
+@pytest.mark.parametrize("reader", ["arm", "whole_arm"])
+def test_arm_paths_match_opensim(reader, request):
     """Unwrapped lengths to rounding (1e-15 m), moment arms -dL/dq to OpenSim's own
     central differences (5e-10 m); wrapped: our helix geodesic against OpenSim's
     approximate tangent points, never longer and within 2e-5 m."""
-    _, dae, _, _ = arm
+    dae = request.getfixturevalue(reader)[1]
     worst = {True: [0.0, 0.0], False: [0.0, 0.0]}
-    shorter = []
+    shorter, speed = [], 0.0
     for pose in REFERENCE["poses"]:
-        out = dae.evaluate_outputs(_state(dae, pose["q"]))
+        out = dae.evaluate_outputs(_state(dae, pose))
         for name, expected in pose["muscles"].items():
             wraps = any(expected["wrap_active"].values())
+            # at a range end of TRIlat's MovingPathPoint (elbow 0) OpenSim takes the
+            # slope inside the range, ours is the mean of both sides (as OpenSim's
+            # central differences)
+            at_kink = name == "TRIlat" and pose["q"]["r_elbow_flex"] in ELBOW_RANGE
+            if not wraps and not at_kink:
+                speed = max(speed, abs(out[f"{name}.lengthening_speed"]
+                                       - expected["lengthening_speed"]))
             length_error = out[f"{name}.length"] - expected["length"]
             if wraps:
                 shorter.append(-length_error)
@@ -113,6 +135,7 @@ def test_arm_paths_match_opensim(arm):
                             max(worst[wraps][1], arm_error)]
     assert worst[False][0] <= 1e-15
     assert worst[False][1] <= 5e-10
+    assert speed <= 1e-15
     assert len(shorter) >= 10 and min(shorter) >= 0 and max(shorter) <= 2e-5
     assert worst[True][1] <= 3e-5
 
