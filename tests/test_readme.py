@@ -115,6 +115,10 @@ EXERCISED = {
     "--poses 20": "tests/test_osim_model_skeleton.py::test_pose_tool_and_check_tool_agree_on_the_leg",
     "python tools/check_osim_model.py MODEL.osim REF.json":
         "tests/test_osim_model_skeleton.py::test_check_tool_reports_the_leg",
+    "/path/to/opensim-venv/bin/python tools/opensim_model_paths.py MODEL.osim REF.json "
+    "--poses 20": "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
+    "python tools/check_osim_paths.py MODEL.osim REF.json":
+        "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
