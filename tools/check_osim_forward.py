@@ -1,0 +1,88 @@
+"""Simulate an imported OpenSim model as tools/opensim_forward.py simulated it in
+OpenSim, and print the largest coordinate differences.
+
+Reads the model the reference names (``header.simulated_model``, or
+``MODEL.osim`` given) with :func:`symmuscle.opensim_io.read_osim_model`,
+gives every muscle the reference's constant excitation and initial
+activation, simulates with symmuscle's simulator (Radau IIA, fixed step
+``--h``) and compares the coordinates at the reference's samples.  Run from
+the repository root, in symmuscle's environment::
+
+    python tools/check_osim_forward.py REF.json [--model MODEL.osim] [--h 0.002]
+        [--json OUT.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+import warnings
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from symmuscle.opensim_io import OsimImportWarning, read_osim_model  # noqa: E402
+from symmuscle.simulation import simulate  # noqa: E402
+
+
+def forward(model_path, reference, h, integrator="radau_iia"):
+    """(our result, {coordinate: max |ours - OpenSim|}, {muscle: max tendon force
+    difference (N)}) over the reference's samples."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OsimImportWarning)
+        model = read_osim_model(model_path)
+    model.name = "m_" + re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_")
+    # OpenSim's initial state: activations at default_activation, fibres in
+    # equilibrium at that activation (the model's own initial state takes the
+    # equilibrium at the excitation, so it is computed here first)
+    muscles = {name: model.axial_spring(name) for name in reference["excitations"]}
+    for name, muscle in muscles.items():
+        start = reference["initial_activation"][name] if muscle.activation_dynamics \
+            else reference["excitations"][name]
+        muscle.set_excitation(start)
+        muscle.set_activation(start)
+    dae = model.dae()
+    for name, muscle in muscles.items():
+        if muscle.has_muscle_length_state():
+            muscle.set_muscle_length(float(dae.state(dae.x0, name, "muscle_length")[0]))
+        muscle.set_excitation(reference["excitations"][name])
+    t = np.array(reference["t"])
+    result = simulate(model, float(t[-1]), h=h, integrator=integrator)
+    errors = {c: float(np.max(np.abs(np.interp(t, result.t, result[f"{c}.value"])
+                                     - np.array(q))))
+              for c, q in reference["q"].items()}
+    forces = {m: float(np.max(np.abs(np.interp(t, result.t, result[f"{m}.force"])
+                                     - np.array(f))))
+              for m, f in reference["tendon_force"].items()}
+    return result, errors, forces
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("reference", help="JSON written by tools/opensim_forward.py")
+    parser.add_argument("--model", help="the .osim file (default: the reference's "
+                                        "simulated_model)")
+    parser.add_argument("--h", type=float, default=0.002, help="time step (0.002 s)")
+    parser.add_argument("--json", help="also write the differences to this JSON file")
+    args = parser.parse_args()
+    with open(args.reference) as f:
+        reference = json.load(f)
+    model_path = args.model or reference["header"]["simulated_model"]
+    _, errors, forces = forward(model_path, reference, args.h)
+    print(f"{model_path}: {reference['t'][-1]:.3g} s, h = {args.h} (OpenSim's error "
+          f"estimate {reference['q_error_estimate']:.1e})")
+    for name, value in errors.items():
+        print(f"  {name:24s} max |q - q_OpenSim| = {value:.2e}")
+    for name, value in forces.items():
+        print(f"  {name:24s} max |tendon force - OpenSim's| = {value:.2e} N")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"h": args.h, "q": errors, "tendon_force": forces}, f, indent=1)
+            f.write("\n")
+
+
+if __name__ == "__main__":
+    main()
