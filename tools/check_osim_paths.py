@@ -86,8 +86,16 @@ class PerMuscle:
         builder.symbols()
         builder.pose, builder.point = {}, {}
         builder._each("kinematics")
-        self.names = [c.name for c in model.coordinates()]
-        q = ca.vertcat(*(builder.coordinate_value(c) for c in model.coordinates()))
+        # a coupled coordinate's value is an expression of the independent ones (or
+        # one of them itself)
+        free, symbols = [], []
+        for c in model.coordinates():
+            value = builder.coordinate_value(c)
+            if value.is_symbolic() and not any(ca.is_equal(value, v) for v in symbols):
+                free.append(c)
+                symbols.append(value)
+        self.names = [c.name for c in free]
+        q = ca.vertcat(*(builder.coordinate_value(c) for c in free))
         self.functions = {}
         for spring in model.axial_springs():
             if spring.name in skip:
@@ -117,7 +125,7 @@ def compare(model_path, reference, per_muscle=False, skip=()) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", OsimImportWarning)
         model = read_osim_model(model_path)
-    model.name = re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_") or "model"
+    model.name = "m_" + re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_")
     if per_muscle:
         paths = PerMuscle(model, skip)
         evaluate = paths.evaluate_outputs

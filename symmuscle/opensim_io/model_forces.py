@@ -77,9 +77,10 @@ _OTHER_FORCES = {
     "HuntCrossleyForce": "contact forces are not modelled",
     "SmoothSphereHalfSpaceForce": "contact forces are not modelled",
     "ElasticFoundationForce": "contact forces are not modelled",
-    "CoordinateLimitForce": "OpenSim's limit law (per-degree stiffnesses, a smooth step "
-                            "of the stiffness) differs from symmuscle's "
-                            "CoordinateLimitForce",
+    "CoordinateLimitForce": "OpenSim's law K S(d) d (S a quintic step over the "
+                            "transition, then K d; separate upper and lower stiffness) "
+                            "is not symmuscle's CoordinateLimitForce (K (d - transition/2) "
+                            "beyond the transition, one stiffness)",
     "PathSpring": "its law K max(0, L - L0) (1 + D dL/dt) has no symmuscle material",
     "PathActuator": "path actuators are not imported",
     "PointActuator": "point actuators are not imported",
