@@ -9,6 +9,8 @@ a CustomJoint hip with a spline translation; the knee swings freely.
 """
 
 import json
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -47,3 +49,32 @@ def test_one_second_follows_opensims_manager(simulated):
     # at t = 0 the fibre starts in OpenSim's equilibrium at the default activation
     assert result["glute.force"][0] == pytest.approx(REFERENCE["tendon_force"]["glute"][0],
                                                      rel=1e-8)
+
+
+OPENSIM_PYTHON = os.environ.get("SYMMUSCLE_OPENSIM_PYTHON", "/work/osim-venv/bin/python")
+
+
+@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
+                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+def test_forward_tools_reproduce_the_reference(tmp_path):
+    """tools/opensim_forward.py (0.2 s of the reference run) and
+    tools/check_osim_forward.py on what it wrote."""
+    reference, used = tmp_path / "forward.json", tmp_path / "used.osim"
+    result = subprocess.run(
+        [OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_forward.py"),
+         str(ROOT / "tests" / "data" / "osim" / "forces.osim"), str(reference), "--remove",
+         "vasti", "gastroc", "hams", "knee_limit", "heel_contact", "--duration", "0.2",
+         "--write-model", str(used)], cwd=ROOT / "tools", capture_output=True, text=True,
+        timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    fresh = json.loads(reference.read_text())
+    for c, values in fresh["q"].items():
+        np.testing.assert_allclose(values, REFERENCE["q"][c][:len(values)], rtol=0, atol=1e-9)
+    checked = subprocess.run([sys.executable, str(ROOT / "tools" / "check_osim_forward.py"),
+                              str(reference), "--h", "0.0025"],
+                             env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True,
+                             text=True, timeout=600)
+    assert checked.returncode == 0, checked.stderr[-3000:]
+    errors = [float(line.split("=")[-1]) for line in checked.stdout.splitlines()
+              if "max |q - q_OpenSim|" in line]
+    assert len(errors) == 2 and max(errors) <= 1e-5

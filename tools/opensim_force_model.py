@@ -156,27 +156,31 @@ def add_muscles(model, thigh, shank, knee):
     model.addForce(vasti)
 
     glute = osim.Millard2012EquilibriumMuscle("glute", 1500.0, 0.14, 0.12, 0.0)
-    glute.addNewPathPoint("origin", model.getGround(), vec3(-0.08, 1.05, 0.0))
-    glute.addNewPathPoint("insertion", thigh, vec3(-0.01, -0.12, 0.0))
-    add_wrap(glute, thigh, "hip_ball")
-    model.addForce(glute)
-
+    add_wrapped_muscle(model, glute, [("origin", model.getGround(), (-0.08, 1.05, 0.0)),
+                                      ("insertion", thigh, (-0.01, -0.12, 0.0))],
+                       thigh, "hip_ball")
     gastroc = osim.DeGrooteFregly2016Muscle()
     gastroc.setName("gastroc")
     gastroc.set_max_isometric_force(1600.0)
     gastroc.set_optimal_fiber_length(0.06)
     gastroc.set_tendon_slack_length(0.38)
-    gastroc.addNewPathPoint("origin", thigh, vec3(-0.02, -0.33, 0.0))
-    gastroc.addNewPathPoint("belly", shank, vec3(-0.06, -0.25, 0.0))
-    gastroc.addNewPathPoint("heel", shank, vec3(-0.045, -0.4, 0.0))
-    add_wrap(gastroc, shank, "calf_egg", 1, 2)
-    model.addForce(gastroc)
-
+    add_wrapped_muscle(model, gastroc, [("origin", thigh, (-0.02, -0.33, 0.0)),
+                                        ("belly", shank, (-0.06, -0.25, 0.0)),
+                                        ("heel", shank, (-0.045, -0.4, 0.0))],
+                       shank, "calf_egg", 1, 2)
     hams = osim.Millard2012EquilibriumMuscle("hams", 2000.0, 0.1, 0.3, 0.1)
-    hams.addNewPathPoint("origin", model.getGround(), vec3(-0.07, 0.98, 0.0))
-    hams.addNewPathPoint("insertion", shank, vec3(-0.03, -0.05, 0.0))
-    add_wrap(hams, thigh, "femur_cyl")
-    model.addForce(hams)
+    add_wrapped_muscle(model, hams, [("origin", model.getGround(), (-0.07, 0.98, 0.0)),
+                                     ("insertion", shank, (-0.03, -0.05, 0.0))],
+                       thigh, "femur_cyl")
+
+
+def add_wrapped_muscle(model, muscle, points, body, wrap, start=-1, end=-1):
+    """Fixed path points (name, frame, location), one PathWrap over ``body``'s
+    wrap object ``wrap``; the muscle is added to the model."""
+    for name, frame, location in points:
+        muscle.addNewPathPoint(name, frame, vec3(*location))
+    add_wrap(muscle, body, wrap, start, end)
+    model.addForce(muscle)
 
 
 def add_other_forces(model, shank, knee):
