@@ -119,6 +119,11 @@ EXERCISED = {
     "--poses 20": "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
     "python tools/check_osim_paths.py MODEL.osim REF.json":
         "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
+    "/path/to/opensim-venv/bin/python tools/opensim_forward.py MODEL.osim REF.json "
+    "--write-model USED.osim":
+        "tests/test_osim_forces_forward.py::test_forward_tools_reproduce_the_reference",
+    "python tools/check_osim_forward.py REF.json":
+        "tests/test_osim_forces_forward.py::test_forward_tools_reproduce_the_reference",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
