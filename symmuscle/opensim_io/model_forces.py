@@ -56,7 +56,7 @@ from ..model.path_functions import Constant
 from ..model.wrapping import body_xyz_rotation, parse_quadrant
 from .functions import numbers, read_function
 from .mapping import SUPPORTED_CLASSES, parse_bool, parse_float
-from .reader import read_muscle_element, set_osim_activation
+from .reader import _set_objects, read_muscle_element, set_osim_activation
 
 
 class UnsupportedForce(NamedTuple):
@@ -116,13 +116,6 @@ def add_osim_forces(model, root: ET.Element, frames, coordinates: dict, source: 
                                  f"{entry.reason}") from None
             unsupported.append(entry)
     return unsupported
-
-
-def _set_objects(parent, set_tag):
-    """The objects of the OpenSim Set child ``<set_tag><objects>...``."""
-    found = parent.find(set_tag)
-    objects = None if found is None else found.find("objects")
-    return [] if objects is None else list(objects)
 
 
 def _last(path: str) -> str:
