@@ -110,3 +110,33 @@ def test_bad_dimensions_are_rejected():
         RigidEllipsoid("e", (0.1, 0.0, 0.1))
     with pytest.raises(ValueError, match="RigidEllipsoid.dimensions must be 3 numbers"):
         RigidEllipsoid("e", (0.1, 0.1))
+
+
+
+def test_the_solve_is_one_call_per_meeting_with_the_values_of_the_inlined_solve():
+    """A segment over an ellipsoid and a cylinder is solved by Gauss-Seidel sweeps
+    that meet the ellipsoid once per sweep (3 times here); each meeting is one
+    call of the surface's wrap function, so the path stays small (inlined: about
+    4.5e5 nodes per meeting), with the same length and moment arm as the
+    inlined solve."""
+    from symmuscle.model import RigidCylinder
+
+    def length_function(ellipsoid):
+        points = FreePoints(2)
+        spring = MultiPointSpring("path", points=points.points)
+        spring.multi_wrap_sweeps = 2
+        spring.add_wrappable(ellipsoid)
+        spring.add_wrappable(RigidCylinder("c", 0.01, 0.5, translation=(-0.05, 0.1, 0.0)))
+        length = spring.path_length(points)
+        return ca.Function("f", [points.x], [length, ca.jacobian(length, points.x)])
+
+    called = length_function(RigidEllipsoid("e", DIMENSIONS))
+    inlined_surface = RigidEllipsoid("e", DIMENSIONS)
+    inlined_surface.wrap_local = inlined_surface._solve
+    inlined = length_function(inlined_surface)
+    assert called.n_nodes() < 20000 < inlined.n_nodes() / 20
+    x = np.column_stack([(0.1, -0.2, 0.0), (-0.1, 0.2, 0.01)])
+    ours, theirs = called(x), inlined(x)
+    assert float(ours[0]) > np.linalg.norm(x[:, 1] - x[:, 0]) + 1e-3      # it wraps
+    assert float(ours[0]) == pytest.approx(float(theirs[0]), abs=1e-15)
+    np.testing.assert_allclose(np.array(ours[1]), np.array(theirs[1]), rtol=0, atol=1e-13)

@@ -20,9 +20,13 @@ by a smooth, fixed-length Newton solve that stays one CasADi expression:
   ``iterations`` Newton steps, each the better of a full and a half step.
 
 On a sphere the solve starts at the optimum and returns the closed form.  The
-default truncation agrees with a much finer solve to 1e-9 m in the tests; the
-expression has about 4.5e5 SX nodes per wrapped segment (building it takes about
-a second).  The result is a *local* shortest path, the one reached from the
+default truncation agrees with a much finer solve to 1e-9 m in the tests.  The
+solve (about 4.5e5 SX nodes) is one never-inlined CasADi function per surface
+(:meth:`RigidEllipsoid.wrap_function`), so a path holds one call node per
+segment it tries on the surface: OpenSim's arm26 TRIlong (a cylinder, this
+ellipsoid and another cylinder on one segment, 13 Gauss-Seidel sweeps) has
+4e4 nodes instead of 2.5e7, and the whole arm26 model's DAE builds in about
+15 s.  The result is a *local* shortest path, the one reached from the
 scaled great circle: with the end points nearly opposite each other seen from
 the centre, a shorter route round another side may exist (4.2 mm shorter in one
 of OpenSim's reference poses).
@@ -50,7 +54,7 @@ from .wrapping import GreatCircleWrap, SegmentWrap, WrapSurface, safe_norm
 
 @functools.lru_cache(maxsize=None)
 def _curve_functions(modes: int, nodes: int):
-    """(length, (length, gradient, Hessian)) of the path over the curve as CasADi
+    """(length, (length, Newton step), point) of the path over the curve as CasADi
     functions of (v, p1, p2, e1, e2, n, D)."""
     v = ca.SX.sym("v", 4 + modes)
     p1, p2, e1, e2, n, D = (ca.SX.sym(name, 3) for name in ("p1", "p2", "e1", "e2", "n", "D"))
@@ -74,8 +78,9 @@ def _curve_functions(modes: int, nodes: int):
         length += weight * point(v, node, e1, e2, n, D)[1]
     inputs = [v, p1, p2, e1, e2, n, D]
     hessian, gradient = ca.hessian(length, v)
+    step = -ca.solve(hessian + 1e-12 * ca.DM.eye(v.numel()), gradient)
     return (ca.Function("length", inputs, [length]),
-            ca.Function("newton", inputs, [length, gradient, hessian]),
+            ca.Function("newton", inputs, [length, step]),
             point)
 
 
@@ -107,6 +112,31 @@ class RigidEllipsoid(WrapSurface):
         self.dimensions = dims
 
     def wrap_local(self, p1, p2) -> SegmentWrap:
+        """The wrap of the segment p1 -> p2 (surface frame), as one call of
+        :meth:`wrap_function` (a single node in the path's expression)."""
+        return SegmentWrap(*self.wrap_function()(p1, p2))
+
+    def wrap_function(self) -> ca.Function:
+        """``wrap(p1, p2) -> (straight, wrapped, mandatory, forced, r1, r2, arc)``
+        (see :class:`~symmuscle.model.wrapping.SegmentWrap`), built once per
+        surface and solve setting.  It is never inlined: a path that meets the
+        surface several times (candidate segments, the Gauss-Seidel sweeps of
+        several surfaces on one segment) holds one call node per meeting
+        instead of a copy of the solve (about 4.5e5 nodes each), and its
+        derivatives are calls of the function's derivatives."""
+        key = (tuple(self.dimensions), self.quadrant, self.modes, self.nodes, self.iterations)
+        if getattr(self, "_wrap_key", None) != key:
+            p1, p2 = ca.SX.sym("p1", 3), ca.SX.sym("p2", 3)
+            r = self._solve(p1, p2)
+            name = "ellipsoid_wrap_" + "".join(ch if ch.isalnum() else "_" for ch in self.name)
+            self._wrap = ca.Function(
+                name, [p1, p2], [r.straight, r.wrapped, r.mandatory, r.forced, r.r1, r.r2, r.arc],
+                ["p1", "p2"], ["straight", "wrapped", "mandatory", "forced", "r1", "r2", "arc"],
+                {"never_inline": True})
+            self._wrap_key = key
+        return self._wrap
+
+    def _solve(self, p1, p2) -> SegmentWrap:
         D = ca.DM(self.dimensions)
         # on the unit sphere of the scaled points: status, side and the starting path
         sphere = GreatCircleWrap(self, p1 / D, p2 / D, 1.0)
@@ -124,8 +154,7 @@ class RigidEllipsoid(WrapSurface):
         length_of, newton, point = _curve_functions(self.modes, self.nodes)
         v = ca.vertcat(psi1, psi2, type(psi1).zeros(2 + self.modes))
         for _ in range(self.iterations):
-            length, gradient, hessian = newton(v, q1, q2, e1, e2, n, D)
-            step = -ca.solve(hessian + 1e-12 * ca.DM.eye(v.numel()), gradient)
+            length, step = newton(v, q1, q2, e1, e2, n, D)
             full = v + step
             half = v + 0.5 * step
             l_full, l_half = length_of(full, q1, q2, e1, e2, n, D), \
