@@ -48,11 +48,22 @@ class TranscribedNLP:
         if key in self._solvers:
             return self._solvers[key], 0.0
         start = time.perf_counter()
-        solver = ca.nlpsol("ocp", settings.solver,
-                           {"x": self.w, "p": self.P, "f": self.f, "g": self.g},
+        solver = ca.nlpsol("ocp", settings.solver, self._problem(settings.scaling),
                            settings.nlpsol_options())
         self._solvers[key] = solver
         return solver, time.perf_counter() - start
+
+    def _problem(self, scaling):
+        """The ``nlpsol`` problem.  With ``scaling='nominal'`` its variables
+        are ``w / D`` and its parameters ``(P, D)``: the nominal values ``D``
+        (:mod:`ocp.scaling`) are numbers of each solve, not of the graph."""
+        if scaling == "none":
+            return {"x": self.w, "p": self.P, "f": self.f, "g": self.g}
+        n = self.w.numel()
+        scaled, nominal = self.symbols.sym("w_scaled", n), self.symbols.sym("nominal", n)
+        unscaled = ca.Function("unscaled_nlp", [self.w, self.P], [self.f, self.g])
+        f, g = unscaled(nominal * scaled, self.P)
+        return {"x": scaled, "p": ca.vertcat(self.P, nominal), "f": f, "g": g}
 
     def cached(self, name, make):
         """``make()`` on first use, the same object after (evaluation

@@ -11,6 +11,7 @@ import numpy as np
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
+from .scaling import check_nominal, nominal_values
 from .settings import SolverSettings
 from .solution import Solution, SolveError
 from .transcriptions import make_transcription, map_over_points
@@ -218,6 +219,7 @@ class OptimalControlProblem:
         self.initial_bounds = {}
         self.final_bounds = {}
         self.guesses = {}
+        self.nominals = {}        # name or ("rate", name) -> nominal value (set_nominal)
         self.parameter_values = np.array(self.dae.parameter_values, dtype=float)
         self.estimated = {}       # parameter name -> (lower, upper, guess)
         self.goals = []
@@ -288,6 +290,19 @@ class OptimalControlProblem:
             times = np.array([self.t_initial, self._final_time_guess()])
             values = np.repeat(values, 2)
         self.guesses[name] = (np.asarray(times, dtype=float).reshape(-1), values)
+        return self
+
+    def set_nominal(self, name, value, rate=None):
+        """The typical magnitude of a state, algebraic or control (and of a
+        state's rate) for ``solve(scaling='nominal')``, instead of the one
+        derived from the guess and bounds (:mod:`ocp.scaling`); both must be
+        in (0, inf).  Numbers only: no rebuild is needed."""
+        kind = self._check_variable(name)
+        self.nominals[name] = check_nominal(name, value)
+        if rate is not None:
+            if kind != "x":
+                raise ValueError(f"{name!r} is not a state: it has no rate to scale")
+            self.nominals[("rate", name)] = check_nominal(f"rate of {name}", rate)
         return self
 
     def set_parameter(self, name, value):
@@ -515,7 +530,7 @@ class OptimalControlProblem:
     # -- solving ---------------------------------------------------------------
     def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
               constraint_tolerance=None, max_iterations=3000, solver="ipopt", options=None,
-              raise_on_failure=True, expand=False) -> Solution:
+              raise_on_failure=True, expand=False, scaling="none") -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``tolerance`` is the optimality tolerance; ``constraint_tolerance``
@@ -539,10 +554,13 @@ class OptimalControlProblem:
         ``stats['build_time']`` is 0 when nothing had to be built.
         ``expand=True`` turns the problem's MX graph into one SX graph before
         solving; slower to build and, on the problems measured so far, not
-        faster overall.
+        faster overall.  ``scaling='nominal'`` divides every variable by a
+        nominal value for the solver (:mod:`ocp.scaling`,
+        :meth:`set_nominal`); 'none' (default) leaves them as they are.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
-                                  expand, options or {}, objective_scaling=self.intervals)
+                                  expand, options or {}, objective_scaling=self.intervals,
+                                  scaling=scaling)
         start = time.perf_counter()
         nlp = self._symbolic_nlp()
         solver_fn, _ = nlp.solver(settings)
@@ -551,9 +569,13 @@ class OptimalControlProblem:
         if initial_guess is not None:
             w0 = self._guess_from(initial_guess, nlp)
         parameters = nlp.parameter_values()
-        result = solver_fn(x0=w0, p=parameters, lbx=lbw, ubx=ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+        nominal = self._nominal_values(nlp, w0, lbw, ubw, settings.scaling)
+        solver_parameters = parameters if settings.scaling == "none" else \
+            np.concatenate([parameters, nominal])
+        result = solver_fn(x0=w0 / nominal, p=solver_parameters,
+                           lbx=lbw / nominal, ubx=ubw / nominal, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = dict(solver_fn.stats())
-        w_opt = np.asarray(result["x"]).ravel()
+        w_opt = np.asarray(result["x"]).ravel() * nominal
         violation = TranscribedNLP.violation(w_opt, np.asarray(result["g"]).ravel(), lbw, ubw,
                                              nlp.lbg, nlp.ubg)
         stats.update(build_time=build_time, constraint_violation=violation,
@@ -569,6 +591,15 @@ class OptimalControlProblem:
         if not stats.get("success", False) and raise_on_failure:
             raise SolveError(stats.get("return_status", "unknown"), solution)
         return solution
+
+    def _nominal_values(self, nlp, w0, lbw, ubw, scaling):
+        """The solver's variable scale ``D`` (ones unless ``scaling='nominal'``)."""
+        if scaling == "none":
+            return np.ones(len(w0))
+        names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
+                 "u": self.dae.control_names}
+        duration = self._final_time_guess() - self.t_initial
+        return nominal_values(nlp.blocks, len(w0), names, duration, w0, lbw, ubw, self.nominals)
 
     def _guess_from(self, solution, nlp):
         """Interpolate an earlier solution onto this problem's variables."""

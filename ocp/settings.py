@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from .scaling import check_scaling
+
 #: The constraint tolerance when none is given: never looser than this,
 #: whatever the optimality tolerance.
 DEFAULT_CONSTRAINT_TOLERANCE = 1e-6
@@ -35,6 +37,8 @@ class SolverSettings:
     * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default);
     * ``options``: extra ``nlpsol`` options, merged over the ones derived here
       (a nested dict such as ``{"ipopt": {...}}`` updates that dict);
+    * ``scaling``: 'none' or 'nominal' (variables divided by nominal
+      values, :mod:`ocp.scaling`);
     * ``objective_scaling``: Ipopt's ``obj_scaling_factor``.  A transcribed
       problem passes its number of mesh intervals N: every per-point entry of
       the Lagrangian gradient carries a quadrature weight h ~ T/N, so an
@@ -52,6 +56,7 @@ class SolverSettings:
     expand: bool = False
     options: dict = field(default_factory=dict)
     objective_scaling: float = 1.0
+    scaling: str = "none"
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -73,6 +78,7 @@ class SolverSettings:
         set_(self, "options", dict(self.options or {}))
         set_(self, "objective_scaling",
              _positive_finite(self.objective_scaling, "objective_scaling"))
+        check_scaling(self.scaling)
 
     def nlpsol_options(self) -> dict:
         """The options passed to ``casadi.nlpsol``."""
@@ -100,4 +106,5 @@ class SolverSettings:
 
     def key(self):
         """A hashable summary: equal keys give the same solver."""
-        return repr(sorted(self.nlpsol_options().items(), key=lambda item: item[0]))
+        return repr((self.scaling, sorted(self.nlpsol_options().items(),
+                                          key=lambda item: item[0])))

@@ -1,0 +1,122 @@
+"""Variable scaling from nominal values.
+
+With ``scaling="nominal"`` the solver sees every decision variable divided
+by a nominal magnitude, ``w = D w_scaled``: a fibre length of 0.1 m, a
+position that moves by 1 cm and an excitation of a few percent all become
+numbers of order one.  Ipopt's regularization of an indefinite Hessian
+(``delta_w I``) and its stopping tests then treat them alike instead of
+favouring the largest unit.  ``D`` enters the NLP as parameters, so that a
+new guess (and with it new nominal values) needs no rebuild.
+
+Nominal values, per named variable (:func:`nominal_values`):
+
+* a value given by :meth:`~ocp.OptimalControlProblem.set_nominal`;
+* else the largest magnitude of the variable in the initial guess over the
+  horizon (the model's initial state, ``set_guess`` samples, a warm start);
+* else its largest finite bound magnitude; else 1.
+
+A state's rate (``xdot``) takes the largest of its guessed rates and of the
+finite-difference rates of its guessed trajectory, else its nominal value
+divided by the duration.  The free final time and estimated parameters are
+not scaled (nominal 1).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Accepted values of the ``scaling`` argument of ``solve``.
+SCALINGS = ("none", "nominal")
+
+
+def check_scaling(scaling) -> str:
+    if scaling not in SCALINGS:
+        raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
+    return scaling
+
+
+def check_nominal(name, value) -> float:
+    """``value`` as a float in (0, inf), else a ValueError naming ``name``."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"nominal value of {name!r} must be a number in (0, inf), "
+                         f"got {value!r}") from None
+    if not (number > 0 and math.isfinite(number)):
+        raise ValueError(f"nominal value of {name!r} must be in (0, inf), got {value!r}")
+    return number
+
+
+def _largest(values):
+    """The largest finite magnitude in ``values`` (0 if none)."""
+    values = np.abs(np.asarray(values, dtype=float))
+    values = values[np.isfinite(values)]
+    return float(values.max()) if values.size else 0.0
+
+
+def _columns(blocks, kind, vector):
+    """The values of ``vector`` in the blocks of ``kind``, one row per block,
+    with the blocks' normalized times."""
+    rows, taus, offset = [], [], 0
+    for block_kind, symbol, tau in blocks:
+        size = symbol.numel()
+        if block_kind == kind:
+            rows.append(vector[offset:offset + size])
+            taus.append(tau)
+        offset += size
+    return np.array(rows), np.array(taus)
+
+
+def nominal_values(blocks, size, names, duration, w0, lbw, ubw, given) -> np.ndarray:
+    """The nominal magnitude of each of the ``size`` decision variables.
+
+    ``blocks`` are the NLP's ``(kind, symbol, tau)`` variable blocks (in the
+    order of ``w``; anything after them, the free final time and estimated
+    parameters, gets 1); ``names`` maps a kind ('x', 'z', 'u') to the DAE's
+    variable names; ``duration`` is the (guessed) horizon length; ``given``
+    maps names to nominal values set by the user, and ``("rate", name)`` to a
+    state's rate nominal."""
+    w0, lbw, ubw = (np.asarray(v, dtype=float) for v in (w0, lbw, ubw))
+    nominal = {}
+    for kind in ("x", "z", "u"):
+        guess, _ = _columns(blocks, kind, w0)
+        lower, _ = _columns(blocks, kind, lbw)
+        upper, _ = _columns(blocks, kind, ubw)
+        values = []
+        for i, name in enumerate(names[kind]):
+            value = given.get(name)
+            if value is None and guess.size:
+                value = _largest(guess[:, i]) or _largest(np.r_[lower[:, i], upper[:, i]])
+            values.append(value or 1.0)
+        nominal[kind] = np.array(values)
+    nominal["xdot"] = _rate_nominal(blocks, names["x"], nominal["x"], duration, w0, given)
+    scale = np.ones(size)
+    offset = 0
+    for kind, symbol, _ in blocks:
+        n = symbol.numel()
+        scale[offset:offset + n] = nominal[kind][:n] if n else []
+        offset += n
+    return scale
+
+
+def _rate_nominal(blocks, state_names, state_nominal, duration, w0, given):
+    """Nominal rates of the states: from the guessed rates and the guessed
+    trajectory's finite differences, else nominal / duration."""
+    states, taus = _columns(blocks, "x", w0)
+    rates, _ = _columns(blocks, "xdot", w0)
+    values = []
+    for i, name in enumerate(state_names):
+        value = given.get(("rate", name))
+        if value is None:
+            candidates = [_largest(rates[:, i])] if rates.size else []
+            if len(taus) > 1:
+                order = np.argsort(taus, kind="stable")
+                dt = np.diff(taus[order]) * duration
+                steps = np.diff(states[order, i])
+                moving = dt > 0
+                candidates.append(_largest(steps[moving] / dt[moving]))
+            value = max(candidates, default=0.0) or state_nominal[i] / duration
+        values.append(value)
+    return np.array(values)
