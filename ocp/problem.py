@@ -298,11 +298,12 @@ class OptimalControlProblem:
         derived from the guess and bounds (:mod:`ocp.scaling`); both must be
         in (0, inf).  Numbers only: no rebuild is needed."""
         kind = self._check_variable(name)
-        self.nominals[name] = check_nominal(name, value)
+        value = check_nominal(name, value)
         if rate is not None:
             if kind != "x":
                 raise ValueError(f"{name!r} is not a state: it has no rate to scale")
             self.nominals[("rate", name)] = check_nominal(f"rate of {name}", rate)
+        self.nominals[name] = value
         return self
 
     def set_parameter(self, name, value):

@@ -1,0 +1,195 @@
+"""Many muscles: iterations, time and time per iteration of the star
+benchmark against the floor, a hand-written CasADi NLP.
+
+The problem is ``bench_ocp_scaling.circle_problem(n, 50)``: a particle
+pulled by ``n`` Millard2012 compliant-tendon muscles tracks a 1 cm circle
+(Hermite-Simpson, 50 intervals, tolerance 1e-6).  For each muscle count it
+is solved by ``ocp`` (build + solve) and by the floor: the same NLP written
+directly with ``casadi.nlpsol`` in SX (the same variables in the same order,
+x, xdot, u at the nodes and midpoints; the same constraints in the same
+order, Simpson and Hermite defects and midpoint controls per interval, then
+the DAE residual at every point; the same objective, bounds, guess and
+Ipopt options), as in ``bench_ocp_floor.py`` for the hanging muscle, once
+in SX (residual inlined at every point) and once in MX (one mapped call of
+the residual, as ocp builds problems this size); the floor is the faster.  With
+``--scaling nominal`` both solve in variables divided by the nominal values
+``ocp`` derives (:mod:`ocp.scaling`): the floor takes them as numbers.
+
+Each muscle count is run ``--repeat`` times, ocp and floors alternating; the
+table holds medians, iterations, time per iteration and ours / floor.
+Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
+[--scaling none|nominal] [--repeat 3]``.  Rows are merged into
+``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles and
+scaling), so that large counts can be run one at a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+
+import casadi as ca
+import numpy as np
+
+from bench_ocp_scaling import circle_problem
+from common import write_json
+from ocp.settings import SolverSettings
+
+INTERVALS = 50
+TOLERANCE = 1e-6
+
+
+def settings(scaling="none"):
+    return SolverSettings(TOLERANCE, quiet=True, objective_scaling=INTERVALS, scaling=scaling)
+
+
+def floor_nlp(problem, nominal, symbols=ca.SX):
+    """``problem``'s Hermite-Simpson NLP written out by hand in ``symbols``
+    (SX: the residual inlined at every point; MX: one mapped call of it), in
+    variables ``w / nominal``; returns the nlpsol problem and its numeric
+    arguments (bounds and guess from the problem's numbers)."""
+    dae = problem.dae
+    residual = dae.residual_function()
+    nx, nu, n = dae.nx, dae.nu, problem.intervals
+    duration = problem.t_final - problem.t_initial
+    h = duration / n
+    count = 2 * n + 1                       # nodes and midpoints, in time order
+    taus = np.arange(count) / (2 * n)
+    order = [0] + [j for k in range(n) for j in (2 * k + 1, 2 * k + 2)]   # ocp's order
+    scaled = symbols.sym("w", count * (2 * nx + nu))
+    w = scaled * ca.DM(nominal)
+    x, xdot, u = {}, {}, {}
+    offset = 0
+    for j in order:
+        x[j], xdot[j], u[j] = (w[offset:offset + nx], w[offset + nx:offset + 2 * nx],
+                               w[offset + 2 * nx:offset + 2 * nx + nu])
+        offset += 2 * nx + nu
+    p = ca.DM(problem.parameter_values)
+    g = []
+    for k in range(n):
+        a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
+        g += [x[b] - x[a] - h / 6 * (xdot[a] + 4 * xdot[m] + xdot[b]),
+              x[m] - (x[a] + x[b]) / 2 - h / 8 * (xdot[a] - xdot[b]), u[m] - (u[a] + u[b]) / 2]
+    times = [problem.t_initial + taus[j] * duration for j in order]
+    residuals = residual.map(count)(ca.horzcat(*[xdot[j] for j in order]),
+                                    ca.horzcat(*[x[j] for j in order]), symbols(0, count),
+                                    ca.horzcat(*[u[j] for j in order]), ca.repmat(p, 1, count),
+                                    ca.DM(times).T)
+    g.append(ca.vec(residuals))
+    weights = {j: (h / 6 if j in (0, count - 1) else (4 * h / 6 if j % 2 else 2 * h / 6))
+               for j in order}
+    f = 0
+    for goal in problem.goals:              # tracking goals (mean squared) and the effort
+        if hasattr(goal, "variable"):
+            i = dae.state_names.index(goal.variable)
+            total = sum(weights[j] * (x[j][i] - goal.reference(problem.t_initial + taus[j]
+                                                              * duration)) ** 2 for j in order)
+            f += goal.weight * total / duration
+        else:
+            f += goal.weight * sum(weights[j] * ca.sumsqr(u[j]) for j in order)
+    arguments = floor_numbers(problem, order, taus, nominal)
+    return {"x": scaled, "f": f, "g": ca.vertcat(*g)}, arguments
+
+
+def floor_numbers(problem, order, taus, nominal):
+    """Bounds and guess of the floor's variables, written out: excitations
+    in [0, 1] at the model's excitation, the initial position and velocity
+    fixed at 0, the other states at the model's initial state."""
+    dae = problem.dae
+    fixed_at_start = {i for i, name in enumerate(dae.state_names) if name.startswith("mass.")}
+    lbw, ubw, w0 = [], [], []
+    for j in order:
+        lx, ux = np.full(dae.nx, -np.inf), np.full(dae.nx, np.inf)
+        if taus[j] == 0:
+            for i in fixed_at_start:
+                lx[i] = ux[i] = 0.0
+        x0 = np.array(dae.initial_state, dtype=float)
+        u0 = np.array([problem.guesses[name][1][0] for name in dae.control_names])
+        lbw += [lx, np.full(dae.nx, -np.inf), np.zeros(dae.nu)]
+        ubw += [ux, np.full(dae.nx, np.inf), np.ones(dae.nu)]
+        w0 += [np.clip(x0, lx, ux), np.zeros(dae.nx), u0]
+    lbw, ubw, w0 = (np.concatenate(v) / nominal for v in (lbw, ubw, w0))
+    return dict(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
+
+
+def problem_nominal(problem, scaling):
+    """The nominal values ocp uses for this problem's variables."""
+    built = problem.build()
+    return problem._nominal_values(built["nlp"], built["w0"], built["lbw"], built["ubw"],
+                                   scaling)
+
+
+def time_floor(muscles, scaling, symbols):
+    start = time.perf_counter()
+    problem = circle_problem(muscles, INTERVALS)
+    nominal = problem_nominal(problem, scaling)
+    nlp, arguments = floor_nlp(problem, nominal, symbols)
+    solver = ca.nlpsol("floor", "ipopt", nlp, settings().nlpsol_options())
+    built = time.perf_counter()
+    result = solver(**arguments)
+    done = time.perf_counter()
+    return {"build_s": built - start, "solve_s": done - built, "total_s": done - start,
+            "objective": float(result["f"]), "iterations": solver.stats()["iter_count"],
+            "status": solver.stats()["return_status"]}
+
+
+def time_ours(muscles, scaling):
+    start = time.perf_counter()
+    problem = circle_problem(muscles, INTERVALS)
+    solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
+                             raise_on_failure=False)
+    done = time.perf_counter()
+    build = solution.stats["build_time"]
+    return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
+            "objective": solution.objective, "iterations": solution.iterations,
+            "status": solution.stats["return_status"]}
+
+
+def summary(rows):
+    result = {key: statistics.median(row[key] for row in rows) for key in rows[0]
+              if key.endswith("_s")}
+    result.update(objective=rows[0]["objective"], iterations=rows[0]["iterations"],
+                  status=rows[0]["status"])
+    result["per_iteration_s"] = result["total_s"] / max(result["iterations"], 1)
+    return result
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--muscles", type=int, nargs="+", default=[1, 2, 4, 8])
+    parser.add_argument("--scaling", choices=["none", "nominal"], default="none")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
+                                                      "ocp_many_muscles.json"))
+    args = parser.parse_args()
+    rows = {}
+    if os.path.exists(args.out):
+        with open(args.out) as fh:
+            rows = {(r["muscles"], r["scaling"]): r for r in json.load(fh)["rows"]}
+    for muscles in args.muscles:
+        runs = {"ocp": [], "floor_sx": [], "floor_mx": []}
+        for _ in range(args.repeat):
+            runs["ocp"].append(time_ours(muscles, args.scaling))
+            runs["floor_sx"].append(time_floor(muscles, args.scaling, ca.SX))
+            runs["floor_mx"].append(time_floor(muscles, args.scaling, ca.MX))
+        results = {name: summary(rows_) for name, rows_ in runs.items()}
+        floor = min(results["floor_sx"]["total_s"], results["floor_mx"]["total_s"])
+        row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
+               "repeat": args.repeat, "load_average": os.getloadavg(), **results,
+               "ocp_over_floor": results["ocp"]["total_s"] / floor, "runs": runs}
+        rows[(muscles, args.scaling)] = row
+        for name, r in results.items():
+            print(f"{muscles:2d} muscles ({args.scaling}) {name:8s}: {r['iterations']} "
+                  f"iterations, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
+                  f"{1e3 * r['per_iteration_s']:.1f} ms/iteration, objective "
+                  f"{r['objective']:.6g}, {r['status']}")
+        print(f"   ocp / faster floor: {row['ocp_over_floor']:.2f}", flush=True)
+    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[1], k[0]))]
+    write_json(args.out, {"tolerance": TOLERANCE, "rows": ordered})
+
+
+if __name__ == "__main__":
+    main()
