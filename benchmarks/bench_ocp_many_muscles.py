@@ -34,6 +34,7 @@ import time
 import casadi as ca
 import numpy as np
 
+import bench_ocp_scaling
 from bench_ocp_scaling import circle_problem
 from common import write_json
 from ocp.settings import SolverSettings
@@ -122,9 +123,14 @@ def problem_nominal(problem, scaling):
                                    scaling)
 
 
-def time_floor(muscles, scaling, symbols):
+def fresh_problem(muscles, guess):
+    bench_ocp_scaling.EXCITATION = guess
+    return circle_problem(muscles, INTERVALS)
+
+
+def time_floor(muscles, scaling, guess, symbols):
     start = time.perf_counter()
-    problem = circle_problem(muscles, INTERVALS)
+    problem = fresh_problem(muscles, guess)
     nominal = problem_nominal(problem, scaling)
     nlp, arguments = floor_nlp(problem, nominal, symbols)
     solver = ca.nlpsol("floor", "ipopt", nlp, settings().nlpsol_options())
@@ -136,9 +142,9 @@ def time_floor(muscles, scaling, symbols):
             "status": solver.stats()["return_status"]}
 
 
-def time_ours(muscles, scaling):
+def time_ours(muscles, scaling, guess):
     start = time.perf_counter()
-    problem = circle_problem(muscles, INTERVALS)
+    problem = fresh_problem(muscles, guess)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
                              raise_on_failure=False)
     done = time.perf_counter()
@@ -148,20 +154,18 @@ def time_ours(muscles, scaling):
             "status": solution.stats["return_status"]}
 
 
-def summary(rows):
-    result = {key: statistics.median(row[key] for row in rows) for key in rows[0]
-              if key.endswith("_s")}
-    result.update(objective=rows[0]["objective"], iterations=rows[0]["iterations"],
-                  status=rows[0]["status"])
-    result["per_iteration_s"] = result["total_s"] / max(result["iterations"], 1)
-    return result
+def median_of(runs, key):
+    return statistics.median(run[key] for run in runs)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--muscles", type=int, nargs="+", default=[1, 2, 4, 8])
     parser.add_argument("--scaling", choices=["none", "nominal"], default="none")
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--guesses", type=float, nargs="+", default=[0.15, 0.2, 0.25],
+                        help="excitation guesses (the model's excitation, its muscle lengths "
+                             "in equilibrium there)")
+    parser.add_argument("--floors", nargs="+", choices=["MX", "SX"], default=["MX", "SX"])
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_many_muscles.json"))
     args = parser.parse_args()
@@ -170,23 +174,32 @@ def main():
         with open(args.out) as fh:
             rows = {(r["muscles"], r["scaling"]): r for r in json.load(fh)["rows"]}
     for muscles in args.muscles:
-        runs = {"ocp": [], "floor_sx": [], "floor_mx": []}
-        for _ in range(args.repeat):
-            runs["ocp"].append(time_ours(muscles, args.scaling))
-            runs["floor_sx"].append(time_floor(muscles, args.scaling, ca.SX))
-            runs["floor_mx"].append(time_floor(muscles, args.scaling, ca.MX))
-        results = {name: summary(rows_) for name, rows_ in runs.items()}
-        floor = min(results["floor_sx"]["total_s"], results["floor_mx"]["total_s"])
+        runs = []
+        for guess in args.guesses:
+            run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess)}
+            for name in args.floors:
+                run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
+                                                  getattr(ca, name))
+            floor = min(run[f"floor_{name}"]["total_s"] for name in args.floors)
+            run["ocp_over_floor"] = run["ocp"]["total_s"] / floor
+            runs.append(run)
+            print(f"{muscles:2d} muscles ({args.scaling}, guess {guess}): " + "; ".join(
+                f"{name} {r['iterations']} it, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
+                f"{r['objective']:.6g}" for name, r in run.items() if isinstance(r, dict))
+                + f"; ocp / floor {run['ocp_over_floor']:.2f}", flush=True)
+        ocp_runs = [run["ocp"] for run in runs]
         row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
-               "repeat": args.repeat, "load_average": os.getloadavg(), **results,
-               "ocp_over_floor": results["ocp"]["total_s"] / floor, "runs": runs}
+               "load_average": os.getloadavg(),
+               "median_iterations": median_of(ocp_runs, "iterations"),
+               "median_total_s": median_of(ocp_runs, "total_s"),
+               "median_per_iteration_s": statistics.median(
+                   r["total_s"] / max(r["iterations"], 1) for r in ocp_runs),
+               "median_ocp_over_floor": median_of(runs, "ocp_over_floor"), "runs": runs}
         rows[(muscles, args.scaling)] = row
-        for name, r in results.items():
-            print(f"{muscles:2d} muscles ({args.scaling}) {name:8s}: {r['iterations']} "
-                  f"iterations, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
-                  f"{1e3 * r['per_iteration_s']:.1f} ms/iteration, objective "
-                  f"{r['objective']:.6g}, {r['status']}")
-        print(f"   ocp / faster floor: {row['ocp_over_floor']:.2f}", flush=True)
+        print(f"{muscles:2d} muscles ({args.scaling}): median {row['median_iterations']} "
+              f"iterations, {row['median_total_s']:.2f} s, "
+              f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration, ocp / floor "
+              f"{row['median_ocp_over_floor']:.2f}", flush=True)
     ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[1], k[0]))]
     write_json(args.out, {"tolerance": TOLERANCE, "rows": ordered})
 

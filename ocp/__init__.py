@@ -17,6 +17,7 @@ from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .problem import FreeTime, OptimalControlProblem
 from .settings import SolverSettings
 from .solution import Solution, SolveError
+from .static_guess import StaticGuess, StaticGuessError
 from .transcriptions import (HermiteSimpson, MultipleShooting, Radau, Transcription,
                              Trapezoidal)
 
@@ -24,5 +25,5 @@ __all__ = [
     "OptimalControlProblem", "FreeTime", "Solution", "SolveError",
     "Goal", "FinalTime", "Integral", "Effort", "Tracking", "Endpoint",
     "Transcription", "Trapezoidal", "HermiteSimpson", "Radau", "MultipleShooting",
-    "SolverSettings", "solve_many", "BatchResult",
+    "SolverSettings", "solve_many", "BatchResult", "StaticGuess", "StaticGuessError",
 ]

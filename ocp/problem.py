@@ -12,6 +12,7 @@ import numpy as np
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
 from .scaling import check_nominal, nominal_values
+from .static_guess import static_optimization_guess
 from .settings import SolverSettings
 from .solution import Solution, SolveError
 from .transcriptions import make_transcription, map_over_points
@@ -476,6 +477,8 @@ class OptimalControlProblem:
         return lower, upper
 
     def _default_guess(self, kind, tau, n):
+        if kind == "xdot":
+            return self._rate_guess(tau, n)
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
                  "u": self.dae.control_names}.get(kind)
         if names is None:
@@ -499,6 +502,28 @@ class OptimalControlProblem:
             elif kind == "u" and np.isfinite(lower[i]) and np.isfinite(upper[i]):
                 guess[i] = 0.5 * (lower[i] + upper[i])      # mid-range control
         return np.minimum(np.maximum(guess, lower), upper)
+
+    def _rate_guess(self, tau, n):
+        """The guessed rates: the time derivative of a state's ``set_guess``
+        samples, 0 for the other states (a guess consistent with the guessed
+        motion)."""
+        rates = np.zeros(n)
+        t = self.t_initial + tau * (self._final_time_guess() - self.t_initial)
+        for i, name in enumerate(self.dae.state_names[:n]):
+            if name in self.guesses and self.guesses[name][0].size > 1:
+                times, values = self.guesses[name]
+                rates[i] = np.interp(t, times, np.gradient(values, times))
+        return rates
+
+    def guess_from_static_optimization(self, motion=None, samples=None):
+        """Guess the states, algebraics and controls that are not part of
+        the guessed ``motion`` (default: the states with a ``set_guess``) by
+        the muscle-redundancy problem along it: least squares excitations
+        with every muscle's equilibrium solved (:mod:`ocp.static_guess`).
+        Sets those guesses and returns the :class:`~ocp.static_guess.StaticGuess`;
+        raises :class:`~ocp.static_guess.StaticGuessError` (setting
+        nothing) when it does not succeed."""
+        return static_optimization_guess(self, motion, samples)
 
     def _numeric(self, nlp):
         """Bounds and default guess of the decision variables, from the
