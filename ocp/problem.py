@@ -11,9 +11,9 @@ import numpy as np
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
-from .scaling import check_nominal, nominal_values
+from .scaling import nominal_values
 from .static_guess import static_optimization_guess
-from .settings import SolverSettings
+from .settings import SolverSettings, check_nominal
 from .solution import Solution, SolveError
 from .transcriptions import make_transcription, map_over_points
 

@@ -23,31 +23,7 @@ not scaled (nominal 1).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-
-#: Accepted values of the ``scaling`` argument of ``solve``.
-SCALINGS = ("none", "nominal")
-
-
-def check_scaling(scaling) -> str:
-    if scaling not in SCALINGS:
-        raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
-    return scaling
-
-
-def check_nominal(name, value) -> float:
-    """``value`` as a float in (0, inf), else a ValueError naming ``name``."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"nominal value of {name!r} must be a number in (0, inf), "
-                         f"got {value!r}") from None
-    if not (number > 0 and math.isfinite(number)):
-        raise ValueError(f"nominal value of {name!r} must be in (0, inf), got {value!r}")
-    return number
-
 
 def _largest(values):
     """The largest finite magnitude in ``values`` (0 if none)."""

@@ -7,8 +7,6 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-from .scaling import check_scaling
-
 #: The constraint tolerance when none is given: never looser than this,
 #: whatever the optimality tolerance.
 DEFAULT_CONSTRAINT_TOLERANCE = 1e-6
@@ -22,6 +20,21 @@ def _positive_finite(value, name):
     if not (number > 0 and math.isfinite(number)):
         raise ValueError(f"{name} must be in (0, inf), got {value!r}")
     return number
+
+
+#: Accepted values of ``scaling`` (:mod:`ocp.scaling`).
+SCALINGS = ("none", "nominal")
+
+
+def check_scaling(scaling) -> str:
+    if scaling not in SCALINGS:
+        raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
+    return scaling
+
+
+def check_nominal(name, value) -> float:
+    """A nominal value of variable ``name``: a float in (0, inf)."""
+    return _positive_finite(value, f"nominal value of {name!r}")
 
 
 @dataclass(frozen=True)
