@@ -62,7 +62,7 @@ class TranscribedNLP:
         n = self.w.numel()
         scaled, nominal = self.symbols.sym("w_scaled", n), self.symbols.sym("nominal", n)
         unscaled = ca.Function("unscaled_nlp", [self.w, self.P], [self.f, self.g])
-        f, g = unscaled(nominal * scaled, self.P)
+        f, g = unscaled.call([nominal * scaled, self.P], True, False)   # inlined
         return {"x": scaled, "p": ca.vertcat(self.P, nominal), "f": f, "g": g}
 
     def cached(self, name, make):
