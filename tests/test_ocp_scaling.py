@@ -97,3 +97,10 @@ def test_bad_scaling_is_refused():
         SolverSettings(scaling="gradient")
     with pytest.raises(ValueError, match="scaling must be one of"):
         hanging_muscle_problem(built_from="dae").solve(quiet=True, scaling=None)
+
+
+def test_scaling_keeps_the_radau_optimum():
+    """Radau's blocks (an initial point with a state only) scale too."""
+    solutions = [hanging_muscle_problem(built_from="dae", transcription="radau").solve(
+        quiet=True, tolerance=1e-8, scaling=scaling) for scaling in ("none", "nominal")]
+    assert solutions[1].t_final == pytest.approx(solutions[0].t_final, rel=1e-7)
