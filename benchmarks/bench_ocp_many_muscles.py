@@ -15,12 +15,19 @@ the residual, as ocp builds problems this size); the floor is the faster.  With
 ``--scaling nominal`` both solve in variables divided by the nominal values
 ``ocp`` derives (:mod:`ocp.scaling`): the floor takes them as numbers.
 
-Each muscle count is run ``--repeat`` times, ocp and floors alternating; the
-table holds medians, iterations, time per iteration and ours / floor.
+Iteration counts on this problem are chaotic (a different excitation guess
+of the same problem changes them by up to 2x), so each muscle count is
+solved from several guesses (``--guesses``, the model's excitation, its
+muscle lengths in equilibrium there), ocp and floors alternating; rows hold
+the medians over the guesses, iterations, time per iteration and ocp / floor
+(the faster floor, per guess).  ``--start static`` guesses the circle's
+motion and, along it, muscle lengths and excitations by
+``guess_from_static_optimization`` (its time included; no floor).
+
 Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
-[--scaling none|nominal] [--repeat 3]``.  Rows are merged into
-``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles and
-scaling), so that large counts can be run one at a time.
+[--scaling none|nominal] [--start model|static] [--floors MX SX]``.  Rows
+are merged into ``benchmarks/results/ocp_many_muscles.json`` (keyed by
+muscles, scaling and start), so that large counts can be run one at a time.
 """
 
 from __future__ import annotations
@@ -123,15 +130,38 @@ def problem_nominal(problem, scaling):
                                    scaling)
 
 
-def fresh_problem(muscles, guess):
+def fresh_problem(muscles, guess, start="model"):
+    """The circle problem with the model's excitation ``guess`` (its muscle
+    lengths in equilibrium there); ``start='static'`` also guesses the
+    circle's positions and velocities and, along them, the muscle lengths
+    and excitations by static optimization (``guess_from_static_optimization``)."""
     bench_ocp_scaling.EXCITATION = guess
-    return circle_problem(muscles, INTERVALS)
+    problem = circle_problem(muscles, INTERVALS)
+    if start == "static":
+        t = np.linspace(0, 1, 201)
+        omega = 2 * np.pi
+        circle = {"position.x": 0.01 * np.sin(omega * t),
+                  "position.y": 0.01 * (1 - np.cos(omega * t)),
+                  "velocity.x": 0.01 * omega * np.cos(omega * t),
+                  "velocity.y": 0.01 * omega * np.sin(omega * t),
+                  "position.z": 0 * t, "velocity.z": 0 * t}
+        for name, values in circle.items():
+            problem.set_guess(f"mass.{name}", values, t)
+        for name in problem.dae.control_names:
+            problem.guesses.pop(name)
+        problem.guess_from_static_optimization(motion=[f"mass.{name}" for name in circle])
+    return problem
 
 
 def time_floor(muscles, scaling, guess, symbols):
+    """Build + solve of the floor: the model and its DAE (as ocp's time
+    includes them) and the hand-written NLP; ocp's nominal values, numbers
+    the floor is given, are computed off the clock."""
     start = time.perf_counter()
     problem = fresh_problem(muscles, guess)
+    paused = time.perf_counter()
     nominal = problem_nominal(problem, scaling)
+    start += time.perf_counter() - paused
     nlp, arguments = floor_nlp(problem, nominal, symbols)
     solver = ca.nlpsol("floor", "ipopt", nlp, settings().nlpsol_options())
     built = time.perf_counter()
@@ -142,9 +172,9 @@ def time_floor(muscles, scaling, guess, symbols):
             "status": solver.stats()["return_status"]}
 
 
-def time_ours(muscles, scaling, guess):
+def time_ours(muscles, scaling, guess, start_from="model"):
     start = time.perf_counter()
-    problem = fresh_problem(muscles, guess)
+    problem = fresh_problem(muscles, guess, start_from)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
                              raise_on_failure=False)
     done = time.perf_counter()
@@ -165,42 +195,48 @@ def main():
     parser.add_argument("--guesses", type=float, nargs="+", default=[0.15, 0.2, 0.25],
                         help="excitation guesses (the model's excitation, its muscle lengths "
                              "in equilibrium there)")
-    parser.add_argument("--floors", nargs="+", choices=["MX", "SX"], default=["MX", "SX"])
+    parser.add_argument("--floors", nargs="*", choices=["MX", "SX"], default=["MX", "SX"])
+    parser.add_argument("--start", choices=["model", "static"], default="model",
+                        help="'static': static-optimization guess along the circle (no floor)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_many_muscles.json"))
     args = parser.parse_args()
     rows = {}
     if os.path.exists(args.out):
         with open(args.out) as fh:
-            rows = {(r["muscles"], r["scaling"]): r for r in json.load(fh)["rows"]}
+            rows = {(r["muscles"], r["scaling"], r["start"]): r for r in json.load(fh)["rows"]}
+    floors = args.floors if args.start == "model" else []
     for muscles in args.muscles:
         runs = []
         for guess in args.guesses:
-            run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess)}
-            for name in args.floors:
+            run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start)}
+            for name in floors:
                 run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
                                                   getattr(ca, name))
-            floor = min(run[f"floor_{name}"]["total_s"] for name in args.floors)
-            run["ocp_over_floor"] = run["ocp"]["total_s"] / floor
+            floor = min((run[f"floor_{name}"]["total_s"] for name in floors), default=None)
+            run["ocp_over_floor"] = run["ocp"]["total_s"] / floor if floor else None
             runs.append(run)
             print(f"{muscles:2d} muscles ({args.scaling}, guess {guess}): " + "; ".join(
                 f"{name} {r['iterations']} it, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
                 f"{r['objective']:.6g}" for name, r in run.items() if isinstance(r, dict))
-                + f"; ocp / floor {run['ocp_over_floor']:.2f}", flush=True)
+                + (f"; ocp / floor {run['ocp_over_floor']:.2f}" if floors else ""), flush=True)
         ocp_runs = [run["ocp"] for run in runs]
         row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
+               "start": args.start,
                "load_average": os.getloadavg(),
                "median_iterations": median_of(ocp_runs, "iterations"),
                "median_total_s": median_of(ocp_runs, "total_s"),
                "median_per_iteration_s": statistics.median(
                    r["total_s"] / max(r["iterations"], 1) for r in ocp_runs),
-               "median_ocp_over_floor": median_of(runs, "ocp_over_floor"), "runs": runs}
-        rows[(muscles, args.scaling)] = row
-        print(f"{muscles:2d} muscles ({args.scaling}): median {row['median_iterations']} "
+               "median_ocp_over_floor": median_of(runs, "ocp_over_floor") if floors else None,
+               "runs": runs}
+        rows[(muscles, args.scaling, args.start)] = row
+        print(f"{muscles:2d} muscles ({args.scaling}, {args.start}): median {row['median_iterations']} "
               f"iterations, {row['median_total_s']:.2f} s, "
-              f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration, ocp / floor "
-              f"{row['median_ocp_over_floor']:.2f}", flush=True)
-    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[1], k[0]))]
+              f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration"
+              + (f", ocp / floor {row['median_ocp_over_floor']:.2f}" if floors else ""),
+              flush=True)
+    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[1], k[2], k[0]))]
     write_json(args.out, {"tolerance": TOLERANCE, "rows": ordered})
 
 
