@@ -92,3 +92,25 @@ def test_a_failed_static_optimization_sets_nothing():
         static_optimization_guess(problem, max_iterations=1)
     assert problem.guesses == before
     assert "m0.excitation" in error.value.result.values      # the last iterate
+
+
+def test_set_guess_samples_also_guess_the_rate():
+    problem = OptimalControlProblem(star_model(2).dae().to_implicit_dae(), t_final=1.0,
+                                    intervals=4)
+    t = np.linspace(0, 1, 201)
+    problem.set_guess("mass.position.x", 0.01 * np.sin(2 * np.pi * t), t)
+    built = problem.build()
+    names = problem.dae.state_names
+    x_index, v_index = names.index("mass.position.x"), names.index("mass.velocity.x")
+    offset, checked = 0, 0
+    for kind, symbol, tau in built["blocks"]:
+        if kind == "xdot":
+            rate = built["w0"][offset:offset + symbol.numel()]
+            exact = 0.01 * 2 * np.pi * np.cos(2 * np.pi * tau)
+            # central differences of the samples inside (error ~ dt^2 x''' / 6 = 1e-5),
+            # one-sided at the ends
+            assert rate[x_index] == pytest.approx(exact, abs=5e-5 if 0 < tau < 1 else 2e-3)
+            assert rate[v_index] == 0.0                      # no guess: no rate
+            checked += 1
+        offset += symbol.numel()
+    assert checked == 9
