@@ -13,7 +13,9 @@ from symmuscle.simulation.units import model_units
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
-from .settings import SolverSettings
+from .scaling import nominal_values
+from .static_guess import static_optimization_guess
+from .settings import SolverSettings, check_nominal
 from .solution import Solution, SolveError
 from .transcriptions import make_transcription, map_over_points
 
@@ -223,6 +225,7 @@ class OptimalControlProblem:
         self.initial_bounds = {}
         self.final_bounds = {}
         self.guesses = {}
+        self.nominals = {}        # name or ("rate", name) -> nominal value (set_nominal)
         self.parameter_values = np.array(self.dae.parameter_values, dtype=float)
         self.estimated = {}       # parameter name -> (lower, upper, guess)
         self.goals = []
@@ -293,6 +296,20 @@ class OptimalControlProblem:
             times = np.array([self.t_initial, self._final_time_guess()])
             values = np.repeat(values, 2)
         self.guesses[name] = (np.asarray(times, dtype=float).reshape(-1), values)
+        return self
+
+    def set_nominal(self, name, value, rate=None):
+        """The typical magnitude of a state, algebraic or control (and of a
+        state's rate) for ``solve(scaling='nominal')``, instead of the one
+        derived from the guess and bounds (:mod:`ocp.scaling`); both must be
+        in (0, inf).  Numbers only: no rebuild is needed."""
+        kind = self._check_variable(name)
+        value = check_nominal(name, value)
+        if rate is not None:
+            if kind != "x":
+                raise ValueError(f"{name!r} is not a state: it has no rate to scale")
+            self.nominals[("rate", name)] = check_nominal(f"rate of {name}", rate)
+        self.nominals[name] = value
         return self
 
     def set_parameter(self, name, value):
@@ -465,6 +482,8 @@ class OptimalControlProblem:
         return lower, upper
 
     def _default_guess(self, kind, tau, n):
+        if kind == "xdot":
+            return self._rate_guess(tau, n)
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
                  "u": self.dae.control_names}.get(kind)
         if names is None:
@@ -488,6 +507,28 @@ class OptimalControlProblem:
             elif kind == "u" and np.isfinite(lower[i]) and np.isfinite(upper[i]):
                 guess[i] = 0.5 * (lower[i] + upper[i])      # mid-range control
         return np.minimum(np.maximum(guess, lower), upper)
+
+    def _rate_guess(self, tau, n):
+        """The guessed rates: the time derivative of a state's ``set_guess``
+        samples, 0 for the other states (a guess consistent with the guessed
+        motion)."""
+        rates = np.zeros(n)
+        t = self.t_initial + tau * (self._final_time_guess() - self.t_initial)
+        for i, name in enumerate(self.dae.state_names[:n]):
+            if name in self.guesses and self.guesses[name][0].size > 1:
+                times, values = self.guesses[name]
+                rates[i] = np.interp(t, times, np.gradient(values, times))
+        return rates
+
+    def guess_from_static_optimization(self, motion=None, samples=None):
+        """Guess the states, algebraics and controls that are not part of
+        the guessed ``motion`` (default: the states with a ``set_guess``) by
+        the muscle-redundancy problem along it: least squares excitations
+        with every muscle's equilibrium solved (:mod:`ocp.static_guess`).
+        Sets those guesses and returns the :class:`~ocp.static_guess.StaticGuess`;
+        raises :class:`~ocp.static_guess.StaticGuessError` (setting
+        nothing) when it does not succeed."""
+        return static_optimization_guess(self, motion, samples)
 
     def _numeric(self, nlp):
         """Bounds and default guess of the decision variables, from the
@@ -520,7 +561,7 @@ class OptimalControlProblem:
     # -- solving ---------------------------------------------------------------
     def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
               constraint_tolerance=None, max_iterations=3000, solver="ipopt", options=None,
-              raise_on_failure=True, expand=False) -> Solution:
+              raise_on_failure=True, expand=False, scaling="none") -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``tolerance`` is the optimality tolerance; ``constraint_tolerance``
@@ -544,10 +585,13 @@ class OptimalControlProblem:
         ``stats['build_time']`` is 0 when nothing had to be built.
         ``expand=True`` turns the problem's MX graph into one SX graph before
         solving; slower to build and, on the problems measured so far, not
-        faster overall.
+        faster overall.  ``scaling='nominal'`` divides every variable by a
+        nominal value for the solver (:mod:`ocp.scaling`,
+        :meth:`set_nominal`); 'none' (default) leaves them as they are.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
-                                  expand, options or {}, objective_scaling=self.intervals)
+                                  expand, options or {}, objective_scaling=self.intervals,
+                                  scaling=scaling)
         start = time.perf_counter()
         nlp = self._symbolic_nlp()
         solver_fn, _ = nlp.solver(settings)
@@ -556,9 +600,13 @@ class OptimalControlProblem:
         if initial_guess is not None:
             w0 = self._guess_from(initial_guess, nlp)
         parameters = nlp.parameter_values()
-        result = solver_fn(x0=w0, p=parameters, lbx=lbw, ubx=ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+        nominal = self._nominal_values(nlp, w0, lbw, ubw, settings.scaling)
+        solver_parameters = parameters if settings.scaling == "none" else \
+            np.concatenate([parameters, nominal])
+        result = solver_fn(x0=w0 / nominal, p=solver_parameters,
+                           lbx=lbw / nominal, ubx=ubw / nominal, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = dict(solver_fn.stats())
-        w_opt = np.asarray(result["x"]).ravel()
+        w_opt = np.asarray(result["x"]).ravel() * nominal
         violation = TranscribedNLP.violation(w_opt, np.asarray(result["g"]).ravel(), lbw, ubw,
                                              nlp.lbg, nlp.ubg)
         stats.update(build_time=build_time, constraint_violation=violation,
@@ -574,6 +622,15 @@ class OptimalControlProblem:
         if not stats.get("success", False) and raise_on_failure:
             raise SolveError(stats.get("return_status", "unknown"), solution)
         return solution
+
+    def _nominal_values(self, nlp, w0, lbw, ubw, scaling):
+        """The solver's variable scale ``D`` (ones unless ``scaling='nominal'``)."""
+        if scaling == "none":
+            return np.ones(len(w0))
+        names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
+                 "u": self.dae.control_names}
+        duration = self._final_time_guess() - self.t_initial
+        return nominal_values(nlp.blocks, len(w0), names, duration, w0, lbw, ubw, self.nominals)
 
     def _guess_from(self, solution, nlp):
         """Interpolate an earlier solution onto this problem's variables."""

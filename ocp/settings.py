@@ -22,6 +22,21 @@ def _positive_finite(value, name):
     return number
 
 
+#: Accepted values of ``scaling`` (:mod:`ocp.scaling`).
+SCALINGS = ("none", "nominal")
+
+
+def check_scaling(scaling) -> str:
+    if scaling not in SCALINGS:
+        raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
+    return scaling
+
+
+def check_nominal(name, value) -> float:
+    """A nominal value of variable ``name``: a float in (0, inf)."""
+    return _positive_finite(value, f"nominal value of {name!r}")
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """What a solve is asked to achieve.
@@ -35,6 +50,8 @@ class SolverSettings:
     * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default);
     * ``options``: extra ``nlpsol`` options, merged over the ones derived here
       (a nested dict such as ``{"ipopt": {...}}`` updates that dict);
+    * ``scaling``: 'none' or 'nominal' (variables divided by nominal
+      values, :mod:`ocp.scaling`);
     * ``objective_scaling``: Ipopt's ``obj_scaling_factor``.  A transcribed
       problem passes its number of mesh intervals N: every per-point entry of
       the Lagrangian gradient carries a quadrature weight h ~ T/N, so an
@@ -52,6 +69,7 @@ class SolverSettings:
     expand: bool = False
     options: dict = field(default_factory=dict)
     objective_scaling: float = 1.0
+    scaling: str = "none"
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -73,6 +91,7 @@ class SolverSettings:
         set_(self, "options", dict(self.options or {}))
         set_(self, "objective_scaling",
              _positive_finite(self.objective_scaling, "objective_scaling"))
+        check_scaling(self.scaling)
 
     def nlpsol_options(self) -> dict:
         """The options passed to ``casadi.nlpsol``."""
@@ -100,4 +119,5 @@ class SolverSettings:
 
     def key(self):
         """A hashable summary: equal keys give the same solver."""
-        return repr(sorted(self.nlpsol_options().items(), key=lambda item: item[0]))
+        return repr((self.scaling, sorted(self.nlpsol_options().items(),
+                                          key=lambda item: item[0])))

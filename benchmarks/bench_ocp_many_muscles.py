@@ -1,0 +1,244 @@
+"""Many muscles: iterations, time and time per iteration of the star
+benchmark against the floor, a hand-written CasADi NLP.
+
+The problem is ``bench_ocp_scaling.circle_problem(n, 50)``: a particle
+pulled by ``n`` Millard2012 compliant-tendon muscles tracks a 1 cm circle
+(Hermite-Simpson, 50 intervals, tolerance 1e-6).  For each muscle count it
+is solved by ``ocp`` (build + solve) and by the floor: the same NLP written
+directly with ``casadi.nlpsol`` in SX (the same variables in the same order,
+x, xdot, u at the nodes and midpoints; the same constraints in the same
+order, Simpson and Hermite defects and midpoint controls per interval, then
+the DAE residual at every point; the same objective, bounds, guess and
+Ipopt options), as in ``bench_ocp_floor.py`` for the hanging muscle, once
+in SX (residual inlined at every point) and once in MX (one mapped call of
+the residual, as ocp builds problems this size); the floor is the faster.  With
+``--scaling nominal`` both solve in variables divided by the nominal values
+``ocp`` derives (:mod:`ocp.scaling`): the floor takes them as numbers.
+
+Iteration counts on this problem are chaotic (a different excitation guess
+of the same problem changes them by up to 2x), so each muscle count is
+solved from several guesses (``--guesses``, the model's excitation, its
+muscle lengths in equilibrium there), ocp and floors alternating; rows hold
+the medians over the guesses, iterations, time per iteration and ocp / floor
+(the faster floor, per guess).  ``--start static`` guesses the circle's
+motion and, along it, muscle lengths and excitations by
+``guess_from_static_optimization`` (its time included; no floor).
+
+Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
+[--scaling none|nominal] [--start model|static] [--floors MX SX]``.  Rows
+are merged into ``benchmarks/results/ocp_many_muscles.json`` (keyed by
+muscles, scaling and start), so that large counts can be run one at a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+
+import casadi as ca
+import numpy as np
+
+import bench_ocp_scaling
+from bench_ocp_scaling import circle_problem
+from common import write_json
+from ocp.settings import SolverSettings
+
+INTERVALS = 50
+TOLERANCE = 1e-6
+
+
+def settings(scaling="none"):
+    return SolverSettings(TOLERANCE, quiet=True, objective_scaling=INTERVALS, scaling=scaling)
+
+
+def floor_nlp(problem, nominal, symbols=ca.SX):
+    """``problem``'s Hermite-Simpson NLP written out by hand in ``symbols``
+    (SX: the residual inlined at every point; MX: one mapped call of it), in
+    variables ``w / nominal``; returns the nlpsol problem and its numeric
+    arguments (bounds and guess from the problem's numbers)."""
+    dae = problem.dae
+    residual = dae.residual_function()
+    nx, nu, n = dae.nx, dae.nu, problem.intervals
+    duration = problem.t_final - problem.t_initial
+    h = duration / n
+    count = 2 * n + 1                       # nodes and midpoints, in time order
+    taus = np.arange(count) / (2 * n)
+    order = [0] + [j for k in range(n) for j in (2 * k + 1, 2 * k + 2)]   # ocp's order
+    scaled = symbols.sym("w", count * (2 * nx + nu))
+    w = scaled * ca.DM(nominal)
+    x, xdot, u = {}, {}, {}
+    offset = 0
+    for j in order:
+        x[j], xdot[j], u[j] = (w[offset:offset + nx], w[offset + nx:offset + 2 * nx],
+                               w[offset + 2 * nx:offset + 2 * nx + nu])
+        offset += 2 * nx + nu
+    p = ca.DM(problem.parameter_values)
+    g = []
+    for k in range(n):
+        a, m, b = 2 * k, 2 * k + 1, 2 * k + 2
+        g += [x[b] - x[a] - h / 6 * (xdot[a] + 4 * xdot[m] + xdot[b]),
+              x[m] - (x[a] + x[b]) / 2 - h / 8 * (xdot[a] - xdot[b]), u[m] - (u[a] + u[b]) / 2]
+    times = [problem.t_initial + taus[j] * duration for j in order]
+    residuals = residual.map(count)(ca.horzcat(*[xdot[j] for j in order]),
+                                    ca.horzcat(*[x[j] for j in order]), symbols(0, count),
+                                    ca.horzcat(*[u[j] for j in order]), ca.repmat(p, 1, count),
+                                    ca.DM(times).T)
+    g.append(ca.vec(residuals))
+    weights = {j: (h / 6 if j in (0, count - 1) else (4 * h / 6 if j % 2 else 2 * h / 6))
+               for j in order}
+    f = 0
+    for goal in problem.goals:              # tracking goals (mean squared) and the effort
+        if hasattr(goal, "variable"):
+            i = dae.state_names.index(goal.variable)
+            total = sum(weights[j] * (x[j][i] - goal.reference(problem.t_initial + taus[j]
+                                                              * duration)) ** 2 for j in order)
+            f += goal.weight * total / duration
+        else:
+            f += goal.weight * sum(weights[j] * ca.sumsqr(u[j]) for j in order)
+    arguments = floor_numbers(problem, order, taus, nominal)
+    return {"x": scaled, "f": f, "g": ca.vertcat(*g)}, arguments
+
+
+def floor_numbers(problem, order, taus, nominal):
+    """Bounds and guess of the floor's variables, written out: excitations
+    in [0, 1] at the model's excitation, the initial position and velocity
+    fixed at 0, the other states at the model's initial state."""
+    dae = problem.dae
+    fixed_at_start = {i for i, name in enumerate(dae.state_names) if name.startswith("mass.")}
+    lbw, ubw, w0 = [], [], []
+    for j in order:
+        lx, ux = np.full(dae.nx, -np.inf), np.full(dae.nx, np.inf)
+        if taus[j] == 0:
+            for i in fixed_at_start:
+                lx[i] = ux[i] = 0.0
+        x0 = np.array(dae.initial_state, dtype=float)
+        u0 = np.array([problem.guesses[name][1][0] for name in dae.control_names])
+        lbw += [lx, np.full(dae.nx, -np.inf), np.zeros(dae.nu)]
+        ubw += [ux, np.full(dae.nx, np.inf), np.ones(dae.nu)]
+        w0 += [np.clip(x0, lx, ux), np.zeros(dae.nx), u0]
+    lbw, ubw, w0 = (np.concatenate(v) / nominal for v in (lbw, ubw, w0))
+    return dict(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
+
+
+def problem_nominal(problem, scaling):
+    """The nominal values ocp uses for this problem's variables."""
+    built = problem.build()
+    return problem._nominal_values(built["nlp"], built["w0"], built["lbw"], built["ubw"],
+                                   scaling)
+
+
+def fresh_problem(muscles, guess, start="model"):
+    """The circle problem with the model's excitation ``guess`` (its muscle
+    lengths in equilibrium there); ``start='static'`` also guesses the
+    circle's positions and velocities and, along them, the muscle lengths
+    and excitations by static optimization (``guess_from_static_optimization``)."""
+    bench_ocp_scaling.EXCITATION = guess
+    problem = circle_problem(muscles, INTERVALS)
+    if start == "static":
+        t = np.linspace(0, 1, 201)
+        omega = 2 * np.pi
+        circle = {"position.x": 0.01 * np.sin(omega * t),
+                  "position.y": 0.01 * (1 - np.cos(omega * t)),
+                  "velocity.x": 0.01 * omega * np.cos(omega * t),
+                  "velocity.y": 0.01 * omega * np.sin(omega * t),
+                  "position.z": 0 * t, "velocity.z": 0 * t}
+        for name, values in circle.items():
+            problem.set_guess(f"mass.{name}", values, t)
+        for name in problem.dae.control_names:
+            problem.guesses.pop(name)
+        problem.guess_from_static_optimization(motion=[f"mass.{name}" for name in circle])
+    return problem
+
+
+def time_floor(muscles, scaling, guess, symbols):
+    """Build + solve of the floor: the model and its DAE (as ocp's time
+    includes them) and the hand-written NLP; ocp's nominal values, numbers
+    the floor is given, are computed off the clock."""
+    start = time.perf_counter()
+    problem = fresh_problem(muscles, guess)
+    paused = time.perf_counter()
+    nominal = problem_nominal(problem, scaling)
+    start += time.perf_counter() - paused
+    nlp, arguments = floor_nlp(problem, nominal, symbols)
+    solver = ca.nlpsol("floor", "ipopt", nlp, settings().nlpsol_options())
+    built = time.perf_counter()
+    result = solver(**arguments)
+    done = time.perf_counter()
+    return {"build_s": built - start, "solve_s": done - built, "total_s": done - start,
+            "objective": float(result["f"]), "iterations": solver.stats()["iter_count"],
+            "status": solver.stats()["return_status"]}
+
+
+def time_ours(muscles, scaling, guess, start_from="model"):
+    start = time.perf_counter()
+    problem = fresh_problem(muscles, guess, start_from)
+    solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
+                             raise_on_failure=False)
+    done = time.perf_counter()
+    build = solution.stats["build_time"]
+    return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
+            "objective": solution.objective, "iterations": solution.iterations,
+            "status": solution.stats["return_status"]}
+
+
+def median_of(runs, key):
+    return statistics.median(run[key] for run in runs)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--muscles", type=int, nargs="+", default=[1, 2, 4, 8])
+    parser.add_argument("--scaling", choices=["none", "nominal"], default="none")
+    parser.add_argument("--guesses", type=float, nargs="+", default=[0.15, 0.2, 0.25],
+                        help="excitation guesses (the model's excitation, its muscle lengths "
+                             "in equilibrium there)")
+    parser.add_argument("--floors", nargs="*", choices=["MX", "SX"], default=["MX", "SX"])
+    parser.add_argument("--start", choices=["model", "static"], default="model",
+                        help="'static': static-optimization guess along the circle (no floor)")
+    parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
+                                                      "ocp_many_muscles.json"))
+    args = parser.parse_args()
+    rows = {}
+    if os.path.exists(args.out):
+        with open(args.out) as fh:
+            rows = {(r["muscles"], r["scaling"], r["start"]): r for r in json.load(fh)["rows"]}
+    floors = args.floors if args.start == "model" else []
+    for muscles in args.muscles:
+        runs = []
+        for guess in args.guesses:
+            run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start)}
+            for name in floors:
+                run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
+                                                  getattr(ca, name))
+            floor = min((run[f"floor_{name}"]["total_s"] for name in floors), default=None)
+            run["ocp_over_floor"] = run["ocp"]["total_s"] / floor if floor else None
+            runs.append(run)
+            print(f"{muscles:2d} muscles ({args.scaling}, guess {guess}): " + "; ".join(
+                f"{name} {r['iterations']} it, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
+                f"{r['objective']:.6g}" for name, r in run.items() if isinstance(r, dict))
+                + (f"; ocp / floor {run['ocp_over_floor']:.2f}" if floors else ""), flush=True)
+        ocp_runs = [run["ocp"] for run in runs]
+        row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
+               "start": args.start,
+               "load_average": os.getloadavg(),
+               "median_iterations": median_of(ocp_runs, "iterations"),
+               "median_total_s": median_of(ocp_runs, "total_s"),
+               "median_per_iteration_s": statistics.median(
+                   r["total_s"] / max(r["iterations"], 1) for r in ocp_runs),
+               "median_ocp_over_floor": median_of(runs, "ocp_over_floor") if floors else None,
+               "runs": runs}
+        rows[(muscles, args.scaling, args.start)] = row
+        print(f"{muscles:2d} muscles ({args.scaling}, {args.start}): median {row['median_iterations']} "
+              f"iterations, {row['median_total_s']:.2f} s, "
+              f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration"
+              + (f", ocp / floor {row['median_ocp_over_floor']:.2f}" if floors else ""),
+              flush=True)
+    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[1], k[2], k[0]))]
+    write_json(args.out, {"tolerance": TOLERANCE, "rows": ordered})
+
+
+if __name__ == "__main__":
+    main()
