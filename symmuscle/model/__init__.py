@@ -9,12 +9,13 @@ controllers; ``MechModel.dae()`` turns it into one implicit DAE residual
 from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import AxialSpring, Muscle
 from .coordinate_forces import CoordinateLimitForce
-from .coordinates import Coordinate
-from .joints import (FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint, SolidJoint,
-                     SphericalJoint, UniversalJoint)
+from .coordinates import Coordinate, CoordinateCoupler
+from .joints import (CustomJoint, FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint,
+                     SolidJoint, SphericalJoint, TransformAxis, UniversalJoint, opensim_joint)
 from .controllers import Controller, ExcitationController
 from .mech_model import MechModel
-from .path_functions import Constant, LinearFunction, PolynomialFunction
+from .path_functions import (Constant, LinearFunction, MultiplierFunction, NaturalCubicSpline,
+                             PiecewiseLinearFunction, PolynomialFunction, SimmSpline)
 from .paths import (ConditionalPathPoint, MovingPathPoint, MultiPointMuscle, MultiPointSpring,
                     PathPoint, moment_arms)
 from .points import FrameMarker, Particle, Point
@@ -31,9 +32,10 @@ __all__ = [
     "rotation_matrix", "quaternion_from_rotation",
     "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",
     "MovingPathPoint", "moment_arms", "Constant", "LinearFunction", "PolynomialFunction",
+    "SimmSpline", "NaturalCubicSpline", "PiecewiseLinearFunction", "MultiplierFunction",
     "RigidEllipsoid",
     "RigidCylinder", "RigidSphere",
-    "Coordinate", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
-    "SphericalJoint", "FreeJoint", "SolidJoint", "CoordinateActuator", "PointToPointActuator",
+    "Coordinate", "CoordinateCoupler", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
+    "SphericalJoint", "FreeJoint", "SolidJoint", "CustomJoint", "TransformAxis", "opensim_joint", "CoordinateActuator", "PointToPointActuator",
     "CoordinateLimitForce", "build_model",
 ]
