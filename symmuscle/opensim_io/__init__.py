@@ -105,6 +105,7 @@ from .defaults import OPENSIM_DEFAULTS
 from .functions import read_function
 from .mapping import SUPPORTED_CLASSES
 from .model_reader import OsimFrame, OsimFrames, OsimModelInfo, Unsupported, read_osim_model
+from .replace_muscles import replace_muscles
 from .reader import (OsimImportWarning, OsimMuscle, OsimPathPoint, muscle_from_osim,
                      read_osim_muscles)
 from .storage import StorageTable, read_storage, write_storage
@@ -117,4 +118,4 @@ __all__ = ["OsimMuscle", "OsimPathPoint", "OsimImportWarning", "read_osim_muscle
            "StorageTable", "read_storage", "write_storage", "opensim_paths", "symmuscle_names",
            "write_simulation_sto", "write_solution_sto", "read_tracking_reference",
            "XmlReadError", "parse_xml", "read_osim_model", "read_function", "OsimFrame",
-           "OsimFrames", "OsimModelInfo", "Unsupported"]
+           "OsimFrames", "OsimModelInfo", "Unsupported", "replace_muscles"]
