@@ -36,7 +36,7 @@ predictive squat-to-stand of Table 1), as posed here:
 
 The result JSON holds the final time, objective, Ipopt iterations, status, the
 wall time of ``study.solve()`` and the whole solution (times, states,
-controls) for comparison.
+controls, derivatives) for comparison.
 """
 
 import argparse
@@ -120,7 +120,8 @@ def build_study(model, intervals):
 
 
 def trajectory(solution):
-    """Times, states and controls of a MocoSolution as plain lists."""
+    """Times, states, controls and derivatives (implicit accelerations and
+    tendon-force rates) of a MocoSolution as plain lists."""
     times = [solution.getTime()[i] for i in range(solution.getNumTimes())]
     out = {"time": times, "states": {}, "controls": {}}
     for name in solution.getStateNames():
@@ -129,6 +130,8 @@ def trajectory(solution):
     for name in solution.getControlNames():
         column = solution.getControlMat(name)
         out["controls"][name] = [float(v) for v in column]
+    out["derivatives"] = {name: [float(v) for v in solution.getDerivativeMat(name)]
+                          for name in solution.getDerivativeNames()}
     return out
 
 

@@ -7,6 +7,8 @@ is computed with the same accuracy as the dynamics.
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
@@ -151,3 +153,27 @@ class Endpoint(Goal):
 
     def value(self, trajectory):
         return self.function(trajectory.initial() if self.at == "initial" else trajectory.final())
+
+
+class StateRateEffort(Integral):
+    """Integral of ``sum_i c_i (dx_i/dt)^2`` over named states ``x_i``: a
+    list of names (factors 1) or ``{name: factor c_i}``.  With the speeds,
+    Moco's ``minimize_implicit_multibody_accelerations``; with normalized
+    tendon forces, its ``minimize_implicit_auxiliary_derivatives``."""
+
+    name = "state_rate_effort"
+
+    def __init__(self, states, weight=1.0, name=None):
+        factors = dict(states) if isinstance(states, dict) else {s: 1.0 for s in states}
+        for state, factor in factors.items():
+            if not (math.isfinite(factor) and factor >= 0):
+                raise ValueError(f"factor of {state!r} must be in [0, inf), got {factor!r}")
+        self.factors = factors
+        super().__init__(self._integrand, weight, name)
+
+    def _integrand(self, values):
+        return sum(factor * values.derivative(state) ** 2
+                   for state, factor in self.factors.items())
+
+    def structure_key(self):
+        return (self.weight, tuple(sorted(self.factors.items())))
