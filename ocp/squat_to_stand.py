@@ -206,14 +206,15 @@ def moco_objective_terms(moco_result) -> dict:
     return terms
 
 
-def terms_on_trajectory(problem, moco_solution) -> dict:
-    """Our objective terms (weighted, by goal name, and their sum) evaluated
-    by the problem's own goal expressions on a Moco solution of the same
-    mesh: its states, controls, accelerations and tendon-force rates at our
-    points (same normalized times), coordinate rates from its speeds."""
+def decision_variables_of(problem, moco_solution):
+    """A Moco solution of the same mesh as values of the problem's NLP
+    variables: ``(nlp, w, p)``.  States, controls, accelerations and
+    tendon-force rates at our points (same normalized times), coordinate
+    rates from its speeds, activation rates from our activation law (the
+    activation rows of the residual are ``da/dt - rate``)."""
     built = problem.build()
-    nlp = built["nlp"]
-    names = our_names_of_moco(moco_solution, problem.dae.control_names)
+    nlp, dae = built["nlp"], problem.dae
+    names = our_names_of_moco(moco_solution, dae.control_names)
     times = np.asarray(moco_solution["time"], dtype=float)
     tau = (times - times[0]) / (times[-1] - times[0])
     columns = {"x": {}, "u": {}, "xdot": {}}
@@ -225,17 +226,57 @@ def terms_on_trajectory(problem, moco_solution) -> dict:
         columns["u"][name] = moco_solution["controls"][path]
     for path, name in names["rates"].items():
         columns["xdot"][name] = moco_solution["derivatives"][path]
-    kind_names = {"x": problem.dae.state_names, "xdot": problem.dae.state_names,
-                  "u": problem.dae.control_names}
-    w = []
+    kind_names = {"x": dae.state_names, "xdot": dae.state_names, "u": dae.control_names}
+    values = {}
     for kind, symbol, point_tau in nlp.blocks:
-        values = np.zeros(symbol.numel())
+        column = np.zeros(symbol.numel())
         for i, name in enumerate(kind_names.get(kind, [])):
             if name in columns[kind]:
-                values[i] = np.interp(point_tau, tau, columns[kind][name])
-        w.append(values)
+                column[i] = np.interp(point_tau, tau, columns[kind][name])
+        values[(kind, point_tau)] = column
+    residual = dae.residual_function()
+    activations = [i for i, name in enumerate(dae.state_names) if name.endswith(".activation")]
+    for (kind, point_tau), column in values.items():
+        if kind == "xdot":
+            x, u = values[("x", point_tau)], values[("u", point_tau)]
+            rows = np.asarray(residual(column, x, np.zeros(dae.nz), u,
+                                       problem.parameter_values, times[-1] * point_tau))
+            column[activations] -= rows.ravel()[activations]
+    w = [values[(kind, point_tau)] for kind, _, point_tau in nlp.blocks]
     if nlp.tf is not None:
         w.append([times[-1]])
+    return nlp, np.concatenate(w), built["p"]
+
+
+def terms_on_trajectory(problem, moco_solution) -> dict:
+    """Our objective terms (weighted, by goal name, and their sum) evaluated
+    by the problem's own goal expressions on a Moco solution of the same
+    mesh (:func:`decision_variables_of`)."""
+    nlp, w, p = decision_variables_of(problem, moco_solution)
     evaluate = ca.Function("goals", [nlp.w, nlp.P], [ca.vertcat(*nlp.goal_values)])
-    values = np.asarray(evaluate(np.concatenate(w), built["p"])).ravel()
+    values = np.asarray(evaluate(w, p)).ravel()
     return weighted_terms(problem, {goal.name: v for goal, v in zip(problem.goals, values)})
+
+
+def residual_on_trajectory(problem, moco_solution) -> dict:
+    """Our model's residual on a Moco solution, largest magnitude by kind of
+    row over the mesh points: ``'speed'`` (the generalized forces, N m, that
+    our dynamics lack to follow Moco's accelerations), ``'normalized_tendon_force'``
+    (muscle-tendon equilibrium, in Fo), ``'value'`` and ``'activation'``
+    (zero by construction)."""
+    nlp, w, _ = decision_variables_of(problem, moco_solution)
+    dae, points = problem.dae, nlp.disc.points
+    stack = ca.Function("points", [nlp.w], [ca.horzcat(*[pt.xdot for pt in points]),
+                                            ca.horzcat(*[pt.x for pt in points]),
+                                            ca.horzcat(*[pt.u for pt in points])])
+    xdot, x, u = (np.asarray(v) for v in stack(w))
+    n = len(points)
+    times = w[-1] * np.array([[pt.tau for pt in points]])
+    rows = np.asarray(dae.residual_function().map(n)(
+        xdot, x, np.zeros((dae.nz, n)), u,
+        np.repeat(np.reshape(problem.parameter_values, (-1, 1)), n, axis=1), times))
+    largest = {}
+    for i, name in enumerate(dae.state_names):
+        kind = name.rsplit(".", 1)[1]
+        largest[kind] = max(largest.get(kind, 0.0), float(np.max(np.abs(rows[i]))))
+    return largest
