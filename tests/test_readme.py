@@ -119,6 +119,10 @@ EXERCISED = {
     "--poses 20": "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
     "python tools/check_osim_paths.py MODEL.osim REF.json":
         "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
+    "python benchmarks/bench_squat_to_stand.py MODEL --repeat 2 --moco-python "
+    "/path/to/opensim-venv/bin/python":
+        "needs the third-party model squat_to_stand_4dof9musc.osim (the public "
+        "stanfordnmbl/mocopaper repository) and minutes of solving: not run by the tests",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
