@@ -123,6 +123,11 @@ EXERCISED = {
     "/path/to/opensim-venv/bin/python":
         "needs the third-party model squat_to_stand_4dof9musc.osim (the public "
         "stanfordnmbl/mocopaper repository) and minutes of solving: not run by the tests",
+    "/path/to/opensim-venv/bin/python tools/opensim_forward.py MODEL.osim REF.json "
+    "--write-model USED.osim":
+        "tests/test_osim_forces_forward.py::test_forward_tools_reproduce_the_reference",
+    "python tools/check_osim_forward.py REF.json":
+        "tests/test_osim_forces_forward.py::test_forward_tools_reproduce_the_reference",
     "python benchmarks/bench_curves.py": [[sys.executable, str(ROOT / "benchmarks" /
                                                                "bench_curves.py"),
                                            "--points", "1000", "--repeat", "1", "--no-jit",
