@@ -12,7 +12,9 @@ its terms, final time, peak resident memory of each process, the ratio of
 the medians, the relative differences of objective and final time, and the
 largest differences of the coordinate trajectories.  Our objective terms are
 also evaluated on Moco's own solution (``moco_terms_in_our_goals``): the two
-objectives are the same function when these reproduce Moco's terms.
+objectives are the same function when these reproduce Moco's terms; and our
+model's residual on it (``our_residual_on_moco_solution``, largest of each
+row): how far the two models are apart.
 
 The model is not part of this repository: take
 ``resources/squat_to_stand_4dof9musc.osim`` from
@@ -100,7 +102,8 @@ def comparison(ours, moco, model_path, intervals):
     import numpy as np
 
     from ocp.squat_to_stand import (moco_objective_terms, our_names_of_moco,
-                                    squat_to_stand_problem, terms_on_trajectory)
+                                    residual_on_trajectory, squat_to_stand_problem,
+                                    terms_on_trajectory)
 
     moco_solution = moco["solution"]
     moco_tau = np.asarray(moco_solution["time"]) / moco_solution["time"][-1]
@@ -119,6 +122,7 @@ def comparison(ours, moco, model_path, intervals):
         problem = squat_to_stand_problem(model_path, intervals=intervals)
         out["moco_terms"] = moco_objective_terms(moco)
         out["moco_terms_in_our_goals"] = terms_on_trajectory(problem, moco_solution)
+        out["our_residual_on_moco_solution"] = residual_on_trajectory(problem, moco_solution)
     return out
 
 

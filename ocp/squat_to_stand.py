@@ -259,11 +259,12 @@ def terms_on_trajectory(problem, moco_solution) -> dict:
 
 
 def residual_on_trajectory(problem, moco_solution) -> dict:
-    """Our model's residual on a Moco solution, largest magnitude by kind of
-    row over the mesh points: ``'speed'`` (the generalized forces, N m, that
-    our dynamics lack to follow Moco's accelerations), ``'normalized_tendon_force'``
-    (muscle-tendon equilibrium, in Fo), ``'value'`` and ``'activation'``
-    (zero by construction)."""
+    """Our model's residual on a Moco solution: ``{state: largest magnitude
+    of its row over the mesh points}``.  The ``.speed`` rows are the
+    generalized forces (N m) our dynamics lack to follow Moco's
+    accelerations, the ``.normalized_tendon_force`` rows the muscle-tendon
+    equilibria (in Fo); ``.value`` and ``.activation`` rows are zero by
+    construction."""
     nlp, w, _ = decision_variables_of(problem, moco_solution)
     dae, points = problem.dae, nlp.disc.points
     stack = ca.Function("points", [nlp.w], [ca.horzcat(*[pt.xdot for pt in points]),
@@ -275,8 +276,4 @@ def residual_on_trajectory(problem, moco_solution) -> dict:
     rows = np.asarray(dae.residual_function().map(n)(
         xdot, x, np.zeros((dae.nz, n)), u,
         np.repeat(np.reshape(problem.parameter_values, (-1, 1)), n, axis=1), times))
-    largest = {}
-    for i, name in enumerate(dae.state_names):
-        kind = name.rsplit(".", 1)[1]
-        largest[kind] = max(largest.get(kind, 0.0), float(np.max(np.abs(rows[i]))))
-    return largest
+    return {name: float(np.max(np.abs(rows[i]))) for i, name in enumerate(dae.state_names)}

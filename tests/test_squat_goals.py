@@ -14,7 +14,8 @@ import pytest
 from ocp.goals import StateRateEffort
 from ocp.reference_problems import hanging_muscle_problem
 from ocp.squat_to_stand import (_simpson_weights, moco_objective_terms, our_names_of_moco,
-                                squat_to_stand_problem, terms_on_trajectory)
+                                residual_on_trajectory, squat_to_stand_problem,
+                                terms_on_trajectory)
 
 ROOT = Path(__file__).resolve().parents[1]
 MOCO_RESULT = ROOT / "benchmarks" / "results" / "moco_squat_to_stand.json"
@@ -93,3 +94,16 @@ def test_our_goals_on_moco_solution_give_moco_objective():
     expected = moco_objective_terms(moco)
     for name, value in expected.items():
         assert ours[name] == pytest.approx(value, rel=1e-9), name
+
+
+@pytest.mark.skipif(not os.path.isfile(SQUAT_MODEL),
+                    reason="needs squat_to_stand_4dof9musc.osim (stanfordnmbl/mocopaper) "
+                           "named by SYMMUSCLE_SQUAT_MODEL")
+def test_our_skeleton_follows_moco_solution():
+    """The lumbar coordinate has no muscle: its row is the skeletons' agreement."""
+    residual = residual_on_trajectory(squat_to_stand_problem(SQUAT_MODEL),
+                                      _recorded_moco()["solution"])
+    assert residual["lumbar_extension.speed"] < 1e-5                # N m
+    assert all(value == 0 for name, value in residual.items()
+               if name.endswith((".value", ".activation")))
+    assert residual["knee_extension_r.speed"] < 2.0               # the wrapped paths
