@@ -119,6 +119,10 @@ EXERCISED = {
     "--poses 20": "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
     "python tools/check_osim_paths.py MODEL.osim REF.json":
         "tests/test_osim_paths_tools.py::test_path_tool_and_check_tool_on_the_arm",
+    "python benchmarks/bench_squat_to_stand.py MODEL --repeat 2 --moco-python "
+    "/path/to/opensim-venv/bin/python":
+        "needs the third-party model squat_to_stand_4dof9musc.osim (the public "
+        "stanfordnmbl/mocopaper repository) and minutes of solving: not run by the tests",
     "/path/to/opensim-venv/bin/python tools/opensim_forward.py MODEL.osim REF.json "
     "--write-model USED.osim":
         "tests/test_osim_forces_forward.py::test_forward_tools_reproduce_the_reference",
