@@ -123,6 +123,9 @@ EXERCISED = {
     "/path/to/opensim-venv/bin/python":
         "needs the third-party model squat_to_stand_4dof9musc.osim (the public "
         "stanfordnmbl/mocopaper repository) and minutes of solving: not run by the tests",
+    "/path/to/opensim-venv/bin/python benchmarks/moco_inverse_squat.py MODEL":
+        "needs the third-party model squatToStand_3dof9musc.osim (opensim-core's Moco "
+        "examples) and minutes of solving: not run by the tests",
     "/path/to/opensim-venv/bin/python tools/opensim_forward.py MODEL.osim REF.json "
     "--write-model USED.osim":
         "tests/test_osim_forces_forward.py::test_forward_tools_reproduce_the_reference",
