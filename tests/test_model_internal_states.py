@@ -115,3 +115,25 @@ def test_rigid_tendon_muscles_in_an_optimal_control_problem():
     x_ocp = np.interp(result.t, solution.time_of("mass.position.x"), solution["mass.position.x"])
     assert np.max(np.abs(x_sim - x_ocp)) < 2e-4
     assert x_sim[-1] == pytest.approx(0.22, abs=2e-4)
+
+
+@pytest.mark.parametrize("tendon_force_state", [False, True])
+def test_initial_muscle_length_is_the_equilibrium_at_the_initial_activation(tendon_force_state):
+    """With activation dynamics the force is made with the activation state, so
+    the initial zero-velocity equilibrium is taken at the initial activation
+    (0.1 here), not at the excitation (0.8)."""
+    material = Millard2012AxialMuscle(100.0, 0.1, 0.05, 0.1) if not tendon_force_state \
+        else dgf(True)
+    mech = hanging_mass(material, activation_dynamics=True, excitation=0.8)
+    mech.get("mus").set_activation(0.1)
+    dae = mech.dae()
+    x0 = dae.x0
+    assert x0[dae.state_names.index("mus.activation")] == 0.1
+    at = {a: float(material.compute_lm_with_constant_vm(0.15, 0.0, a)) for a in (0.1, 0.8)}
+    assert abs(at[0.1] - at[0.8]) > 1e-4                 # the two equilibria differ
+    if tendon_force_state:
+        ft = x0[dae.state_names.index("mus.normalized_tendon_force")]
+        expected = float(material.tendon_force(0.15, ca.DM(at[0.1]))) / material.max_iso_force
+        assert ft == pytest.approx(expected, rel=1e-12)
+    else:
+        assert x0[dae.state_names.index("mus.muscle_length")] == pytest.approx(at[0.1], rel=1e-12)

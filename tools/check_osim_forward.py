@@ -36,19 +36,12 @@ def forward(model_path, reference, h, integrator="radau_iia"):
         model = read_osim_model(model_path)
     model.name = "m_" + re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_")
     # OpenSim's initial state: activations at default_activation, fibres in
-    # equilibrium at that activation (the model's own initial state takes the
-    # equilibrium at the excitation, so it is computed here first)
-    muscles = {name: model.axial_spring(name) for name in reference["excitations"]}
-    for name, muscle in muscles.items():
-        start = reference["initial_activation"][name] if muscle.activation_dynamics \
-            else reference["excitations"][name]
-        muscle.set_excitation(start)
-        muscle.set_activation(start)
-    dae = model.dae()
-    for name, muscle in muscles.items():
-        if muscle.has_muscle_length_state():
-            muscle.set_muscle_length(float(dae.state(dae.x0, name, "muscle_length")[0]))
+    # equilibrium at that activation (as the model's own initial state takes them)
+    for name in reference["excitations"]:
+        muscle = model.axial_spring(name)
         muscle.set_excitation(reference["excitations"][name])
+        if muscle.activation_dynamics:
+            muscle.set_activation(reference["initial_activation"][name])
     t = np.array(reference["t"])
     result = simulate(model, float(t[-1]), h=h, integrator=integrator)
     errors = {c: float(np.max(np.abs(np.interp(t, result.t, result[f"{c}.value"])

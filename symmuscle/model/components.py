@@ -411,35 +411,39 @@ def _elastic_potential(spring, l, excitation, properties):
 def initial_internal_states(spring, l, material=None) -> dict:
     """Initial values of a spring's internal states at length ``l``: the set
     activation (by default the excitation); the muscle length (or the normalized
-    tendon force it implies) is the set one, else the zero-velocity equilibrium.
-    ``material`` (default the spring's) must have numeric properties."""
+    tendon force it implies) is the set one, else the zero-velocity equilibrium
+    at the initial activation (the excitation without activation dynamics), the
+    activation the force is made with.  ``material`` (default the spring's)
+    must have numeric properties."""
     material = spring.material if material is None else material
-    excitation = float(spring.get_excitation())
+    states = spring.internal_states()
+    activation = float(spring.get_activation() if "activation" in states
+                       else spring.get_excitation())
     values = {}
-    for name in spring.internal_states():
+    for name in states:
         if name == "activation":
-            values[name] = float(spring.get_activation())
+            values[name] = activation
         elif name == "muscle_length":
-            values[name] = initial_muscle_length(spring, l, excitation, material)
+            values[name] = initial_muscle_length(spring, l, activation, material)
         elif name == "normalized_tendon_force":
-            lm = initial_muscle_length(spring, l, excitation, material)
+            lm = initial_muscle_length(spring, l, activation, material)
             values[name] = float(material.tendon_force(l, ca.DM(lm))) / material.max_iso_force
     return values
 
 
-def initial_muscle_length(spring, l, excitation, material=None) -> float:
+def initial_muscle_length(spring, l, activation, material=None) -> float:
     """The spring's set muscle length, else :func:`equilibrium_muscle_length` at
-    ``l`` (of ``material``, by default the spring's)."""
+    ``l`` and ``activation`` (of ``material``, by default the spring's)."""
     if spring.get_muscle_length() is not None:
         return spring.get_muscle_length()
     return equilibrium_muscle_length(spring.material if material is None else material, l,
-                                     excitation)
+                                     activation)
 
 
-def equilibrium_muscle_length(material, l, excitation) -> float:
-    """The zero-velocity equilibrium muscle length at total length ``l``
-    (ArtiSynth's ``computeLmWithConstantVm(l, 0, a)``)."""
-    return float(material.compute_lm_with_constant_vm(l, 0.0, excitation))
+def equilibrium_muscle_length(material, l, activation) -> float:
+    """The zero-velocity equilibrium muscle length at total length ``l`` and
+    ``activation`` (ArtiSynth's ``computeLmWithConstantVm(l, 0, a)``)."""
+    return float(material.compute_lm_with_constant_vm(l, 0.0, activation))
 
 
 class Actuators(ComponentGroup):
