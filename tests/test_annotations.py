@@ -12,13 +12,15 @@ SPEC = importlib.util.spec_from_file_location("annotation_count",
 annotation_count = importlib.util.module_from_spec(SPEC)
 SPEC.loader.exec_module(annotation_count)
 
-ANNOTATED = ["materials", "curves", "simulation", "activation.py", "evaluation.py", "plots.py",
-             "verification.py", "attributes.py", "cli_arguments.py", "demos.py"]
+ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
+             "symmuscle/activation.py", "symmuscle/evaluation.py", "symmuscle/plots.py",
+             "symmuscle/verification.py", "symmuscle/attributes.py",
+             "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io"]
 
 
 @pytest.mark.parametrize("part", ANNOTATED)
 def test_public_functions_are_fully_annotated(part):
-    path = ROOT / "symmuscle" / part
+    path = ROOT / part
     files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
     found = [(f.name, name) for f in files
              for name, annotated, _ in annotation_count.public_functions(f) if not annotated]

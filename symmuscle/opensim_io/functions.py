@@ -26,6 +26,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..model.path_functions import (Constant, LinearFunction, MultiplierFunction,
                                     PathFunction, PiecewiseLinearFunction, PolynomialFunction,
@@ -35,7 +36,8 @@ FUNCTION_TAGS = ("Constant", "LinearFunction", "PolynomialFunction", "SimmSpline
                  "NaturalCubicSpline", "PiecewiseLinearFunction", "MultiplierFunction")
 
 
-def numbers(element: ET.Element, tag: str, where: str, default=None, count=None) -> np.ndarray:
+def numbers(element: ET.Element, tag: str, where: str,
+            default: ArrayLike | None = None, count: int | None = None) -> np.ndarray:
     """The numbers of child ``tag`` of ``element`` (``default`` when it is
     absent; ``ValueError`` naming ``where`` if unreadable or, with ``count``,
     of another length)."""

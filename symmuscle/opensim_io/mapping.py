@@ -14,6 +14,7 @@ from ..materials import (DeGrooteFregly2016AxialMuscle, Millard2012AxialMuscle,
 # ---------------------------------------------------------------------------
 
 def parse_float(text: str) -> float:
+    """The finite float of ``text`` (``ValueError`` if unreadable or not finite)."""
     value = float(text)
     if not math.isfinite(value):
         raise ValueError("not finite")
@@ -21,6 +22,7 @@ def parse_float(text: str) -> float:
 
 
 def parse_bool(text: str) -> bool:
+    """``true``/``1`` or ``false``/``0`` (any case) as a bool (``ValueError`` otherwise)."""
     lowered = text.strip().lower()
     if lowered in ("true", "1"):
         return True

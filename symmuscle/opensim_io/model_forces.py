@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -57,6 +57,10 @@ from ..model.wrapping import body_xyz_rotation, parse_quadrant
 from .functions import numbers, read_function
 from .mapping import SUPPORTED_CLASSES, parse_bool, parse_float
 from .reader import _set_objects, read_muscle_element, set_osim_activation
+
+if TYPE_CHECKING:
+    from ..model.mech_model import MechModel
+    from .model_reader import OsimFrames
 
 
 class UnsupportedForce(NamedTuple):
@@ -90,8 +94,8 @@ _OTHER_FORCES = {
 _WRAP_CLASSES = ("WrapCylinder", "WrapSphere", "WrapEllipsoid")
 
 
-def add_osim_forces(model, root: ET.Element, frames, coordinates: dict, source: str,
-                    strict: bool = False) -> list:
+def add_osim_forces(model: MechModel, root: ET.Element, frames: OsimFrames, coordinates: dict,
+                    source: str, strict: bool = False) -> list[UnsupportedForce]:
     """Add the supported forces of the ``<Model>`` element ``root`` to ``model``.
 
     ``frames.resolve(socket_path, owner_path)`` gives the frame a socket names

@@ -44,6 +44,7 @@ points and wrap objects) and ``coordinates`` (name -> Coordinate).
 
 from __future__ import annotations
 
+import os
 import re
 import warnings
 import xml.etree.ElementTree as ET
@@ -51,6 +52,7 @@ from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..model.coordinates import Coordinate, CoordinateCoupler
 from ..model.joints import OPENSIM_JOINT_AXES, CustomJoint, TransformAxis, opensim_joint
@@ -79,7 +81,7 @@ class OsimFrame:
     rotation: np.ndarray
     translation: np.ndarray
 
-    def location(self, point) -> np.ndarray:
+    def location(self, point: ArrayLike) -> np.ndarray:
         """A point given in this frame, in the symmuscle body frame."""
         return self.rotation @ np.asarray(point, dtype=float) + self.translation
 
@@ -110,7 +112,7 @@ def _join_path(path: str, owner_path: str) -> str:
     return "/" + "/".join(p for p in parts if p)
 
 
-def model_name(name) -> str:
+def model_name(name: str | None) -> str:
     """A model name usable as a CasADi function name: letters, digits and single
     underscores, starting with a letter (``3DGaitModel2392`` -> ``model_3DGaitModel2392``,
     ``gait10dof18musc.osim`` -> ``gait10dof18musc_osim``)."""
@@ -180,7 +182,8 @@ class OsimFrames:
                          f"{path!r} from {owner_path!r}) is not a body, ground or offset frame "
                          "of the model")
 
-    def raw(self, socket_path: str, owner_path: str, where: str = "socket"):
+    def raw(self, socket_path: str, owner_path: str, where: str = "socket"
+            ) -> tuple[str | None, np.ndarray, np.ndarray]:
         """``(body name or None, R, p)``: the frame relative to the OpenSim origin
         of the body it is fixed to (``p`` = its origin in that body frame)."""
         path = self._absolute(socket_path, owner_path, where)
@@ -214,7 +217,8 @@ class OsimFrames:
                 and p.startswith("/bodyset/")]
 
     # -- placed frames: on symmuscle bodies -------------------------------------------
-    def place(self, body_name, body, rotation, origin):
+    def place(self, body_name: str, body: RigidBody | None, rotation: ArrayLike,
+              origin: ArrayLike) -> None:
         """Body ``body_name``'s OpenSim origin frame is fixed in ``body``
         (``None``: ground) with axes ``rotation`` and origin ``origin``
         (relative to ``body``'s mass centre)."""
@@ -562,7 +566,7 @@ class _Reader:
                           f"{entry.reason}", OsimImportWarning, stacklevel=3)
 
 
-def read_osim_model(path, strict: bool = False) -> MechModel:
+def read_osim_model(path: str | os.PathLike, strict: bool = False) -> MechModel:
     """The :class:`~symmuscle.model.MechModel` of an OpenSim model file (see
     the module docstring).  ``strict``: raise ``ValueError`` for any element
     that is not imported, instead of warning.  The model has ``model.opensim``

@@ -83,7 +83,7 @@ class OsimMuscle:
 # Reading
 # ---------------------------------------------------------------------------
 
-def read_osim_muscles(path, names: Iterable[str] | None = None,
+def read_osim_muscles(path: str | os.PathLike, names: Iterable[str] | str | None = None,
                       strict: bool = False) -> list:
     """The supported muscles of an OpenSim model file, as :class:`OsimMuscle`.
 
@@ -185,7 +185,8 @@ def _where(source, element) -> str:
 
 
 def read_muscle_element(element: ET.Element, source: str, strict: bool = False,
-                        file_defaults=None, path: bool = True) -> OsimMuscle:
+                        file_defaults: ET.Element | None = None,
+                        path: bool = True) -> OsimMuscle:
     """The :class:`OsimMuscle` of one muscle element of a supported class
     (``source`` names the file in errors); ``file_defaults`` is the model's
     ``<defaults>`` element (or None).  ``path=False`` skips the fixed-point

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from ..materials import (DeGrooteFregly2016AxialMuscle, Millard2012AxialMuscle,
                          Thelen2003AxialMuscle)
-from ..model import Muscle
+from ..model import MechModel, Muscle
 
 #: Muscle models :func:`replace_muscles` can replace with.
 MUSCLE_MODELS = ("DeGrooteFregly2016",)
@@ -46,7 +46,7 @@ def _material_specific(material) -> dict:
             "tendon_strain_at_one_norm_force": material.fmax_tendon_strain}
 
 
-def degroote_material_of(muscle) -> DeGrooteFregly2016AxialMuscle:
+def degroote_material_of(muscle: Muscle) -> DeGrooteFregly2016AxialMuscle:
     """The De Groote-Fregly material that replaces the Millard2012 or
     Thelen2003 material of ``muscle`` (a model Muscle or MultiPointMuscle)."""
     old = muscle.material
@@ -61,7 +61,7 @@ def degroote_material_of(muscle) -> DeGrooteFregly2016AxialMuscle:
     return new
 
 
-def replace_muscles(model, muscle_model: str = "DeGrooteFregly2016") -> dict:
+def replace_muscles(model: MechModel, muscle_model: str = "DeGrooteFregly2016") -> dict:
     """Replace, in place, the material of every muscle of ``model`` (a
     :class:`~symmuscle.model.MechModel`, e.g. from
     :func:`~symmuscle.opensim_io.read_osim_model`) that is a Millard2012 or

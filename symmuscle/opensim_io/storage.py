@@ -61,8 +61,17 @@ import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from ..model.mech_model import MechModel
+
+#: Which columns count as rotational (module docstring): names, a model, a
+#: label test, or ``None`` (inferred from the names).
+RotationalSelection = Union[Iterable[str], "MechModel", Callable[[str], bool], None]
 
 __all__ = ["StorageTable", "read_storage", "parse_storage", "write_storage", "MOCO_COUNTS"]
 
@@ -101,6 +110,7 @@ class StorageTable:
 
     @property
     def labels(self) -> list:
+        """The column labels (without the time), in file order."""
         return list(self.columns)
 
     def __getitem__(self, label) -> np.ndarray:
@@ -158,7 +168,8 @@ def _scaled(columns: dict, test, factor) -> tuple[dict, list]:
 # Reading
 # ---------------------------------------------------------------------------
 
-def read_storage(path, rotational=None, to_radians: bool = True) -> StorageTable:
+def read_storage(path: str | os.PathLike, rotational: RotationalSelection = None,
+                 to_radians: bool = True) -> StorageTable:
     """Read an OpenSim ``.sto`` or ``.mot`` file (either header style).
 
     With ``inDegrees=yes`` and ``to_radians`` (default), the columns that
@@ -173,7 +184,7 @@ def read_storage(path, rotational=None, to_radians: bool = True) -> StorageTable
     return parse_storage(text, source, rotational, to_radians)
 
 
-def parse_storage(text: str, source: str = "<text>", rotational=None,
+def parse_storage(text: str, source: str = "<text>", rotational: RotationalSelection = None,
                   to_radians: bool = True) -> StorageTable:
     """:func:`read_storage` for the text of a file.  The first column is the
     time, whatever its label."""
@@ -269,8 +280,9 @@ def _check_counts(source, metadata, shape):
 # Writing
 # ---------------------------------------------------------------------------
 
-def write_storage(path, time, columns: Mapping, *, in_degrees: bool = False,
-                  rotational=None, style: str = "table", name: str | None = None,
+def write_storage(path: str | os.PathLike, time: ArrayLike, columns: Mapping, *,
+                  in_degrees: bool = False, rotational: RotationalSelection = None,
+                  style: str = "table", name: str | None = None,
                   metadata: Mapping | None = None, description: Iterable[str] = ()) -> Path:
     """Write a ``.sto``/``.mot`` file: ``time`` (N,) and ``columns`` (label ->
     (N,) values, in order).

@@ -23,11 +23,21 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
 
-from .storage import (_TRANSLATION_NAME, MOCO_COUNTS, _coordinate_of, read_storage,
-                      write_storage)
+from .storage import (_TRANSLATION_NAME, MOCO_COUNTS, RotationalSelection, _coordinate_of,
+                      read_storage, write_storage)
+
+if TYPE_CHECKING:
+    from ocp.solution import Solution
+
+    from ..model.mech_model import MechModel
+    from ..simulation.results import SimulationResult
+
+#: Coordinates' joints: ``{coordinate: joint}``, a model (``joints()``) or None.
+CoordinateJoints = Union[Mapping, "MechModel", None]
 
 __all__ = ["opensim_paths", "symmuscle_names", "write_simulation_sto", "write_solution_sto",
            "read_tracking_reference"]
@@ -49,7 +59,8 @@ def _coordinate_joints(coordinates) -> dict:
                      f"joints(), got {type(coordinates).__name__}")
 
 
-def opensim_paths(names: Iterable[str], coordinates=None, muscles: Iterable[str] | None = None,
+def opensim_paths(names: Iterable[str], coordinates: CoordinateJoints = None,
+                  muscles: Iterable[str] | None = None,
                   rename: Mapping | None = None) -> dict:
     """{symmuscle name: OpenSim path} for the ``names`` that have one.
 
@@ -149,9 +160,11 @@ def _moco_metadata(n_states, n_controls) -> dict:
     return {k: str(counts[k]) for k in MOCO_COUNTS}
 
 
-def write_simulation_sto(path, result, coordinates=None, *, muscles=None, rename=None,
+def write_simulation_sto(path: str | os.PathLike, result: SimulationResult,
+                         coordinates: CoordinateJoints = None, *,
+                         muscles: Iterable[str] | None = None, rename: Mapping | None = None,
                          unmapped: str = "drop", in_degrees: bool = False,
-                         rotational=None) -> Path:
+                         rotational: RotationalSelection = None) -> Path:
     """Write a :class:`~symmuscle.simulation.SimulationResult` (its states,
     then its inputs as controls) as a MocoTrajectory ``.sto`` with OpenSim
     paths (:func:`opensim_paths`).  ``unmapped``: what to do with names
@@ -165,9 +178,11 @@ def write_simulation_sto(path, result, coordinates=None, *, muscles=None, rename
                          rotational=rotational, metadata=_moco_metadata(n_states, n_controls))
 
 
-def write_solution_sto(path, solution, coordinates=None, *, muscles=None, rename=None,
+def write_solution_sto(path: str | os.PathLike, solution: Solution,
+                       coordinates: CoordinateJoints = None, *,
+                       muscles: Iterable[str] | None = None, rename: Mapping | None = None,
                        unmapped: str = "drop", points: str = "nodes", in_degrees: bool = False,
-                       rotational=None) -> Path:
+                       rotational: RotationalSelection = None) -> Path:
     """Write an ``ocp`` Solution (states, then controls) as a MocoTrajectory
     ``.sto`` with OpenSim paths (:func:`opensim_paths`).
 
@@ -217,8 +232,10 @@ def _point_indices(time: np.ndarray, times, name: str) -> np.ndarray:
     return indices
 
 
-def read_tracking_reference(path, names: Iterable[str] | None = None, coordinates=None,
-                            rotational=None, control: str = "excitation"):
+def read_tracking_reference(path: str | os.PathLike, names: Iterable[str] | None = None,
+                            coordinates: Iterable[str] | Mapping | MechModel | None = None,
+                            rotational: RotationalSelection = None,
+                            control: str = "excitation") -> tuple[np.ndarray, dict]:
     """``(times, {symmuscle name: values})`` from a ``.sto``/``.mot`` file, for
     tracking goals.
 

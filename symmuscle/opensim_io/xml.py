@@ -39,7 +39,7 @@ class XmlReadError(ValueError):
     """An XML file that cannot be read: malformed, refused or too large."""
 
 
-def parse_xml(source, max_bytes: int = MAX_BYTES, max_depth: int = MAX_DEPTH,
+def parse_xml(source: str | os.PathLike, max_bytes: int = MAX_BYTES, max_depth: int = MAX_DEPTH,
               empty_as_absent: bool = False) -> ET.Element:
     """The root element of the XML file ``source`` (a path), read without
     namespace processing and within the bounds described in the module.
