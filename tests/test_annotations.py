@@ -15,7 +15,8 @@ SPEC.loader.exec_module(annotation_count)
 ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
              "symmuscle/activation.py", "symmuscle/evaluation.py", "symmuscle/plots.py",
              "symmuscle/verification.py", "symmuscle/attributes.py",
-             "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io"]
+             "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io",
+             "symmuscle/controllers"]
 
 
 @pytest.mark.parametrize("part", ANNOTATED)

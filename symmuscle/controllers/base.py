@@ -15,12 +15,17 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
+import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..attributes import CheckedAttributes
 from ..model import Controller, MechModel, Muscle
+
+if TYPE_CHECKING:
+    from ..model.residual import ModelDAE
 
 
 class ControllerError(RuntimeError):
@@ -64,7 +69,7 @@ def check_count(name: str, value: int) -> int:
     return int(value)
 
 
-def check_finite(name: str, values) -> np.ndarray:
+def check_finite(name: str, values: ArrayLike) -> np.ndarray:
     """``values`` as a float array without NaN or infinity, or ``ValueError``."""
     array = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(array)):
@@ -72,7 +77,7 @@ def check_finite(name: str, values) -> np.ndarray:
     return array
 
 
-def read_state(dae, model: MechModel) -> np.ndarray:
+def read_state(dae: ModelDAE, model: MechModel) -> np.ndarray:
     """The model's current state vector, read from its components (the
     simulator writes each step's start state into them before calling the
     controllers)."""
@@ -123,7 +128,7 @@ class ModelController(CheckedAttributes, Controller):
         self.evaluator = self.function if evaluator is None else evaluator
         return self
 
-    def evaluate(self, *inputs) -> list:
+    def evaluate(self, *inputs: ArrayLike | ca.DM) -> list:
         """The outputs of :attr:`evaluator` at ``inputs`` as NumPy arrays: vectors
         (and scalars) 1-D, matrices 2-D."""
         outputs = self.evaluator(*inputs)
@@ -137,6 +142,7 @@ class ModelController(CheckedAttributes, Controller):
 
     # -- the controller protocol -------------------------------------------------
     def state(self) -> np.ndarray:
+        """The model's current state vector (:func:`read_state`)."""
         return read_state(self.dae, self.model)
 
     def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..evaluation import Value
 from .base import check_count
 
 #: Relative size (to the largest diagonal entry of H) below which a negative
@@ -149,13 +150,13 @@ def box_qp(n: int, iterations: int | None = None, name: str = "box_qp") -> ca.Fu
                        ["h", "g", "lo", "hi", "x0"], ["x", "iterations"])
 
 
-def projected_gradient(x, gradient, lo, hi):
+def projected_gradient(x: Value, gradient: Value, lo: Value, hi: Value) -> Value:
     """The infinity norm of ``x - clip(x - gradient, lo, hi)`` (NumPy or CasADi
     values): 0 exactly where ``x`` in [lo, hi] is stationary for a function
     with that gradient."""
     return ca.norm_inf(x - ca.fmin(ca.fmax(x - gradient, lo), hi))
 
 
-def kkt_residual(H, g, lo, hi, x):
+def kkt_residual(H: Value, g: Value, lo: Value, hi: Value, x: Value) -> Value:
     """:func:`projected_gradient` of the QP at ``x``: 0 exactly at its solution."""
     return projected_gradient(x, H @ x + g, lo, hi)

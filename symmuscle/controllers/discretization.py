@@ -14,24 +14,29 @@ simulator's ``"backward_euler"`` integrator.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 
 from ..evaluation import nan_guarded
 from ..simulation.integrators import build_step_function
 from .base import check_count, check_positive
 
+if TYPE_CHECKING:
+    from ..model.residual import ModelDAE
+
 #: Maximum Newton iterations of the generated step.
 STEP_ITERATIONS = 20
 
 
-def backward_euler_residual(dae, x0: ca.SX | ca.MX, x1: ca.SX | ca.MX, u: ca.SX | ca.MX,
+def backward_euler_residual(dae: ModelDAE, x0: ca.SX | ca.MX, x1: ca.SX | ca.MX, u: ca.SX | ca.MX,
                             p: ca.SX | ca.MX, t1: ca.SX | ca.MX | float,
                             h: ca.SX | ca.MX | float) -> ca.SX | ca.MX:
     """The backward-Euler equations of ``dae`` (a ModelDAE) from ``x0`` to ``x1``."""
     return dae.residual((x1 - x0) / h, x1, ca.DM.zeros(0), u, p, t1)
 
 
-def backward_euler_step(dae, tol: float = 1e-10, max_iter: int = STEP_ITERATIONS,
+def backward_euler_step(dae: ModelDAE, tol: float = 1e-10, max_iter: int = STEP_ITERATIONS,
                         name: str | None = None) -> ca.Function:
     """One backward-Euler step of ``dae`` as a code-generable ``casadi.Function``
     with the simulator's signature ``(x0, t0, h, u, p0, p1) -> (x1, residual_norm)``.

@@ -194,9 +194,11 @@ class InverseForceController(ModelController):
         return check_finite(f"desired forces {self.muscle_names} at t = {t!r}", values)
 
     def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
+        """``[x, t0, desired forces at t1]``."""
         return [x, t0, self.desired_forces(t1)]
 
     def record(self, t1: float, outputs: list) -> dict:
+        """The muscle tensions the step reaches."""
         return {"tension": np.asarray(outputs[1], dtype=float).reshape(-1)}
 
 

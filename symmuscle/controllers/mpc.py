@@ -326,12 +326,16 @@ class MPCController(TargetController):
         self._guess = None
 
     def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
+        """``[x, t0, previous excitations, horizon targets, excitation and state
+        guesses]`` (the shifted last plan, or a fresh guess)."""
         u_prev = self.previous_excitations()
         u_guess, x_guess = self.initial_guess(x, t0, u_prev) if self._guess is None \
             else self._guess
         return [x, t0, u_prev, self.horizon_targets(t0), u_guess, x_guess]
 
     def check(self, t0: float, outputs: list) -> None:
+        """Raise :class:`ControllerError` (and drop the warm start) when the plan
+        violates the dynamics or is not optimal beyond the tolerances."""
         infeasibility, stationarity = float(outputs[4][0]), float(outputs[5][0])
         problem = None
         if self.tolerance is not None and not (np.isfinite(infeasibility)
@@ -349,6 +353,8 @@ class MPCController(TargetController):
                                   self.output_dict(outputs))
 
     def record(self, t1: float, outputs: list) -> dict:
+        """Keep the shifted plan as the next warm start; record cost,
+        infeasibility and stationarity."""
         nu, n, N = self.dae.inputs.size, self.dae.states.size, self.horizon
         u_plan, x_plan = np.reshape(outputs[1], (nu, N)), np.reshape(outputs[2], (n, N))
         self._guess = shifted_plan(u_plan, x_plan)   # warm start of the next step

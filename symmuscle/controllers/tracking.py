@@ -29,6 +29,8 @@ solution), which the Python controller checks.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
@@ -37,12 +39,15 @@ from .base import (ControllerError, ModelController, check_finite, check_nonnega
                    check_positive)
 from .discretization import backward_euler_step
 
+if TYPE_CHECKING:
+    from ..model.residual import ModelDAE
+
 #: Options of qrqp (quiet, and no exception: the residual output reports failure).
 QRQP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False,
                 "error_on_fail": False}
 
 
-def target_positions(dae, names: list[str]) -> ca.Function:
+def target_positions(dae: ModelDAE, names: list[str]) -> ca.Function:
     """``(x, u, p, t) -> positions``: the stacked positions of the points
     ``names`` (ValueError naming the model's points if one is unknown)."""
     expressions = dae.expressions["outputs"]
@@ -96,6 +101,7 @@ class TargetController(ModelController):
             [np.asarray(self.targets[n](t), dtype=float).reshape(3) for n in self.target_names]))
 
     def previous_excitations(self) -> np.ndarray:
+        """The muscles' current excitations (the last step's output)."""
         return np.array([float(m.get_excitation()) for m in self.muscles])
 
 
@@ -148,9 +154,12 @@ class TrackingController(TargetController):
                                 ["excitation", "predicted", "qp_residual"])
 
     def inputs(self, x: np.ndarray, t0: float, t1: float) -> list:
+        """``[x, t0, previous excitations, targets at t1]``."""
         return [x, t0, self.previous_excitations(), self.target(t1)]
 
     def check(self, t0: float, outputs: list) -> None:
+        """Raise :class:`ControllerError` when the QP's projected-gradient residual is
+        not finite or exceeds the tolerance."""
         residual = float(outputs[2][0])
         if not (np.isfinite(residual) and residual <= self.tolerance):
             raise ControllerError(
@@ -158,4 +167,5 @@ class TrackingController(TargetController):
                 f"{residual:.3g} > tolerance {self.tolerance:.3g}", t0, self.output_dict(outputs))
 
     def record(self, t1: float, outputs: list) -> dict:
+        """The predicted and target positions at ``t1``."""
         return {"predicted": outputs[1].copy(), "target": self.target(t1)}
