@@ -23,14 +23,17 @@ generated C can be checked against the Python functions.
 
 from __future__ import annotations
 
+import argparse
 import ctypes
 import os
 import re
 import shutil
 import subprocess
+from collections.abc import Iterable, Sequence
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .cli_arguments import (assignment, count, directory_problem, output_directory,
                             positive_number)
@@ -102,7 +105,7 @@ def _identifier(name, what="name") -> str:
     return name
 
 
-def check_function_name(name) -> str:
+def check_function_name(name: str) -> str:
     """``name`` if it can name a generated C function: an identifier that is no C
     keyword, no name of the C library or the example program
     (:data:`RESERVED_NAMES`), does not start with ``casadi_`` (CasADi's own
@@ -329,14 +332,16 @@ class GeneratedCode:
         self.functions = list(functions)
 
     @property
-    def library_path(self):
+    def library_path(self) -> str:
+        """The shared library ``lib<name>.so`` that ``make`` builds."""
         return os.path.join(self.directory, f"lib{self.name}.so")
 
     @property
-    def main_path(self):
+    def main_path(self) -> str:
+        """The example program ``<name>_main`` that ``make`` builds."""
         return os.path.join(self.directory, f"{self.name}_main")
 
-    def build(self, flags=C_FLAGS):
+    def build(self, flags: str = C_FLAGS) -> GeneratedCode:
         """Run ``make`` (with ``CFLAGS=flags``); raises with the compiler's output."""
         if shutil.which("make") is None or shutil.which(os.environ.get("CC", "gcc")) is None:
             raise RuntimeError("building generated code needs make and a C compiler (gcc)")
@@ -347,7 +352,7 @@ class GeneratedCode:
                                f"\n{result.stderr}")
         return self
 
-    def load(self):
+    def load(self) -> dict[str, CompiledFunction]:
         """The compiled functions, by name, as :class:`CompiledFunction`."""
         if not os.path.exists(self.library_path):
             self.build()
@@ -355,7 +360,8 @@ class GeneratedCode:
         return {f.name(): CompiledFunction(library, f) for f in self.functions}
 
     @property
-    def example_path(self):
+    def example_path(self) -> str:
+        """The file of example input numbers of the example program."""
         return os.path.join(self.directory, "example_inputs.txt")
 
     def example_inputs(self) -> list:
@@ -365,14 +371,14 @@ class GeneratedCode:
         with open(self.example_path) as fh:
             return [float(v) for v in fh.read().split()]
 
-    def main_command(self, *numbers, repeats=1) -> list:
+    def main_command(self, *numbers: float, repeats: int = 1) -> list[str]:
         """The command line running the example program on ``numbers`` (default:
         the example inputs), ``repeats`` times."""
         numbers = numbers or tuple(self.example_inputs())
         options = ["-r", str(int(repeats))] if repeats != 1 else []
         return [self.main_path] + options + [repr(float(x)) for x in numbers]
 
-    def run_main(self, *numbers, repeats=1):
+    def run_main(self, *numbers: float, repeats: int = 1) -> list[np.ndarray]:
         """Run the example program on ``numbers`` (default: the example inputs);
         returns its printed output lines as arrays.  With ``repeats`` > 1 the
         program also reports the time per call: see :meth:`time_main`."""
@@ -383,7 +389,7 @@ class GeneratedCode:
         return [np.array([float(v) for v in line.split()]) for line in
                 result.stdout.strip().splitlines()]
 
-    def time_main(self, *numbers, repeats=1000) -> float:
+    def time_main(self, *numbers: float, repeats: int = 1000) -> float:
         """Microseconds per call of the first function, timed inside the example
         program (``-r repeats``, CPU time)."""
         if not os.path.exists(self.main_path):
@@ -396,7 +402,8 @@ class GeneratedCode:
         return float(match.group(1))
 
 
-def build_all(codes, flags=C_FLAGS, jobs=None):
+def build_all(codes: Iterable[GeneratedCode], flags: str = C_FLAGS,
+              jobs: int | None = None) -> list[GeneratedCode]:
     """Build several :class:`GeneratedCode` directories concurrently (``jobs``
     at a time, default the number of CPUs); returns them."""
     from concurrent.futures import ThreadPoolExecutor
@@ -408,7 +415,7 @@ def build_all(codes, flags=C_FLAGS, jobs=None):
     return codes
 
 
-def flatten_inputs(function: ca.Function, inputs) -> list:
+def flatten_inputs(function: ca.Function, inputs: Sequence[ArrayLike | ca.DM]) -> list[float]:
     """The nonzeros of ``inputs`` (one value per input of ``function``, scalars
     broadcast) in the order the example program reads them."""
     if len(inputs) != function.n_in():
@@ -427,13 +434,15 @@ def flatten_inputs(function: ca.Function, inputs) -> list:
     return numbers
 
 
-def generated_files(name, main=True, example=True) -> list:
+def generated_files(name: str, main: bool = True, example: bool = True) -> list[str]:
     """The names of the files :func:`generate` writes for library ``name``."""
     files = [f"{name}.c", f"{name}.h", "Makefile"]
     return files + (["main.c"] if main else []) + (["example_inputs.txt"] if example else [])
 
 
-def check_output_directory(directory, name, main=True, example=True, overwrite=False):
+def check_output_directory(directory: str | os.PathLike, name: str, main: bool = True,
+                           example: bool = True, overwrite: bool = False
+                           ) -> str | os.PathLike:
     """``ValueError`` unless ``directory`` can take the generated files: it is
     a writable directory (created if needed), and, unless ``overwrite``, none
     of the files exists yet."""
@@ -448,8 +457,10 @@ def check_output_directory(directory, name, main=True, example=True, overwrite=F
     return directory
 
 
-def generate(functions, directory, name="symmuscle_generated", main=True,
-             example=None, overwrite=False) -> GeneratedCode:
+def generate(functions: ca.Function | Iterable[ca.Function], directory: str | os.PathLike,
+             name: str = "symmuscle_generated", main: bool = True,
+             example: Sequence[ArrayLike | ca.DM] | None = None,
+             overwrite: bool = False) -> GeneratedCode:
     """Write C code for ``functions`` (a ``casadi.Function`` or a list) into
     ``directory``; the example ``main.c`` evaluates the first one.
 
@@ -494,7 +505,7 @@ def generate(functions, directory, name="symmuscle_generated", main=True,
 
 
 # -- python -m symmuscle codegen ----------------------------------------------------------
-def add_cli_arguments(parser):
+def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``python -m symmuscle codegen``."""
     from .controllers.models import MODELS
     from .controllers.mpc import SOLVERS
@@ -605,7 +616,7 @@ def _model_function(args):
     return backward_euler_step(dae), [dae.x0, 0.0, 0.01, u, p, p]
 
 
-def run_cli(args) -> int:
+def run_cli(args: argparse.Namespace) -> int:
     """Run ``python -m symmuscle codegen`` (see :func:`add_cli_arguments`)."""
     build = {"material": _material_function, "controller": _controller_function,
              "model": _model_function}[args.kind]
