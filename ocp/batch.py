@@ -27,9 +27,14 @@ import concurrent.futures
 import os
 import threading
 import traceback
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from .solution import Solution, SolveError
+
+if TYPE_CHECKING:
+    from .problem import OptimalControlProblem
 
 _local = threading.local()      # per worker thread: build function -> kept problem
 
@@ -47,6 +52,7 @@ class BatchResult:
 
     @property
     def success(self) -> bool:
+        """True when the slot's solve succeeded (no error, a successful solution)."""
         return self.error is None and self.solution is not None and self.solution.success
 
 
@@ -68,7 +74,9 @@ def _kept_problem(build):
     return problems[key]
 
 
-def solve_one(index, build, item, update=None, solve_options=None) -> BatchResult:
+def solve_one(index: int, build: Callable[..., OptimalControlProblem], item: Any,
+              update: Callable[..., Any] | None = None,
+              solve_options: dict | None = None) -> BatchResult:
     """One slot of :func:`solve_many` (run where the executor runs it)."""
     options = {"quiet": True, **(solve_options or {})}
     try:
@@ -87,8 +95,10 @@ def solve_one(index, build, item, update=None, solve_options=None) -> BatchResul
                            traceback.format_exc())
 
 
-def solve_many(build, arguments, executor=None, update=None, solve_options=None,
-               max_workers=None) -> list[BatchResult]:
+def solve_many(build: Callable[..., OptimalControlProblem], arguments: Iterable,
+               executor: concurrent.futures.Executor | str | None = None,
+               update: Callable[..., Any] | None = None, solve_options: dict | None = None,
+               max_workers: int | None = None) -> list[BatchResult]:
     """Solve one problem per item of ``arguments`` (see the module docstring).
 
     ``executor``: ``None`` for a local process pool of ``max_workers``

@@ -15,16 +15,21 @@ the one residual of :meth:`symmuscle.model.MechModel.dae`.
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from symmuscle.materials import Millard2012AxialMuscle
+from symmuscle.materials import EquilibriumAxialMuscle, Millard2012AxialMuscle
 from symmuscle.model import (ExcitationController, MechModel, Muscle, Particle,
                              equilibrium_muscle_length)
-from symmuscle.simulation import simulate
+from symmuscle.simulation import SimulationResult, simulate
 
 from .problem import OptimalControlProblem
+from .solution import Solution
+from .transcriptions import Transcription
 
 #: Known excitation histories of the two muscles (smooth, within (0, 1)).
 TRUE_EXCITATIONS = {
@@ -35,14 +40,15 @@ WIDTH = 0.6            # distance between the two anchors (m)
 MASS = 1.0             # the moving mass (kg)
 
 
-def antagonist_muscle(name):
+def antagonist_muscle(name: str) -> Muscle:
     """A Millard2012 muscle with a compliant tendon: Fo 100 N, lo 0.1 m, T 0.2 m."""
     muscle = Muscle(name)
     muscle.set_material(Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0))
     return muscle
 
 
-def build_model(excitations=None) -> MechModel:
+def build_model(excitations: Mapping[str, Callable[[float], float]] | None = None
+                ) -> MechModel:
     """A 1 kg particle between fixed anchors at x = 0 and x = 0.6, pulled left
     by muscle "left" and right by muscle "right"; no gravity.  With
     ``excitations`` (name -> function of time) controllers drive the muscles."""
@@ -65,7 +71,8 @@ def build_model(excitations=None) -> MechModel:
     return mech
 
 
-def measure(t_final=1.0, h=0.0005, noise=0.0, seed=0):
+def measure(t_final: float = 1.0, h: float = 0.0005, noise: float = 0.0,
+            seed: int = 0) -> tuple[np.ndarray, dict, SimulationResult]:
     """Simulate with :data:`TRUE_EXCITATIONS` (Radau IIA); returns the sample
     times and the 'measured' mass position and tendon forces, with relative
     Gaussian noise of standard deviation ``noise`` (0.01 = 1 %)."""
@@ -75,7 +82,7 @@ def measure(t_final=1.0, h=0.0005, noise=0.0, seed=0):
     return result.t, add_noise(data, noise, seed), result
 
 
-def add_noise(data, noise, seed=0):
+def add_noise(data: Mapping[str, np.ndarray], noise: float, seed: int = 0) -> dict:
     """``data`` with relative Gaussian noise of standard deviation ``noise``
     (of the position's spread, of each force's magnitude)."""
     rng = np.random.default_rng(seed)
@@ -86,16 +93,18 @@ def add_noise(data, noise, seed=0):
     return noisy
 
 
-def recover(times, data, intervals=100, transcription="hermite_simpson", quiet=True,
-            effort_weight=1e-6):
+def recover(times: ArrayLike, data: Mapping[str, ArrayLike], intervals: int = 100,
+            transcription: str | Transcription = "hermite_simpson", quiet: bool = True,
+            effort_weight: float = 1e-6) -> Solution:
     """Find excitations reproducing ``data`` (position and tendon forces);
     returns the solution of the tracking problem."""
     problem = tracking_problem(times, data, intervals, transcription, effort_weight)
     return problem.solve(quiet=quiet)
 
 
-def tracking_problem(times, data, intervals=100, transcription="hermite_simpson",
-                     effort_weight=1e-6):
+def tracking_problem(times: ArrayLike, data: Mapping[str, ArrayLike], intervals: int = 100,
+                     transcription: str | Transcription = "hermite_simpson",
+                     effort_weight: float = 1e-6) -> OptimalControlProblem:
     """The problem :func:`recover` solves; :func:`set_data` gives it other
     data of the same sample times without rebuilding it."""
     model = build_model()
@@ -115,7 +124,8 @@ def tracking_problem(times, data, intervals=100, transcription="hermite_simpson"
     return problem
 
 
-def set_data(problem, times, data):
+def set_data(problem: OptimalControlProblem, times: ArrayLike,
+             data: Mapping[str, ArrayLike]) -> None:
     """New measurements (same sample times) for a :func:`tracking_problem`:
     references and state guesses."""
     problem.set_reference("mass.position.x", data["mass.position.x"])
@@ -125,7 +135,8 @@ def set_data(problem, times, data):
     return problem
 
 
-def guess_states_from_data(problem, model, times, data):
+def guess_states_from_data(problem: OptimalControlProblem, model: MechModel, times: ArrayLike,
+                           data: Mapping[str, ArrayLike]) -> None:
     """Initial guess from the measurements: the position, its finite-difference
     velocity, and each muscle length from its force (inverting the tendon curve)."""
     x = np.asarray(data["mass.position.x"])
@@ -138,14 +149,14 @@ def guess_states_from_data(problem, model, times, data):
                           times)
 
 
-def tendon_length_from_force(material, force):
+def tendon_length_from_force(material: EquilibriumAxialMuscle, force: ArrayLike) -> np.ndarray:
     """Tendon length carrying ``force`` (numerical inverse of the rising tendon curve)."""
     stretch = np.linspace(1.0, 1.2, 2001)
     curve = material.max_iso_force * np.asarray(material.tendon_force_length(stretch), float)
     return material.tendon_slack_length * np.interp(np.asarray(force), curve, stretch)
 
 
-def excitation_error(solution):
+def excitation_error(solution: Solution) -> dict[str, float]:
     """RMS error of the recovered excitations against the true ones, per muscle."""
     errors = {}
     for name, truth in TRUE_EXCITATIONS.items():
@@ -155,7 +166,8 @@ def excitation_error(solution):
     return errors
 
 
-def run(out_dir="tracking", noise=0.01, intervals=100, quiet=True):
+def run(out_dir: str | os.PathLike = "tracking", noise: float = 0.01, intervals: int = 100,
+        quiet: bool = True) -> dict:
     """The whole round trip, noise-free and with ``noise``; writes plots and CSV."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

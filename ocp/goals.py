@@ -8,9 +8,17 @@ is computed with the same accuracy as the dynamics.
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
+
+from symmuscle.evaluation import Symbolic, Value
+
+if TYPE_CHECKING:
+    from .problem import Trajectory
 
 
 class Goal:
@@ -25,11 +33,11 @@ class Goal:
         if name is not None:
             self.name = name
 
-    def value(self, trajectory):
+    def value(self, trajectory: Trajectory) -> Value:
         """The goal's unweighted value as an expression of the decision variables."""
         raise NotImplementedError
 
-    def structure_key(self):
+    def structure_key(self) -> Hashable:
         """What the goal's expression depends on besides NLP parameters (a
         change means the NLP must be built again)."""
         return (self.weight,)
@@ -40,7 +48,8 @@ class FinalTime(Goal):
 
     name = "final_time"
 
-    def value(self, trajectory):
+    def value(self, trajectory: Trajectory) -> Value:
+        """The duration (a number, or an expression of the free final time)."""
         return trajectory.duration
 
 
@@ -55,7 +64,8 @@ class Integral(Goal):
         self.integrand = integrand
         self.average = average
 
-    def value(self, trajectory):
+    def value(self, trajectory: Trajectory) -> Value:
+        """The quadrature of the integrand over the trajectory's points."""
         total = 0
         for point in trajectory.quadrature_points():
             total = total + point.weight * self.integrand(trajectory.at(point))
@@ -93,7 +103,7 @@ class Tracking(Integral):
         super().__init__(self._integrand, weight, name or f"track_{variable}", average)
         self._reference_symbol = None
 
-    def set_reference(self, times, values):
+    def set_reference(self, times: ArrayLike, values: ArrayLike) -> None:
         """New reference samples (strictly increasing ``times``, finite ``values``)."""
         times = np.asarray(times, dtype=float).reshape(-1)
         values = np.asarray(values, dtype=float).reshape(-1)
@@ -105,10 +115,11 @@ class Tracking(Integral):
             raise ValueError(f"tracking values for {self.variable!r} must be finite")
         self.times, self.values = times, values
 
-    def structure_key(self):
+    def structure_key(self) -> Hashable:
+        """Weight, averaging, the tracked variable and the sample times."""
         return (self.weight, self.average, self.variable, self.times.tobytes())
 
-    def reference(self, t, values=None):
+    def reference(self, t: Value, values: ArrayLike | Symbolic | None = None) -> Value:
         """The interpolated reference at time ``t`` (number, SX or MX);
         ``values`` (default the samples) may be a symbol of their size."""
         values = self.values if values is None else values
@@ -119,7 +130,8 @@ class Tracking(Integral):
         share = float(np.clip((t - self.times[k]) / (self.times[k + 1] - self.times[k]), 0, 1))
         return (1 - share) * values[k] + share * values[k + 1]
 
-    def value(self, trajectory):
+    def value(self, trajectory: Trajectory) -> Value:
+        """The tracking integral, with the reference samples as NLP parameters."""
         self._reference_symbol = trajectory.parameter(f"reference_{self.name}",
                                                       lambda: self.values)
         return super().value(trajectory)
@@ -151,7 +163,8 @@ class Endpoint(Goal):
         super().__init__(weight, name)
         self.function, self.at = function, at
 
-    def value(self, trajectory):
+    def value(self, trajectory: Trajectory) -> Value:
+        """``function`` of the values at the initial or final point."""
         return self.function(trajectory.initial() if self.at == "initial" else trajectory.final())
 
 
@@ -175,5 +188,6 @@ class StateRateEffort(Integral):
         return sum(factor * values.derivative(state) ** 2
                    for state, factor in self.factors.items())
 
-    def structure_key(self):
+    def structure_key(self) -> Hashable:
+        """The weight and the states' factors."""
         return (self.weight, tuple(sorted(self.factors.items())))

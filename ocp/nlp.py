@@ -10,9 +10,14 @@ value, bound or initial state needs no new NLP and no new solver.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+
+if TYPE_CHECKING:
+    from .settings import SolverSettings
 
 
 class TranscribedNLP:
@@ -41,7 +46,7 @@ class TranscribedNLP:
                   for _, value in self.trajectory.parameters]
         return np.concatenate(values) if values else np.zeros(0)
 
-    def solver(self, settings):
+    def solver(self, settings: SolverSettings) -> tuple[ca.Function, float]:
         """A ``casadi.nlpsol`` for these settings, built on first use; returns
         ``(solver, seconds spent building it now)``."""
         key = settings.key()
@@ -65,7 +70,7 @@ class TranscribedNLP:
         f, g = unscaled.call([nominal * scaled, self.P], True, False)   # inlined
         return {"x": scaled, "p": ca.vertcat(self.P, nominal), "f": f, "g": g}
 
-    def cached(self, name, make):
+    def cached(self, name: str, make: Callable[[], Any]) -> Any:
         """``make()`` on first use, the same object after (evaluation
         functions of the solution, say)."""
         if name not in self._evaluators:
@@ -73,7 +78,8 @@ class TranscribedNLP:
         return self._evaluators[name]
 
     @staticmethod
-    def violation(w, g, lbw, ubw, lbg, ubg) -> float:
+    def violation(w: np.ndarray, g: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
+                  lbg: np.ndarray, ubg: np.ndarray) -> float:
         """The largest violation of a variable bound or constraint at ``w``."""
         parts = [np.maximum(lbw - w, 0), np.maximum(w - ubw, 0),
                  np.maximum(lbg - g, 0), np.maximum(g - ubg, 0)]

@@ -5,19 +5,32 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from symmuscle.evaluation import Symbolic, Value
 from symmuscle.simulation.units import model_units
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
 from .scaling import nominal_values
-from .static_guess import static_optimization_guess
+from .static_guess import StaticGuess, static_optimization_guess
 from .settings import SolverSettings, check_nominal
 from .solution import Solution, SolveError
-from .transcriptions import make_transcription, map_over_points
+from .transcriptions import Point, make_transcription, map_over_points
+
+if TYPE_CHECKING:
+    from symmuscle.dae import ImplicitDAE
+    from symmuscle.model.mech_model import MechModel
+    from symmuscle.model.residual import ModelDAE
+
+
+#: A goal's or constraint's expression of the values at a point (:class:`PointValues`).
+PointFunction = Callable[["PointValues"], Value]
 
 
 class FreeTime:
@@ -40,7 +53,7 @@ class FreeTime:
         if not lower <= self.guess <= upper:
             raise ValueError(f"FreeTime guess {self.guess} is outside [{lower}, {upper}]")
 
-    def bounds(self, t_initial):
+    def bounds(self, t_initial: float) -> tuple[float, float]:
         """NLP bounds of ``t_f`` for a horizon starting at ``t_initial``."""
         floor = t_initial + self.MIN_DURATION_FRACTION * (self.upper - t_initial)
         return max(self.lower, floor), self.upper
@@ -69,7 +82,7 @@ class PointValues:
                              "transcription")
         return part[i]
 
-    def derivative(self, name):
+    def derivative(self, name: str) -> Symbolic:
         """d/dt of a state at this point."""
         kind, i = self.dae.index(name)
         if kind != "x" or self.point.xdot is None:
@@ -89,7 +102,7 @@ class Trajectory:
         self.parameters = []        # [(symbol, function returning its current value)]
         self.symbols = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
 
-    def parameter(self, name, value):
+    def parameter(self, name: str, value: Callable[[], ArrayLike]) -> Symbolic:
         """A symbol of the NLP's parameter vector whose numeric value,
         ``value()``, is read at each solve: what changes between solves
         without rebuilding (tracking references, say)."""
@@ -137,13 +150,15 @@ class Trajectory:
             self._index = {id(pt): k for k, pt in enumerate(self.disc.points)}
         return self._index
 
-    def at(self, point):
+    def at(self, point: Point) -> PointValues:
+        """The values at ``point`` (outputs from the mapped call over all points)."""
         return PointValues(self.dae, point, self.p, self._outputs)
 
-    def quadrature_points(self):
+    def quadrature_points(self) -> list[Point]:
+        """The points with a nonzero quadrature weight."""
         return [pt for pt in self.disc.points if not _is_zero(pt.weight)]
 
-    def initial(self):
+    def initial(self) -> PointValues:
         """Values at t0; controls and algebraics from the first point that has
         them (Radau's initial point has none; its rate is the state polynomial's)."""
         first = self.disc.points[0]
@@ -153,7 +168,8 @@ class Trajectory:
                                 0.0)
         return PointValues(self.dae, first, self.p, self._endpoint_outputs)
 
-    def final(self):
+    def final(self) -> PointValues:
+        """Values at the final time."""
         return PointValues(self.dae, self.disc.points[-1], self.p, self._endpoint_outputs)
 
 
@@ -161,7 +177,7 @@ def _is_zero(value):
     return isinstance(value, (int, float)) and value == 0
 
 
-def as_implicit_dae(model):
+def as_implicit_dae(model: MechModel | ModelDAE | ImplicitDAE) -> ImplicitDAE:
     """An :class:`~symmuscle.dae.ImplicitDAE` from a MechModel, a ModelDAE or
     an ImplicitDAE."""
     if hasattr(model, "dae") and callable(model.dae):
@@ -262,7 +278,8 @@ class OptimalControlProblem:
                              f"range [{low}, {high}] of {name!r}")
         return lo, hi
 
-    def set_bounds(self, name, lower=None, upper=None):
+    def set_bounds(self, name: str, lower: float | None = None,
+                   upper: float | None = None) -> OptimalControlProblem:
         """Bounds on a state, algebraic or control over the whole horizon
         (a control's bounds are intersected with its physical range)."""
         self._check_variable(name)
@@ -270,7 +287,8 @@ class OptimalControlProblem:
         self.bounds[name] = self._within_physical_range(name, interval, f"bounds of {name!r}")
         return self
 
-    def set_initial(self, name, value):
+    def set_initial(self, name: str,
+                    value: float | tuple[float | None, float | None]) -> OptimalControlProblem:
         """Initial value (a number) or bounds ``(lower, upper)`` of a variable."""
         self._check_variable(name)
         interval = self._interval(value, f"initial value of {name!r}")
@@ -278,7 +296,8 @@ class OptimalControlProblem:
             name, interval, f"initial value of {name!r}")
         return self
 
-    def set_final(self, name, value):
+    def set_final(self, name: str,
+                  value: float | tuple[float | None, float | None]) -> OptimalControlProblem:
         """Final value (a number) or bounds ``(lower, upper)`` of a variable."""
         self._check_variable(name)
         interval = self._interval(value, f"final value of {name!r}")
@@ -286,7 +305,8 @@ class OptimalControlProblem:
             name, interval, f"final value of {name!r}")
         return self
 
-    def set_guess(self, name, value, times=None):
+    def set_guess(self, name: str, value: ArrayLike,
+                  times: ArrayLike | None = None) -> OptimalControlProblem:
         """Initial guess of a variable: a constant, or samples at ``times``."""
         self._check_variable(name)
         values = np.asarray(value, dtype=float).reshape(-1)
@@ -298,7 +318,8 @@ class OptimalControlProblem:
         self.guesses[name] = (np.asarray(times, dtype=float).reshape(-1), values)
         return self
 
-    def set_nominal(self, name, value, rate=None):
+    def set_nominal(self, name: str, value: float,
+                    rate: float | None = None) -> OptimalControlProblem:
         """The typical magnitude of a state, algebraic or control (and of a
         state's rate) for ``solve(scaling='nominal')``, instead of the one
         derived from the guess and bounds (:mod:`ocp.scaling`); both must be
@@ -312,7 +333,7 @@ class OptimalControlProblem:
         self.nominals[name] = value
         return self
 
-    def set_parameter(self, name, value):
+    def set_parameter(self, name: str, value: float) -> OptimalControlProblem:
         """The value of a fixed DAE parameter (a fixed point's coordinate, a
         material property symbol not estimated); no rebuild is needed."""
         names = self.dae.parameter_names
@@ -324,7 +345,8 @@ class OptimalControlProblem:
         self.parameter_values[names.index(name)] = value
         return self
 
-    def estimate_parameter(self, name, lower, upper, guess=None):
+    def estimate_parameter(self, name: str, lower: float, upper: float,
+                           guess: float | None = None) -> OptimalControlProblem:
         """Make the DAE parameter ``name`` (e.g. a material property symbol) a
         decision variable in ``[lower, upper]``; ``guess`` defaults to the
         model's value, clamped to the bounds.  ``solution.parameters[name]``
@@ -341,25 +363,31 @@ class OptimalControlProblem:
         return self
 
     # -- goals and constraints --------------------------------------------------
-    def add_goal(self, goal: Goal):
+    def add_goal(self, goal: Goal) -> Goal:
+        """Add ``goal`` to the objective; returns it."""
         self.goals.append(goal)
         return goal
 
-    def minimize_final_time(self, weight=1.0):
+    def minimize_final_time(self, weight: float = 1.0) -> FinalTime:
+        """Add the duration (free final time only) to the objective."""
         if not isinstance(self.t_final, FreeTime):
             raise ValueError("minimize_final_time needs a free final time (t_final=FreeTime(...))")
         return self.add_goal(FinalTime(weight))
 
-    def minimize_effort(self, weight=1.0, controls=None):
+    def minimize_effort(self, weight: float = 1.0,
+                        controls: Iterable[str] | None = None) -> Effort:
+        """Add the integral of the squared ``controls`` (default: all) to the objective."""
         return self.add_goal(Effort(controls, weight))
 
-    def track(self, name, times, values, weight=1.0):
+    def track(self, name: str, times: ArrayLike, values: ArrayLike,
+              weight: float = 1.0) -> Tracking:
         """Track a state, control (e.g. an excitation from EMG) or output;
         :meth:`set_reference` changes the values later without a rebuild."""
         self.dae.index(name)
         return self.add_goal(Tracking(name, times, values, weight))
 
-    def set_reference(self, name, values, times=None):
+    def set_reference(self, name: str | Tracking, values: ArrayLike,
+                      times: ArrayLike | None = None) -> Tracking:
         """New reference ``values`` of the tracking goal of ``name`` (or the
         goal itself): at the same sample times, no rebuild is needed; with
         other ``times`` the next solve rebuilds."""
@@ -371,23 +399,32 @@ class OptimalControlProblem:
         goals[0].set_reference(goals[0].times if times is None else times, values)
         return goals[0]
 
-    def add_integral_cost(self, integrand, weight=1.0, name="integral"):
+    def add_integral_cost(self, integrand: PointFunction, weight: float = 1.0,
+                          name: str = "integral") -> Integral:
         """``integrand(values)`` integrated over the horizon."""
         return self.add_goal(Integral(integrand, weight, name))
 
-    def add_endpoint_cost(self, function, at="initial", weight=1.0, name="endpoint"):
+    def add_endpoint_cost(self, function: PointFunction, at: str = "initial",
+                          weight: float = 1.0, name: str = "endpoint") -> Endpoint:
+        """Add ``function(values)`` at the ``at`` ('initial' or 'final') point to the
+        objective."""
         return self.add_goal(Endpoint(function, at, weight, name))
 
-    def add_path_constraint(self, function, lower=0.0, upper=0.0):
+    def add_path_constraint(self, function: PointFunction, lower: ArrayLike = 0.0,
+                            upper: ArrayLike = 0.0) -> None:
         """``lower <= function(values) <= upper`` at every point that has
         controls (all but Radau's initial point).  An exception raised by
         ``function`` (a misspelled name, say) propagates."""
         self.constraints.append(("path", function, lower, upper))
 
-    def add_initial_constraint(self, function, lower=0.0, upper=0.0):
+    def add_initial_constraint(self, function: PointFunction, lower: ArrayLike = 0.0,
+                               upper: ArrayLike = 0.0) -> None:
+        """``lower <= function(values) <= upper`` at the initial point."""
         self.constraints.append(("initial", function, lower, upper))
 
-    def add_final_constraint(self, function, lower=0.0, upper=0.0):
+    def add_final_constraint(self, function: PointFunction, lower: ArrayLike = 0.0,
+                             upper: ArrayLike = 0.0) -> None:
+        """``lower <= function(values) <= upper`` at the final point."""
         self.constraints.append(("final", function, lower, upper))
 
     # -- building ---------------------------------------------------------------
@@ -520,7 +557,8 @@ class OptimalControlProblem:
                 rates[i] = np.interp(t, times, np.gradient(values, times))
         return rates
 
-    def guess_from_static_optimization(self, motion=None, samples=None):
+    def guess_from_static_optimization(self, motion: Iterable[str] | None = None,
+                                       samples: int | None = None) -> StaticGuess:
         """Guess the states, algebraics and controls that are not part of
         the guessed ``motion`` (default: the states with a ``set_guess``) by
         the muscle-redundancy problem along it: least squares excitations
@@ -559,9 +597,11 @@ class OptimalControlProblem:
                     parameters=dict(nlp.parameters))
 
     # -- solving ---------------------------------------------------------------
-    def solve(self, initial_guess: Solution | None = None, quiet=False, tolerance=1e-6,
-              constraint_tolerance=None, max_iterations=3000, solver="ipopt", options=None,
-              raise_on_failure=True, expand=False, scaling="none") -> Solution:
+    def solve(self, initial_guess: Solution | None = None, quiet: bool = False,
+              tolerance: float = 1e-6, constraint_tolerance: float | None = None,
+              max_iterations: int = 3000, solver: str = "ipopt", options: dict | None = None,
+              raise_on_failure: bool = True, expand: bool = False,
+              scaling: str = "none") -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``tolerance`` is the optimality tolerance; ``constraint_tolerance``

@@ -3,15 +3,21 @@ built on symmuscle's materials, for tests, benchmarks and as templates."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 
 from symmuscle.dae import ImplicitDAE
 from symmuscle.materials import DeGrooteFregly2016AxialMuscle
 
 from .problem import FreeTime, OptimalControlProblem
+from .transcriptions import Transcription
+
+if TYPE_CHECKING:
+    from symmuscle.model import MechModel
 
 
-def hanging_muscle_material():
+def hanging_muscle_material() -> DeGrooteFregly2016AxialMuscle:
     """The muscle of Moco's exampleHangingMuscle: Fo 30 N, lo 0.10 m,
     T 0.05 m, tendon strain 0.10 at Fo, fibre damping 0.01, Vmax 10 lo/s,
     pennation 0.10 rad."""
@@ -22,7 +28,8 @@ def hanging_muscle_material():
     return muscle
 
 
-def hanging_muscle_dae(muscle=None, mass=0.5, gravity=9.81):
+def hanging_muscle_dae(muscle: DeGrooteFregly2016AxialMuscle | None = None, mass: float = 0.5,
+                       gravity: float = 9.81) -> ImplicitDAE:
     """A mass hanging from a DeGrooteFregly2016 muscle (Moco's exampleHangingMuscle).
 
     Gravity pulls the body along +x, away from the muscle's origin at x = 0;
@@ -58,7 +65,7 @@ def hanging_muscle_dae(muscle=None, mass=0.5, gravity=9.81):
         initial_state=[0.15, 0.0, 0.5, 0.5], control_bounds={"excitation": (0.0, 1.0)})
 
 
-def linearized_equilibrium_rate(muscle):
+def linearized_equilibrium_rate(muscle: DeGrooteFregly2016AxialMuscle) -> ca.Function:
     """Rate of the linearized muscle-tendon equilibrium residual (Millard et
     al. 2013, eq. A6), K_m vm - K_t (ldot - vm), with the stiffnesses of the
     muscle along the tendon (dFm/dlm at fixed vm) and of the tendon, as a
@@ -80,7 +87,8 @@ def linearized_equilibrium_rate(muscle):
                        ["l", "ldot", "ft", "dft", "activation"], ["rate"])
 
 
-def hanging_muscle_model(muscle=None, mass=0.5, gravity=9.81):
+def hanging_muscle_model(muscle: DeGrooteFregly2016AxialMuscle | None = None,
+                         mass: float = 0.5, gravity: float = 9.81) -> MechModel:
     """Moco's exampleHangingMuscle built from model components: a
     :class:`~symmuscle.model.MechModel` with a fixed ``origin`` particle at
     x = 0, a ``mass`` particle at x = 0.15 m and gravity along +x, joined by
@@ -119,8 +127,10 @@ HANGING_MUSCLE_NAMES = {
 }
 
 
-def hanging_muscle_problem(intervals=25, transcription="hermite_simpson", muscle=None,
-                           built_from="components"):
+def hanging_muscle_problem(intervals: int = 25,
+                           transcription: str | Transcription = "hermite_simpson",
+                           muscle: DeGrooteFregly2016AxialMuscle | None = None,
+                           built_from: str = "components") -> OptimalControlProblem:
     """Moco's exampleHangingMuscle as an :class:`OptimalControlProblem`:
     raise the mass from 0.15 m to 0.14 m, at rest at both ends, in minimum
     time t_f in [0.05, 1] s, with excitation in [0.01, 1], the initial

@@ -24,6 +24,7 @@ not scaled (nominal 1).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 def _largest(values):
     """The largest finite magnitude in ``values`` (0 if none)."""
@@ -45,7 +46,8 @@ def _columns(blocks, kind, vector):
     return np.array(rows), np.array(taus)
 
 
-def nominal_values(blocks, size, names, duration, w0, lbw, ubw, given) -> np.ndarray:
+def nominal_values(blocks: list, size: int, names: dict, duration: float, w0: ArrayLike,
+                   lbw: ArrayLike, ubw: ArrayLike, given: dict) -> np.ndarray:
     """The nominal magnitude of each of the ``size`` decision variables.
 
     ``blocks`` are the NLP's ``(kind, symbol, tau)`` variable blocks (in the

@@ -26,13 +26,14 @@ def _positive_finite(value, name):
 SCALINGS = ("none", "nominal")
 
 
-def check_scaling(scaling) -> str:
+def check_scaling(scaling: str) -> str:
+    """``scaling`` if it is one of :data:`SCALINGS`, else ``ValueError``."""
     if scaling not in SCALINGS:
         raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
     return scaling
 
 
-def check_nominal(name, value) -> float:
+def check_nominal(name: str, value: float) -> float:
     """A nominal value of variable ``name``: a float in (0, inf)."""
     return _positive_finite(value, f"nominal value of {name!r}")
 
@@ -117,7 +118,7 @@ class SolverSettings:
                 opts[key] = value
         return opts
 
-    def key(self):
+    def key(self) -> str:
         """A hashable summary: equal keys give the same solver."""
         return repr((self.scaling, sorted(self.nlpsol_options().items(),
                                           key=lambda item: item[0])))

@@ -4,12 +4,21 @@ values, solver statistics, plots and CSV export."""
 from __future__ import annotations
 
 import csv
+import os
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from symmuscle.dae import variable_index
 from symmuscle.simulation.results import with_unit
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .nlp import TranscribedNLP
+    from .problem import OptimalControlProblem
 
 
 
@@ -41,7 +50,7 @@ class VariableNames:
         self.parameter_names = list(dae.parameter_names)
         self.outputs = {name: None for name in dae.outputs}
 
-    def index(self, name):
+    def index(self, name: str) -> tuple[str, int | str]:
         """``(kind, i)`` of a named variable, as :meth:`symmuscle.dae.ImplicitDAE.index`."""
         return variable_index(self, name)
 
@@ -74,7 +83,8 @@ class Solution:
 
     # -- construction --------------------------------------------------------------
     @classmethod
-    def from_nlp(cls, problem, nlp, w_opt, p_values, objective, stats):
+    def from_nlp(cls, problem: OptimalControlProblem, nlp: TranscribedNLP, w_opt: np.ndarray,
+                 p_values: np.ndarray, objective: float, stats: dict) -> Solution:
         """The solution at decision variables ``w_opt`` and NLP parameters
         ``p_values`` of a :class:`~ocp.nlp.TranscribedNLP`."""
         keys, evaluate = nlp.cached("solution_layout", lambda: cls._layout(problem, nlp))
@@ -161,13 +171,14 @@ class Solution:
         return dict(self.__dict__)
 
     # -- access ----------------------------------------------------------------------
-    def series(self, kind):
+    def series(self, kind: str) -> np.ndarray | None:
         """The array of a kind ('x', 'xdot', 'z', 'u', 'output'), one row a point."""
         if kind not in self._series or self._series[kind][1].size == 0:
             return None
         return self._series[kind][1]
 
-    def normalized_time(self, kind):
+    def normalized_time(self, kind: str) -> np.ndarray:
+        """The normalized times (in [0, 1]) of the points where a kind exists."""
         if kind not in self._series:
             return np.zeros(0)
         return self.tau[self._series[kind][0]]
@@ -183,11 +194,12 @@ class Solution:
         kind, i = self._lookup(name)
         return self._series[kind][1][:, i]
 
-    def time_of(self, name):
+    def time_of(self, name: str) -> np.ndarray:
+        """The times of the points where variable or output ``name`` exists."""
         kind, _ = self._lookup(name)
         return self.time[self._series[kind][0]]
 
-    def derivative(self, name):
+    def derivative(self, name: str) -> np.ndarray:
         """Time derivative of a state at the points that have one."""
         kind, i = self.dae.index(name)
         if kind != "x":
@@ -195,14 +207,17 @@ class Solution:
         return self._series["xdot"][1][:, i]
 
     @property
-    def success(self):
+    def success(self) -> bool:
+        """True when the solver reported success."""
         return bool(self.stats.get("success", False))
 
     @property
-    def iterations(self):
+    def iterations(self) -> int | None:
+        """The solver's iteration count (None if it reported none)."""
         return self.stats.get("iter_count")
 
     def summary(self) -> str:
+        """Status, objective, final time, goals, parameters and wall time, one per line."""
         lines = [f"status: {self.stats.get('return_status')} after {self.iterations} iterations",
                  f"objective: {self.objective:.10g}", f"final time: {self.t_final:.10g}"]
         lines += [f"goal {name}: {value:.10g}" for name, value in self.goals.items()]
@@ -211,12 +226,12 @@ class Solution:
         return "\n".join(lines)
 
     # -- export ----------------------------------------------------------------------
-    def names(self):
+    def names(self) -> list[str]:
         """Every state, algebraic and control, then the outputs not named like one."""
         variables = self.dae.state_names + self.dae.algebraic_names + self.dae.control_names
         return variables + [name for name in self.dae.outputs if name not in set(variables)]
 
-    def to_csv(self, path):
+    def to_csv(self, path: str | os.PathLike) -> str | os.PathLike:
         """All variables at every point (empty where a variable is undefined);
         headers carry units where known (``time (s)``, ``mus.force (N)``)."""
         names = self.names()
@@ -237,7 +252,8 @@ class Solution:
                 writer.writerow(row)
         return path
 
-    def plot(self, path=None, names=None, references=None, title=None):
+    def plot(self, path: str | os.PathLike | None = None, names: Iterable[str] | None = None,
+             references: Mapping | None = None, title: str | None = None) -> Figure:
         """Plot variables against time, one panel each; ``references`` maps a
         name to (times, values) drawn as markers.  Saves to ``path`` if given."""
         import matplotlib

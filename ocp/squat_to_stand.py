@@ -35,15 +35,21 @@ normalized tendon forces 0.1, activations and excitations 0.05.
 from __future__ import annotations
 
 import math
+import os
 import warnings
+from collections.abc import Iterable, Mapping
 
 import casadi as ca
 import numpy as np
 
+from symmuscle.model import MechModel
 from symmuscle.opensim_io import read_osim_model, replace_muscles
 
 from .goals import StateRateEffort
+from .nlp import TranscribedNLP
 from .problem import FreeTime, OptimalControlProblem
+from .solution import Solution
+from .transcriptions import Transcription
 
 #: Start (degrees) and upper bound (rad) of each coordinate; lower bound 1.5 x start.
 START_POSE = {"lumbar_extension": (-22.0, 0.5), "hip_extension_r": (-98.0, 0.5),
@@ -62,7 +68,7 @@ ACCELERATION_FACTORS = {"knee_extension_r": 2.0}
 TOLERANCE = 1e-3
 
 
-def squat_to_stand_model(model_path):
+def squat_to_stand_model(model_path: str | os.PathLike) -> tuple[MechModel, dict]:
     """The imported model, processed as the paper does (see the module);
     returns ``(model, excitation ranges by muscle)``."""
     with warnings.catch_warnings():
@@ -87,7 +93,9 @@ def _moco_guess(problem, name, start, lower, upper, end):
     problem.set_guess(name, [start, middle, middle, end], times=[0.0, edge, tf - edge, tf])
 
 
-def squat_to_stand_problem(model_path, intervals=50, transcription="hermite_simpson"):
+def squat_to_stand_problem(model_path: str | os.PathLike, intervals: int = 50,
+                           transcription: str | Transcription = "hermite_simpson"
+                           ) -> OptimalControlProblem:
     """The squat-to-stand :class:`OptimalControlProblem` (see the module);
     solve it with ``tolerance=TOLERANCE, constraint_tolerance=TOLERANCE``.
     ``problem.squat_muscles`` lists the muscles, ``problem.squat_coordinates``
@@ -135,7 +143,7 @@ def squat_to_stand_problem(model_path, intervals=50, transcription="hermite_simp
     return problem
 
 
-def weighted_terms(problem, goal_values) -> dict:
+def weighted_terms(problem: OptimalControlProblem, goal_values: Mapping[str, float]) -> dict:
     """``{goal name: weight x value}`` of the problem's goals and their sum
     (``'objective'``), from unweighted values by goal name."""
     terms = {goal.name: goal.weight * float(goal_values[goal.name]) for goal in problem.goals}
@@ -143,7 +151,7 @@ def weighted_terms(problem, goal_values) -> dict:
     return terms
 
 
-def trajectory_of(solution, problem) -> dict:
+def trajectory_of(solution: Solution, problem: OptimalControlProblem) -> dict:
     """Times, states and controls of a solution as plain lists (by our names)."""
     return {"time": [float(t) for t in solution.time],
             "states": {name: [float(v) for v in solution[name]]
@@ -152,7 +160,8 @@ def trajectory_of(solution, problem) -> dict:
                          for name in problem.dae.control_names}}
 
 
-def our_names_of_moco(moco_solution, control_names=None) -> dict:
+def our_names_of_moco(moco_solution: Mapping, control_names: Iterable[str] | None = None
+                      ) -> dict:
     """Our variable names of the states, controls and derivatives of a Moco
     solution (``benchmarks/moco_squat_to_stand.py``'s JSON): ``{'states':
     {moco: ours}, 'controls': ..., 'rates': {moco derivative: our state}}``.
@@ -191,7 +200,7 @@ def _simpson_weights(times):
     return weights
 
 
-def moco_objective_terms(moco_result) -> dict:
+def moco_objective_terms(moco_result: Mapping) -> dict:
     """Moco's objective terms recomputed from its own solution (its goals as
     recorded, its two implicit-dynamics penalties by Simpson quadrature of
     the recorded derivatives, the patella's acceleration included), and
@@ -210,7 +219,8 @@ def moco_objective_terms(moco_result) -> dict:
     return terms
 
 
-def decision_variables_of(problem, moco_solution):
+def decision_variables_of(problem: OptimalControlProblem, moco_solution: Mapping
+                          ) -> tuple[TranscribedNLP, np.ndarray, np.ndarray]:
     """A Moco solution of the same mesh as values of the problem's NLP
     variables: ``(nlp, w, p)``.  States, controls, accelerations and
     tendon-force rates at our points (same normalized times), coordinate
@@ -252,7 +262,7 @@ def decision_variables_of(problem, moco_solution):
     return nlp, np.concatenate(w), built["p"]
 
 
-def terms_on_trajectory(problem, moco_solution) -> dict:
+def terms_on_trajectory(problem: OptimalControlProblem, moco_solution: Mapping) -> dict:
     """Our objective terms (weighted, by goal name, and their sum) evaluated
     by the problem's own goal expressions on a Moco solution of the same
     mesh (:func:`decision_variables_of`)."""
@@ -262,7 +272,7 @@ def terms_on_trajectory(problem, moco_solution) -> dict:
     return weighted_terms(problem, {goal.name: v for goal, v in zip(problem.goals, values)})
 
 
-def residual_on_trajectory(problem, moco_solution) -> dict:
+def residual_on_trajectory(problem: OptimalControlProblem, moco_solution: Mapping) -> dict:
     """Our model's residual on a Moco solution: ``{state: largest magnitude
     of its row over the mesh points}``.  The ``.speed`` rows are the
     generalized forces (N m) our dynamics lack to follow Moco's

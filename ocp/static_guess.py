@@ -23,10 +23,15 @@ and fibre lengths that agree with the motion and with each other.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+
+if TYPE_CHECKING:
+    from .problem import OptimalControlProblem
 
 
 class StaticGuessError(RuntimeError):
@@ -55,8 +60,10 @@ def _unknown_columns(names, known):
     return [i for i, name in enumerate(names) if name not in known]
 
 
-def static_optimization_guess(problem, motion=None, samples=None, tolerance=1e-8,
-                              max_iterations=500) -> StaticGuess:
+def static_optimization_guess(problem: OptimalControlProblem,
+                              motion: Iterable[str] | None = None, samples: int | None = None,
+                              tolerance: float = 1e-8,
+                              max_iterations: int = 500) -> StaticGuess:
     """Solve the muscle-redundancy problem along the guessed motion of
     ``problem`` and set the result as its guess (``set_guess``); returns the
     :class:`StaticGuess`.

@@ -32,8 +32,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
+
+from symmuscle.evaluation import Symbolic, Value
+
+if TYPE_CHECKING:
+    from symmuscle.dae import ImplicitDAE
 
 
 @dataclass
@@ -50,7 +57,8 @@ class Point:
     tau: float                    # normalized time in [0, 1] over the horizon
 
 
-def map_over_points(function, points, p):
+def map_over_points(function: ca.Function, points: list[Point], p: Value
+                    ) -> list[Symbolic]:
     """``function(xdot, x, z, u, p, t)`` at every point, as one mapped call;
     returns its outputs, one column per point (SX or MX, as ``p``)."""
     kind = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
@@ -73,15 +81,17 @@ class Discretization:
     residual_points: list = field(default_factory=list)  # points where F = 0 holds
     symbols: type = ca.SX                            # casadi.SX or casadi.MX
 
-    def variable(self, kind, n, tau, name):
+    def variable(self, kind: str, n: int, tau: float, name: str) -> Symbolic:
+        """A new block of ``n`` decision variables of ``kind`` at normalized time ``tau``."""
         symbol = self.symbols.sym(name, n)
         self.variables.append((kind, symbol, tau))
         return symbol
 
-    def equal(self, expr):
+    def equal(self, expr: Symbolic) -> None:
+        """Require ``expr == 0``."""
         self.constraints.append(expr)
 
-    def residual_constraints(self, dae, p):
+    def residual_constraints(self, dae: ImplicitDAE, p: Symbolic) -> None:
         """``F = 0`` at every residual point, as one mapped call of the DAE's
         residual function (one node in the NLP graph, whatever the mesh)."""
         points = self.residual_points
@@ -102,7 +112,7 @@ class Transcription:
     symbols = "auto"             # 'auto', 'SX' or 'MX'
     points_per_interval = 1
 
-    def symbol_type(self, dae, intervals):
+    def symbol_type(self, dae: ImplicitDAE, intervals: int) -> type:
         """``casadi.SX`` or ``casadi.MX`` for this DAE and mesh."""
         if self.symbols == "auto":
             size = (intervals * self.points_per_interval + 1) * \
@@ -115,7 +125,9 @@ class Transcription:
             raise ValueError(f"symbols must be 'auto', 'SX' or 'MX', got {symbols!r}")
         self.symbols = symbols
 
-    def discretize(self, dae, intervals, t0, duration) -> Discretization:
+    def discretize(self, dae: ImplicitDAE, intervals: int, t0: float, duration: Value,
+                   p: Symbolic) -> Discretization:
+        """The decision variables, constraints and points of the transcribed problem."""
         raise NotImplementedError
 
     @staticmethod
@@ -143,7 +155,9 @@ class Trapezoidal(Transcription):
     def __init__(self, symbols="auto"):
         self._set_symbols(symbols)
 
-    def discretize(self, dae, intervals, t0, duration, p):
+    def discretize(self, dae: ImplicitDAE, intervals: int, t0: float, duration: Value,
+                   p: Symbolic) -> Discretization:
+        """Trapezoidal defects between the mesh nodes."""
         disc = Discretization(symbols=type(p))
         h = duration / intervals
         for k in range(intervals + 1):
@@ -172,7 +186,9 @@ class HermiteSimpson(Transcription):
         self.interpolate_control_midpoints = interpolate_control_midpoints
         self._set_symbols(symbols)
 
-    def discretize(self, dae, intervals, t0, duration, p):
+    def discretize(self, dae: ImplicitDAE, intervals: int, t0: float, duration: Value,
+                   p: Symbolic) -> Discretization:
+        """Simpson defects with Hermite midpoint states, node to node."""
         disc = Discretization(symbols=type(p))
         h = duration / intervals
         x, xdot, z, u = self._point_variables(disc, dae, 0.0, "0")
@@ -242,7 +258,9 @@ class Radau(Transcription):
         """d x / d tau of the interval's state polynomial at its j-th point."""
         return sum(self.derivative[i, j] * states[i] for i in range(self.degree + 1))
 
-    def discretize(self, dae, intervals, t0, duration, p):
+    def discretize(self, dae: ImplicitDAE, intervals: int, t0: float, duration: Value,
+                   p: Symbolic) -> Discretization:
+        """Radau IIA collocation on every interval."""
         disc = Discretization(symbols=type(p))
         h = duration / intervals
         x0 = disc.variable("x", dae.nx, 0.0, "x_0")
@@ -296,7 +314,9 @@ class MultipleShooting(Transcription):
                              f"got {steps_per_interval!r}")
         self.steps_per_interval = int(steps_per_interval)
 
-    def discretize(self, dae, intervals, t0, duration, p):
+    def discretize(self, dae: ImplicitDAE, intervals: int, t0: float, duration: Value,
+                   p: Symbolic) -> Discretization:
+        """The simulator's implicit step from node to node."""
         from symmuscle.simulation.integrators import build_step_function
 
         if dae.nz:
@@ -341,7 +361,7 @@ MOCO_ALIASES = {"hermite-simpson": "hermite_simpson", "trapezoidal": "trapezoida
 _MOCO_RADAU_PREFIX = "legendre-gauss-radau-"
 
 
-def make_transcription(spec) -> Transcription:
+def make_transcription(spec: str | Transcription) -> Transcription:
     """A transcription from a name or an instance.
 
     Names: 'trapezoidal', 'hermite_simpson', 'radau' (degree 3),

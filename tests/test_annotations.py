@@ -16,7 +16,7 @@ ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
              "symmuscle/activation.py", "symmuscle/evaluation.py", "symmuscle/plots.py",
              "symmuscle/verification.py", "symmuscle/attributes.py",
              "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io",
-             "symmuscle/controllers", "symmuscle/codegen.py"]
+             "symmuscle/controllers", "symmuscle/codegen.py", "ocp"]
 
 
 @pytest.mark.parametrize("part", ANNOTATED)
