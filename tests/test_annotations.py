@@ -16,13 +16,17 @@ ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
              "symmuscle/activation.py", "symmuscle/evaluation.py", "symmuscle/plots.py",
              "symmuscle/verification.py", "symmuscle/attributes.py",
              "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io",
-             "symmuscle/controllers", "symmuscle/codegen.py", "ocp"]
+             "symmuscle/controllers", "symmuscle/codegen.py", "ocp", "symmuscle/model"]
+
+#: Modules of the packages above not annotated yet.
+NOT_YET = {"symmuscle/model": ["residual.py", "components.py"]}
 
 
 @pytest.mark.parametrize("part", ANNOTATED)
 def test_public_functions_are_fully_annotated(part):
     path = ROOT / part
-    files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
+    files = sorted(f for f in path.rglob("*.py") if f.name not in NOT_YET.get(part, [])) \
+        if path.is_dir() else [path]
     found = [(f.name, name) for f in files
              for name, annotated, _ in annotation_count.public_functions(f) if not annotated]
     assert found == []

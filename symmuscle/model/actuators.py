@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from ..evaluation import Symbolic, Value
 from .coordinates import Coordinate
 from .points import positive_number
 from .wrapping import safe_norm
@@ -34,16 +35,18 @@ class Actuator:
         self.control_bounds = (low, high)
         self._control = 0.0
 
-    def set_control(self, control):
+    def set_control(self, control: float) -> None:
+        """Set the current control (a finite number)."""
         control = float(control)
         if not math.isfinite(control):
             raise ValueError(f"actuator {self.name!r}: control must be finite, got {control!r}")
         self._control = control
 
     def get_control(self) -> float:
+        """The current control."""
         return self._control
 
-    def force(self, control):
+    def force(self, control: Value) -> Value:
         """``optimal_force * control`` (works on CasADi symbols)."""
         return self.optimal_force * control
 
@@ -77,7 +80,7 @@ class PointToPointActuator(Actuator):
         self.points = (point0, point1)
 
     @staticmethod
-    def length(x0, x1):
+    def length(x0: Symbolic, x1: Symbolic) -> Symbolic:
         """The distance between the points at positions ``x0``, ``x1`` (symbolic),
         with a finite derivative (0) where they coincide."""
         return safe_norm(x1 - x0)

@@ -28,15 +28,20 @@ equations, which the model DAE stacks into its residual.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 
 from ..activation import activation_rate, opensim_activation_rate
 from ..attributes import CheckedAttributes
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 from ..materials import (AxialMaterial, EquilibriumAxialMuscle, LinearAxialMaterial,
                          SimpleAxialMuscle)
 from ..materials.properties import POSITIVE, Property, Range
 from .points import checked_number, finite_number
+
+if TYPE_CHECKING:
+    from .points import Point
 
 
 def _clamp_unit(name, value) -> float:
@@ -60,16 +65,18 @@ class AxialSpring(CheckedAttributes):
         self.set_material(material if material is not None else self.default_material())
 
     # -- end points ------------------------------------------------------------
-    def set_points(self, p0, p1):
+    def set_points(self, p0: Point, p1: Point) -> None:
         """Attach the spring between points ``p0`` and ``p1`` (Particle or FrameMarker)."""
         if p0 is None or p1 is None or p0 is p1:
             raise ValueError("set_points needs two distinct points")
         self._points = (p0, p1)
 
-    def get_first_point(self):
+    def get_first_point(self) -> Point | None:
+        """The first end point (None before :meth:`set_points`)."""
         return self._points[0]
 
-    def get_second_point(self):
+    def get_second_point(self) -> Point | None:
+        """The second end point (None before :meth:`set_points`)."""
         return self._points[1]
 
     # -- muscle-length state (compliant equilibrium materials) -----------------
@@ -78,16 +85,17 @@ class AxialSpring(CheckedAttributes):
         return isinstance(self._material, EquilibriumAxialMuscle) and \
             not self._material.rigid_tendon
 
-    def set_muscle_length(self, lm):
+    def set_muscle_length(self, lm: float | None) -> None:
         """Initial muscle length lm of a compliant equilibrium material (as
         ArtiSynth's ``material.setMuscleLength``); ``None`` means "the
         zero-velocity equilibrium at the initial length"."""
         self._muscle_length = None if lm is None else checked_number(lm, "muscle_length", 0)
 
-    def get_muscle_length(self):
+    def get_muscle_length(self) -> float | None:
+        """The initial muscle length set by :meth:`set_muscle_length` (None: equilibrium)."""
         return self._muscle_length
 
-    def material_state(self):
+    def material_state(self) -> str | None:
         """The material's state in a model: ``"muscle_length"``,
         ``"normalized_tendon_force"`` or ``None``."""
         if not self.has_muscle_length_state():
@@ -101,11 +109,12 @@ class AxialSpring(CheckedAttributes):
         state = self.material_state()
         return [state] if state else []
 
-    def activation(self, excitation, states):
+    def activation(self, excitation: Value, states: dict) -> Value:
         """What the material receives as activation."""
         return excitation
 
-    def tension(self, l, ldot, excitation, states=None, rates=None):
+    def tension(self, l: Value, ldot: Value, excitation: Value, states: dict | None = None,
+                rates: dict | None = None) -> tuple[Value, list]:
         """Tension as a CasADi expression, and the implicit equations of the
         :meth:`internal_states` (``states`` / ``rates``: name -> expression)."""
         material = self._material
@@ -125,49 +134,59 @@ class AxialSpring(CheckedAttributes):
             return material.tension_from_tendon_force(ft), rows
         return material.force(l, ldot, self.rest_length, a), rows
 
-    def activation_rows(self, excitation, states, rates):
+    def activation_rows(self, excitation: Value, states: dict, rates: dict) -> list:
+        """The implicit equations of the activation state (none for a spring)."""
         return []
 
     @staticmethod
     def default_material() -> AxialMaterial:
+        """The material of a new spring: ``LinearAxialMaterial(1, 0)``."""
         return LinearAxialMaterial(1.0, 0.0)
 
-    def set_material(self, material: AxialMaterial):
+    def set_material(self, material: AxialMaterial) -> None:
         """Store a copy of ``material`` (later changes to the argument do not affect the spring)."""
         if not isinstance(material, AxialMaterial):
             raise ValueError(f"material must be an AxialMaterial, got {type(material).__name__}")
         self._material = material.copy()
 
     def get_material(self) -> AxialMaterial:
+        """The spring's material (its own copy)."""
         return self._material
 
     @property
     def material(self) -> AxialMaterial:
+        """The spring's material (its own copy)."""
         return self._material
 
-    def set_rest_length(self, l0):
+    def set_rest_length(self, l0: float) -> None:
+        """The rest length (a finite number, m)."""
         self.rest_length = finite_number(l0, "rest_length")
 
-    def get_rest_length(self):
+    def get_rest_length(self) -> float:
+        """The rest length (m)."""
         return self.rest_length
 
-    def get_excitation(self):
+    def get_excitation(self) -> Value:
+        """0: a plain spring's material is evaluated without excitation."""
         return 0.0
 
-    def compute_f(self, l, ldot=0.0):
+    def compute_f(self, l: Value, ldot: Value = 0.0) -> Value:
         """Tension at length ``l`` and length rate ``ldot``."""
         return self._material.compute_f(l, ldot, self.rest_length, self.get_excitation())
 
-    def compute_dfdl(self, l, ldot=0.0):
+    def compute_dfdl(self, l: Value, ldot: Value = 0.0) -> Value:
+        """d(tension)/dl at length ``l`` and length rate ``ldot``."""
         return self._material.compute_dfdl(l, ldot, self.rest_length, self.get_excitation())
 
-    def compute_dfdldot(self, l, ldot=0.0):
+    def compute_dfdldot(self, l: Value, ldot: Value = 0.0) -> Value:
+        """d(tension)/d(ldot) at length ``l`` and length rate ``ldot``."""
         return self._material.compute_dfdldot(l, ldot, self.rest_length, self.get_excitation())
 
-    def force_scaling(self):
+    def force_scaling(self) -> float:
+        """The material's ``force_scaling`` (1 when it has none)."""
         return getattr(self._material, "force_scaling", 1.0)
 
-    def get_force_norm(self, l, ldot=0.0):
+    def get_force_norm(self, l: Value, ldot: Value = 0.0) -> Value:
         """|F| / force_scaling in N, ArtiSynth's ``forceNorm`` output (not F/Fo:
         see :meth:`Muscle.get_normalized_force`)."""
         f = self.compute_f(l, ldot)
@@ -206,12 +225,12 @@ class Muscle(AxialSpring):
         self._activation = None
         super().__init__(name, rest_length, material)
 
-    def set_activation(self, activation):
+    def set_activation(self, activation: float | None) -> None:
         """Initial activation for ``activation_dynamics`` (clamped to [0, 1]);
         ``None``, the default, means "equal to the excitation"."""
         self._activation = None if activation is None else _clamp_unit("activation", activation)
 
-    def get_activation(self):
+    def get_activation(self) -> Value:
         """The activation state (the excitation without activation dynamics)."""
         if not self.activation_dynamics or self._activation is None:
             return self.get_excitation()
@@ -222,24 +241,26 @@ class Muscle(AxialSpring):
 
     @staticmethod
     def default_material() -> AxialMaterial:
+        """The material of a new muscle: ``SimpleAxialMuscle(1, 0, 1)``."""
         return SimpleAxialMuscle(1.0, 0.0, 1.0)
 
-    def set_excitation(self, excitation):
+    def set_excitation(self, excitation: Value) -> None:
         """Set the excitation, clamped to [0, 1]."""
         if is_symbolic(excitation):
             self._excitation = ca.fmin(ca.fmax(excitation, 0), 1)
         else:
             self._excitation = _clamp_unit("excitation", excitation)
 
-    def get_excitation(self):
+    def get_excitation(self) -> Value:
+        """The current excitation (clamped to [0, 1])."""
         return self._excitation
 
-    def max_iso_force(self):
+    def max_iso_force(self) -> float | None:
         """The material's maximum isometric force Fo (N), or None when it has none
         (ArtiSynth's simple muscles and linear materials)."""
         return getattr(self.material, "max_iso_force", None)
 
-    def get_normalized_force(self, l, ldot=0.0):
+    def get_normalized_force(self, l: Value, ldot: Value = 0.0) -> Value:
         """Tension over the maximum isometric force, F/Fo (dimensionless; the
         model output ``normalized_force``); ``ValueError`` for a material
         without Fo."""
@@ -250,12 +271,15 @@ class Muscle(AxialSpring):
         return self.compute_f(l, ldot) / fo
 
     def internal_states(self) -> list:
+        """``activation`` (with activation dynamics), then the material's state."""
         return (["activation"] if self.activation_dynamics else []) + super().internal_states()
 
-    def activation(self, excitation, states):
+    def activation(self, excitation: Value, states: dict) -> Value:
+        """The activation state with activation dynamics, else the excitation."""
         return states["activation"] if self.activation_dynamics else excitation
 
-    def activation_rows(self, excitation, states, rates):
+    def activation_rows(self, excitation: Value, states: dict, rates: dict) -> list:
+        """The activation law's implicit equation (none without activation dynamics)."""
         if not self.activation_dynamics:
             return []
         a = states["activation"]

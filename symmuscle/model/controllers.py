@@ -15,7 +15,8 @@ class Controller:
 
     name = None
 
-    def apply(self, t0: float, t1: float):
+    def apply(self, t0: float, t1: float) -> None:
+        """Set the model's inputs for the step from ``t0`` to ``t1``."""
         raise NotImplementedError
 
 
@@ -35,8 +36,10 @@ class ExcitationController(Controller):
         self.name = name
 
     def value(self, t: float) -> float:
+        """The excitation at time ``t``."""
         value = self.excitation(t) if callable(self.excitation) else self.excitation
         return float(value)
 
-    def apply(self, t0, t1):
+    def apply(self, t0: float, t1: float) -> None:
+        """Set the muscle's excitation to its value at ``t1``."""
         self.muscle.set_excitation(self.value(t1))

@@ -23,6 +23,7 @@ import math
 
 import casadi as ca
 
+from ..evaluation import Value
 from .coordinates import Coordinate
 from .points import checked_number, positive_number
 
@@ -71,7 +72,7 @@ class CoordinateLimitForce:
         return [(q - high, -1.0) if math.isfinite(high) else None,
                 (low - q, 1.0) if math.isfinite(low) else None]
 
-    def generalized_force(self, q, u):
+    def generalized_force(self, q: Value, u: Value) -> Value:
         """The force on the coordinate (positive along it) at value ``q``, speed ``u``."""
         total = 0
         for entry in self._distances(q):
@@ -82,7 +83,7 @@ class CoordinateLimitForce:
                 - self.damping * _engagement(d, self.transition) * u
         return total
 
-    def potential_energy(self, q):
+    def potential_energy(self, q: Value) -> Value:
         """Elastic energy of the limit springs."""
         total = 0
         for entry in self._distances(q):

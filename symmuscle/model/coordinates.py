@@ -24,10 +24,15 @@ a hinge, a displacement of a slider).  In a model's DAE a free coordinate
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import casadi as ca
 
+from ..evaluation import Symbolic
 from .points import finite_number
+
+#: A function of time written with CasADi operations (called with a symbol).
+TimeFunction = Callable[[Symbolic], Symbolic]
 
 ROTATIONAL, TRANSLATIONAL = "rotational", "translational"
 
@@ -69,17 +74,17 @@ class Coordinate:
         self.coupler = None             # the CoordinateCoupler making it dependent, if any
 
     # -- defaults and current state ------------------------------------------------
-    def set_default_value(self, value):
+    def set_default_value(self, value: float) -> None:
         """Initial value (also resets the current value)."""
         self.default_value = finite_number(value, f"Coordinate {self.name!r} default_value")
         self._value = self.default_value
 
-    def set_default_speed(self, speed):
+    def set_default_speed(self, speed: float) -> None:
         """Initial speed (also resets the current speed)."""
         self.default_speed = finite_number(speed, f"Coordinate {self.name!r} default_speed")
         self._speed = self.default_speed
 
-    def set_value(self, value):
+    def set_value(self, value: float) -> None:
         """The current value (clamped into the range when ``clamped``)."""
         value = finite_number(value, f"Coordinate {self.name!r} value")
         if self.clamped:
@@ -87,16 +92,19 @@ class Coordinate:
         self._value = value
 
     def get_value(self) -> float:
+        """The current value."""
         return self._value
 
-    def set_speed(self, speed):
+    def set_speed(self, speed: float) -> None:
+        """The current speed (a finite number)."""
         self._speed = finite_number(speed, f"Coordinate {self.name!r} speed")
 
     def get_speed(self) -> float:
+        """The current speed."""
         return self._speed
 
     # -- range, clamping, locking ----------------------------------------------------
-    def set_range(self, range):
+    def set_range(self, range: Sequence[float]) -> None:
         """``(min, max)`` with ``min <= max`` (either may be infinite)."""
         try:
             low, high = (float(v) for v in range)
@@ -110,17 +118,21 @@ class Coordinate:
 
     @property
     def range(self) -> tuple:
+        """``(min, max)`` of the value."""
         return self._range
 
-    def set_clamped(self, clamped: bool):
+    def set_clamped(self, clamped: bool) -> None:
+        """Clamped: :meth:`set_value` keeps the value within the range."""
         self.clamped = bool(clamped)
 
-    def set_locked(self, locked: bool):
+    def set_locked(self, locked: bool) -> None:
         """Locked: constant at the current value (no state)."""
         self.locked = bool(locked)
 
     # -- prescribed motion -----------------------------------------------------------
-    def set_prescribed_motion(self, value, speed=None, acceleration=None):
+    def set_prescribed_motion(self, value: TimeFunction | None,
+                              speed: TimeFunction | None = None,
+                              acceleration: TimeFunction | None = None) -> None:
         """Drive the coordinate along ``value(t)``.
 
         The callables take the time as a CasADi symbol and return a scalar
@@ -139,6 +151,7 @@ class Coordinate:
         self.prescribed_motion(ca.SX.sym("t"))  # checks the shapes now
 
     def has_prescribed_motion(self) -> bool:
+        """True when the coordinate follows a prescribed motion."""
         return self._motion is not None
 
     @property
@@ -147,7 +160,7 @@ class Coordinate:
         the dependent of a coupler)."""
         return not self.locked and self._motion is None and self.coupler is None
 
-    def prescribed_motion(self, t):
+    def prescribed_motion(self, t: Symbolic) -> tuple[Symbolic, Symbolic, Symbolic]:
         """(value, speed, acceleration) of the prescribed motion at ``t`` (SX scalars)."""
         value_fn, speed_fn, acceleration_fn = self._motion
         value = _as_symbolic_scalar(value_fn(t), f"{self.name} prescribed value(t)")
@@ -201,7 +214,8 @@ class CoordinateCoupler:
         self.scale_factor = finite_number(scale_factor, f"CoordinateCoupler {name!r} "
                                           "scale_factor")
 
-    def motion(self, value, speed, acceleration):
+    def motion(self, value: Symbolic, speed: Symbolic, acceleration: Symbolic
+               ) -> tuple[Symbolic, Symbolic, Symbolic]:
         """(value, speed, acceleration) of the dependent coordinate from those of
         the independent one (SX scalars)."""
         dependent = self.scale_factor * _as_symbolic_scalar(

@@ -36,6 +36,7 @@ dynamics by default (OpenSim's ``ignore_tendon_compliance`` and
 from __future__ import annotations
 
 import json
+import os
 from importlib import resources
 from pathlib import Path
 
@@ -56,7 +57,7 @@ JOINTS = {"hinge": HingeJoint, "pin": HingeJoint, "slider": SliderJoint,
           "ball": SphericalJoint, "free": FreeJoint, "weld": SolidJoint, "solid": SolidJoint}
 
 
-def load_description(source) -> dict:
+def load_description(source: dict | str | os.PathLike) -> dict:
     """A description dict from a dict, a JSON file path, or a packaged model
     name (``"arm"`` reads ``symmuscle/data/arm.json``)."""
     if isinstance(source, dict):
@@ -211,7 +212,8 @@ class _Loader:
         self.model.add_axial_spring(muscle)
 
 
-def build_model(description="arm", rigid_tendon=True, activation_dynamics=False) -> MechModel:
+def build_model(description: dict | str | os.PathLike = "arm", rigid_tendon: bool = True,
+                activation_dynamics: bool = False) -> MechModel:
     """The :class:`MechModel` of a description (dict, JSON path or packaged
     name, default the packaged arm); see the module docstring."""
     return _Loader(load_description(description), rigid_tendon, activation_dynamics).build()

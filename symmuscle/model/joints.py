@@ -41,9 +41,13 @@ the joint's name (``elbow_theta``); pass ``coordinates=`` to name them.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..evaluation import Symbolic, Value
 from .coordinates import ROTATIONAL, TRANSLATIONAL, Coordinate
 from .path_functions import Constant, LinearFunction
 from .points import as_vector3
@@ -127,32 +131,36 @@ class Joint:
         return coordinates
 
     # -- the joint law -------------------------------------------------------------
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
         """``(p_FM, R_FM)`` (3x1 and 3x3 SX) from the coordinate values (a list of
         SX scalars) and, for quaternion joints, the quaternion (4x1 SX)."""
         raise NotImplementedError
 
     # -- quaternion state (SphericalJoint, FreeJoint) ----------------------------------
-    def set_orientation(self, orientation):
+    def set_orientation(self, orientation: ArrayLike) -> None:
         """Rotation of M relative to F: a quaternion (w, x, y, z) or rotation matrix."""
         self._orientation = _as_orientation(orientation)
 
     def get_orientation(self) -> np.ndarray:
+        """Rotation of M relative to F as a unit quaternion (w, x, y, z)."""
         return self._orientation.copy()
 
-    def set_angular_velocity(self, angular_velocity):
+    def set_angular_velocity(self, angular_velocity: ArrayLike) -> None:
         """Angular velocity of M relative to F, in M coordinates."""
         self._angular_velocity = as_vector3(angular_velocity, f"{self.name}.angular_velocity")
 
     def get_angular_velocity(self) -> np.ndarray:
+        """Angular velocity of M relative to F, in M coordinates."""
         return self._angular_velocity.copy()
 
     @staticmethod
-    def quaternion_rate(quaternion, angular_velocity):
+    def quaternion_rate(quaternion: Symbolic, angular_velocity: Symbolic) -> Symbolic:
         """qdot of the joint quaternion for the angular velocity in M."""
         return quaternion_rate(quaternion, angular_velocity)
 
-    def coordinate(self, name) -> Coordinate:
+    def coordinate(self, name: str) -> Coordinate:
+        """The joint's coordinate ``name`` (``KeyError`` if it has none of that name)."""
         for coordinate in self.coordinates:
             if coordinate.name == name:
                 return coordinate
@@ -169,7 +177,9 @@ class HingeJoint(Joint):
 
     COORDINATES = (("theta", ROTATIONAL),)
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """Rotation by ``theta`` about z."""
         return ca.SX.zeros(3), _rotation_about(2, values[0])
 
 
@@ -178,7 +188,9 @@ class SliderJoint(Joint):
 
     COORDINATES = (("z", TRANSLATIONAL),)
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """Translation by the coordinate along z."""
         return ca.vertcat(0, 0, values[0]), ca.SX.eye(3)
 
 
@@ -187,7 +199,9 @@ class UniversalJoint(Joint):
 
     COORDINATES = (("roll", ROTATIONAL), ("pitch", ROTATIONAL))
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """Rotation about z, then about the new y."""
         return ca.SX.zeros(3), ca.mtimes(_rotation_about(2, values[0]),
                                          _rotation_about(1, values[1]))
 
@@ -198,7 +212,9 @@ class PlanarJoint(Joint):
 
     COORDINATES = (("x", TRANSLATIONAL), ("y", TRANSLATIONAL), ("theta", ROTATIONAL))
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """Translation ``(x, y)`` in the plane, rotation ``theta`` about z."""
         return ca.vertcat(values[0], values[1], 0), _rotation_about(2, values[2])
 
 
@@ -207,7 +223,9 @@ class SphericalJoint(Joint):
 
     HAS_QUATERNION = True
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """Rotation by the joint quaternion."""
         return ca.SX.zeros(3), rotation_matrix(quaternion)
 
 
@@ -217,14 +235,18 @@ class FreeJoint(Joint):
     COORDINATES = (("x", TRANSLATIONAL), ("y", TRANSLATIONAL), ("z", TRANSLATIONAL))
     HAS_QUATERNION = True
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """Translation by the coordinates, rotation by the joint quaternion."""
         return ca.vertcat(*values), rotation_matrix(quaternion)
 
 
 class SolidJoint(Joint):
     """Weld: the child is rigidly fixed to the parent."""
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """No motion: the identity."""
         return ca.SX.zeros(3), ca.SX.eye(3)
 
 
@@ -276,7 +298,8 @@ class TransformAxis:
                              f"derivative), got {function!r}")
         self.coordinate, self.axis, self.function = coordinate, axis / norm, function
 
-    def value(self, coordinate_value):
+    def value(self, coordinate_value: Value | None) -> Value:
+        """The axis' angle or displacement at ``coordinate_value`` (None: at 0)."""
         return self.function(0.0 if coordinate_value is None else coordinate_value)
 
     def drives_linearly(self) -> bool:
@@ -354,13 +377,16 @@ class CustomJoint(Joint):
         first = next(k for k, a in enumerate(self.axes) if a.coordinate == coordinate)
         return ROTATIONAL if first < 3 else TRANSLATIONAL
 
-    def motion_type(self, coordinate_name) -> str:
+    def motion_type(self, coordinate_name: str) -> str:
         """OpenSim's motion type: ``"rotational"``, ``"translational"`` or ``"coupled"``."""
         if coordinate_name not in self._motion_types:
             raise KeyError(f"joint {self.name!r} has no coordinate {coordinate_name!r}")
         return self._motion_types[coordinate_name]
 
-    def transform(self, values, quaternion=None):
+    def transform(self, values: Sequence[Symbolic], quaternion: Symbolic | None = None
+                  ) -> tuple[Symbolic, Symbolic]:
+        """The motion of the six transform axes: the three rotations composed, the
+        three translations summed (inverted with ``reverse``)."""
         index = {c.name: k for k, c in enumerate(self.coordinates)}
         v = [axis.value(None if axis.coordinate is None else values[index[axis.coordinate]])
              for axis in self.axes]
@@ -389,7 +415,9 @@ OPENSIM_JOINT_AXES = {
 }
 
 
-def opensim_joint(kind, name, parent, child, coordinates=(), reverse=False, **frames) -> Joint:
+def opensim_joint(kind: str, name: str, parent: RigidBody | None, child: RigidBody,
+                  coordinates: Sequence[str | Coordinate] = (), reverse: bool = False,
+                  **frames: ArrayLike | None) -> Joint:
     """OpenSim's joint ``kind`` (a key of :data:`OPENSIM_JOINT_AXES`) with the
     given coordinate names (or :class:`Coordinate` objects) in OpenSim's
     order; ``frames`` are the frame arguments of :class:`Joint`.

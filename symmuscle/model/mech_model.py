@@ -3,13 +3,25 @@ springs and controllers, and the source of the model's DAE residual."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..attributes import CheckedAttributes
 from .axial_spring import AxialSpring
 from .joints import Joint
 from .points import FrameMarker, Particle, as_vector3
 from .rigid_body import RigidBody
+
+if TYPE_CHECKING:
+    from ..simulation.results import OutputProbe
+    from .actuators import Actuator
+    from .controllers import Controller
+    from .coordinate_forces import CoordinateLimitForce
+    from .coordinates import Coordinate, CoordinateCoupler
+    from .points import Point
+    from .residual import ModelDAE
 
 
 class MechModel(CheckedAttributes):
@@ -32,12 +44,14 @@ class MechModel(CheckedAttributes):
         self._parameters = {}
 
     # -- gravity ---------------------------------------------------------------
-    def set_gravity(self, gx, gy=None, gz=None):
+    def set_gravity(self, gx: float | ArrayLike, gy: float | None = None,
+                    gz: float | None = None) -> None:
         """``set_gravity(gx, gy, gz)`` or ``set_gravity((gx, gy, gz))``."""
         value = gx if gy is None and gz is None else (gx, gy, gz)
         self.gravity = as_vector3(value, "gravity")
 
     def get_gravity(self) -> np.ndarray:
+        """The gravity vector (3,) (m/s^2)."""
         return np.array(self.gravity, dtype=float)
 
     # -- adding components -----------------------------------------------------
@@ -62,12 +76,15 @@ class MechModel(CheckedAttributes):
         return component
 
     def add_particle(self, particle: Particle) -> Particle:
+        """Add a particle (its name must be unique among the components)."""
         return self._add("particle", particle, Particle)
 
     def add_rigid_body(self, body: RigidBody) -> RigidBody:
+        """Add a rigid body (its name must be unique among the components)."""
         return self._add("body", body, RigidBody)
 
-    def add_frame_marker(self, marker: FrameMarker, frame=None, loc=None) -> FrameMarker:
+    def add_frame_marker(self, marker: FrameMarker, frame: RigidBody | None = None,
+                         loc: ArrayLike | None = None) -> FrameMarker:
         """Add ``marker``; optionally attach it to ``frame`` at body-frame location ``loc``."""
         if frame is not None:
             marker.set_frame(frame)
@@ -79,7 +96,7 @@ class MechModel(CheckedAttributes):
         """Add a spring (or Muscle) whose points were set with ``set_points``."""
         return self._add("spring", spring, AxialSpring)
 
-    def attach_axial_spring(self, p0, p1, spring: AxialSpring) -> AxialSpring:
+    def attach_axial_spring(self, p0: Point, p1: Point, spring: AxialSpring) -> AxialSpring:
         """Set the spring's points to ``p0`` and ``p1`` and add it."""
         spring.set_points(p0, p1)
         return self.add_axial_spring(spring)
@@ -94,7 +111,7 @@ class MechModel(CheckedAttributes):
         two variables with one name."""
         return self._add("joint", joint, Joint)
 
-    def add_coordinate_coupler(self, coupler):
+    def add_coordinate_coupler(self, coupler: CoordinateCoupler) -> CoordinateCoupler:
         """Add a :class:`~symmuscle.model.coordinates.CoordinateCoupler`: its
         dependent coordinate follows its independent one.  Coordinates given
         by name are looked up in the model (their joints must be added first).
@@ -133,77 +150,88 @@ class MechModel(CheckedAttributes):
         return coupler
 
     def coordinate_couplers(self) -> list:
+        """The coordinate couplers, in the order added."""
         return list(self._components["coupler"])
 
-    def add_actuator(self, actuator):
+    def add_actuator(self, actuator: Actuator) -> Actuator:
         """Add a :class:`~symmuscle.model.actuators.CoordinateActuator` or
         :class:`~symmuscle.model.actuators.PointToPointActuator`."""
         from .actuators import Actuator
 
         return self._add("actuator", actuator, Actuator)
 
-    def add_force_effector(self, effector):
+    def add_force_effector(self, effector: CoordinateLimitForce) -> CoordinateLimitForce:
         """Add a force on coordinates, e.g. a
         :class:`~symmuscle.model.coordinate_forces.CoordinateLimitForce`."""
         from .coordinate_forces import CoordinateLimitForce
 
         return self._add("force", effector, CoordinateLimitForce)
 
-    def add_controller(self, controller):
+    def add_controller(self, controller: Controller) -> Controller:
         """Add an object with ``apply(t0, t1)``, called at the start of each step."""
         if not callable(getattr(controller, "apply", None)):
             raise ValueError("a controller needs an apply(t0, t1) method")
         self._controllers.append(controller)
         return controller
 
-    def add_output_probe(self, probe):
+    def add_output_probe(self, probe: OutputProbe) -> OutputProbe:
         """Add an output probe; :func:`symmuscle.simulation.simulate` fills it."""
         self._output_probes.append(probe)
         return probe
 
     # -- lookups ---------------------------------------------------------------
     def particles(self) -> list:
+        """The particles, in the order added."""
         return list(self._components["particle"])
 
     def rigid_bodies(self) -> list:
+        """The rigid bodies, in the order added."""
         return list(self._components["body"])
 
     def frame_markers(self) -> list:
+        """The frame markers, in the order added."""
         return list(self._components["marker"])
 
     def axial_springs(self) -> list:
+        """The springs and muscles, in the order added."""
         return list(self._components["spring"])
 
     def joints(self) -> list:
+        """The joints, in the order added."""
         return list(self._components["joint"])
 
     def actuators(self) -> list:
+        """The actuators, in the order added."""
         return list(self._components["actuator"])
 
     def force_effectors(self) -> list:
+        """The force effectors, in the order added."""
         return list(self._components["force"])
 
     def coordinates(self) -> list:
         """The scalar coordinates of all joints, in joint order."""
         return [c for joint in self._components["joint"] for c in joint.coordinates]
 
-    def coordinate(self, name):
+    def coordinate(self, name: str) -> Coordinate:
         """The joint coordinate called ``name`` (``KeyError`` if there is none)."""
         for coordinate in self.coordinates():
             if coordinate.name == name:
                 return coordinate
         raise KeyError(f"model {self.name!r} has no coordinate {name!r}")
 
-    def joint(self, name) -> Joint:
+    def joint(self, name: str) -> Joint:
+        """The joint called ``name`` (``KeyError`` if there is none)."""
         return self._typed("joint", name)
 
     def controllers(self) -> list:
+        """The controllers, in the order added."""
         return list(self._controllers)
 
     def output_probes(self) -> list:
+        """The output probes, in the order added."""
         return list(self._output_probes)
 
-    def find(self, name):
+    def find(self, name: str) -> Any | None:
         """The component called ``name``, or ``None``."""
         for components in self._components.values():
             for component in components:
@@ -211,7 +239,7 @@ class MechModel(CheckedAttributes):
                     return component
         return None
 
-    def get(self, name):
+    def get(self, name: str) -> Any:
         """The component called ``name`` (``KeyError`` if there is none)."""
         component = self.find(name)
         if component is None:
@@ -224,20 +252,24 @@ class MechModel(CheckedAttributes):
                 return component
         raise KeyError(f"model {self.name!r} has no {kind} {name!r}")
 
-    def particle(self, name) -> Particle:
+    def particle(self, name: str) -> Particle:
+        """The particle called ``name`` (``KeyError`` if there is none)."""
         return self._typed("particle", name)
 
-    def rigid_body(self, name) -> RigidBody:
+    def rigid_body(self, name: str) -> RigidBody:
+        """The rigid body called ``name`` (``KeyError`` if there is none)."""
         return self._typed("body", name)
 
-    def frame_marker(self, name) -> FrameMarker:
+    def frame_marker(self, name: str) -> FrameMarker:
+        """The frame marker called ``name`` (``KeyError`` if there is none)."""
         return self._typed("marker", name)
 
-    def axial_spring(self, name) -> AxialSpring:
+    def axial_spring(self, name: str) -> AxialSpring:
+        """The spring or muscle called ``name`` (``KeyError`` if there is none)."""
         return self._typed("spring", name)
 
     # -- parameters (values of symbolic material properties) ----------------------
-    def set_parameter(self, name, value):
+    def set_parameter(self, name: str, value: float) -> float:
         """The numeric value of the material property symbol called ``name``
         (an entry of the DAE's parameter vector ``p``)."""
         value = float(value)
@@ -246,7 +278,7 @@ class MechModel(CheckedAttributes):
         self._parameters[str(name)] = value
         return value
 
-    def get_parameter(self, name) -> float:
+    def get_parameter(self, name: str) -> float:
         """The value set with :meth:`set_parameter` (``ValueError`` if none is)."""
         if name not in self._parameters:
             raise ValueError(f"model {self.name!r} has no value for parameter {name!r}; set it "
@@ -255,7 +287,7 @@ class MechModel(CheckedAttributes):
         return self._parameters[name]
 
     # -- the residual ----------------------------------------------------------
-    def dae(self, joint_reactions=False):
+    def dae(self, joint_reactions: bool = False) -> ModelDAE:
         """The model as one implicit DAE (:class:`symmuscle.model.residual.ModelDAE`),
         built from the components' current values; ``joint_reactions`` also
         builds the joints' reaction wrenches (``ModelDAE.joint_reactions``)."""

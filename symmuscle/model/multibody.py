@@ -37,7 +37,15 @@ dependent direction on the independent coordinate.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
+
+from ..evaluation import Symbolic
+
+if TYPE_CHECKING:
+    from .coordinates import Coordinate
+    from .residual import _Builder
 
 
 class TreeDynamics:
@@ -72,7 +80,7 @@ class TreeDynamics:
                                  "or remove the coupler")
         return {id(coupler.dependent): coupler for coupler in couplers}
 
-    def is_dependent(self, coordinate) -> bool:
+    def is_dependent(self, coordinate: Coordinate) -> bool:
         """True for the dependent coordinate of a coupler (it has no symbols)."""
         return id(coordinate) in self.couplers
 
@@ -111,7 +119,7 @@ class TreeDynamics:
         return ordered
 
     # -- states ----------------------------------------------------------------------
-    def allocate(self, builder):
+    def allocate(self, builder: _Builder) -> None:
         """State blocks: ``c.value``, ``c.speed`` of each free coordinate, and
         ``JOINT.orientation``, ``JOINT.angular_velocity`` of quaternion joints."""
         for joint in self.joints:
@@ -127,7 +135,7 @@ class TreeDynamics:
                 builder.add_state(joint, "angular_velocity", 3, joint.get_angular_velocity,
                                   joint.set_angular_velocity)
 
-    def symbols(self):
+    def symbols(self) -> None:
         """One symbol per coordinate value, speed and acceleration (and a
         4-vector / 3-vector for a quaternion and its angular velocity)."""
         self.q, self.qdot, self.u, self.udot = [], [], [], []
@@ -179,7 +187,7 @@ class TreeDynamics:
         self.qdot_vector = ca.vertcat(ca.SX(0, 1), *self.qdot)
         self.udot_vector = ca.vertcat(ca.SX(0, 1), *self.udot)
 
-    def coordinate_value(self, coordinate):
+    def coordinate_value(self, coordinate: Coordinate) -> Symbolic:
         """The symbol of a coordinate's value (replaced at the end, see
         :meth:`substitution`); for a coupled dependent coordinate, its expression."""
         if self.is_dependent(coordinate):
@@ -191,7 +199,8 @@ class TreeDynamics:
                              "to no joint of the model") from None
 
     # -- time derivatives ------------------------------------------------------------
-    def set_rates(self, x, position_rates, acceleration_rates, p, parameter_rates, t):
+    def set_rates(self, x: Symbolic, position_rates: Symbolic, acceleration_rates: Symbolic,
+                  p: Symbolic, parameter_rates: Symbolic, t: Symbolic) -> None:
         """The rates used by :meth:`velocity` and :meth:`acceleration`: of the
         model's states (kinematic rates of the positions; for accelerations also
         ``xdot`` of the velocities) and of its parameters (set point velocities)."""
@@ -199,13 +208,13 @@ class TreeDynamics:
         self._position_rates, self._acceleration_rates = position_rates, acceleration_rates
         self._parameter_rates = parameter_rates
 
-    def velocity(self, expression):
+    def velocity(self, expression: Symbolic) -> Symbolic:
         """d/dt of an expression of positions (q, x, p, t): a function of (q, u, x, p, t)."""
         return ca.jtimes(expression, ca.vertcat(self.q_vector, self.x, self.p, self.t),
                          ca.vertcat(self.qdot_vector, self._position_rates,
                                     self._parameter_rates, 1))
 
-    def acceleration(self, expression):
+    def acceleration(self, expression: Symbolic) -> Symbolic:
         """d/dt of an expression of (q, u, x, p, t), with ``udot`` and ``xdot``."""
         return ca.jtimes(expression,
                          ca.vertcat(self.q_vector, self.u_vector, self.x, self.p, self.t),
@@ -213,7 +222,7 @@ class TreeDynamics:
                                     self._acceleration_rates, self._parameter_rates, 1))
 
     # -- forward sweep -----------------------------------------------------------------
-    def kinematics(self, pose):
+    def kinematics(self, pose: dict) -> None:
         """Fill ``pose[id(child)] = (p, R, v, omega_world)`` for every jointed
         body; ``pose`` already holds the free and fixed bodies."""
         self.world = {}
@@ -247,7 +256,8 @@ class TreeDynamics:
             pose[id(joint.child)] = (p, R, v, omega)
 
     # -- backward sweep ----------------------------------------------------------------
-    def generalized_forces(self, pose, force, torque, path_powers):
+    def generalized_forces(self, pose: dict, force: dict, torque: dict, path_powers: list
+                           ) -> tuple[Symbolic, Symbolic]:
         """``(dV/du)^T W`` and the same product's components on the model's
         states (see the module docstring).
 
@@ -283,7 +293,8 @@ class TreeDynamics:
         n = self.u_vector.numel()
         return gradient[:n], gradient[n:]
 
-    def kinetic_energy(self, pose):
+    def kinetic_energy(self, pose: dict) -> Symbolic:
+        """The kinetic energy of the jointed bodies at their poses and velocities."""
         total = 0
         for joint in self.joints:
             body = joint.child
@@ -293,7 +304,7 @@ class TreeDynamics:
         return total
 
     # -- substitution of the coordinate symbols ----------------------------------------
-    def substitution(self, builder):
+    def substitution(self, builder: _Builder) -> tuple[list, list]:
         """``(symbols, values)``: each coordinate symbol and its state, its
         prescribed function of time, or its locked value."""
         symbols, values = [], []
@@ -323,7 +334,7 @@ class TreeDynamics:
                 values += [ca.SX.zeros(6)] * 3
         return symbols, values
 
-    def coordinate_symbols(self, coordinate):
+    def coordinate_symbols(self, coordinate: Coordinate) -> tuple[Symbolic, Symbolic, Symbolic]:
         """The (value, speed, acceleration) symbols of a coordinate (expressions
         of the independent coordinate's for a coupled dependent one)."""
         if self.is_dependent(coordinate):
@@ -334,7 +345,7 @@ class TreeDynamics:
     def _quaternion_index(self, joint):
         return self._index[id(joint)]
 
-    def speed_slices(self):
+    def speed_slices(self) -> list[tuple]:
         """``(joint, kind, coordinate, slice into u_vector)`` per speed block;
         ``kind`` is ``"coordinate"`` (``coordinate`` its Coordinate),
         ``"quaternion"`` (the angular velocity of a quaternion joint) or

@@ -13,10 +13,12 @@ so they stay symbolic, differentiable and code-generable.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 import numpy as np
 
-from ..evaluation import is_symbolic
+from ..evaluation import Value, is_symbolic
 
 from .points import finite_number
 
@@ -27,7 +29,8 @@ class PathFunction:
     def __call__(self, x):
         raise NotImplementedError
 
-    def derivative(self, x):
+    def derivative(self, x: Value) -> Value:
+        """The derivative with respect to the coordinate value at ``x``."""
         raise NotImplementedError
 
 
@@ -48,7 +51,8 @@ class PolynomialFunction(PathFunction):
             value = value * x + c
         return value
 
-    def derivative(self, x):
+    def derivative(self, x: Value) -> Value:
+        """The derivative of the polynomial at ``x``."""
         degree = len(self.coefficients) - 1
         value = 0.0 * x
         for k, c in enumerate(self.coefficients[:-1]):
@@ -69,10 +73,12 @@ class LinearFunction(PolynomialFunction):
 
     @property
     def slope(self) -> float:
+        """The slope ``a`` of ``a x + b``."""
         return self.coefficients[0]
 
     @property
     def intercept(self) -> float:
+        """The intercept ``b`` of ``a x + b``."""
         return self.coefficients[1]
 
     def __repr__(self):
@@ -87,13 +93,15 @@ class Constant(PolynomialFunction):
 
     @property
     def value(self) -> float:
+        """The constant."""
         return self.coefficients[0]
 
     def __repr__(self):
         return f"Constant({self.value!r})"
 
 
-def as_path_function(f, name) -> PathFunction:
+def as_path_function(f: float | Callable[[Value], Value], name: str
+                     ) -> PathFunction | Callable[[Value], Value]:
     """A number becomes a :class:`Constant`; a callable is used as given."""
     if isinstance(f, (int, float, np.floating, np.integer)):
         return Constant(f)
@@ -183,7 +191,8 @@ class PiecewiseCubic(PathFunction):
     def __call__(self, x):
         return self._pieces(x, False)
 
-    def derivative(self, x):
+    def derivative(self, x: Value) -> Value:
+        """The derivative of the piecewise cubic at ``x`` (its pieces' slopes)."""
         return self._pieces(x, True)
 
     def __repr__(self):
@@ -273,7 +282,8 @@ class MultiplierFunction(PathFunction):
     def __call__(self, x):
         return self.scale * self.function(x)
 
-    def derivative(self, x):
+    def derivative(self, x: Value) -> Value:
+        """``scale`` times the derivative of the wrapped function at ``x``."""
         return self.scale * self.function.derivative(x)
 
     def __repr__(self):

@@ -9,14 +9,13 @@ is a CasADi expression of the model's coordinates.
 
 from __future__ import annotations
 
-from typing import Any, Protocol, Union
+from typing import Any, NoReturn, Protocol
 
 import casadi as ca
 
+from ..evaluation import Symbolic
 from .path_functions import as_path_function
-from .points import as_rotation, as_vector3
-
-Symbolic = Union[ca.SX, ca.MX]
+from .points import Point, as_rotation, as_vector3
 
 
 class Kinematics(Protocol):
@@ -65,7 +64,7 @@ class PathPoint:
         p, R = kinematics.frame_pose(self.frame)
         return p + R @ self.local_location(kinematics)
 
-    def active(self, kinematics: Kinematics):
+    def active(self, kinematics: Kinematics) -> Symbolic | None:
         """``None`` (always part of the path) or a symbolic condition."""
         return None
 
@@ -94,7 +93,8 @@ class ConditionalPathPoint(PathPoint):
         self.coordinate = coordinate
         self.range = (lo, hi)
 
-    def active(self, kinematics: Kinematics):
+    def active(self, kinematics: Kinematics) -> Symbolic:
+        """True while the coordinate is within the range (a symbolic condition)."""
         q = kinematics.coordinate_value(self.coordinate)
         lo, hi = self.range
         return ca.logic_and(q >= lo - CONDITIONAL_RANGE_TOLERANCE,
@@ -129,11 +129,13 @@ class MovingPathPoint(PathPoint):
                                                                   "MovingPathPoint.rotation")
 
     @property
-    def location(self):
+    def location(self) -> NoReturn:
+        """Not defined (``AttributeError``): the location depends on the coordinate."""
         raise AttributeError("a MovingPathPoint's location depends on its coordinate; "
                              "use local_location(kinematics)")
 
     def local_location(self, kinematics: Kinematics) -> Symbolic:
+        """The location in the frame: the functions of the (range-clamped) coordinate."""
         lo, hi = self.coordinate_range
         q = ca.fmin(ca.fmax(kinematics.coordinate_value(self.coordinate), lo), hi)
         local = ca.vertcat(*(f(q) for f in self.functions))
@@ -146,7 +148,7 @@ class MovingPathPoint(PathPoint):
         return f"MovingPathPoint(frame={frame!r}, functions={list(self.functions)!r})"
 
 
-def point_position(point, kinematics: Kinematics) -> Symbolic:
+def point_position(point: PathPoint | Point, kinematics: Kinematics) -> Symbolic:
     """World position (3x1 SX) of any path point."""
     if isinstance(point, PathPoint):
         return point.position(kinematics)

@@ -121,7 +121,7 @@ class PathWrap:
         self.surface = surface
         self.range = (start, end)
 
-    def point_indices(self, num_points, path_name):
+    def point_indices(self, num_points: int, path_name: str) -> tuple[int, int]:
         """0-based first and last point index of the range."""
         start, end = self.range
         first = 0 if start < 1 else start - 1
@@ -158,7 +158,7 @@ class MultiPointSpring(AxialSpring):
                 self.add_wrappable(wrap)
 
     # -- points ------------------------------------------------------------------
-    def add_point(self, point):
+    def add_point(self, point: Point | PathPoint) -> None:
         """Append a point (Particle, FrameMarker, PathPoint, ConditionalPathPoint,
         MovingPathPoint) to the path."""
         if not isinstance(point, (Point, PathPoint)):
@@ -168,7 +168,7 @@ class MultiPointSpring(AxialSpring):
             raise ValueError(f"path {self.name!r}: point {point!r} is already on the path")
         self._path_points.append(point)
 
-    def set_points(self, p0, p1):
+    def set_points(self, p0: Point | PathPoint, p1: Point | PathPoint) -> None:
         """Make the path the two points ``p0``, ``p1`` (as AxialSpring)."""
         if p0 is None or p1 is None or p0 is p1:
             raise ValueError("set_points needs two distinct points")
@@ -177,29 +177,35 @@ class MultiPointSpring(AxialSpring):
         self.add_point(p1)
 
     def num_points(self) -> int:
+        """The number of points on the path."""
         return len(self._path_points)
 
-    def get_point(self, index):
+    def get_point(self, index: int) -> Point | PathPoint:
+        """The path point at ``index``."""
         return self._path_points[index]
 
     @property
     def points(self) -> tuple:
+        """The path points, in order."""
         return tuple(self._path_points)
 
-    def get_first_point(self):
+    def get_first_point(self) -> Point | PathPoint | None:
+        """The first path point (None on an empty path)."""
         return self._path_points[0] if self._path_points else None
 
-    def get_second_point(self):
+    def get_second_point(self) -> Point | PathPoint | None:
+        """The last path point (None with fewer than two)."""
         return self._path_points[-1] if len(self._path_points) > 1 else None
 
     # -- wrapping --------------------------------------------------------------------
-    def add_wrappable(self, surface: WrapSurface, range=(-1, -1)):
+    def add_wrappable(self, surface: WrapSurface, range: tuple[int, int] = (-1, -1)) -> None:
         """Let the path wrap over ``surface`` between the points of ``range``
         (OpenSim's PathWrap range: 1-based, < 1 = first / last)."""
         self._wraps.append(PathWrap(surface, range))
 
     @property
     def wraps(self) -> tuple:
+        """The :class:`PathWrap` s of the path."""
         return tuple(self._wraps)
 
     # -- geometry ---------------------------------------------------------------------

@@ -9,15 +9,26 @@ model's states, parameters and time (see :mod:`symmuscle.model.residual`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..attributes import CheckedAttributes
+from ..evaluation import Symbolic
 from ..materials.properties import Range, real_number
 
+if TYPE_CHECKING:
+    from .rigid_body import RigidBody
 
-def checked_number(value, name: str, lower: float = -math.inf, low_open: bool = False) -> float:
+#: A motion: a function of time (a CasADi symbol) returning 3 components.
+MotionFunction = Callable[[Symbolic], Any]
+
+
+def checked_number(value: Any, name: str, lower: float = -math.inf,
+                   low_open: bool = False) -> float:
     """``value`` as a finite float in ``[lower, inf)`` (``(lower, inf)`` with
     ``low_open``), or ``ValueError`` naming ``name`` and the range.  Strings,
     booleans, NaN and non-numbers are refused (as material properties are)."""
@@ -30,17 +41,17 @@ def checked_number(value, name: str, lower: float = -math.inf, low_open: bool = 
     return number
 
 
-def finite_number(value, name: str) -> float:
+def finite_number(value: Any, name: str) -> float:
     """``value`` as a finite float (:func:`checked_number`)."""
     return checked_number(value, name)
 
 
-def positive_number(value, name: str) -> float:
+def positive_number(value: Any, name: str) -> float:
     """``value`` as a float in (0, inf) (:func:`checked_number`)."""
     return checked_number(value, name, 0, low_open=True)
 
 
-def as_vector3(value, name) -> np.ndarray:
+def as_vector3(value: ArrayLike, name: str) -> np.ndarray:
     """``value`` as a float array of shape (3,), or ``ValueError`` naming ``name``."""
     try:
         vector = np.asarray(value, dtype=float).reshape(-1)
@@ -51,7 +62,7 @@ def as_vector3(value, name) -> np.ndarray:
     return vector.copy()
 
 
-def as_rotation(value, name) -> np.ndarray:
+def as_rotation(value: ArrayLike, name: str) -> np.ndarray:
     """``value`` as a 3x3 rotation matrix (orthonormal, det +1), or ``ValueError``
     naming ``name``."""
     try:
@@ -82,9 +93,11 @@ class Point(CheckedAttributes):
     name: str | None
 
     def get_position(self) -> np.ndarray:
+        """The current world position (3,)."""
         raise NotImplementedError
 
     def get_velocity(self) -> np.ndarray:
+        """The current world velocity (3,)."""
         raise NotImplementedError
 
 
@@ -111,36 +124,44 @@ class Particle(Point):
         self._motion = None
 
     # -- properties ----------------------------------------------------------
-    def set_mass(self, mass):
+    def set_mass(self, mass: float) -> None:
+        """The mass, in [0, inf) (kg)."""
         mass = float(mass)
         if not np.isfinite(mass) or mass < 0:
             raise ValueError(f"Particle.mass must be in [0, inf), got {mass!r}")
         self.mass = mass
 
-    def get_mass(self):
+    def get_mass(self) -> float:
+        """The mass (kg)."""
         return self.mass
 
-    def set_dynamic(self, dynamic: bool):
+    def set_dynamic(self, dynamic: bool) -> None:
         """``False``: the particle is fixed or driven (not moved by forces)."""
         self._dynamic = bool(dynamic)
 
     def is_dynamic(self) -> bool:
+        """True when forces move the particle."""
         return self._dynamic
 
-    def set_position(self, position):
+    def set_position(self, position: ArrayLike) -> None:
+        """The current position (3 finite numbers)."""
         self._position = as_vector3(position, "Particle position")
 
     def get_position(self) -> np.ndarray:
+        """The current position (3,)."""
         return self._position.copy()
 
-    def set_velocity(self, velocity):
+    def set_velocity(self, velocity: ArrayLike) -> None:
+        """The current velocity (3 finite numbers)."""
         self._velocity = as_vector3(velocity, "Particle velocity")
 
     def get_velocity(self) -> np.ndarray:
+        """The current velocity (3,)."""
         return self._velocity.copy()
 
     # -- prescribed motion ---------------------------------------------------
-    def set_prescribed_motion(self, position, velocity=None):
+    def set_prescribed_motion(self, position: MotionFunction | None,
+                              velocity: MotionFunction | None = None) -> None:
         """Drive this (non-dynamic) particle along ``position(t)``.
 
         ``position`` (and the optional ``velocity``) take the time as a CasADi
@@ -166,9 +187,10 @@ class Particle(Point):
             _as_symbolic_vector3(velocity(t), "prescribed motion velocity(t)")
 
     def has_prescribed_motion(self) -> bool:
+        """True when the particle follows a prescribed motion."""
         return self._motion is not None
 
-    def prescribed_motion(self, t):
+    def prescribed_motion(self, t: Symbolic) -> tuple[Symbolic, Symbolic]:
         """(position, velocity) of the prescribed motion at ``t`` as 3x1 SX."""
         position_fn, velocity_fn = self._motion
         position = _as_symbolic_vector3(position_fn(t), "prescribed motion position(t)")
@@ -201,17 +223,20 @@ class FrameMarker(Point):
                                     "FrameMarker location")
         self._frame = None
 
-    def set_frame(self, frame):
+    def set_frame(self, frame: RigidBody) -> None:
+        """Attach the marker to the rigid body ``frame``."""
         self._frame = frame
 
-    def get_frame(self):
+    def get_frame(self) -> RigidBody | None:
+        """The rigid body the marker is fixed in (None before :meth:`set_frame`)."""
         return self._frame
 
-    def set_location(self, location):
+    def set_location(self, location: ArrayLike) -> None:
         """Location in the body frame."""
         self._location = as_vector3(location, "FrameMarker location")
 
     def get_location(self) -> np.ndarray:
+        """The location in the body frame (3,)."""
         return self._location.copy()
 
     def _require_frame(self):
@@ -220,10 +245,12 @@ class FrameMarker(Point):
         return self._frame
 
     def get_position(self) -> np.ndarray:
+        """The current world position (3,), from the body's pose."""
         body = self._require_frame()
         return body.get_position() + body.get_rotation() @ self._location
 
     def get_velocity(self) -> np.ndarray:
+        """The current world velocity (3,), from the body's motion."""
         body = self._require_frame()
         return body.get_velocity() + np.cross(body.get_angular_velocity(),
                                               body.get_rotation() @ self._location)

@@ -24,10 +24,14 @@ renormalizes after every step.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..attributes import CheckedAttributes
+from ..evaluation import Symbolic
 from .points import as_vector3
 
 
@@ -37,7 +41,7 @@ def _rotation_entries(w, x, y, z):
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
 
 
-def rotation_matrix(q):
+def rotation_matrix(q: ArrayLike | Symbolic) -> np.ndarray | Symbolic:
     """Rotation matrix of the quaternion ``q = (w, x, y, z)`` (normalized first).
 
     NumPy in, NumPy out; CasADi in, CasADi 3x3 out.
@@ -50,7 +54,7 @@ def rotation_matrix(q):
     return np.array(_rotation_entries(*q))
 
 
-def quaternion_from_rotation(R) -> np.ndarray:
+def quaternion_from_rotation(R: ArrayLike) -> np.ndarray:
     """Unit quaternion (w, x, y, z), w >= 0, of a proper rotation matrix."""
     R = np.asarray(R, dtype=float)
     if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9) \
@@ -75,7 +79,7 @@ def quaternion_from_rotation(R) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
-def quaternion_rate(q, omega_body):
+def quaternion_rate(q: Symbolic, omega_body: Symbolic) -> Symbolic:
     """qdot = q (x) (0, omega) / 2 for a body-frame angular velocity."""
     w, v = q[0], q[1:4]
     return 0.5 * ca.vertcat(-ca.dot(v, omega_body), w * omega_body + ca.cross(v, omega_body))
@@ -127,7 +131,8 @@ class RigidBody(CheckedAttributes):
         self._dynamic = True
 
     @classmethod
-    def create_box(cls, name, wx, wy, wz, density):
+    def create_box(cls, name: str | None, wx: float, wy: float, wz: float,
+                   density: float) -> RigidBody:
         """A uniform box of widths ``wx, wy, wz`` centred on the body origin."""
         widths = np.array([wx, wy, wz], dtype=float)
         if not np.all(np.isfinite(widths)) or np.any(widths <= 0):
@@ -141,40 +146,48 @@ class RigidBody(CheckedAttributes):
         return cls(name, mass, moments)
 
     # -- inertia ---------------------------------------------------------------
-    def set_inertia(self, mass, inertia):
+    def set_inertia(self, mass: float, inertia: ArrayLike) -> None:
+        """The mass, in (0, inf) (kg), and the inertia about the centre of mass
+        (principal moments or a 3x3 matrix, body frame)."""
         mass = float(mass)
         if not np.isfinite(mass) or mass <= 0:
             raise ValueError(f"RigidBody.mass must be in (0, inf), got {mass!r}")
         self.mass = mass
         self.inertia = _as_inertia(inertia)
 
-    def get_mass(self):
+    def get_mass(self) -> float:
+        """The mass (kg)."""
         return self.mass
 
     def get_inertia(self) -> np.ndarray:
+        """The 3x3 inertia about the centre of mass (body frame)."""
         return self.inertia.copy()
 
     # -- state -----------------------------------------------------------------
-    def set_dynamic(self, dynamic: bool):
+    def set_dynamic(self, dynamic: bool) -> None:
         """``False``: the body is fixed, or driven by whoever sets its pose."""
         self._dynamic = bool(dynamic)
 
     def is_dynamic(self) -> bool:
+        """True when forces move the body."""
         return self._dynamic
 
-    def set_pose(self, position, orientation=None):
+    def set_pose(self, position: ArrayLike, orientation: ArrayLike | None = None) -> None:
         """Position of the centre of mass (world) and orientation (quaternion
         (w, x, y, z) or 3x3 rotation matrix; identity if omitted)."""
         self._position = as_vector3(position, "RigidBody position")
         self._orientation = _as_orientation(orientation)
 
-    def set_position(self, position):
+    def set_position(self, position: ArrayLike) -> None:
+        """Position of the centre of mass (world)."""
         self._position = as_vector3(position, "RigidBody position")
 
     def get_position(self) -> np.ndarray:
+        """Position of the centre of mass (world)."""
         return self._position.copy()
 
-    def set_orientation(self, orientation):
+    def set_orientation(self, orientation: ArrayLike | None) -> None:
+        """Orientation: a quaternion (w, x, y, z) or a 3x3 rotation matrix (None: identity)."""
         self._orientation = _as_orientation(orientation)
 
     def get_orientation(self) -> np.ndarray:
@@ -182,9 +195,11 @@ class RigidBody(CheckedAttributes):
         return self._orientation.copy()
 
     def get_rotation(self) -> np.ndarray:
+        """The 3x3 rotation matrix of the orientation (columns = body axes in world)."""
         return rotation_matrix(self._orientation)
 
-    def set_velocity(self, velocity, angular_velocity=None):
+    def set_velocity(self, velocity: ArrayLike,
+                     angular_velocity: ArrayLike | None = None) -> None:
         """Linear velocity of the centre of mass and (optionally) angular
         velocity, both in world coordinates."""
         self._velocity = as_vector3(velocity, "RigidBody velocity")
@@ -192,23 +207,26 @@ class RigidBody(CheckedAttributes):
             self.set_angular_velocity(angular_velocity)
 
     def get_velocity(self) -> np.ndarray:
+        """Linear velocity of the centre of mass (world)."""
         return self._velocity.copy()
 
-    def set_angular_velocity(self, angular_velocity):
+    def set_angular_velocity(self, angular_velocity: ArrayLike) -> None:
         """Angular velocity in world coordinates."""
         self._angular_velocity = as_vector3(angular_velocity, "RigidBody angular_velocity")
 
     def get_angular_velocity(self) -> np.ndarray:
+        """Angular velocity (world)."""
         return self._angular_velocity.copy()
 
     # -- mechanics -------------------------------------------------------------
-    def kinetic_energy(self, velocity, omega_body):
+    def kinetic_energy(self, velocity: Symbolic, omega_body: Symbolic) -> Symbolic:
         """m |v|^2 / 2 + omega^T J omega / 2 (body-frame omega)."""
         J = ca.DM(self.inertia)
         return 0.5 * self.mass * ca.dot(velocity, velocity) \
             + 0.5 * ca.dot(omega_body, ca.mtimes(J, omega_body))
 
-    def newton_euler_residual(self, rates, state, force, torque):
+    def newton_euler_residual(self, rates: Sequence[Symbolic], state: Sequence[Symbolic],
+                              force: Symbolic, torque: Symbolic) -> Symbolic:
         """The 13 residual rows of the body (module docstring).
 
         ``rates`` and ``state`` are (position, orientation, velocity,

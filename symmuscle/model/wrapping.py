@@ -67,14 +67,20 @@ Differences from OpenSim 4.6, by choice (consistent, differentiable geometry):
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..evaluation import Symbolic
 from .points import as_rotation, as_vector3, positive_number
 
+if TYPE_CHECKING:
+    from .path_points import Kinematics
 
-def body_xyz_rotation(angles) -> np.ndarray:
+
+def body_xyz_rotation(angles: ArrayLike) -> np.ndarray:
     """Body-fixed XYZ rotation R = Rx(a) Ry(b) Rz(c) (OpenSim's ``xyz_body_rotation``)."""
     a, b, c = as_vector3(angles, "xyz_body_rotation")
     ca_, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), \
@@ -85,7 +91,7 @@ def body_xyz_rotation(angles) -> np.ndarray:
     return rx @ ry @ rz
 
 
-def parse_quadrant(quadrant):
+def parse_quadrant(quadrant: str | None) -> tuple[int, float] | None:
     """``"all"`` / ``None`` -> ``None``; ``"x"``, ``"+x"``, ``"-X"``, ... -> (axis, sign)."""
     if quadrant is None:
         return None
@@ -143,7 +149,8 @@ class SegmentWrap:
         self.r1, self.r2, self.arc = r1, r2, arc
 
     @property
-    def wraps(self):
+    def wraps(self) -> Symbolic:
+        """Condition: the path goes over the surface (mandatory or forced)."""
         return ca.logic_or(self.mandatory, self.forced)
 
 
@@ -171,12 +178,13 @@ class WrapSurface:
         #: an inactive surface is ignored by every path (OpenSim's ``active``)
         self.active = True
 
-    def pose(self, kinematics) -> tuple:
+    def pose(self, kinematics: Kinematics) -> tuple[Symbolic, Symbolic]:
         """(origin, rotation) of the surface frame W in the world."""
         p, R = kinematics.frame_pose(self.frame)
         return p + R @ ca.DM(self.translation), R @ ca.DM(self.rotation)
 
-    def plane_long_way(self, p1, p2, long_r1, long_r2):
+    def plane_long_way(self, p1: Symbolic, p2: Symbolic, long_r1: Symbolic,
+                       long_r2: Symbolic) -> Symbolic:
         """OpenSim's side choice for a wrap in the plane through the centre (sphere,
         ellipsoid): when an end point is on the inactive side, the long way round iff
         its two tangent directions, summed, point into the active half-space."""
@@ -191,7 +199,7 @@ class WrapSurface:
         axis, sign = self.quadrant
         return ca.if_else(v[axis] >= 0, 1, -1) != sign
 
-    def wrap_segment(self, kinematics, x1, x2) -> SegmentWrap:
+    def wrap_segment(self, kinematics: Kinematics, x1: Symbolic, x2: Symbolic) -> SegmentWrap:
         """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX); the
         tangent points of the result are world points."""
         origin, R_w = self.pose(kinematics)
@@ -199,7 +207,8 @@ class WrapSurface:
         result.r1, result.r2 = origin + R_w @ result.r1, origin + R_w @ result.r2
         return result
 
-    def wrap_local(self, p1, p2) -> SegmentWrap:
+    def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
+        """The wrap of the segment ``p1 -> p2`` given in the surface frame."""
         raise NotImplementedError
 
 
@@ -247,7 +256,8 @@ class RigidCylinder(WrapSurface):
             raise ValueError(f"RigidCylinder.quadrant must be about x or y (z is the cylinder "
                              f"axis), got {quadrant!r}")
 
-    def wrap_local(self, p1, p2) -> SegmentWrap:
+    def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
+        """The helical wrap over the cylinder (surface frame, axis z)."""
         R = self.radius
         dz = p2[2] - p1[2]
         straight = safe_norm(p2 - p1)
@@ -337,7 +347,7 @@ class GreatCircleWrap:
         self.forced = ca.logic_and(crosses, self.long_way)
         self.mandatory = ca.logic_and(crosses, ca.logic_not(self.long_way))
 
-    def point(self, angle):
+    def point(self, angle: Symbolic) -> Symbolic:
         """The point of the circle at ``angle`` from ``e1`` towards ``e2``."""
         return self.radius * (ca.cos(angle) * self.e1 + ca.sin(angle) * self.e2)
 
@@ -350,7 +360,8 @@ class RigidSphere(WrapSurface):
     quadrant="all")``.
     """
 
-    def wrap_local(self, p1, p2) -> SegmentWrap:
+    def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
+        """The great-circle wrap over the sphere (surface frame)."""
         wrap = GreatCircleWrap(self, p1, p2, self.radius)
         return SegmentWrap(wrap.straight, wrap.length, wrap.mandatory, wrap.forced,
                            wrap.point(wrap.psi1), wrap.point(wrap.psi2),

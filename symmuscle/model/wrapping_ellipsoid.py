@@ -49,6 +49,7 @@ import math
 import casadi as ca
 import numpy as np
 
+from ..evaluation import Symbolic
 from .wrapping import GreatCircleWrap, SegmentWrap, WrapSurface, safe_norm
 
 
@@ -111,7 +112,7 @@ class RigidEllipsoid(WrapSurface):
                          quadrant, rotation)
         self.dimensions = dims
 
-    def wrap_local(self, p1, p2) -> SegmentWrap:
+    def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
         """The wrap of the segment p1 -> p2 (surface frame), as one call of
         :meth:`wrap_function` (a single node in the path's expression)."""
         return SegmentWrap(*self.wrap_function()(p1, p2))
