@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Sequence
 
 from .cli_arguments import count, number_in, output_directory, positive_number
 
@@ -148,7 +149,9 @@ COMMANDS = {
 }
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``symmuscle`` command line with ``argv`` (default ``sys.argv[1:]``);
+    returns the exit status."""
     parser = argparse.ArgumentParser(prog="symmuscle", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (help_text, add_arguments, _) in COMMANDS.items():

@@ -18,6 +18,7 @@ lengths, ...) are expressions in the same symbols.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import casadi as ca
 import numpy as np
@@ -108,24 +109,29 @@ class ImplicitDAE:
 
     # -- sizes ------------------------------------------------------------------
     @property
-    def nx(self):
+    def nx(self) -> int:
+        """Number of differential states."""
         return self.x.numel()
 
     @property
-    def nz(self):
+    def nz(self) -> int:
+        """Number of algebraic variables."""
         return self.z.numel()
 
     @property
-    def nu(self):
+    def nu(self) -> int:
+        """Number of controls."""
         return self.u.numel()
 
     @property
-    def np(self):
+    def np(self) -> int:
+        """Number of parameters."""
         return self.p.numel()
 
     # -- functions ----------------------------------------------------------------
     @property
-    def arguments(self):
+    def arguments(self) -> list:
+        """The symbols ``[xdot, x, z, u, p, t]`` of the residual's arguments."""
         return [self.xdot, self.x, self.z, self.u, self.p, self.t]
 
     ARGUMENT_NAMES = ["xdot", "x", "z", "u", "p", "t"]
@@ -137,7 +143,7 @@ class ImplicitDAE:
                 "residual", self.arguments, [self.residual], self.ARGUMENT_NAMES, ["F"])
         return self._residual_function
 
-    def output_function(self, names=None) -> ca.Function:
+    def output_function(self, names: Sequence[str] | None = None) -> ca.Function:
         """Named outputs as one function of ``(xdot, x, z, u, p, t)``, one output
         each (cached per list of names)."""
         names = tuple(self.outputs) if names is None else tuple(names)
@@ -151,12 +157,12 @@ class ImplicitDAE:
                                        self.ARGUMENT_NAMES, list(names))
         return cache[names]
 
-    def index(self, name):
+    def index(self, name: str) -> tuple:
         """``(kind, i)`` of a named variable, kind in 'x', 'z', 'u', 'output'."""
         return variable_index(self, name)
 
 
-def variable_index(variables, name):
+def variable_index(variables: object, name: str) -> tuple:
     """``(kind, i)`` of the variable ``name`` of anything with ``state_names``,
     ``algebraic_names``, ``control_names`` and ``outputs`` (a DAE, or the names
     a solution keeps): kind in 'x', 'z', 'u' (i its index) or 'output' (i the

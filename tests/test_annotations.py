@@ -16,10 +16,11 @@ ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
              "symmuscle/activation.py", "symmuscle/evaluation.py", "symmuscle/plots.py",
              "symmuscle/verification.py", "symmuscle/attributes.py",
              "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io",
-             "symmuscle/controllers", "symmuscle/codegen.py", "ocp", "symmuscle/model"]
+             "symmuscle/controllers", "symmuscle/codegen.py", "ocp", "symmuscle/model",
+             "symmuscle/dae.py", "symmuscle/__main__.py"]
 
 #: Modules of the packages above not annotated yet.
-NOT_YET = {"symmuscle/model": ["residual.py", "components.py"]}
+NOT_YET = {"symmuscle/model": ["residual.py"]}
 
 
 @pytest.mark.parametrize("part", ANNOTATED)

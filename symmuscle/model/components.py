@@ -28,6 +28,8 @@ A new kind of component is a new group; no hook switches on names.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
@@ -36,12 +38,20 @@ from .axial_spring import Muscle
 from .paths import moment_arms
 from .rigid_body import quaternion_rate, rotation_matrix
 
+if TYPE_CHECKING:
+    from ..materials.base import AxialMaterial
+    from .axial_spring import AxialSpring
+    from .mech_model import MechModel
+    from .multibody import TreeDynamics
+    from .residual import ModelDAE
+    from .residual import _Builder as Builder
+
 #: 5-point Gauss-Legendre nodes and weights on [0, 1] (elastic potential by quadrature).
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
 _GL_NODES, _GL_WEIGHTS = (_GL_NODES + 1) / 2, _GL_WEIGHTS / 2
 
 
-def is_path(spring) -> bool:
+def is_path(spring: object) -> bool:
     """True for springs whose length comes from a path (``path_length(kinematics)``)."""
     return callable(getattr(spring, "path_length", None))
 
@@ -49,35 +59,40 @@ def is_path(spring) -> bool:
 class ComponentGroup:
     """The protocol (see the module docstring); every hook does nothing by default."""
 
-    def check(self, b):
-        pass
+    def check(self, b: Builder) -> None:
+        """Reject bad input with a clear error."""
 
-    def allocate(self, b):
-        pass
+    def allocate(self, b: Builder) -> None:
+        """Declare the group's state, input and parameter blocks."""
 
-    def rates(self, b, positions, accelerations, parameter_rates):
-        pass
+    def rates(self, b: Builder, positions: ca.SX, accelerations: ca.SX,
+              parameter_rates: ca.SX) -> None:
+        """Fill in the time derivatives of the group's position-level states and
+        parameters (entries of the state- and parameter-sized vectors)."""
 
-    def kinematics(self, b):
-        pass
+    def kinematics(self, b: Builder) -> None:
+        """Poses of bodies (``b.pose``) and points (``b.point``), and their outputs."""
 
-    def forces(self, b):
-        pass
+    def forces(self, b: Builder) -> None:
+        """Forces of force components, their outputs and implicit rows."""
 
-    def loads(self, b):
-        pass
+    def loads(self, b: Builder) -> None:
+        """Body loads such as gravity, after all forces."""
 
-    def reactions(self, b, on_states):
-        pass
+    def reactions(self, b: Builder, on_states: ca.SX) -> None:
+        """The virtual-power product's generalized forces on the group's own
+        velocity states."""
 
-    def rows(self, b) -> list:
+    def rows(self, b: Builder) -> list:
+        """The residual rows of the group's state blocks, in order."""
         return []
 
-    def energy(self, b):
+    def energy(self, b: Builder) -> tuple:
+        """``(kinetic, potential)`` contributions."""
         return 0, 0
 
-    def initial_state(self, b, dae, x0):
-        pass
+    def initial_state(self, b: Builder, dae: ModelDAE, x0: np.ndarray) -> None:
+        """Initial values no component stores, written into ``x0``."""
 
 
 class Particles(ComponentGroup):
@@ -88,13 +103,13 @@ class Particles(ComponentGroup):
         self.particles = particles
         self.dynamic = [p for p in particles if p.is_dynamic()]
 
-    def check(self, b):
+    def check(self, b: Builder) -> None:
         for particle in self.dynamic:
             if particle.mass <= 0:
                 raise ValueError(f"dynamic particle {particle.name!r} needs mass in (0, inf), "
                                  f"got {particle.mass!r}")
 
-    def allocate(self, b):
+    def allocate(self, b: Builder) -> None:
         for particle in self.particles:
             if particle.is_dynamic():
                 b.add_state(particle, "position", 3, particle.get_position,
@@ -105,7 +120,8 @@ class Particles(ComponentGroup):
                 b.add_parameter(particle, "position", 3, particle.get_position)
                 b.add_parameter(particle, "velocity", 3, particle.get_velocity)
 
-    def rates(self, b, positions, accelerations, parameter_rates):
+    def rates(self, b: Builder, positions: ca.SX, accelerations: ca.SX,
+              parameter_rates: ca.SX) -> None:
         for particle in self.particles:
             if particle.is_dynamic():
                 velocity = b.states.slice(particle.name, "velocity")
@@ -115,7 +131,7 @@ class Particles(ComponentGroup):
                 parameter_rates[b.parameters.slice(particle.name, "position")] = \
                     b.parameter(particle, "velocity")
 
-    def kinematics(self, b):
+    def kinematics(self, b: Builder) -> None:
         for particle in self.particles:
             if particle.is_dynamic():
                 kin = (b.state(particle, "position"), b.state(particle, "velocity"))
@@ -126,15 +142,15 @@ class Particles(ComponentGroup):
             b.point[id(particle)] = kin
             b.add_outputs(particle, position=kin[0], velocity=kin[1])
 
-    def loads(self, b):
+    def loads(self, b: Builder) -> None:
         for particle in self.particles:
             b.force[id(particle)] += particle.mass * b.gravity
 
-    def reactions(self, b, on_states):
+    def reactions(self, b: Builder, on_states: ca.SX) -> None:
         for particle in self.dynamic:
             b.force[id(particle)] -= on_states[b.states.slice(particle.name, "velocity")]
 
-    def rows(self, b):
+    def rows(self, b: Builder) -> list:
         rows = []
         for particle in self.dynamic:
             rows += [b.state(particle, "position", True) - b.state(particle, "velocity"),
@@ -142,7 +158,7 @@ class Particles(ComponentGroup):
                      - b.force[id(particle)]]
         return rows
 
-    def energy(self, b):
+    def energy(self, b: Builder) -> tuple:
         kinetic, potential = 0, 0
         for particle in self.dynamic:
             v = b.state(particle, "velocity")
@@ -161,7 +177,7 @@ class FreeBodies(ComponentGroup):
         self.bodies = bodies
         self.dynamic = [body for body in bodies if body.is_dynamic()]
 
-    def allocate(self, b):
+    def allocate(self, b: Builder) -> None:
         for body in self.bodies:
             if body.is_dynamic():
                 b.add_state(body, "position", 3, body.get_position, body.set_position)
@@ -177,7 +193,8 @@ class FreeBodies(ComponentGroup):
                                                       body.get_angular_velocity)):
                     b.add_parameter(body, name, 4 if name == "orientation" else 3, getter)
 
-    def rates(self, b, positions, accelerations, parameter_rates):
+    def rates(self, b: Builder, positions: ca.SX, accelerations: ca.SX,
+              parameter_rates: ca.SX) -> None:
         for body in self.bodies:
             if body.is_dynamic():
                 q, w = b.state(body, "orientation"), b.state(body, "angular_velocity")
@@ -190,7 +207,7 @@ class FreeBodies(ComponentGroup):
                 parameter_rates[b.parameters.slice(body.name, "position")] = \
                     b.parameter(body, "velocity")
 
-    def kinematics(self, b):
+    def kinematics(self, b: Builder) -> None:
         for body in self.bodies:
             source = b.state if body.is_dynamic() else b.parameter
             p, q, v = (source(body, f) for f in ("position", "orientation", "velocity"))
@@ -200,24 +217,24 @@ class FreeBodies(ComponentGroup):
             b.pose[id(body)] = (p, R, v, w_world)
             b.add_outputs(body, position=p, orientation=q, velocity=v, angular_velocity=w_world)
 
-    def loads(self, b):
+    def loads(self, b: Builder) -> None:
         for body in self.bodies:
             b.force[id(body)] += body.mass * b.gravity
 
-    def reactions(self, b, on_states):
+    def reactions(self, b: Builder, on_states: ca.SX) -> None:
         for body in self.dynamic:
             R = b.pose[id(body)][1]
             b.force[id(body)] -= on_states[b.states.slice(body.name, "velocity")]
             b.torque[id(body)] -= ca.mtimes(
                 R, on_states[b.states.slice(body.name, "angular_velocity")])
 
-    def rows(self, b):
+    def rows(self, b: Builder) -> list:
         return [body.newton_euler_residual(tuple(b.state(body, f, True) for f in self.FIELDS),
                                            tuple(b.state(body, f) for f in self.FIELDS),
                                            b.force[id(body)], b.torque[id(body)])
                 for body in self.dynamic]
 
-    def energy(self, b):
+    def energy(self, b: Builder) -> tuple:
         kinetic, potential = 0, 0
         for body in self.dynamic:
             kinetic += body.kinetic_energy(b.state(body, "velocity"),
@@ -233,10 +250,10 @@ class Joints(ComponentGroup):
     def __init__(self, tree):
         self.tree = tree
 
-    def allocate(self, b):
+    def allocate(self, b: Builder) -> None:
         self.tree.allocate(b)
 
-    def kinematics(self, b):
+    def kinematics(self, b: Builder) -> None:
         self.tree.kinematics(b.pose)
         for joint in self.tree.joints:
             p, R, v, w_world = b.pose[id(joint.child)]
@@ -249,11 +266,11 @@ class Joints(ComponentGroup):
             b.add_outputs(joint, orientation=b.state(joint, "orientation"),
                           angular_velocity=b.state(joint, "angular_velocity"))
 
-    def loads(self, b):
+    def loads(self, b: Builder) -> None:
         for joint in self.tree.joints:
             b.force[id(joint.child)] += joint.child.mass * b.gravity
 
-    def rows(self, b):
+    def rows(self, b: Builder) -> list:
         """Per free coordinate ``qdot - u`` and its inverse-dynamics row; per
         quaternion joint the quaternion kinematics and three rows."""
         rows = []
@@ -267,7 +284,7 @@ class Joints(ComponentGroup):
                          b.speed_rows[block]]
         return rows
 
-    def energy(self, b):
+    def energy(self, b: Builder) -> tuple:
         potential = 0
         for joint in self.tree.joints:
             potential -= joint.child.mass * ca.dot(b.gravity, b.pose[id(joint.child)][0])
@@ -280,14 +297,14 @@ class Markers(ComponentGroup):
     def __init__(self, markers, bodies):
         self.markers, self.bodies = markers, {id(body) for body in bodies}
 
-    def check(self, b):
+    def check(self, b: Builder) -> None:
         for marker in self.markers:
             frame = marker.get_frame()
             if frame is None or id(frame) not in self.bodies:
                 raise ValueError(f"frame marker {marker.name!r} must be attached to a rigid body "
                                  f"of model {b.model.name!r}")
 
-    def kinematics(self, b):
+    def kinematics(self, b: Builder) -> None:
         for marker in self.markers:
             p, R, v, w_world = b.pose[id(marker.get_frame())]
             arm = ca.mtimes(R, ca.DM(marker.get_location()))
@@ -305,7 +322,7 @@ class Springs(ComponentGroup):
         self.springs, self.points = springs, points
         self.state_rows = {}
 
-    def check(self, b):
+    def check(self, b: Builder) -> None:
         for spring in self.springs:
             ends = (spring.get_first_point(), spring.get_second_point())
             if not is_path(spring) and any(p is None or id(p) not in self.points for p in ends):
@@ -313,7 +330,7 @@ class Springs(ComponentGroup):
                                  f"frame markers added to model {b.model.name!r}")
             b.numeric_materials[id(spring)] = b.numeric_material(spring)
 
-    def allocate(self, b):
+    def allocate(self, b: Builder) -> None:
         for spring in self.springs:
             for name in spring.internal_states():
                 read, write = _internal_state_access(spring, name)
@@ -322,11 +339,13 @@ class Springs(ComponentGroup):
                 b.add_input(spring, "excitation", lambda s=spring: float(s.get_excitation()),
                             (0.0, 1.0))
 
-    def forces(self, b):
+    def forces(self, b: Builder) -> None:
         for spring in self.springs:
             self.spring_forces(b, spring)
 
-    def spring_forces(self, b, spring):
+    def spring_forces(self, b: Builder, spring: AxialSpring) -> None:
+        """One spring's tension, its outputs, its force on the model and the
+        rows of its internal states."""
         if is_path(spring):
             l = ca.SX(spring.path_length(b))
             ldot = b.tree.velocity(l)
@@ -369,10 +388,10 @@ class Springs(ComponentGroup):
             if spring.max_iso_force() is not None:
                 b.add_outputs(spring, normalized_force=tension / spring.max_iso_force())
 
-    def rows(self, b):
+    def rows(self, b: Builder) -> list:
         return [row for spring in self.springs for row in self.state_rows[id(spring)]]
 
-    def initial_state(self, b, dae, x0):
+    def initial_state(self, b: Builder, dae: ModelDAE, x0: np.ndarray) -> None:
         springs = [s for s in self.springs if s.internal_states()]
         if not springs:
             return
@@ -408,7 +427,8 @@ def _elastic_potential(spring, l, excitation, properties):
 
 
 # -- initialization of internal states -------------------------------------------------
-def initial_internal_states(spring, l, material=None) -> dict:
+def initial_internal_states(spring: AxialSpring, l: float,
+                            material: AxialMaterial | None = None) -> dict:
     """Initial values of a spring's internal states at length ``l``: the set
     activation (by default the excitation); the muscle length (or the normalized
     tendon force it implies) is the set one, else the zero-velocity equilibrium
@@ -431,7 +451,8 @@ def initial_internal_states(spring, l, material=None) -> dict:
     return values
 
 
-def initial_muscle_length(spring, l, activation, material=None) -> float:
+def initial_muscle_length(spring: AxialSpring, l: float, activation: float,
+                          material: AxialMaterial | None = None) -> float:
     """The spring's set muscle length, else :func:`equilibrium_muscle_length` at
     ``l`` and ``activation`` (of ``material``, by default the spring's)."""
     if spring.get_muscle_length() is not None:
@@ -440,7 +461,7 @@ def initial_muscle_length(spring, l, activation, material=None) -> float:
                                      activation)
 
 
-def equilibrium_muscle_length(material, l, activation) -> float:
+def equilibrium_muscle_length(material: AxialMaterial, l: float, activation: float) -> float:
     """The zero-velocity equilibrium muscle length at total length ``l`` and
     ``activation`` (ArtiSynth's ``computeLmWithConstantVm(l, 0, a)``)."""
     return float(material.compute_lm_with_constant_vm(l, 0.0, activation))
@@ -452,7 +473,7 @@ class Actuators(ComponentGroup):
     def __init__(self, actuators, points):
         self.actuators, self.points = actuators, points
 
-    def check(self, b):
+    def check(self, b: Builder) -> None:
         for actuator in self.actuators:
             ends = actuator.points if isinstance(actuator, PointToPointActuator) else ()
             if any(id(p) not in self.points for p in ends):
@@ -464,11 +485,11 @@ class Actuators(ComponentGroup):
                                  f"{actuator.coordinate.name!r} belongs to no joint of model "
                                  f"{b.model.name!r}")
 
-    def allocate(self, b):
+    def allocate(self, b: Builder) -> None:
         for actuator in self.actuators:
             b.add_input(actuator, "control", actuator.get_control, actuator.control_bounds)
 
-    def forces(self, b):
+    def forces(self, b: Builder) -> None:
         for actuator in self.actuators:
             control = b.input(actuator, "control")
             force = actuator.force(control)
@@ -490,14 +511,14 @@ class CoordinateForces(ComponentGroup):
     def __init__(self, effectors):
         self.effectors = effectors
 
-    def check(self, b):
+    def check(self, b: Builder) -> None:
         for effector in self.effectors:
             if effector.coordinate not in b.tree.coordinates:
                 raise ValueError(f"force {effector.name!r}: coordinate "
                                  f"{effector.coordinate.name!r} belongs to no joint of model "
                                  f"{b.model.name!r}")
 
-    def forces(self, b):
+    def forces(self, b: Builder) -> None:
         for effector in self.effectors:
             value, speed, _ = b.tree.coordinate_symbols(effector.coordinate)
             force = effector.generalized_force(value, speed)
@@ -506,7 +527,7 @@ class CoordinateForces(ComponentGroup):
             b.add_outputs(effector, force=force)
 
 
-def component_groups(model, tree) -> list:
+def component_groups(model: MechModel, tree: TreeDynamics) -> list:
     """The groups of ``model`` in state order."""
     points = {id(p) for p in model.particles()} | {id(m) for m in model.frame_markers()}
     free = [body for body in model.rigid_bodies() if id(body) not in tree.children]
