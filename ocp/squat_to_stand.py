@@ -94,9 +94,6 @@ def squat_to_stand_problem(model_path, intervals=50, transcription="hermite_simp
     the coordinates."""
     model, ranges = squat_to_stand_model(model_path)
     dae = model.dae().to_implicit_dae()
-    # one node per distinct subexpression: 62,000 -> 51,000 instructions, and
-    # derivatives twice as fast (the paths' shared kinematics appear once)
-    dae.residual = ca.cse(dae.residual)
     problem = OptimalControlProblem(dae, t_final=FreeTime(*FINAL_TIME_BOUNDS),
                                     intervals=intervals, transcription=transcription)
     for coordinate, (start_degrees, upper) in START_POSE.items():

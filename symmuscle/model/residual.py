@@ -437,12 +437,12 @@ class _Builder:
         residual = ca.vertcat(*rows) if rows else ca.SX.zeros(0)
         self.energy_outputs()
         residual = self.substitute_coordinates(residual)
+        residual = self.share_subexpressions(residual)
         x, xdot, z, u, p, t = self.x, self.xdot, self.z, self.u, self.p, self.t
         residual_fn = ca.Function(f"{self.model.name}_residual", [xdot, x, z, u, p, t],
                                   [residual], ["xdot", "x", "z", "u", "p", "t"], ["F"])
         slices, columns, start = {}, [], 0
         for name, value in self.outputs.items():
-            value = ca.SX(value)
             columns.append(ca.reshape(value, value.numel(), 1))
             slices[name] = slice(start, start + value.numel())
             start += value.numel()
@@ -475,11 +475,31 @@ class _Builder:
         symbols, values = self.tree.substitution(self)
         if not symbols:
             return residual
+        return self.transform_expressions(
+            residual, lambda expressions: ca.substitute(expressions, symbols, values))
+
+    def share_subexpressions(self, residual):
+        """The residual, outputs, constraint forces and joint reactions with
+        every repeated subexpression made one shared node (``casadi.cse``, over
+        all of them at once, so a function of several shares them too).
+
+        The expressions are built by the components independently, so the
+        same kinematics (a body's pose, a path's length and its rate, a
+        muscle's normalized length) appears once per reader; merging the
+        copies cuts the residual's operations and, more, the work of its
+        derivatives.  Only identical operations on identical arguments merge,
+        so every value is unchanged to the bit."""
+        return self.transform_expressions(residual, ca.cse)
+
+    def transform_expressions(self, residual, transform):
+        """Apply ``transform`` (list of SX -> list of SX, one call) to the
+        residual and every output, constraint force and joint reaction; the
+        tables are updated in place and the new residual is returned."""
         tables = [self.outputs, self.constraint_forces, self.reactions]
         names = [list(table) for table in tables]
-        expressions = ca.substitute(
+        expressions = transform(
             [ca.SX(residual)] + [ca.SX(table[n]) for table, keys in zip(tables, names)
-                                 for n in keys], symbols, values)
+                                 for n in keys])
         start = 1
         for table, keys in zip(tables, names):
             table.update(zip(keys, expressions[start:start + len(keys)]))
