@@ -15,7 +15,8 @@ call overhead does not count); the time of ``model.dae()`` and of the
 and outputs at random points near the initial state (0: bitwise equal).  Models: a 16-link hinge chain
 (``bench_multibody.chain``), the star of ``bench_ocp_scaling`` with 4
 Millard2012 muscles, the arm (symmuscle/data/arm.json) and, with
-``--squat``, the squat-to-stand model (``ocp/squat_to_stand.py``).
+``--squat``, the squat-to-stand model (``ocp/squat_to_stand.py``).  Then
+the arm demo's simulation with each build (:func:`arm_demo_simulation`).
 
 Results go to benchmarks/results/cse.json.
 """
@@ -34,8 +35,10 @@ import numpy as np
 from bench_multibody import chain
 from bench_ocp_scaling import star_model
 from common import median_seconds, write_json
+from symmuscle.demos import build_arm
 from symmuscle.model import build_model
 from symmuscle.model.residual import _Builder
+from symmuscle.simulation import Simulator
 
 SHARED = _Builder.share_subexpressions
 
@@ -147,6 +150,35 @@ def measure(label, make_model, repeat, batch=200):
     return row
 
 
+def arm_demo_simulation(repeat, t_final=1.5, h=0.005):
+    """The arm demo (``python -m symmuscle demo arm``: Python excitation
+    controllers, one step per call) simulated by backward Euler with each
+    build, alternating: build and step times, and the largest relative
+    difference of the states along the run."""
+    times = {"plain": [], "cse": []}
+    states = {}
+    for _ in range(repeat):
+        for variant in times:
+            model = build_arm()
+            _Builder.share_subexpressions = (SHARED if variant == "cse"
+                                             else (lambda builder, residual: residual))
+            try:
+                simulator = Simulator(model, h, "backward_euler")
+            finally:
+                _Builder.share_subexpressions = SHARED
+            result = simulator.run(t_final)
+            times[variant].append((result.stats["build_time"], result.stats["step_time"]))
+            states[variant] = result.states
+    row = {v: {"build_s": statistics.median(b for b, _ in runs),
+               "step_s": statistics.median(s for _, s in runs)} for v, runs in times.items()}
+    row["max_relative_state_difference"] = largest_difference(states["plain"], states["cse"])
+    print(f"arm demo simulation ({t_final} s, h = {h}): build {row['plain']['build_s']:.3f} -> "
+          f"{row['cse']['build_s']:.3f} s, steps {row['plain']['step_s']:.3f} -> "
+          f"{row['cse']['step_s']:.3f} s, max relative state difference "
+          f"{row['max_relative_state_difference']:.1e}")
+    return row
+
+
 def squat(path):
     from ocp.squat_to_stand import squat_to_stand_model
 
@@ -167,7 +199,8 @@ def main(argv=None):
               "machine": platform.machine(), "repeat": args.repeat,
               "note": "shared machine under load; times are medians, compare ratios",
               "models": {label: measure(label, make, args.repeat)
-                         for label, make in models.items()}}
+                         for label, make in models.items()},
+              "arm_demo_simulation": arm_demo_simulation(args.repeat)}
     write_json(args.out, report)
 
 
