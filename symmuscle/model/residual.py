@@ -47,6 +47,9 @@ springs; and of coordinate limit forces) and ``MODEL.energy``.
 
 :func:`build_dae` returns a :class:`ModelDAE` holding the residual function,
 the layouts, the initial state, named outputs and the quaternion projection.
+All its expressions share each repeated subexpression (``casadi.cse``), so
+every user of the DAE evaluates and differentiates fewer operations
+(``benchmarks/bench_cse.py``).
 """
 
 from __future__ import annotations
@@ -487,8 +490,11 @@ class _Builder:
         same kinematics (a body's pose, a path's length and its rate, a
         muscle's normalized length) appears once per reader; merging the
         copies cuts the residual's operations and, more, the work of its
-        derivatives.  Only identical operations on identical arguments merge,
-        so every value is unchanged to the bit."""
+        derivatives.  Only identical operations on identical arguments merge;
+        values stay bitwise equal on the chain, star and arm models of
+        ``benchmarks/bench_cse.py`` and within 1e-14 relative on the
+        squat-to-stand model, derivatives within rounding (their sums
+        accumulate in another order)."""
         return self.transform_expressions(residual, ca.cse)
 
     def transform_expressions(self, residual, transform):
