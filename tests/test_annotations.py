@@ -19,15 +19,10 @@ ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
              "symmuscle/controllers", "symmuscle/codegen.py", "ocp", "symmuscle/model",
              "symmuscle/dae.py", "symmuscle/__main__.py"]
 
-#: Modules of the packages above not annotated yet.
-NOT_YET = {"symmuscle/model": ["residual.py"]}
-
-
 @pytest.mark.parametrize("part", ANNOTATED)
 def test_public_functions_are_fully_annotated(part):
     path = ROOT / part
-    files = sorted(f for f in path.rglob("*.py") if f.name not in NOT_YET.get(part, [])) \
-        if path.is_dir() else [path]
+    files = sorted(path.rglob("*.py")) if path.is_dir() else [path]
     found = [(f.name, name) for f in files
              for name, annotated, _ in annotation_count.public_functions(f) if not annotated]
     assert found == []

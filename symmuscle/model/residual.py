@@ -55,15 +55,21 @@ every user of the DAE evaluates and differentiates fewer operations
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..evaluation import is_symbolic
 from .components import (component_groups, equilibrium_muscle_length,  # noqa: F401
                          initial_internal_states, initial_muscle_length, is_path)
 from .multibody import TreeDynamics
 from .points import Particle
+
+if TYPE_CHECKING:
+    from ..dae import ImplicitDAE
+    from .mech_model import MechModel
 
 VECTOR_LABELS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
 
@@ -97,14 +103,16 @@ class Layout:
         return block
 
     def slice(self, owner: str, field: str) -> slice:
+        """The slice of the block ``owner.field``."""
         return self._blocks[(owner, field)]
 
-    def blocks(self):
+    def blocks(self) -> list:
         """``((owner, field), slice)`` pairs in vector order."""
         return list(self._blocks.items())
 
     @property
     def size(self) -> int:
+        """Length of the vector."""
         return len(self.names)
 
     def __contains__(self, key):
@@ -161,30 +169,37 @@ class ModelDAE:
     joint_reaction_names: list = field(default_factory=list)
 
     @property
-    def state_names(self):
+    def state_names(self) -> list:
+        """Names of the states, in vector order."""
         return list(self.states.names)
 
     @property
-    def input_names(self):
+    def input_names(self) -> list:
+        """Names of the inputs (excitations, controls), in vector order."""
         return list(self.inputs.names)
 
     @property
-    def parameter_names(self):
+    def parameter_names(self) -> list:
+        """Names of the parameters, in vector order."""
         return list(self.parameters.names)
 
     @property
-    def output_names(self):
+    def output_names(self) -> list:
+        """Names of the outputs."""
         return list(self.output_slices)
 
     @property
     def u0(self) -> np.ndarray:
+        """The current inputs (:meth:`read_inputs`)."""
         return self.read_inputs()
 
     @property
     def p0(self) -> np.ndarray:
+        """The current parameters (:meth:`read_parameters`)."""
         return self.read_parameters()
 
     def read_inputs(self) -> np.ndarray:
+        """The inputs as the components hold them now (after controllers ran)."""
         u = np.zeros(self.inputs.size)
         for target, block, read in self._readers:
             if target == "u":
@@ -192,6 +207,7 @@ class ModelDAE:
         return u
 
     def read_parameters(self) -> np.ndarray:
+        """The parameters as the components hold them now."""
         p = np.zeros(self.parameters.size)
         for target, block, read in self._readers:
             if target == "p":
@@ -209,13 +225,14 @@ class ModelDAE:
                 x[block] = value
         return x
 
-    def write_state(self, x):
+    def write_state(self, x: ArrayLike) -> None:
         """Store state ``x`` into the components (positions, velocities, muscle lengths)."""
         x = np.asarray(x, dtype=float).reshape(-1)
         for block, write in self._writers:
             write(x[block])
 
-    def evaluate_outputs(self, x, u=None, p=None, t=0.0) -> dict:
+    def evaluate_outputs(self, x: ArrayLike, u: ArrayLike | None = None,
+                         p: ArrayLike | None = None, t: float = 0.0) -> dict:
         """All named outputs at one point, as floats or NumPy vectors."""
         u = self.read_inputs() if u is None else u
         p = self.read_parameters() if p is None else p
@@ -223,11 +240,11 @@ class ModelDAE:
         return {name: (float(y[s][0]) if s.stop - s.start == 1 else y[s].copy())
                 for name, s in self.output_slices.items()}
 
-    def state(self, x, owner: str, field: str) -> np.ndarray:
+    def state(self, x: ArrayLike, owner: str, field: str) -> np.ndarray:
         """The block ``owner.field`` of a state vector (or of rows of states)."""
         return np.asarray(x)[..., self.states.slice(owner, field)]
 
-    def to_implicit_dae(self):
+    def to_implicit_dae(self) -> ImplicitDAE:
         """The same residual as a :class:`symmuscle.dae.ImplicitDAE` (the
         optimal-control layer's container); excitations are bounded to [0, 1],
         actuator controls to their ``control_bounds``, coordinate values to
@@ -537,7 +554,7 @@ class _Named:
         self.name = name
 
 
-def build_dae(model, joint_reactions=False) -> ModelDAE:
+def build_dae(model: MechModel, joint_reactions: bool = False) -> ModelDAE:
     """Turn ``model`` into its :class:`ModelDAE` (see the module docstring);
     ``joint_reactions`` adds the function ``joint_reactions`` (it makes the
     residual's construction longer, not the residual)."""
