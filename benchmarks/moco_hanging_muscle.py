@@ -37,7 +37,6 @@ run (``study.solve()`` only) and of every whole process, and the median.
 """
 
 import argparse
-import datetime
 import json
 import os
 import statistics
@@ -47,6 +46,7 @@ import tempfile
 import time
 
 import opensim as osim
+from moco_common import provenance
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_OUTPUT = os.path.join(HERE, "results", "moco_hanging_muscle.json")
@@ -191,13 +191,7 @@ def summarize(runs):
     process_times = [run["process_wall_s"] for run in runs
                      if "process_wall_s" in run]
     summary = {
-        "benchmark": "Moco exampleHangingMuscle (benchmarks/moco_hanging_muscle.py)",
-        "opensim_version": osim.__version__,
-        "opensim_build": osim.GetVersionAndDate(),
-        "generated": datetime.datetime.now(datetime.timezone.utc)
-                             .isoformat(timespec="seconds"),
-        "python": sys.version.split()[0],
-        "cpu_count": os.cpu_count(),
+        **provenance("Moco exampleHangingMuscle (benchmarks/moco_hanging_muscle.py)"),
         "final_time": first["final_time"],
         "objective": first["objective"],
         "iterations": first["iterations"],

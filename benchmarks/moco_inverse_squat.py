@@ -36,14 +36,12 @@ inverse solution (times, states, controls).
 """
 
 import argparse
-import datetime
 import json
 import os
-import sys
-import tempfile
 import time
 
 import opensim as osim
+from moco_common import in_scratch_directory, provenance, trajectory
 
 PREDICT_BOUNDS = {
     "/jointset/hip_r/hip_flexion_r/value": ([-2, 0.5], -2, 0),
@@ -134,7 +132,6 @@ def solve_inverse(path, kinematics_sto):
     wall = time.perf_counter() - start
     solution = inverse_solution.getMocoSolution()
     solution.unseal()
-    times = [solution.getTime()[i] for i in range(solution.getNumTimes())]
     return {
         "objective": solution.getObjective(),
         "objective_terms": {name: solution.getObjectiveTerm(name)
@@ -143,13 +140,7 @@ def solve_inverse(path, kinematics_sto):
         "status": solution.getStatus(),
         "success": bool(solution.success()),
         "solve_wall_s": wall,
-        "solution": {
-            "time": times,
-            "states": {name: [float(v) for v in solution.getStateMat(name)]
-                       for name in solution.getStateNames()},
-            "controls": {name: [float(v) for v in solution.getControlMat(name)]
-                         for name in solution.getControlNames()},
-        },
+        "solution": trajectory(solution),
     }
 
 
@@ -167,22 +158,10 @@ def main():
     kinematics = os.path.splitext(output)[0] + "_kinematics.sto"
     os.makedirs(os.path.dirname(output), exist_ok=True)
     osim.Logger.removeFileSink()
-    cwd = os.getcwd()
-    with tempfile.TemporaryDirectory() as scratch:
-        os.chdir(scratch)               # Moco may write files into the cwd
-        try:
-            predict = predict_kinematics(model_path, kinematics)
-            inverse = solve_inverse(model_path, kinematics)
-        finally:
-            os.chdir(cwd)
+    predict = in_scratch_directory(predict_kinematics, model_path, kinematics)
+    inverse = in_scratch_directory(solve_inverse, model_path, kinematics)
     result = {
-        "benchmark": "MocoInverse on exampleSquatToStand (benchmarks/moco_inverse_squat.py)",
-        "opensim_version": osim.__version__,
-        "opensim_build": osim.GetVersionAndDate(),
-        "generated": datetime.datetime.now(datetime.timezone.utc)
-                             .isoformat(timespec="seconds"),
-        "python": sys.version.split()[0],
-        "cpu_count": os.cpu_count(),
+        **provenance("MocoInverse on exampleSquatToStand (benchmarks/moco_inverse_squat.py)"),
         "model": os.path.basename(model_path),
         "kinematics_file": os.path.basename(kinematics),
         "kinematics_filter_hz": FILTER_HZ,

@@ -40,15 +40,13 @@ controls, derivatives) for comparison.
 """
 
 import argparse
-import datetime
 import json
 import math
 import os
-import sys
-import tempfile
 import time
 
 import opensim as osim
+from moco_common import in_scratch_directory, provenance, trajectory
 
 #: start pose (degrees) and the upper bound of each coordinate's trajectory
 START_POSE = {
@@ -119,22 +117,6 @@ def build_study(model, intervals):
     return study
 
 
-def trajectory(solution):
-    """Times, states, controls and derivatives (implicit accelerations and
-    tendon-force rates) of a MocoSolution as plain lists."""
-    times = [solution.getTime()[i] for i in range(solution.getNumTimes())]
-    out = {"time": times, "states": {}, "controls": {}}
-    for name in solution.getStateNames():
-        column = solution.getStateMat(name)
-        out["states"][name] = [float(v) for v in column]
-    for name in solution.getControlNames():
-        column = solution.getControlMat(name)
-        out["controls"][name] = [float(v) for v in column]
-    out["derivatives"] = {name: [float(v) for v in solution.getDerivativeMat(name)]
-                          for name in solution.getDerivativeNames()}
-    return out
-
-
 def solve(path, intervals):
     start = time.perf_counter()
     study = build_study(processed_model(path), intervals)
@@ -144,13 +126,7 @@ def solve(path, intervals):
     wall = time.perf_counter() - start
     solution.unseal()
     return {
-        "benchmark": "Moco predictive squat-to-stand (benchmarks/moco_squat_to_stand.py)",
-        "opensim_version": osim.__version__,
-        "opensim_build": osim.GetVersionAndDate(),
-        "generated": datetime.datetime.now(datetime.timezone.utc)
-                             .isoformat(timespec="seconds"),
-        "python": sys.version.split()[0],
-        "cpu_count": os.cpu_count(),
+        **provenance("Moco predictive squat-to-stand (benchmarks/moco_squat_to_stand.py)"),
         "model": os.path.basename(path),
         "intervals": intervals,
         "final_time": solution.getFinalTime(),
@@ -167,7 +143,7 @@ def solve(path, intervals):
                     "value_upper_bounds": {k: v[1] for k, v in START_POSE.items()},
                     "final_time_bounds": FINAL_TIME_BOUNDS, "solver": SOLVER,
                     "guess": GUESS},
-        "solution": trajectory(solution),
+        "solution": trajectory(solution, derivatives=True),
     }
 
 
@@ -186,13 +162,7 @@ def main():
     if not os.path.isfile(model_path):
         parser.error(f"model file not found: {model_path}")
     osim.Logger.removeFileSink()
-    cwd = os.getcwd()
-    with tempfile.TemporaryDirectory() as scratch:
-        os.chdir(scratch)               # Moco may write files into the cwd
-        try:
-            result = solve(model_path, args.intervals)
-        finally:
-            os.chdir(cwd)
+    result = in_scratch_directory(solve, model_path, args.intervals)
     os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
     with open(args.output, "w") as f:
         json.dump(result, f, indent=1)
