@@ -291,6 +291,19 @@ class SegmentedQuinticBezierCurve:
 # The curves, from OpenSim's parameters
 # ---------------------------------------------------------------------------
 
+def _all_or_defaults(optional: dict, defaults: tuple, curve: str) -> tuple:
+    """The optional parameters of a curve, all given or all ``None`` (then
+    OpenSim's fitted ``defaults``); a partial set raises ``ValueError``."""
+    values = tuple(optional.values())
+    if all(v is None for v in values):
+        return defaults
+    if any(v is None for v in values):
+        names = ", ".join(list(optional)[:-1]) + " and " + list(optional)[-1]
+        raise ValueError(f"{names} of the {curve} curve must be given all together or not "
+                         f"at all, got {values!r}")
+    return values
+
+
 def _require(condition, name, allowed, value):
     if not condition:
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
@@ -344,17 +357,12 @@ def fiber_force_length_curve(strain_at_zero_force: float = 0.0,
     The last three parameters are all given or all ``None`` (OpenSim's fitted
     curve: stiffnesses 0.2 and 2/(e1 - e0), curviness 0.75)."""
     e0, e1 = strain_at_zero_force, strain_at_one_norm_force
-    optional = (stiffness_at_low_force, stiffness_at_one_norm_force, curviness)
     _require(e1 > e0, "strain_at_one_norm_force",
              f"greater than strain_at_zero_force = {e0!r}", e1)
-    if all(v is None for v in optional):
-        k_low, k_iso, cv = 0.2, 2.0 / (e1 - e0), 0.75
-    elif any(v is None for v in optional):
-        raise ValueError("stiffness_at_low_force, stiffness_at_one_norm_force and curviness "
-                         "of the fiber force-length curve must be given all together or not "
-                         f"at all, got {optional!r}")
-    else:
-        k_low, k_iso, cv = optional
+    k_low, k_iso, cv = _all_or_defaults(
+        {"stiffness_at_low_force": stiffness_at_low_force,
+         "stiffness_at_one_norm_force": stiffness_at_one_norm_force, "curviness": curviness},
+        (0.2, 2.0 / (e1 - e0), 0.75), "fiber force-length")
     _require(k_iso > 1 / (e1 - e0), "stiffness_at_one_norm_force",
              f"greater than 1/(e1 - e0) = {1 / (e1 - e0)!r}", k_iso)
     _require(0 < k_low < 1 / (e1 - e0), "stiffness_at_low_force",
@@ -376,16 +384,11 @@ def tendon_force_length_curve(strain_at_one_norm_force: float = 0.049,
     The last three parameters are all given or all ``None`` (stiffness
     1.375/e0, toe force 2/3, curviness 0.5)."""
     e0 = strain_at_one_norm_force
-    optional = (stiffness_at_one_norm_force, norm_force_at_toe_end, curviness)
     _require(e0 > 0, "strain_at_one_norm_force", "in (0, inf)", e0)
-    if all(v is None for v in optional):
-        k_iso, f_toe, cv = 1.375 / e0, 2.0 / 3.0, 0.5
-    elif any(v is None for v in optional):
-        raise ValueError("stiffness_at_one_norm_force, norm_force_at_toe_end and curviness "
-                         "of the tendon force-length curve must be given all together or not "
-                         f"at all, got {optional!r}")
-    else:
-        k_iso, f_toe, cv = optional
+    k_iso, f_toe, cv = _all_or_defaults(
+        {"stiffness_at_one_norm_force": stiffness_at_one_norm_force,
+         "norm_force_at_toe_end": norm_force_at_toe_end, "curviness": curviness},
+        (1.375 / e0, 2.0 / 3.0, 0.5), "tendon force-length")
     _require(0 < f_toe < 1, "norm_force_at_toe_end", "in (0, 1)", f_toe)
     _require(k_iso > 1 / e0, "stiffness_at_one_norm_force",
              f"greater than 1/strain_at_one_norm_force = {1 / e0!r}", k_iso)
