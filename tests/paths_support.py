@@ -91,3 +91,13 @@ def central_difference(f, q, h=1e-6):
         e[k] = h
         g[k] = (f(q + e) - f(q - e)) / (2 * h)
     return g
+
+
+def coordinate_state(dae, values, speeds):
+    """A state vector of ``dae`` with the coordinates at ``values`` and ``speeds``
+    (dicts by coordinate name) and every other state 0."""
+    x = np.zeros(dae.states.size)
+    for name, value in values.items():
+        x[dae.states.slice(name, "value")] = value
+        x[dae.states.slice(name, "speed")] = speeds[name]
+    return x

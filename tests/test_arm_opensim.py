@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
+from paths_support import coordinate_state
 from symmuscle.model.description import build_model
 from symmuscle.simulation import simulate
 
@@ -35,14 +36,6 @@ def arm():
     return model, model.dae()
 
 
-def _state(dae, q, qdot):
-    x = np.zeros(dae.states.size)
-    for name in COORDINATES:
-        x[dae.states.slice(name, "value")] = q[name]
-        x[dae.states.slice(name, "speed")] = qdot[name]
-    return x
-
-
 def _wraps(pose, muscle):
     return any(pose["muscles"][muscle]["wrap_active"].values())
 
@@ -51,7 +44,7 @@ def test_body_poses_match_opensim(arm):
     _, dae = arm
     worst = 0.0
     for pose in REFERENCE["poses"]:
-        out = dae.evaluate_outputs(_state(dae, pose["q"], pose["qdot"]))
+        out = dae.evaluate_outputs(coordinate_state(dae, pose["q"], pose["qdot"]))
         for body, expected in pose["bodies"].items():
             R = out[f"{body}.rotation"].reshape(3, 3)
             origin = out[f"{body}.position"] - R @ CENTERS[body]
@@ -64,7 +57,7 @@ def test_path_lengths_and_moment_arms_match_opensim(arm):
     _, dae = arm
     straight, wrapped = {"length": 0, "arm": 0}, {"length": 0, "arm": 0}
     for pose in REFERENCE["poses"]:
-        out = dae.evaluate_outputs(_state(dae, pose["q"], pose["qdot"]))
+        out = dae.evaluate_outputs(coordinate_state(dae, pose["q"], pose["qdot"]))
         for muscle in MUSCLES:
             expected = pose["muscles"][muscle]
             worst = wrapped if _wraps(pose, muscle) else straight
@@ -86,7 +79,7 @@ def test_lengthening_speeds_match_opensim_where_its_speed_is_dl_dt(arm):
     _, dae = arm
     worst = 0.0
     for pose in REFERENCE["poses"]:
-        out = dae.evaluate_outputs(_state(dae, pose["q"], pose["qdot"]))
+        out = dae.evaluate_outputs(coordinate_state(dae, pose["q"], pose["qdot"]))
         for muscle in MUSCLES:
             # OpenSim's speed is not dL/dt over a wrap, nor for a MovingPathPoint at
             # the end of its coordinate's range (it uses f'(q) there, we the clamp's

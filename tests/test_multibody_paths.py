@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from paths_support import coordinate_state
 from symmuscle.materials import LinearAxialMaterial, SimpleAxialMuscle
 from symmuscle.model import (AxialSpring, FrameMarker, HingeJoint, MechModel, Muscle,
                              MultiPointMuscle,
@@ -28,11 +29,8 @@ def arm():
 
 
 def _arm_state(dae, q, u):
-    x = np.zeros(dae.states.size)
-    for name, value, speed in zip(("r_shoulder_elev", "r_elbow_flex"), q, u):
-        x[dae.states.slice(name, "value")] = value
-        x[dae.states.slice(name, "speed")] = speed
-    return x
+    names = ("r_shoulder_elev", "r_elbow_flex")
+    return coordinate_state(dae, dict(zip(names, q)), dict(zip(names, u)))
 
 
 MUSCLES = ("BIClong", "BICshort", "BRA", "TRIlong", "TRIlat")
