@@ -76,7 +76,7 @@ class PerMuscle:
     """Lengths, speeds and moment arms one muscle at a time, each from its own
     CasADi function of the coordinates (the kinematics of the model's DAE
     builder, without building the DAE): for models whose paths are too large
-    to hold all at once (arm26's TRIlong, three wraps with an ellipsoid)."""
+    to hold all at once, or to leave slow paths out with ``--skip``."""
 
     def __init__(self, model, skip=()):
         from symmuscle.model.residual import _Builder
