@@ -1,0 +1,361 @@
+"""Muscle redundancy with prescribed kinematics: our MocoInverse.
+
+Given a model and a motion of all its coordinates, find the muscle
+excitations (and weak reserve actuators' controls) that make the muscles
+produce the motion's generalized forces.  The problem is the one MocoInverse
+(OpenSim 4.6) poses:
+
+* the kinematics from a table, splined and differentiated as
+  :mod:`ocp.inverse.kinematics` describes (optionally low-pass filtered);
+* every muscle a DeGrooteFregly2016 muscle with activation dynamics and the
+  normalized tendon force ``ft`` as its state, whose rate ``dft`` is a free
+  variable (De Groote's implicit tendon dynamics, residual = 0 at every
+  point);
+* reserves: a CoordinateActuator of the given optimal force on each
+  prescribed coordinate, control unbounded (``ModOpAddReserves``);
+* the equations of motion at every point of the transcription: the
+  generalized forces the motion requires equal those of the muscle tensions
+  (through the moment arms) and of the reserves and other actuators;
+* goals (integrals, Simpson's rule on the Hermite-Simpson points):
+  ``excitation_effort`` = sum of squared excitations and actuator controls
+  (reserves weighted by ``reserves_weight``), ``activation_effort`` = sum of
+  squared activations (when ``minimize_sum_squared_activations``), and
+  ``tendon_force_rates`` = ``tendon_force_rate_weight`` (Moco's implicit
+  auxiliary-derivative weight, 0.01) x sum of squared ``dft``; the initial
+  activations equal the initial excitations;
+* Hermite-Simpson on ``ceil((t_f - t_0) / mesh_interval)`` equal intervals,
+  with free controls at the midpoints; Ipopt with the given tolerances.
+
+Unlike Moco, the NLP holds only the muscle states, their rates, the
+excitations and the actuator controls: the path lengths, lengthening
+speeds, moment arms and required generalized forces are numbers computed
+once from the model (:mod:`ocp.inverse.mechanics`), so the equations of
+motion are linear equality constraints in the tensions and controls.
+
+    problem = MuscleRedundancyProblem(model, "motion.sto", reserves=2.0,
+                                      mesh_interval=0.05, tolerance=1e-4,
+                                      minimize_sum_squared_activations=True)
+    solution = problem.solve()
+    solution.objective_terms; solution.write_sto("inverse.sto")
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time as clock
+from collections.abc import Mapping
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike
+
+from symmuscle.model import MechModel, Muscle
+
+from ..settings import SolverSettings
+from .kinematics import PrescribedKinematics
+from .mechanics import TENDON_FORCE, MotionMechanics, motion_mechanics
+from .solution import InverseSolution
+
+#: Moco's bounds of the normalized tendon force and of its rate.
+TENDON_FORCE_BOUNDS = (0.0, 5.0)
+TENDON_FORCE_RATE_BOUNDS = (-1000.0, 1000.0)
+#: Moco's weight of the squared implicit auxiliary derivatives.
+TENDON_FORCE_RATE_WEIGHT = 0.01
+
+
+def _finite(value, name, low=-math.inf, low_open=False):
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    bad = not math.isfinite(number) or number < low or (low_open and number == low)
+    if bad:
+        interval = f"({low}, inf)" if low_open else f"[{low}, inf)"
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return number
+
+
+def reserve_name(model: MechModel, coordinate: str) -> str:
+    """Moco's name of the reserve on a coordinate: ``reserve_jointset_JOINT_COORD``."""
+    for joint in model.joints():
+        if any(c.name == coordinate for c in joint.coordinates):
+            return f"reserve_jointset_{joint.name}_{coordinate}"
+    return f"reserve_{coordinate}"
+
+
+class MuscleRedundancyProblem:
+    """MocoInverse's problem on ``model`` (a :class:`~symmuscle.model.MechModel`
+    whose muscles have activation dynamics and DeGrooteFregly2016 materials
+    with ``tendon_force_state``) along ``kinematics`` (module docstring).
+
+    * ``kinematics``: a ``.sto``/``.mot`` path, or a
+      :class:`~ocp.inverse.kinematics.PrescribedKinematics`; it must hold every
+      coordinate of the model that is a state (coupled ones follow);
+      ``lowpass_cutoff`` (Hz) filters a table read from a path;
+    * ``reserves``: the optimal force of a reserve on every prescribed
+      coordinate (a number > 0), or ``{coordinate: optimal force}``, or None;
+    * ``initial_time``, ``final_time``: within the table (default: its range);
+    * ``mesh_interval`` (s), ``tolerance``, ``constraint_tolerance`` (default:
+      ``tolerance``), ``max_iterations``;
+    * ``minimize_sum_squared_activations``, ``reserves_weight``,
+      ``tendon_force_rate_weight``: the goals;
+    * ``excitation_bounds``: ``(low, high)`` for every muscle (default: the
+      model's), also the activations' bounds.
+    """
+
+    def __init__(self, model: MechModel, kinematics: str | os.PathLike | PrescribedKinematics,
+                 *, reserves: float | Mapping[str, float] | None = None,
+                 initial_time: float | None = None, final_time: float | None = None,
+                 mesh_interval: float = 0.02, tolerance: float = 1e-3,
+                 constraint_tolerance: float | None = None, max_iterations: int = 3000,
+                 minimize_sum_squared_activations: bool = False, reserves_weight: float = 1.0,
+                 tendon_force_rate_weight: float = TENDON_FORCE_RATE_WEIGHT,
+                 excitation_bounds: tuple[float, float] | None = None,
+                 lowpass_cutoff: float | None = None):
+        self.model = model
+        self.dae = model.dae().to_implicit_dae()
+        self.coordinates = [name[:-len(".value")] for name in self.dae.state_names
+                            if name.endswith(".value")]
+        self.muscles = self._muscles(model)
+        if isinstance(kinematics, PrescribedKinematics):
+            if lowpass_cutoff is not None:
+                raise ValueError("lowpass_cutoff applies to a table read from a path; filter "
+                                 "a PrescribedKinematics when making it")
+            missing = [c for c in self.coordinates if c not in kinematics.splines]
+            if missing:
+                raise ValueError(f"kinematics has no values of the coordinates {missing}")
+            self.kinematics = kinematics
+        else:
+            self.kinematics = PrescribedKinematics.from_table(
+                kinematics, self.coordinates, lowpass_cutoff=lowpass_cutoff)
+        table = self.kinematics.time
+        t0 = float(table[0]) if initial_time is None else _finite(initial_time, "initial_time")
+        tf = float(table[-1]) if final_time is None else _finite(final_time, "final_time")
+        self.kinematics.check_times([t0], "initial_time")
+        self.kinematics.check_times([tf], "final_time")
+        if not tf > t0:
+            raise ValueError(f"final_time must exceed initial_time, got [{t0!r}, {tf!r}]")
+        self.initial_time, self.final_time = t0, tf
+        self.mesh_interval = _finite(mesh_interval, "mesh_interval", 0.0, low_open=True)
+        self.intervals = max(1, math.ceil((tf - t0) / self.mesh_interval - 1e-9))
+        self.reserves = self._reserves(reserves)
+        self.reserves_weight = _finite(reserves_weight, "reserves_weight", 0.0)
+        self.tendon_force_rate_weight = _finite(tendon_force_rate_weight,
+                                                "tendon_force_rate_weight", 0.0)
+        self.minimize_sum_squared_activations = bool(minimize_sum_squared_activations)
+        self.settings = SolverSettings(
+            tolerance=tolerance, max_iterations=max_iterations,
+            constraint_tolerance=tolerance if constraint_tolerance is None
+            else constraint_tolerance)
+        self.excitation_bounds = self._excitation_bounds(excitation_bounds)
+        self.actuators = [name for name in self.dae.control_names
+                          if name not in {f"{m.name}.excitation" for m in self.muscles}]
+        self._built = None
+
+    # -- checks ------------------------------------------------------------------
+    @staticmethod
+    def _muscles(model):
+        muscles = [s for s in model.axial_springs() if isinstance(s, Muscle)]
+        for muscle in muscles:
+            if not (muscle.activation_dynamics and
+                    muscle.material_state() == TENDON_FORCE):
+                raise ValueError(
+                    f"muscle {muscle.name!r} needs activation dynamics and the normalized "
+                    "tendon force as its state (a DeGrooteFregly2016 material with "
+                    "rigid_tendon False and tendon_force_state True)")
+        others = [s.name for s in model.axial_springs()
+                  if not isinstance(s, Muscle) and s.internal_states()]
+        if others:
+            raise ValueError(f"springs with states are not supported: {others}")
+        return muscles
+
+    def _reserves(self, reserves):
+        if reserves is None:
+            return {}
+        if not isinstance(reserves, Mapping):
+            force = _finite(reserves, "reserves (optimal force)", 0.0, low_open=True)
+            return {c: force for c in self.coordinates}
+        unknown = [c for c in reserves if c not in self.coordinates]
+        if unknown:
+            raise ValueError(f"reserves: {unknown} are not prescribed coordinates "
+                             f"{self.coordinates}")
+        return {c: _finite(f, f"reserves[{c!r}] (optimal force)", 0.0, low_open=True)
+                for c, f in reserves.items()}
+
+    def _excitation_bounds(self, bounds):
+        if bounds is None:
+            return {m.name: self.dae.control_bounds[f"{m.name}.excitation"]
+                    for m in self.muscles}
+        low, high = (_finite(b, "excitation_bounds") for b in bounds)
+        if not low < high:
+            raise ValueError(f"excitation_bounds must be (low, high) with low < high, "
+                             f"got {bounds!r}")
+        return {m.name: (low, high) for m in self.muscles}
+
+    # -- the transcription ---------------------------------------------------------
+    @property
+    def times(self) -> np.ndarray:
+        """The Hermite-Simpson points: mesh nodes and midpoints."""
+        return np.linspace(self.initial_time, self.final_time, 2 * self.intervals + 1)
+
+    def quadrature_weights(self) -> np.ndarray:
+        """Simpson's weights of the points (their sum is the duration)."""
+        h = (self.final_time - self.initial_time) / self.intervals
+        weights = np.zeros(2 * self.intervals + 1)
+        weights[0:-1:2] += h / 6
+        weights[1::2] += 4 * h / 6
+        weights[2::2] += h / 6
+        return weights
+
+    def mechanics(self) -> MotionMechanics:
+        """The model's numbers along the motion at the transcription's points."""
+        times = self.times
+        q, qdot, qddot = self.kinematics.evaluate(times, self.coordinates)
+        forces = np.array([m.material.max_iso_force for m in self.muscles])
+        return motion_mechanics(self.dae, [m.name for m in self.muscles], forces,
+                                self.coordinates, self.actuators, times, q, qdot, qddot)
+
+    def build(self) -> dict:
+        """Transcribe and create the solver (once): ``{'solver', 'nlp', ...}``."""
+        if self._built is None:
+            self._built = _Transcription(self).build()
+        return self._built
+
+    def solve(self, quiet: bool = True) -> InverseSolution:
+        """Solve with Ipopt; the :class:`~ocp.inverse.solution.InverseSolution`
+        (``success`` False, with the last iterate, if Ipopt failed)."""
+        start = clock.perf_counter()
+        built = self.build()
+        build_s = clock.perf_counter() - start
+        solver = built["solver"] if not quiet else built["quiet_solver"]
+        start = clock.perf_counter()
+        result = solver(x0=built["w0"], lbx=built["lbw"], ubx=built["ubw"],
+                        lbg=built["lbg"], ubg=built["ubg"])
+        solve_s = clock.perf_counter() - start
+        stats = solver.stats()
+        return InverseSolution.from_nlp(self, built, np.asarray(result["x"]).ravel(),
+                                        float(result["f"]), stats,
+                                        {"build_s": build_s, "solve_s": solve_s})
+
+
+class _Transcription:
+    """The NLP of a :class:`MuscleRedundancyProblem` (Hermite-Simpson)."""
+
+    def __init__(self, problem: MuscleRedundancyProblem):
+        self.problem = problem
+
+    def build(self) -> dict:
+        p = self.problem
+        mech = p.mechanics()
+        n_points, n_m = len(mech.times), len(p.muscles)
+        controls = p.actuators + [f"{reserve_name(p.model, c)}.control" for c in p.reserves]
+        n_u = len(controls)
+        v = {name: ca.SX.sym(name, rows, n_points) for name, rows in (
+            ("activation", n_m), (TENDON_FORCE, n_m), ("tendon_force_rate", n_m),
+            ("excitation", n_m), ("control", n_u))}
+        a, ft, dft, e, u = (v[k] for k in v)
+        constraints, lower, upper = [], [], []
+
+        def equal(expression):
+            constraints.append(ca.vec(expression))
+            lower.append(np.zeros(expression.numel()))
+            upper.append(np.zeros(expression.numel()))
+
+        activation_rates, tensions = [], []
+        for i, muscle in enumerate(p.muscles):
+            length = ca.DM(mech.lengths[:, i]).T
+            speed = ca.DM(mech.speeds[:, i]).T
+            states = {"activation": a[i, :], TENDON_FORCE: ft[i, :]}
+            rates = {"activation": ca.SX.zeros(1, n_points), TENDON_FORCE: dft[i, :]}
+            tension, rows = muscle.tension(length, speed, e[i, :], states, rates)
+            activation_rates.append(-rows[0])           # row = da/dt - rate
+            equal(rows[1])                               # the tendon-force equilibrium
+            tensions.append(tension)
+        adot = ca.vertcat(*activation_rates)
+        tension = ca.vertcat(*tensions)
+        # Equations of motion: required + G tensions + H controls = 0 at every point.
+        reserve_gains = np.zeros((n_points, len(p.coordinates), len(p.reserves)))
+        for j, (coordinate, force) in enumerate(p.reserves.items()):
+            reserve_gains[:, p.coordinates.index(coordinate), j] = -force
+        control_gains = np.concatenate([mech.control_gains, reserve_gains], axis=2)
+        motion = []
+        for k in range(n_points):
+            motion.append(ca.DM(mech.required[k]) + ca.DM(mech.tension_gains[k]) @ tension[:, k]
+                          + (ca.DM(control_gains[k]) @ u[:, k] if n_u else 0))
+        equal(ca.horzcat(*motion))
+        # Hermite-Simpson defects of x = (a, ft) with rates (adot, dft).
+        x = ca.vertcat(a, ft)
+        xdot = ca.vertcat(adot, dft)
+        h = (p.final_time - p.initial_time) / p.intervals
+        for i in range(p.intervals):
+            k0, km, k1 = 2 * i, 2 * i + 1, 2 * i + 2
+            equal(x[:, km] - 0.5 * (x[:, k0] + x[:, k1]) - h / 8 * (xdot[:, k0] - xdot[:, k1]))
+            equal(x[:, k1] - x[:, k0] - h / 6 * (xdot[:, k0] + 4 * xdot[:, km] + xdot[:, k1]))
+        equal(a[:, 0] - e[:, 0])                         # initial activation = excitation
+        weights = ca.DM(p.quadrature_weights()).T
+        control_weights = ca.DM([1.0] * len(p.actuators) + [p.reserves_weight] * len(p.reserves))
+        terms = {
+            "excitation_effort": ca.sum2(weights * (ca.sum1(e ** 2) + (
+                ca.sum1(ca.repmat(control_weights, 1, n_points) * u ** 2) if n_u else 0))),
+            "activation_effort": ca.sum2(weights * ca.sum1(a ** 2))
+            if p.minimize_sum_squared_activations else ca.SX(0),
+            "tendon_force_rates": p.tendon_force_rate_weight * ca.sum2(
+                weights * ca.sum1(dft ** 2)),
+        }
+        w = ca.vertcat(*[ca.vec(v[k]) for k in v])
+        g = ca.vertcat(*constraints)
+        f = sum(terms.values())
+        bounds = self._bounds(n_points, n_u, controls)
+        guess = self._guess(mech, n_points, n_u)
+        nlp = {"x": w, "f": f, "g": g}
+        options = p.settings.nlpsol_options()
+        quiet = SolverSettings(tolerance=p.settings.tolerance, quiet=True,
+                               constraint_tolerance=p.settings.constraint_tolerance,
+                               max_iterations=p.settings.max_iterations).nlpsol_options()
+        return {
+            "nlp": nlp, "variables": v, "controls": controls, "mechanics": mech,
+            "terms": ca.Function("terms", [w], [ca.vertcat(*terms.values())]),
+            "term_names": list(terms), "tension": ca.Function("tension", [w], [tension]),
+            "motion_residual": ca.Function("motion", [w], [ca.horzcat(*motion)]),
+            "unpack": ca.Function("unpack", [w], list(v.values())),
+            "solver": ca.nlpsol("inverse", "ipopt", nlp, options),
+            "quiet_solver": ca.nlpsol("inverse", "ipopt", nlp, quiet),
+            "w0": guess, "lbg": np.concatenate(lower), "ubg": np.concatenate(upper),
+            **bounds,
+        }
+
+    def _bounds(self, n_points, n_u, controls):
+        p = self.problem
+        low_e = np.array([p.excitation_bounds[m.name][0] for m in p.muscles])
+        high_e = np.array([p.excitation_bounds[m.name][1] for m in p.muscles])
+        actuator_bounds = [p.dae.control_bounds.get(c, (-np.inf, np.inf)) for c in p.actuators]
+        low_u = np.array([b[0] for b in actuator_bounds] + [-np.inf] * len(p.reserves))
+        high_u = np.array([b[1] for b in actuator_bounds] + [np.inf] * len(p.reserves))
+        n_m = len(p.muscles)
+        blocks = [(low_e, high_e), (np.full(n_m, TENDON_FORCE_BOUNDS[0]),
+                                    np.full(n_m, TENDON_FORCE_BOUNDS[1])),
+                  (np.full(n_m, TENDON_FORCE_RATE_BOUNDS[0]),
+                   np.full(n_m, TENDON_FORCE_RATE_BOUNDS[1])), (low_e, high_e), (low_u, high_u)]
+        return {"lbw": np.concatenate([np.tile(b[0], n_points) for b in blocks]),
+                "ubw": np.concatenate([np.tile(b[1], n_points) for b in blocks])}
+
+    def _guess(self, mech, n_points, n_u):
+        """Low activations and excitations, tendon forces that carry the
+        required generalized forces in the least-squares sense (clipped to
+        their bounds), their finite-difference rates, controls 0."""
+        p = self.problem
+        n_m = len(p.muscles)
+        forces = np.array([m.material.max_iso_force for m in p.muscles])
+        ft = np.zeros((n_m, n_points))
+        for k in range(n_points):
+            gains = mech.tension_gains[k] * forces[None, :]
+            ft[:, k] = np.linalg.lstsq(gains, -mech.required[k], rcond=None)[0] \
+                if n_m else ft[:, k]
+        ft = np.clip(ft, 0.01, 1.0)
+        dft = np.gradient(ft, mech.times, axis=1) if n_points > 1 else np.zeros_like(ft)
+        level = np.clip(ft, *[np.array([b[i] for b in p.excitation_bounds.values()])[:, None]
+                              for i in (0, 1)])
+        blocks = [level, ft, np.clip(dft, *TENDON_FORCE_RATE_BOUNDS), level,
+                  np.zeros((n_u, n_points))]
+        return np.concatenate([b.T.ravel() for b in blocks])
