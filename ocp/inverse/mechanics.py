@@ -6,8 +6,9 @@ speeds, the moment arms and the generalized forces the motion needs
 :func:`motion_mechanics` evaluates them once from the model's own DAE:
 
 * ``lengths``, ``speeds``: each muscle's path length and lengthening speed;
-* ``moment_arms``: ``-dL/dq`` of each muscle's path (the coupled coordinates
-  of :class:`~symmuscle.model.CoordinateCoupler` folded in);
+* ``moment_arms``: the model's moment-arm outputs, ``-dL/dq`` of each
+  muscle's path (the coupled coordinates of
+  :class:`~symmuscle.model.CoordinateCoupler` folded in);
 * ``required``: the model's ``.speed`` residual rows with no muscle tension
   and no actuator control, the generalized forces the muscles and
   actuators must supply (N m or N);
@@ -23,7 +24,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from symmuscle.dae import ImplicitDAE
@@ -69,60 +69,60 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
     muscles have the tendon-force state) at ``times`` with coordinate values,
     speeds and accelerations ``q``, ``qdot``, ``qddot`` (times x coordinates).
     ``controls``: the non-muscle controls (actuators) whose gains are wanted;
-    ``max_iso_forces``: the muscles' Fo (tension = Fo x normalized tendon force)."""
+    ``max_iso_forces``: the muscles' Fo (tension = Fo x normalized tendon force).
+
+    All numeric: the ``.speed`` rows are linear in the tendon forces and the
+    controls, so their gains are differences of the rows at unit values
+    (at ft = 1, inside any tension law's linear range) and at zero."""
+    if dae.nz:
+        raise ValueError(_UNSUPPORTED)
     names = dae.state_names
     value = [_index(names, f"{c}.value", "coordinate") for c in coordinates]
     speed = [_index(names, f"{c}.speed", "coordinate") for c in coordinates]
     force = [_index(names, f"{m}.{TENDON_FORCE}", "tendon-force state") for m in muscles]
     control = [_index(dae.control_names, c, "control") for c in controls]
-    n_c, n_m = len(coordinates), len(muscles)
-    sym = {k: ca.SX.sym(k, n) for k, n in (("q", n_c), ("qd", n_c), ("qdd", n_c),
-                                           ("ft", n_m), ("u", len(controls)))}
-    x = ca.SX.zeros(dae.nx)
-    xdot = ca.SX.zeros(dae.nx)
-    u = ca.SX.zeros(dae.nu)
-    for i, (iv, isp) in enumerate(zip(value, speed)):
-        x[iv], x[isp] = sym["q"][i], sym["qd"][i]
-        xdot[iv], xdot[isp] = sym["qd"][i], sym["qdd"][i]
+    n_t, n_c, n_m, n_u = len(times), len(coordinates), len(muscles), len(controls)
+    x = np.zeros((dae.nx, n_t))
+    xdot = np.zeros((dae.nx, n_t))
+    x[value], x[speed] = q.T, qdot.T
+    xdot[value], xdot[speed] = qdot.T, qddot.T
+    # Case 0: no tension, no control; case 1 + i: unit tendon force of muscle i;
+    # case 1 + n_m + j: unit control j.
+    cases = 1 + n_m + n_u
+    xs = np.tile(x, cases)
+    us = np.zeros((dae.nu, n_t * cases))
     for i, row in enumerate(force):
-        x[row] = sym["ft"][i]
-    for i, column in enumerate(control):
-        u[column] = sym["u"][i]
-    given = [dae.xdot, dae.x, dae.u, dae.p]
-    values = [xdot, x, u, ca.DM(dae.parameter_values)]
-    rows = ca.substitute([dae.residual[speed]], given, values)[0]
-    outputs = [dae.outputs[f"{m}.length"] for m in muscles] or [ca.SX(0, 1)]
-    lengths = ca.substitute([ca.vertcat(*outputs)], given, values)[0]
-    rate_outputs = [dae.outputs[f"{m}.lengthening_speed"] for m in muscles] or [ca.SX(0, 1)]
-    speeds = ca.substitute([ca.vertcat(*rate_outputs)], given, values)[0]
-    if dae.nz:
-        raise ValueError(_UNSUPPORTED)
-    # Tension = Fo ft: the rows' derivative by ft over Fo is the tension gain
-    # (evaluated at ft = 1, inside any tension law's linear range).
-    tension_gain = ca.jacobian(rows, sym["ft"]) / ca.repmat(
-        ca.DM(max_iso_forces).T, n_c, 1) if n_m else ca.SX(n_c, 0)
-    control_gain = ca.jacobian(rows, sym["u"])
-    zero = ca.substitute([rows], [sym["ft"], sym["u"]],
-                         [ca.SX.zeros(n_m), ca.SX.zeros(len(controls))])[0]
-    moment_arms = -ca.jacobian(lengths, sym["q"])
-    try:
-        evaluate = ca.Function(
-            "mechanics", [sym["q"], sym["qd"], sym["qdd"], sym["ft"], sym["u"]],
-            [zero, ca.vec(tension_gain), ca.vec(control_gain), lengths, speeds,
-             ca.vec(moment_arms)])
-    except RuntimeError as error:       # free symbols: other states the motion does not fix
-        raise ValueError(f"{_UNSUPPORTED} ({error})") from None
-    n_t = len(times)
-    out = evaluate.map(n_t)(q.T, qdot.T, qddot.T, np.ones((n_m, n_t)),
-                            np.zeros((len(controls), n_t)))
-    out = [np.asarray(o).T for o in out]
+        xs[row, (1 + i) * n_t:(2 + i) * n_t] = 1.0
+    for j, column in enumerate(control):
+        us[column, (1 + n_m + j) * n_t:(2 + n_m + j) * n_t] = 1.0
+    residual = dae.residual_function().map(n_t * cases)
+    rows = np.asarray(residual(np.tile(xdot, cases), xs, np.zeros((0, n_t * cases)), us,
+                               np.tile(np.reshape(dae.parameter_values, (-1, 1)),
+                                       n_t * cases), np.tile(times, cases)))[speed]
+    rows = rows.reshape(n_c, cases, n_t)            # (coordinate, case, time)
+    required = rows[:, 0, :].T
+    gains = (rows[:, 1:, :] - rows[:, :1, :]).transpose(2, 0, 1)
+    tension_gains = gains[:, :, :n_m] / np.asarray(max_iso_forces, dtype=float)[None, None, :]
+    wanted = [f"{m}.{k}" for m in muscles for k in ("length", "lengthening_speed")]
+    arm_names = [f"{m}.moment_arm.{c}" for m in muscles for c in coordinates
+                 if f"{m}.moment_arm.{c}" in dae.outputs]
+    outputs = dae.output_function(wanted + arm_names).map(n_t)(
+        xdot, x, np.zeros((0, n_t)), np.zeros((dae.nu, n_t)),
+        np.tile(np.reshape(dae.parameter_values, (-1, 1)), n_t), times)
+    outputs = dict(zip(wanted + arm_names, (np.asarray(o).ravel() for o in outputs)))
+    moment_arms = np.zeros((n_t, n_c, n_m))
+    for i, m in enumerate(muscles):
+        for j, c in enumerate(coordinates):
+            moment_arms[:, j, i] = outputs.get(f"{m}.moment_arm.{c}", 0.0)
     return MotionMechanics(
         times=np.asarray(times, dtype=float), coordinates=list(coordinates),
         muscles=list(muscles), controls=list(controls), q=q, qdot=qdot, qddot=qddot,
-        lengths=out[3], speeds=out[4],
-        moment_arms=_columns(out[5], n_t, n_m, n_c).transpose(0, 2, 1),
-        required=out[0], tension_gains=_columns(out[1], n_t, n_c, n_m),
-        control_gains=_columns(out[2], n_t, n_c, len(controls)))
+        lengths=np.column_stack([outputs[f"{m}.length"] for m in muscles]) if n_m
+        else np.zeros((n_t, 0)),
+        speeds=np.column_stack([outputs[f"{m}.lengthening_speed"] for m in muscles]) if n_m
+        else np.zeros((n_t, 0)),
+        moment_arms=moment_arms, required=required, tension_gains=tension_gains,
+        control_gains=gains[:, :, n_m:])
 
 
 def _columns(flat: np.ndarray, n_t: int, rows: int, columns: int) -> np.ndarray:

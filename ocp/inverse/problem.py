@@ -97,7 +97,7 @@ class MuscleRedundancyProblem:
       coordinate (a number > 0), or ``{coordinate: optimal force}``, or None;
     * ``initial_time``, ``final_time``: within the table (default: its range);
     * ``mesh_interval`` (s), ``tolerance``, ``constraint_tolerance`` (default:
-      ``tolerance``), ``max_iterations``;
+      ``tolerance``), ``max_iterations``, ``quiet`` (Ipopt's output);
     * ``minimize_sum_squared_activations``, ``reserves_weight``,
       ``tendon_force_rate_weight``: the goals;
     * ``excitation_bounds``: ``(low, high)`` for every muscle (default: the
@@ -112,7 +112,7 @@ class MuscleRedundancyProblem:
                  minimize_sum_squared_activations: bool = False, reserves_weight: float = 1.0,
                  tendon_force_rate_weight: float = TENDON_FORCE_RATE_WEIGHT,
                  excitation_bounds: tuple[float, float] | None = None,
-                 lowpass_cutoff: float | None = None):
+                 lowpass_cutoff: float | None = None, quiet: bool = True):
         self.model = model
         self.dae = model.dae().to_implicit_dae()
         self.coordinates = [name[:-len(".value")] for name in self.dae.state_names
@@ -145,7 +145,7 @@ class MuscleRedundancyProblem:
                                                 "tendon_force_rate_weight", 0.0)
         self.minimize_sum_squared_activations = bool(minimize_sum_squared_activations)
         self.settings = SolverSettings(
-            tolerance=tolerance, max_iterations=max_iterations,
+            tolerance=tolerance, max_iterations=max_iterations, quiet=quiet,
             constraint_tolerance=tolerance if constraint_tolerance is None
             else constraint_tolerance)
         self.excitation_bounds = self._excitation_bounds(excitation_bounds)
@@ -222,13 +222,14 @@ class MuscleRedundancyProblem:
             self._built = _Transcription(self).build()
         return self._built
 
-    def solve(self, quiet: bool = True) -> InverseSolution:
-        """Solve with Ipopt; the :class:`~ocp.inverse.solution.InverseSolution`
+    def solve(self) -> InverseSolution:
+        """Solve with Ipopt (quiet unless the problem was made with
+        ``quiet=False``); the :class:`~ocp.inverse.solution.InverseSolution`
         (``success`` False, with the last iterate, if Ipopt failed)."""
         start = clock.perf_counter()
         built = self.build()
         build_s = clock.perf_counter() - start
-        solver = built["solver"] if not quiet else built["quiet_solver"]
+        solver = built["solver"]
         start = clock.perf_counter()
         result = solver(x0=built["w0"], lbx=built["lbw"], ubx=built["ubw"],
                         lbg=built["lbg"], ubg=built["ubg"])
@@ -245,84 +246,88 @@ class _Transcription:
     def __init__(self, problem: MuscleRedundancyProblem):
         self.problem = problem
 
+    def muscle_function(self) -> ca.Function:
+        """The muscles' laws at one point, as one SX function mapped over the
+        points: ``(a, ft, dft, e, length, speed) -> (da/dt, equilibrium
+        residual, tension)``, each a vector over the muscles."""
+        muscles = self.problem.muscles
+        n_m = len(muscles)
+        a, ft, dft, e, length, speed = (ca.SX.sym(k, n_m) for k in (
+            "a", "ft", "dft", "e", "length", "speed"))
+        rates, residuals, tensions = [], [], []
+        for i, muscle in enumerate(muscles):
+            tension, rows = muscle.tension(
+                length[i], speed[i], e[i], {"activation": a[i], TENDON_FORCE: ft[i]},
+                {"activation": 0, TENDON_FORCE: dft[i]})
+            rates.append(-rows[0])                       # the row is da/dt - rate
+            residuals.append(rows[1])                    # the tendon-force equilibrium
+            tensions.append(tension)
+        return ca.Function("muscles", [a, ft, dft, e, length, speed],
+                           [ca.vertcat(*rates), ca.vertcat(*residuals), ca.vertcat(*tensions)])
+
     def build(self) -> dict:
         p = self.problem
         mech = p.mechanics()
         n_points, n_m = len(mech.times), len(p.muscles)
         controls = p.actuators + [f"{reserve_name(p.model, c)}.control" for c in p.reserves]
         n_u = len(controls)
-        v = {name: ca.SX.sym(name, rows, n_points) for name, rows in (
-            ("activation", n_m), (TENDON_FORCE, n_m), ("tendon_force_rate", n_m),
-            ("excitation", n_m), ("control", n_u))}
-        a, ft, dft, e, u = (v[k] for k in v)
-        constraints, lower, upper = [], [], []
-
-        def equal(expression):
-            constraints.append(ca.vec(expression))
-            lower.append(np.zeros(expression.numel()))
-            upper.append(np.zeros(expression.numel()))
-
-        activation_rates, tensions = [], []
-        for i, muscle in enumerate(p.muscles):
-            length = ca.DM(mech.lengths[:, i]).T
-            speed = ca.DM(mech.speeds[:, i]).T
-            states = {"activation": a[i, :], TENDON_FORCE: ft[i, :]}
-            rates = {"activation": ca.SX.zeros(1, n_points), TENDON_FORCE: dft[i, :]}
-            tension, rows = muscle.tension(length, speed, e[i, :], states, rates)
-            activation_rates.append(-rows[0])           # row = da/dt - rate
-            equal(rows[1])                               # the tendon-force equilibrium
-            tensions.append(tension)
-        adot = ca.vertcat(*activation_rates)
-        tension = ca.vertcat(*tensions)
-        # Equations of motion: required + G tensions + H controls = 0 at every point.
+        sizes = {"activation": n_m, TENDON_FORCE: n_m, "tendon_force_rate": n_m,
+                 "excitation": n_m, "control": n_u}
+        w = ca.MX.sym("w", sum(sizes.values()) * n_points)
+        v, offset = {}, 0
+        for name, rows in sizes.items():
+            v[name] = ca.reshape(w[offset:offset + rows * n_points], rows, n_points)
+            offset += rows * n_points
+        a, ft, dft, e, u = (v[k] for k in sizes)
+        constraints = []
+        adot, equilibrium, tension = self.muscle_function().map(n_points)(
+            a, ft, dft, e, mech.lengths.T, mech.speeds.T)
+        constraints.append(ca.vec(equilibrium))
+        # Equations of motion at every point: required + G tensions + H controls = 0.
         reserve_gains = np.zeros((n_points, len(p.coordinates), len(p.reserves)))
         for j, (coordinate, force) in enumerate(p.reserves.items()):
             reserve_gains[:, p.coordinates.index(coordinate), j] = -force
         control_gains = np.concatenate([mech.control_gains, reserve_gains], axis=2)
-        motion = []
-        for k in range(n_points):
-            motion.append(ca.DM(mech.required[k]) + ca.DM(mech.tension_gains[k]) @ tension[:, k]
-                          + (ca.DM(control_gains[k]) @ u[:, k] if n_u else 0))
-        equal(ca.horzcat(*motion))
+        motion = ca.vec(mech.required.T) + ca.diagcat(*[
+            ca.sparsify(ca.DM(g)) for g in mech.tension_gains]) @ ca.vec(tension)
+        if n_u:
+            motion = motion + ca.diagcat(*[ca.sparsify(ca.DM(g)) for g in control_gains]) \
+                @ ca.vec(u)
+        constraints.append(motion)
         # Hermite-Simpson defects of x = (a, ft) with rates (adot, dft).
-        x = ca.vertcat(a, ft)
-        xdot = ca.vertcat(adot, dft)
+        x, xdot = ca.vertcat(a, ft), ca.vertcat(adot, dft)
         h = (p.final_time - p.initial_time) / p.intervals
-        for i in range(p.intervals):
-            k0, km, k1 = 2 * i, 2 * i + 1, 2 * i + 2
-            equal(x[:, km] - 0.5 * (x[:, k0] + x[:, k1]) - h / 8 * (xdot[:, k0] - xdot[:, k1]))
-            equal(x[:, k1] - x[:, k0] - h / 6 * (xdot[:, k0] + 4 * xdot[:, km] + xdot[:, k1]))
-        equal(a[:, 0] - e[:, 0])                         # initial activation = excitation
+        last = 2 * p.intervals
+        start, middle, end = (ca.Slice(i, last + i - 1, 2) for i in (0, 1, 2))
+        constraints.append(ca.vec(x[:, middle] - 0.5 * (x[:, start] + x[:, end])
+                                  - h / 8 * (xdot[:, start] - xdot[:, end])))
+        constraints.append(ca.vec(x[:, end] - x[:, start] - h / 6 * (
+            xdot[:, start] + 4 * xdot[:, middle] + xdot[:, end])))
+        constraints.append(a[:, 0] - e[:, 0])            # initial activation = excitation
         weights = ca.DM(p.quadrature_weights()).T
-        control_weights = ca.DM([1.0] * len(p.actuators) + [p.reserves_weight] * len(p.reserves))
+        control_weights = np.array([1.0] * len(p.actuators) + [p.reserves_weight] *
+                                   len(p.reserves))
+        effort = ca.sum1(e ** 2)
+        if n_u:
+            effort = effort + ca.sum1(ca.DM(np.tile(control_weights[:, None], n_points)) * u ** 2)
         terms = {
-            "excitation_effort": ca.sum2(weights * (ca.sum1(e ** 2) + (
-                ca.sum1(ca.repmat(control_weights, 1, n_points) * u ** 2) if n_u else 0))),
+            "excitation_effort": ca.sum2(weights * effort),
             "activation_effort": ca.sum2(weights * ca.sum1(a ** 2))
-            if p.minimize_sum_squared_activations else ca.SX(0),
+            if p.minimize_sum_squared_activations else ca.MX(0),
             "tendon_force_rates": p.tendon_force_rate_weight * ca.sum2(
                 weights * ca.sum1(dft ** 2)),
         }
-        w = ca.vertcat(*[ca.vec(v[k]) for k in v])
         g = ca.vertcat(*constraints)
-        f = sum(terms.values())
-        bounds = self._bounds(n_points, n_u, controls)
-        guess = self._guess(mech, n_points, n_u)
-        nlp = {"x": w, "f": f, "g": g}
-        options = p.settings.nlpsol_options()
-        quiet = SolverSettings(tolerance=p.settings.tolerance, quiet=True,
-                               constraint_tolerance=p.settings.constraint_tolerance,
-                               max_iterations=p.settings.max_iterations).nlpsol_options()
+        nlp = {"x": w, "f": sum(terms.values()), "g": g}
         return {
-            "nlp": nlp, "variables": v, "controls": controls, "mechanics": mech,
+            "nlp": nlp, "variables": list(sizes), "controls": controls, "mechanics": mech,
             "terms": ca.Function("terms", [w], [ca.vertcat(*terms.values())]),
             "term_names": list(terms), "tension": ca.Function("tension", [w], [tension]),
-            "motion_residual": ca.Function("motion", [w], [ca.horzcat(*motion)]),
+            "motion_residual": ca.Function("motion", [w], [motion]),
             "unpack": ca.Function("unpack", [w], list(v.values())),
-            "solver": ca.nlpsol("inverse", "ipopt", nlp, options),
-            "quiet_solver": ca.nlpsol("inverse", "ipopt", nlp, quiet),
-            "w0": guess, "lbg": np.concatenate(lower), "ubg": np.concatenate(upper),
-            **bounds,
+            "solver": ca.nlpsol("inverse", "ipopt", nlp, p.settings.nlpsol_options()),
+            "w0": self._guess(mech, n_points, n_u), "lbg": np.zeros(g.numel()),
+            "ubg": np.zeros(g.numel()), **self._bounds(n_points, n_u, controls),
         }
 
     def _bounds(self, n_points, n_u, controls):
