@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -46,7 +47,7 @@ def squat_inverse_model(model_path: str | os.PathLike) -> MechModel:
 
 
 def squat_inverse_problem(model_path: str | os.PathLike, kinematics_path: str | os.PathLike,
-                          **options) -> MuscleRedundancyProblem:
+                          **options: Any) -> MuscleRedundancyProblem:
     """The example's :class:`MuscleRedundancyProblem` (``options`` override
     keyword arguments)."""
     arguments = dict(reserves=SETTINGS["reserve_optimal_force"],
