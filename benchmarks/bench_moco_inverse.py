@@ -19,7 +19,11 @@ Reported: times, Ipopt iterations, objective and terms, peak memory, the
 ratio of the medians, the relative objective difference, Moco's terms by our
 goals' quadrature on its own solution, and the residual of our equations of
 motion under Moco's tendon forces and reserves (how far the two models'
-mechanics differ).  Usage::
+mechanics differ).  With ``--opensim-python`` (or ``--moco-python``), our
+problem is also solved with OpenSim's path lengths, lengthening speeds and
+moment arms (``moco_inverse_mechanics.py``) in place of ours, and OpenSim's
+inverse dynamics and paths are compared with ours: what remains of the
+objective difference then is not the models'.  Usage::
 
     python benchmarks/bench_moco_inverse.py MODEL --repeat 3
 
@@ -34,6 +38,7 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -92,6 +97,47 @@ def run_moco(python, model_path):
     return inverse
 
 
+def with_opensim_paths(python, model_path, kinematics_path):
+    """Our problem solved with OpenSim's path lengths, lengthening speeds and
+    moment arms (``moco_inverse_mechanics.py``) instead of ours; and how far
+    OpenSim's inverse dynamics and paths are from ours."""
+    import dataclasses
+
+    import numpy as np
+
+    from ocp.inverse.squat import squat_inverse_problem
+
+    problem = squat_inverse_problem(model_path, kinematics_path)
+    mech = problem.mechanics()
+    with tempfile.TemporaryDirectory() as scratch:
+        motion, out = os.path.join(scratch, "motion.json"), os.path.join(scratch, "out.json")
+        with open(motion, "w") as fh:
+            json.dump({"times": mech.times.tolist(), "coordinates": mech.coordinates,
+                       "q": mech.q.tolist(), "qdot": mech.qdot.tolist(),
+                       "qddot": mech.qddot.tolist()}, fh)
+        subprocess.run([python, os.path.join(HERE, "moco_inverse_mechanics.py"), model_path,
+                        motion, out], check=True, capture_output=True)
+        with open(out) as fh:
+            theirs = json.load(fh)
+    if theirs["muscles"] != mech.muscles:
+        raise RuntimeError(f"OpenSim's muscles {theirs['muscles']} are not ours {mech.muscles}")
+    arms = np.array(theirs["moment_arms"])
+    lengths, speeds = np.array(theirs["lengths"]), np.array(theirs["speeds"])
+    largest = {
+        "required_nm": dict(zip(mech.coordinates, np.max(np.abs(
+            np.array(theirs["required"]) - mech.required), axis=0).tolist())),
+        "length_mm": dict(zip(mech.muscles, (1e3 * np.max(np.abs(lengths - mech.lengths),
+                                                          axis=0)).tolist())),
+        "moment_arm_mm": dict(zip(mech.muscles, (1e3 * np.max(np.abs(arms - mech.moment_arms),
+                                                              axis=(0, 1))).tolist()))}
+    problem.use_mechanics(dataclasses.replace(mech, lengths=lengths, speeds=speeds,
+                                              moment_arms=arms, tension_gains=-arms))
+    solution = problem.solve()
+    return {"objective": solution.objective, "objective_terms": solution.objective_terms,
+            "iterations": solution.iterations, "status": solution.status,
+            "largest_differences_opensim_minus_ours": largest}
+
+
 def moco_terms(moco):
     """Moco's terms with the tendon-force-rate term (the objective minus the
     two recorded goals: Moco reports its implicit-derivative penalty only in
@@ -115,6 +161,9 @@ def main():
     parser.add_argument("--moco-python", help="python of a virtual environment with opensim")
     parser.add_argument("--moco-repeat", type=int, default=1,
                         help="Moco runs with --moco-python (default 1; ~2.5 min each)")
+    parser.add_argument("--opensim-python",
+                        help="python with opensim for the solve with OpenSim's muscle paths "
+                             "(default: --moco-python; skipped without either)")
     parser.add_argument("--moco-result", default=MOCO_RESULT,
                         help="Moco's recorded solve, used without --moco-python")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "moco_inverse.json"))
@@ -176,6 +225,14 @@ def main():
         "our_motion_residual_on_moco_solution_nm":
             check["our_motion_residual_on_moco_solution_nm"],
     }
+    opensim_python = args.opensim_python or args.moco_python
+    if opensim_python:
+        paths = with_opensim_paths(opensim_python, model_path, kinematics_path)
+        paths["objective_relative_difference_to_moco"] = \
+            paths["objective"] / theirs["objective"] - 1
+        paths["term_relative_differences_to_moco"] = {
+            k: paths["objective_terms"][k] / v - 1 for k, v in theirs["objective_terms"].items()}
+        result["with_opensim_muscle_paths"] = paths
     for run in ours[1:]:
         run.pop("solution", None)
     write_json(args.out, result)
@@ -191,6 +248,11 @@ def main():
           + ", ".join(f"{k} {v:+.2e}" for k, v in result["term_relative_differences"].items()))
     print("our motion residual on Moco's solution (N m): " + ", ".join(
         f"{k} {v:.3f}" for k, v in result["our_motion_residual_on_moco_solution_nm"].items()))
+    if "with_opensim_muscle_paths" in result:
+        paths = result["with_opensim_muscle_paths"]
+        print(f"with OpenSim's muscle paths: objective {paths['objective']:.6f} "
+              f"({paths['objective_relative_difference_to_moco']:+.2e} relative to Moco), "
+              f"{paths['iterations']} iterations")
     print(f"wrote {args.out}")
 
 

@@ -148,6 +148,31 @@ def test_moment_arms_are_minus_dl_dq_and_the_gains_minus_moment_arms(solved):
         assert np.max(np.abs(-derivative - mech.moment_arms[:, j, :])) < 1e-7
 
 
+def test_given_mechanics_replace_the_models(solved):
+    """use_mechanics: the same numbers give the same optimum; doubled moment
+    arms give another one that meets the doubled equations; wrong shapes are
+    refused."""
+    import dataclasses
+
+    problem, solution = solved
+    mech = problem.mechanics()
+    again = MuscleRedundancyProblem(problem.model, problem.kinematics, reserves=1.0,
+                                    mesh_interval=0.05, tolerance=1e-6,
+                                    minimize_sum_squared_activations=True)
+    again.use_mechanics(mech)
+    assert abs(again.solve().objective - solution.objective) < 1e-9
+    doubled = dataclasses.replace(mech, moment_arms=2 * mech.moment_arms,
+                                  tension_gains=2 * mech.tension_gains)
+    again.use_mechanics(doubled)
+    stronger = again.solve()
+    assert stronger.success and stronger.motion_residual < 1e-6
+    assert abs(stronger.objective - solution.objective) > 1e-3 * solution.objective
+    with pytest.raises(ValueError, match="mechanics.lengths"):
+        again.use_mechanics(dataclasses.replace(mech, lengths=mech.lengths[:, :2]))
+    with pytest.raises(ValueError, match="mechanics.times"):
+        again.use_mechanics(dataclasses.replace(mech, times=mech.times + 0.01))
+
+
 def test_kinematics_reproduce_the_table(tmp_path):
     path = motion_table(tmp_path / "motion.sto")
     kinematics = PrescribedKinematics.from_table(path, COORDINATES)

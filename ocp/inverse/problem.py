@@ -152,6 +152,7 @@ class MuscleRedundancyProblem:
         self.actuators = [name for name in self.dae.control_names
                           if name not in {f"{m.name}.excitation" for m in self.muscles}]
         self._built = None
+        self._mechanics = None
 
     # -- checks ------------------------------------------------------------------
     @staticmethod
@@ -209,12 +210,34 @@ class MuscleRedundancyProblem:
         return weights
 
     def mechanics(self) -> MotionMechanics:
-        """The model's numbers along the motion at the transcription's points."""
+        """The model's numbers along the motion at the transcription's points
+        (or those given to :meth:`use_mechanics`)."""
+        if self._mechanics is not None:
+            return self._mechanics
         times = self.times
         q, qdot, qddot = self.kinematics.evaluate(times, self.coordinates)
         forces = np.array([m.material.max_iso_force for m in self.muscles])
         return motion_mechanics(self.dae, [m.name for m in self.muscles], forces,
                                 self.coordinates, self.actuators, times, q, qdot, qddot)
+
+    def use_mechanics(self, mechanics: MotionMechanics) -> None:
+        """Solve with these numbers along the motion instead of the model's
+        (e.g. another program's path lengths and moment arms, to tell model
+        differences from solver ones): same times, coordinates, muscles and
+        controls as :meth:`mechanics`, arrays of the same shapes."""
+        reference = self.mechanics()
+        for field in ("coordinates", "muscles", "controls"):
+            if list(getattr(mechanics, field)) != list(getattr(reference, field)):
+                raise ValueError(f"mechanics.{field} must be {getattr(reference, field)}")
+        if np.shape(mechanics.times) != np.shape(reference.times) or \
+                np.max(np.abs(np.asarray(mechanics.times) - reference.times)) > 1e-12:
+            raise ValueError("mechanics.times must be the problem's points (times)")
+        for field in ("lengths", "speeds", "moment_arms", "required", "tension_gains",
+                      "control_gains"):
+            if np.shape(getattr(mechanics, field)) != np.shape(getattr(reference, field)):
+                raise ValueError(f"mechanics.{field} must have shape "
+                                 f"{np.shape(getattr(reference, field))}")
+        self._mechanics, self._built = mechanics, None
 
     def build(self) -> dict:
         """Transcribe and create the solver (once): ``{'solver', 'nlp', ...}``."""
