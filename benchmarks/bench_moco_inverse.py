@@ -55,7 +55,7 @@ KINEMATICS = os.path.join(HERE, "results", "moco_inverse_squat_kinematics.sto")
 def solve_once(model_path, kinematics_path):
     """One problem + build + solve in this process."""
     start = time.perf_counter()
-    from ocp.inverse.squat import squat_inverse_model, squat_inverse_problem  # noqa: F401
+    from ocp.inverse.squat import squat_inverse_problem
 
     imported = time.perf_counter()
     problem = squat_inverse_problem(model_path, kinematics_path)
@@ -74,24 +74,26 @@ def solve_once(model_path, kinematics_path):
                          "series": {k: v.tolist() for k, v in solution.series.items()}}}
 
 
-def run_ours(model_path, kinematics_path):
+def measured_json(command, output_flag):
+    """Run ``command`` plus ``output_flag PATH`` in a fresh process; the JSON it
+    writes to PATH, its wall time and peak resident memory."""
     with tempfile.TemporaryDirectory() as scratch:
-        path = os.path.join(scratch, "run.json")
-        wall, rss = run_measured([sys.executable, os.path.abspath(__file__), model_path,
-                                  "--kinematics", kinematics_path, "--child", path])
+        path = os.path.join(scratch, "out.json")
+        wall, rss = run_measured(command + [output_flag, path])
         with open(path) as fh:
-            result = json.load(fh)
+            return json.load(fh), wall, rss
+
+
+def run_ours(model_path, kinematics_path):
+    result, wall, rss = measured_json([sys.executable, os.path.abspath(__file__), model_path,
+                                       "--kinematics", kinematics_path], "--child")
     result["process_wall_s"], result["peak_rss_mb"] = wall, rss
     return result
 
 
 def run_moco(python, model_path):
-    with tempfile.TemporaryDirectory() as scratch:
-        path = os.path.join(scratch, "moco.json")
-        wall, rss = run_measured([python, os.path.join(HERE, "moco_inverse_squat.py"),
-                                  model_path, "--output", path])
-        with open(path) as fh:
-            result = json.load(fh)
+    result, wall, rss = measured_json([python, os.path.join(HERE, "moco_inverse_squat.py"),
+                                       model_path], "--output")
     inverse = result["inverse"]
     inverse["process_wall_s"], inverse["peak_rss_mb"] = wall, rss   # prediction included
     return inverse

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from symmuscle.model import build_model
-from symmuscle.model.residual import _Builder
 
 
 #: what a second elimination may still remove, relative
@@ -44,9 +43,8 @@ def test_residual_and_outputs_share_their_subexpressions(arm_dae):
     assert again >= (1 - LEFT_OVER) * instructions(arguments, expressions)
 
 
-def test_sharing_changes_no_value(arm_dae, monkeypatch):
-    monkeypatch.setattr(_Builder, "share_subexpressions", lambda builder, residual: residual)
-    plain = build_model("arm").dae()
+def test_sharing_changes_no_value(arm_dae):
+    plain = build_model("arm").dae(share_subexpressions=False)
     assert plain.residual.n_instructions() > 1.1 * arm_dae.residual.n_instructions()
     rng = np.random.default_rng(3)
     for _ in range(5):

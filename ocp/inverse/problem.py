@@ -48,7 +48,6 @@ from collections.abc import Mapping
 
 import casadi as ca
 import numpy as np
-from numpy.typing import ArrayLike
 
 from symmuscle.model import MechModel, Muscle
 
@@ -114,7 +113,8 @@ class MuscleRedundancyProblem:
                  excitation_bounds: tuple[float, float] | None = None,
                  lowpass_cutoff: float | None = None, quiet: bool = True):
         self.model = model
-        self.dae = model.dae().to_implicit_dae()
+        # Evaluated only numerically, at a few dozen points: no subexpression sharing.
+        self.dae = model.dae(share_subexpressions=False).to_implicit_dae()
         self.coordinates = [name[:-len(".value")] for name in self.dae.state_names
                             if name.endswith(".value")]
         self.muscles = self._muscles(model)

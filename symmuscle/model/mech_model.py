@@ -287,13 +287,15 @@ class MechModel(CheckedAttributes):
         return self._parameters[name]
 
     # -- the residual ----------------------------------------------------------
-    def dae(self, joint_reactions: bool = False) -> ModelDAE:
+    def dae(self, joint_reactions: bool = False, share_subexpressions: bool = True) -> ModelDAE:
         """The model as one implicit DAE (:class:`symmuscle.model.residual.ModelDAE`),
         built from the components' current values; ``joint_reactions`` also
-        builds the joints' reaction wrenches (``ModelDAE.joint_reactions``)."""
+        builds the joints' reaction wrenches (``ModelDAE.joint_reactions``);
+        ``share_subexpressions`` False skips merging repeated subexpressions
+        (quicker to build, slower to evaluate and differentiate)."""
         from .residual import build_dae
 
-        return build_dae(self, joint_reactions)
+        return build_dae(self, joint_reactions, share_subexpressions)
 
     def __repr__(self):
         counts = ", ".join(f"{len(v)} {k}s" for k, v in self._components.items())

@@ -273,8 +273,9 @@ class _Builder:
     reads) and assembles the functions.
     """
 
-    def __init__(self, model, joint_reactions=False):
+    def __init__(self, model, joint_reactions=False, share_subexpressions=True):
         self.model = model
+        self.share = share_subexpressions
         self.tree = TreeDynamics(model, model.joints(), joint_reactions)
         self.groups = component_groups(model, self.tree)
         self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
@@ -457,7 +458,8 @@ class _Builder:
         residual = ca.vertcat(*rows) if rows else ca.SX.zeros(0)
         self.energy_outputs()
         residual = self.substitute_coordinates(residual)
-        residual = self.share_subexpressions(residual)
+        if self.share:
+            residual = self.share_subexpressions(residual)
         x, xdot, z, u, p, t = self.x, self.xdot, self.z, self.u, self.p, self.t
         residual_fn = ca.Function(f"{self.model.name}_residual", [xdot, x, z, u, p, t],
                                   [residual], ["xdot", "x", "z", "u", "p", "t"], ["F"])
@@ -554,8 +556,11 @@ class _Named:
         self.name = name
 
 
-def build_dae(model: MechModel, joint_reactions: bool = False) -> ModelDAE:
+def build_dae(model: MechModel, joint_reactions: bool = False,
+              share_subexpressions: bool = True) -> ModelDAE:
     """Turn ``model`` into its :class:`ModelDAE` (see the module docstring);
     ``joint_reactions`` adds the function ``joint_reactions`` (it makes the
-    residual's construction longer, not the residual)."""
-    return _Builder(model, joint_reactions).build()
+    residual's construction longer, not the residual); ``share_subexpressions``
+    False skips ``casadi.cse`` (:meth:`_Builder.share_subexpressions`): a
+    quicker build for a DAE evaluated only a few times, numerically."""
+    return _Builder(model, joint_reactions, share_subexpressions).build()
