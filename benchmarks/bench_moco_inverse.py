@@ -9,9 +9,8 @@ along the motion), the NLP and solver build, and the solve; also the whole
 process and its peak resident memory.  Moco: the recorded
 ``benchmarks/results/moco_inverse_squat.json`` (``--moco-result``), or, with
 ``--moco-python`` (the interpreter of a virtual environment with
-``opensim``), ``moco_inverse_squat.py`` rerun M times in fresh processes
-(each also solves the torque-driven prediction that makes the kinematics,
-about 2.5 min in all).  MocoInverse's ``solve()`` (its wall time) includes
+``opensim``), ``moco_inverse_squat.py --kinematics`` rerun M times in fresh
+processes on the same kinematics table, interleaved with ours.  MocoInverse's ``solve()`` (its wall time) includes
 its model processing and problem set-up, as our "problem + build + solve"
 does.
 
@@ -91,11 +90,12 @@ def run_ours(model_path, kinematics_path):
     return result
 
 
-def run_moco(python, model_path):
+def run_moco(python, model_path, kinematics_path):
     result, wall, rss = measured_json([python, os.path.join(HERE, "moco_inverse_squat.py"),
-                                       model_path], "--output")
+                                       model_path, "--kinematics", kinematics_path],
+                                      "--output")
     inverse = result["inverse"]
-    inverse["process_wall_s"], inverse["peak_rss_mb"] = wall, rss   # prediction included
+    inverse["process_wall_s"], inverse["peak_rss_mb"] = wall, rss
     return inverse
 
 
@@ -162,7 +162,7 @@ def main():
     parser.add_argument("--repeat", type=int, default=3, help="our solves (default 3)")
     parser.add_argument("--moco-python", help="python of a virtual environment with opensim")
     parser.add_argument("--moco-repeat", type=int, default=1,
-                        help="Moco runs with --moco-python (default 1; ~2.5 min each)")
+                        help="Moco runs with --moco-python (default 1; ~1 min each)")
     parser.add_argument("--opensim-python",
                         help="python with opensim for the solve with OpenSim's muscle paths "
                              "(default: --moco-python; skipped without either)")
@@ -191,7 +191,7 @@ def main():
               f"{ours[-1]['iterations']} iterations, objective {ours[-1]['objective']:.6f}",
               flush=True)
         if args.moco_python and k < args.moco_repeat:
-            moco.append(run_moco(args.moco_python, model_path))
+            moco.append(run_moco(args.moco_python, model_path, kinematics_path))
             print(f"Moco run {k + 1}: {moco[-1]['solve_wall_s']:.1f} s, "
                   f"{moco[-1]['iterations']} iterations, objective {moco[-1]['objective']:.6f}",
                   flush=True)

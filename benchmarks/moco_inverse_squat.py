@@ -18,7 +18,9 @@ hip from -2 to 0 within [-2, 0.5], knee -2 to 0 within [-2, 0], ankle -0.5 to
 0 within [-0.5, 0.7]; speeds start and end at 0; minimum sum of squared
 controls; 25 mesh intervals; tolerances 1e-4), low-pass filtered at 6 Hz as
 the example's TableProcessor does. Its states are written next to the result
-(``*_kinematics.sto``) so the other side of the race tracks the same motion.
+(``*_kinematics.sto``) so the other side of the race tracks the same motion;
+``--kinematics FILE`` solves the inverse problem on a table written so
+before, without the prediction.
 
 The inverse problem, as the example poses it: every muscle a
 DeGrooteFregly2016Muscle with activation dynamics, a compliant tendon with an
@@ -147,6 +149,9 @@ def solve_inverse(path, kinematics_sto):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("model", help="path of squatToStand_3dof9musc.osim")
+    parser.add_argument("--kinematics",
+                        help="solve MocoInverse on this kinematics table (e.g. the recorded "
+                             "*_kinematics.sto) and skip the prediction that makes it")
     parser.add_argument("--output", default=os.path.join(
         os.path.dirname(os.path.abspath(__file__)), "results", "moco_inverse_squat.json"),
         help="result JSON (default %(default)s); the kinematics go beside it")
@@ -158,7 +163,11 @@ def main():
     kinematics = os.path.splitext(output)[0] + "_kinematics.sto"
     os.makedirs(os.path.dirname(output), exist_ok=True)
     osim.Logger.removeFileSink()
-    predict = in_scratch_directory(predict_kinematics, model_path, kinematics)
+    if args.kinematics:
+        kinematics = os.path.abspath(args.kinematics)
+        predict = None
+    else:
+        predict = in_scratch_directory(predict_kinematics, model_path, kinematics)
     inverse = in_scratch_directory(solve_inverse, model_path, kinematics)
     result = {
         **provenance("MocoInverse on exampleSquatToStand (benchmarks/moco_inverse_squat.py)"),
@@ -174,7 +183,7 @@ def main():
         f.write("\n")
     print(json.dumps({"predict": predict, **{k: inverse[k] for k in (
         "objective", "objective_terms", "iterations", "status", "solve_wall_s")}}, indent=1))
-    print(f"wrote {output} and {kinematics}")
+    print(f"wrote {output}" + ("" if args.kinematics else f" and {kinematics}"))
 
 
 if __name__ == "__main__":

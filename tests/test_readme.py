@@ -123,9 +123,10 @@ EXERCISED = {
     "/path/to/opensim-venv/bin/python":
         "needs the third-party model squat_to_stand_4dof9musc.osim (the public "
         "stanfordnmbl/mocopaper repository) and minutes of solving: not run by the tests",
-    "python benchmarks/bench_moco_inverse.py MODEL --repeat 3":
+    "python benchmarks/bench_moco_inverse.py MODEL --repeat 3 --moco-python "
+    "/path/to/opensim-venv/bin/python --moco-repeat 3":
         "needs the third-party model squatToStand_3dof9musc.osim (opensim-core's Moco "
-        "examples): not run by the tests",
+        "examples) and minutes of solving: not run by the tests",
     "/path/to/opensim-venv/bin/python benchmarks/moco_inverse_squat.py MODEL":
         "needs the third-party model squatToStand_3dof9musc.osim (opensim-core's Moco "
         "examples) and minutes of solving: not run by the tests",

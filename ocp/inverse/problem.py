@@ -113,11 +113,20 @@ class MuscleRedundancyProblem:
                  excitation_bounds: tuple[float, float] | None = None,
                  lowpass_cutoff: float | None = None, quiet: bool = True):
         self.model = model
+        self.mesh_interval = _finite(mesh_interval, "mesh_interval", 0.0, low_open=True)
+        self.reserves_weight = _finite(reserves_weight, "reserves_weight", 0.0)
+        self.tendon_force_rate_weight = _finite(tendon_force_rate_weight,
+                                                "tendon_force_rate_weight", 0.0)
+        self.minimize_sum_squared_activations = bool(minimize_sum_squared_activations)
+        self.settings = SolverSettings(
+            tolerance=tolerance, max_iterations=max_iterations, quiet=quiet,
+            constraint_tolerance=tolerance if constraint_tolerance is None
+            else constraint_tolerance)
+        self.muscles = self._muscles(model)
         # Evaluated only numerically, at a few dozen points: no subexpression sharing.
         self.dae = model.dae(share_subexpressions=False).to_implicit_dae()
         self.coordinates = [name[:-len(".value")] for name in self.dae.state_names
                             if name.endswith(".value")]
-        self.muscles = self._muscles(model)
         if isinstance(kinematics, PrescribedKinematics):
             if lowpass_cutoff is not None:
                 raise ValueError("lowpass_cutoff applies to a table read from a path; filter "
@@ -137,17 +146,8 @@ class MuscleRedundancyProblem:
         if not tf > t0:
             raise ValueError(f"final_time must exceed initial_time, got [{t0!r}, {tf!r}]")
         self.initial_time, self.final_time = t0, tf
-        self.mesh_interval = _finite(mesh_interval, "mesh_interval", 0.0, low_open=True)
         self.intervals = max(1, math.ceil((tf - t0) / self.mesh_interval - 1e-9))
         self.reserves = self._reserves(reserves)
-        self.reserves_weight = _finite(reserves_weight, "reserves_weight", 0.0)
-        self.tendon_force_rate_weight = _finite(tendon_force_rate_weight,
-                                                "tendon_force_rate_weight", 0.0)
-        self.minimize_sum_squared_activations = bool(minimize_sum_squared_activations)
-        self.settings = SolverSettings(
-            tolerance=tolerance, max_iterations=max_iterations, quiet=quiet,
-            constraint_tolerance=tolerance if constraint_tolerance is None
-            else constraint_tolerance)
         self.excitation_bounds = self._excitation_bounds(excitation_bounds)
         self.actuators = [name for name in self.dae.control_names
                           if name not in {f"{m.name}.excitation" for m in self.muscles}]
