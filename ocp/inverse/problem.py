@@ -220,6 +220,16 @@ class MuscleRedundancyProblem:
         return motion_mechanics(self.dae, [m.name for m in self.muscles], forces,
                                 self.coordinates, self.actuators, times, q, qdot, qddot)
 
+    def control_gains(self, mechanics: MotionMechanics) -> np.ndarray:
+        """The motion's residual rows by each control of the NLP, the model's
+        actuators then the reserves: (time, coordinate, control); a reserve
+        of optimal force F on a coordinate contributes -F there."""
+        n_points = len(mechanics.times)
+        reserve_gains = np.zeros((n_points, len(self.coordinates), len(self.reserves)))
+        for j, (coordinate, force) in enumerate(self.reserves.items()):
+            reserve_gains[:, self.coordinates.index(coordinate), j] = -force
+        return np.concatenate([mechanics.control_gains, reserve_gains], axis=2)
+
     def use_mechanics(self, mechanics: MotionMechanics) -> None:
         """Solve with these numbers along the motion instead of the model's
         (e.g. another program's path lengths and moment arms, to tell model
@@ -307,10 +317,7 @@ class _Transcription:
             a, ft, dft, e, mech.lengths.T, mech.speeds.T)
         constraints.append(ca.vec(equilibrium))
         # Equations of motion at every point: required + G tensions + H controls = 0.
-        reserve_gains = np.zeros((n_points, len(p.coordinates), len(p.reserves)))
-        for j, (coordinate, force) in enumerate(p.reserves.items()):
-            reserve_gains[:, p.coordinates.index(coordinate), j] = -force
-        control_gains = np.concatenate([mech.control_gains, reserve_gains], axis=2)
+        control_gains = p.control_gains(mech)
         motion = ca.vec(mech.required.T) + ca.diagcat(*[
             ca.sparsify(ca.DM(g)) for g in mech.tension_gains]) @ ca.vec(tension)
         if n_u:

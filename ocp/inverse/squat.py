@@ -79,12 +79,11 @@ def moco_solution_check(problem: MuscleRedundancyProblem, moco_solution: Mapping
     weights = problem.quadrature_weights()
     forces = np.array([m.material.max_iso_force for m in problem.muscles])
     mech = problem.mechanics()
-    optimal = np.array(list(problem.reserves.values()))
+    if problem.actuators:
+        raise ValueError("the squat model has no actuators besides the reserves")
+    gains = problem.control_gains(mech)
     residual = np.array([mech.required[k] + mech.tension_gains[k] @ (forces * ft[:, k])
-                         - np.bincount([problem.coordinates.index(c) for c in problem.reserves],
-                                       optimal * reserves[:, k],
-                                       minlength=len(problem.coordinates))
-                         for k in range(len(times))])
+                         + gains[k] @ reserves[:, k] for k in range(len(times))])
     return {"excitation_effort": float(weights @ ((e ** 2).sum(0) + problem.reserves_weight
                                                    * (reserves ** 2).sum(0))),
             "activation_effort": float(weights @ (a ** 2).sum(0)),
