@@ -84,11 +84,10 @@ def derivative_functions(dae):
     """The residual's Jacobian with respect to ``w = (xdot, x, u)`` and the
     Hessian of ``lambda' F`` (what an optimal-control solve evaluates; the
     multipliers ``lambda`` are a seventh input)."""
-    s = dae.symbols
-    F = dae.expressions["residual"]
-    wrt = ca.vertcat(s["xdot"], s["x"], s["u"])
+    F = dae.residual
+    wrt = ca.vertcat(dae.xdot, dae.x, dae.u)
     multipliers = ca.SX.sym("lambda", F.numel())
-    arguments = [s["xdot"], s["x"], s["z"], s["u"], s["p"], s["t"]]
+    arguments = dae.arguments
     hessian, _ = ca.hessian(ca.dot(multipliers, F), wrt)
     return (ca.Function("jacobian", arguments, [ca.jacobian(F, wrt)]),
             ca.Function("hessian", arguments + [multipliers], [hessian]))
@@ -109,15 +108,18 @@ def prepared(make_model, shared, repeat, batch):
     jac, hess = derivative_functions(dae)
     args = points(dae, batch)
     multipliers = np.random.default_rng(1).standard_normal((dae.states.size, batch))
-    calls = {"residual": (dae.residual.map(batch), args),
+    calls = {"residual": (dae.residual_function().map(batch), args),
              "jacobian": (jac.map(batch), args),
              "hessian": (hess.map(batch), args + [multipliers])}
-    info = {"build_s": build_s, "cse_s": cse_s, "residual_nodes": dae.residual.n_nodes(),
+    residual = dae.residual_function()
+    info = {"build_s": build_s, "cse_s": cse_s, "residual_nodes": residual.n_nodes(),
             **{f"{kind}_instructions": f.n_instructions()
-               for kind, f in (("residual", dae.residual), ("jacobian", jac),
+               for kind, f in (("residual", residual), ("jacobian", jac),
                                ("hessian", hess))}}
     values = [np.asarray(f(*a)) for f, a in calls.values()]
-    values.append(np.asarray(dae.outputs.map(batch)(args[1], args[3], args[4], args[5])))
+    outputs = dae.output_function(list(dae.outputs)).map(batch)(*args)
+    values += [np.asarray(value) for value in
+               (outputs if isinstance(outputs, (list, tuple)) else [outputs])]
     return info, calls, values
 
 

@@ -64,9 +64,8 @@ def chain(n) -> MechModel:
 
 def explicit_form(dae):
     """``udot = -M^-1 F(xdot with udot = 0)`` of a residual linear in udot."""
-    s = dae.symbols
-    xdot, x, z, u, p, t = s["xdot"], s["x"], s["z"], s["u"], s["p"], s["t"]
-    F = dae.expressions["residual"]
+    xdot, x, z, u, p, t = dae.arguments
+    F = dae.residual
     speeds = [i for i, name in enumerate(dae.state_names) if name.endswith(".speed")]
     udot = ca.vertcat(*[xdot[i] for i in speeds])
     rows = ca.vertcat(*[F[i] for i in speeds])
@@ -89,7 +88,7 @@ def bench_chains(ns, repeat, batch=1000):
         build = time.perf_counter() - start
         x, u, p = dae.x0, dae.read_inputs(), dae.read_parameters()
         xdot = np.zeros_like(x)
-        residual = dae.residual.map(batch)
+        residual = dae.residual_function().map(batch)
         X, XD = np.tile(x[:, None], batch), np.tile(xdot[:, None], batch)
         U, P = np.tile(u[:, None], batch), np.tile(p[:, None], batch)
         T = np.zeros((1, batch))
@@ -98,7 +97,7 @@ def bench_chains(ns, repeat, batch=1000):
         explicit = explicit_form(dae)
         explicit_batch = explicit.map(batch)
         t_explicit = median_seconds(lambda: explicit_batch(X, Z, U, P, T), repeat, batch)
-        rows[n] = {"build_s": build, "residual_nodes": dae.residual.n_nodes(),
+        rows[n] = {"build_s": build, "residual_nodes": dae.residual_function().n_nodes(),
                    "residual_us": 1e6 * t_residual,
                    "explicit_nodes": explicit.n_nodes(), "explicit_us": 1e6 * t_explicit,
                    "explicit_over_residual": t_explicit / t_residual}

@@ -6,11 +6,12 @@ variables in the same order (x, xdot, u at nodes and midpoints, then t_f),
 the same constraints (residual at every point, Simpson and Hermite defects,
 midpoint controls the mean of their neighbours, initial activation equal to
 initial excitation), the same objective and the same Ipopt options, all in
-SX.  It is timed against ``hanging_muscle_problem()`` built from model
-components (the path users take) and from the hand-written four-state DAE,
-each as build (NLP + solver) and solve, in the same process, alternating,
-``--repeat`` times (medians).  Re-solving a built problem with a new final
-height (no rebuild) is timed as well.
+SX, on the hand-written equations (``hanging_muscle_equations``).  It is
+timed against ``hanging_muscle_problem()`` (built from model components
+through ``model.dae()``, the path users take), each as build (model, NLP
+and solver) and solve, in the same process, alternating, ``--repeat`` times
+(medians).  Re-solving a built problem with a new final height (no rebuild)
+is timed as well.
 
 Usage: ``python benchmarks/bench_ocp_floor.py [--repeat 5]``; writes
 ``benchmarks/results/ocp_floor.json``.
@@ -27,12 +28,16 @@ import casadi as ca
 import numpy as np
 
 from common import write_json
-from ocp.reference_problems import (hanging_muscle_dae, hanging_muscle_material,
-                                    hanging_muscle_problem, linearized_equilibrium_rate)
+from ocp.reference_problems import (hanging_muscle_equations, hanging_muscle_material,
+                                    hanging_muscle_model, hanging_muscle_problem,
+                                    linearized_equilibrium_rate)
 from ocp.settings import SolverSettings
 
 INTERVALS = 25
 TOLERANCE = 1e-4
+#: ocp's guess of the normalized tendon force: the model's initial state
+#: (the muscle in static equilibrium at activation 0.5), computed once, untimed
+TENDON_FORCE_GUESS = float(hanging_muscle_model().dae().x0[3])
 
 
 def settings():
@@ -43,8 +48,7 @@ def floor_nlp(intervals=INTERVALS):
     """The hanging muscle's Hermite-Simpson NLP written out by hand; returns
     the nlpsol arguments (problem, x0, bounds)."""
     muscle = hanging_muscle_material()
-    dae = hanging_muscle_dae(muscle)
-    residual = dae.residual_function()
+    residual = hanging_muscle_equations(muscle)
     rate = linearized_equilibrium_rate(muscle)
     tf = ca.SX.sym("t_final")
     h = tf / intervals
@@ -54,9 +58,7 @@ def floor_nlp(intervals=INTERVALS):
                        k / (2 * intervals)))
     order = [0] + [j for k in range(intervals) for j in (2 * k + 1, 2 * k + 2)]
     w = ca.vertcat(*[ca.vertcat(*points[k][:3]) for k in order], tf)
-    p = ca.SX(0, 1)
-    g = [residual(points[k][1], points[k][0], ca.SX(0, 1), points[k][2], p, points[k][3] * tf)
-         for k in order]
+    g = [residual(points[k][1], points[k][0], points[k][2]) for k in order]
     for k in range(intervals):
         (x0, d0, u0, _), (xm, dm, um, _), (x1, d1, u1, _) = points[2 * k: 2 * k + 3]
         g += [x1 - x0 - h / 6 * (d0 + 4 * dm + d1), xm - (x0 + x1) / 2 - h / 8 * (d0 - d1),
@@ -73,7 +75,7 @@ def floor_nlp(intervals=INTERVALS):
         if tau in (0.0, 1.0):
             xl[0] = xu[0] = 0.15 if tau == 0 else 0.14
             xl[1] = xu[1] = 0.0
-        guess = [0.15 + tau * (0.14 - 0.15), 0.0, 0.5, 0.5]
+        guess = [0.15 + tau * (0.14 - 0.15), 0.0, 0.5, TENDON_FORCE_GUESS]
         lbw += xl + [-np.inf] * 4 + lower["u"]
         ubw += xu + [np.inf] * 4 + upper["u"]
         w0 += list(np.clip(guess, xl, xu)) + [0.0] * 4 + [0.505]
@@ -93,17 +95,16 @@ def time_floor():
             "final_time": float(result["x"][-1]), "iterations": solver.stats()["iter_count"]}
 
 
-def time_ours(built_from):
+def time_ours():
     start = time.perf_counter()
-    problem = hanging_muscle_problem(INTERVALS, built_from=built_from)
+    problem = hanging_muscle_problem(INTERVALS)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, constraint_tolerance=TOLERANCE)
     done = time.perf_counter()
-    names = {"components": "mass.position.x", "dae": "height"}
-    problem.set_final(names[built_from], 0.145)       # a new target: no rebuild
+    problem.set_final("height.value", 0.145)       # a new target: no rebuild
     again = time.perf_counter()
     resolved = problem.solve(quiet=True, tolerance=TOLERANCE, constraint_tolerance=TOLERANCE)
-    return {"build_s": solution.stats["build_time"],
-            "solve_s": done - start - solution.stats["build_time"], "total_s": done - start,
+    solve = solution.stats["wall_time"] - solution.stats["build_time"]
+    return {"build_s": done - start - solve, "solve_s": solve, "total_s": done - start,
             "final_time": solution.t_final, "iterations": solution.iterations,
             "resolve_s": time.perf_counter() - again,
             "resolve_build_s": resolved.stats["build_time"],
@@ -116,11 +117,10 @@ def main():
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_floor.json"))
     args = parser.parse_args()
-    runs = {"floor": [], "components": [], "dae": []}
+    runs = {"floor": [], "components": []}
     for _ in range(args.repeat):
         runs["floor"].append(time_floor())
-        runs["components"].append(time_ours("components"))
-        runs["dae"].append(time_ours("dae"))
+        runs["components"].append(time_ours())
     result = {"intervals": INTERVALS, "tolerance": TOLERANCE, "repeat": args.repeat}
     for name, rows in runs.items():
         summary = {key: statistics.median(row[key] for row in rows)
@@ -132,9 +132,9 @@ def main():
               f"iterations, median build {summary['build_s']:.3f} s, solve "
               f"{summary['solve_s']:.3f} s, total {summary['total_s']:.3f} s"
               + (f", re-solve {summary['resolve_s']:.3f} s" if "resolve_s" in summary else ""))
-    for name in ("components", "dae"):
-        result[f"{name}_over_floor"] = result[name]["total_s"] / result["floor"]["total_s"]
-        print(f"{name} / floor (build + solve): {result[f'{name}_over_floor']:.2f}")
+    result["components_over_floor"] = \
+        result["components"]["total_s"] / result["floor"]["total_s"]
+    print(f"components / floor (build + solve): {result['components_over_floor']:.2f}")
     write_json(args.out, result)
 
 

@@ -114,8 +114,8 @@ def floor_numbers(problem, order, taus, nominal):
         if taus[j] == 0:
             for i in fixed_at_start:
                 lx[i] = ux[i] = 0.0
-        x0 = np.array(dae.initial_state, dtype=float)
-        u0 = np.array([problem.guesses[name][1][0] for name in dae.control_names])
+        x0 = np.array(dae.x0, dtype=float)
+        u0 = np.array([problem.guesses[name][1][0] for name in dae.input_names])
         lbw += [lx, np.full(dae.nx, -np.inf), np.zeros(dae.nu)]
         ubw += [ux, np.full(dae.nx, np.inf), np.ones(dae.nu)]
         w0 += [np.clip(x0, lx, ux), np.zeros(dae.nx), u0]
@@ -147,7 +147,7 @@ def fresh_problem(muscles, guess, start="model"):
                   "position.z": 0 * t, "velocity.z": 0 * t}
         for name, values in circle.items():
             problem.set_guess(f"mass.{name}", values, t)
-        for name in problem.dae.control_names:
+        for name in problem.dae.input_names:
             problem.guesses.pop(name)
         problem.guess_from_static_optimization(motion=[f"mass.{name}" for name in circle])
     return problem

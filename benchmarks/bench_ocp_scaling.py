@@ -72,7 +72,7 @@ def circle_problem(muscles: int, intervals: int, guess="model") -> OptimalContro
     """The tracking problem; ``guess='model'`` starts the excitations at the
     model's 0.2, consistent with the initial muscle lengths (equilibrium at
     that excitation), ``'midrange'`` at 0.5."""
-    dae = star_model(muscles).dae().to_implicit_dae()
+    dae = star_model(muscles).dae()
     problem = OptimalControlProblem(dae, t_final=1.0, intervals=intervals)
     if guess == "model":
         for i in range(muscles):

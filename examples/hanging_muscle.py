@@ -17,7 +17,7 @@ os.makedirs(out, exist_ok=True)
 solution = hanging_muscle_problem(intervals=25).solve(tolerance=1e-4, constraint_tolerance=1e-4)
 print(solution.summary())
 solution.plot(os.path.join(out, "hanging_muscle.png"),
-              ["mass.position.x", "mass.velocity.x", "muscle.excitation", "muscle.activation",
+              ["height.value", "height.speed", "muscle.excitation", "muscle.activation",
                "muscle.force"])
 solution.to_csv(os.path.join(out, "hanging_muscle.csv"))
 print(f"wrote {out}/hanging_muscle.png and {out}/hanging_muscle.csv")

@@ -108,7 +108,7 @@ def tracking_problem(times: ArrayLike, data: Mapping[str, ArrayLike], intervals:
     """The problem :func:`recover` solves; :func:`set_data` gives it other
     data of the same sample times without rebuilding it."""
     model = build_model()
-    dae = model.dae().to_implicit_dae()
+    dae = model.dae()
     problem = OptimalControlProblem(dae, t_final=float(times[-1]), intervals=intervals,
                                     transcription=transcription, t_initial=float(times[0]))
     position_scale = 1.0 / 0.01 ** 2      # a 1 cm error weighs like a 1 N force error

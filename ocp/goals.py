@@ -82,7 +82,7 @@ class Effort(Integral):
         super().__init__(self._integrand, weight, name)
 
     def _integrand(self, values):
-        names = self.controls if self.controls is not None else values.dae.control_names
+        names = self.controls if self.controls is not None else values.dae.input_names
         return sum(values[name] ** 2 for name in names)
 
 

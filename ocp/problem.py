@@ -26,7 +26,6 @@ from .transcriptions import Point, make_transcription, map_over_points
 if TYPE_CHECKING:
     from symmuscle.dae import ImplicitDAE
     from symmuscle.model.mech_model import MechModel
-    from symmuscle.model.residual import ModelDAE
 
 
 #: A goal's or constraint's expression of the values at a point (:class:`PointValues`).
@@ -177,13 +176,11 @@ def _is_zero(value):
     return isinstance(value, (int, float)) and value == 0
 
 
-def as_implicit_dae(model: MechModel | ModelDAE | ImplicitDAE) -> ImplicitDAE:
-    """An :class:`~symmuscle.dae.ImplicitDAE` from a MechModel, a ModelDAE or
-    an ImplicitDAE."""
+def as_implicit_dae(model: MechModel | ImplicitDAE) -> ImplicitDAE:
+    """The :class:`~symmuscle.dae.ImplicitDAE` of a MechModel (``model.dae()``),
+    or the given one."""
     if hasattr(model, "dae") and callable(model.dae):
         model = model.dae()
-    if hasattr(model, "to_implicit_dae"):
-        model = model.to_implicit_dae()
     if not hasattr(model, "residual_function"):
         raise ValueError(f"expected a MechModel or an ImplicitDAE, got {type(model).__name__}")
     return model
@@ -194,7 +191,7 @@ class OptimalControlProblem:
 
     Parameters
     ----------
-    model : MechModel, ModelDAE or ImplicitDAE
+    model : MechModel or ImplicitDAE
     t_final : float or FreeTime
         Fixed final time, or a free one with bounds.
     intervals : int
@@ -235,19 +232,18 @@ class OptimalControlProblem:
                                  f"got {t_final!r}")
             self.t_final = float(t_final)
         self.physical_bounds = {name: self._interval(bounds, f"physical range of {name!r}")
-                                for name, bounds in getattr(self.dae, "control_bounds",
-                                                            {}).items()}
+                                for name, bounds in self.dae.input_bounds.items()}
         self.bounds = {}
         self.initial_bounds = {}
         self.final_bounds = {}
         self.guesses = {}
         self.nominals = {}        # name or ("rate", name) -> nominal value (set_nominal)
-        self.parameter_values = np.array(self.dae.parameter_values, dtype=float)
+        self.parameter_values = np.array(self.dae.p0, dtype=float)
         self.estimated = {}       # parameter name -> (lower, upper, guess)
         self.goals = []
         self.constraints = []     # (where, function, lower, upper)
         self._nlp = None
-        for name, (lo, hi) in getattr(self.dae, "state_bounds", {}).items():
+        for name, (lo, hi) in self.dae.state_bounds.items():
             self.set_bounds(name, lo, hi)
 
     # -- bounds and guesses -------------------------------------------------------
@@ -502,7 +498,7 @@ class OptimalControlProblem:
 
     def _variable_bounds(self, kind, tau, n):
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
-                 "u": self.dae.control_names}.get(kind)
+                 "u": self.dae.input_names}.get(kind)
         lower, upper = np.full(n, -math.inf), np.full(n, math.inf)
         if names is None:
             return lower, upper
@@ -522,10 +518,10 @@ class OptimalControlProblem:
         if kind == "xdot":
             return self._rate_guess(tau, n)
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
-                 "u": self.dae.control_names}.get(kind)
+                 "u": self.dae.input_names}.get(kind)
         if names is None:
             return np.zeros(n)
-        defaults = {"x": self.dae.initial_state, "z": self.dae.initial_algebraic,
+        defaults = {"x": self.dae.x0, "z": self.dae.z0,
                     "u": np.zeros(self.dae.nu)}[kind]
         t = self.t_initial + tau * (self._final_time_guess() - self.t_initial)
         guess = np.array(defaults, dtype=float)
@@ -668,7 +664,7 @@ class OptimalControlProblem:
         if scaling == "none":
             return np.ones(len(w0))
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
-                 "u": self.dae.control_names}
+                 "u": self.dae.input_names}
         duration = self._final_time_guess() - self.t_initial
         return nominal_values(nlp.blocks, len(w0), names, duration, w0, lbw, ubw, self.nominals)
 

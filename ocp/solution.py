@@ -46,9 +46,9 @@ class VariableNames:
     def __init__(self, dae):
         self.state_names = list(dae.state_names)
         self.algebraic_names = list(dae.algebraic_names)
-        self.control_names = list(dae.control_names)
+        self.input_names = list(dae.input_names)
         self.parameter_names = list(dae.parameter_names)
-        self.outputs = {name: None for name in dae.outputs}
+        self.output_names = list(dae.output_names)
 
     def index(self, name: str) -> tuple[str, int | str]:
         """``(kind, i)`` of a named variable, as :meth:`symmuscle.dae.ImplicitDAE.index`."""
@@ -114,7 +114,7 @@ class Solution:
         """The DAE's outputs at every point with rate and controls, by one
         numeric mapped call (stored as ``results[("output", k)]``)."""
         where = [k for k in range(len(points)) if ("u", k) in results and ("xdot", k) in results]
-        if not dae.outputs or not where:
+        if not dae.output_names or not where:
             return
         def column(kind, size):
             if size == 0 or any((kind, k) not in results for k in where):
@@ -186,7 +186,7 @@ class Solution:
     def _lookup(self, name):
         kind, i = self.dae.index(name)
         if kind == "output":
-            kind, i = "output", list(self.dae.outputs).index(name)
+            kind, i = "output", self.dae.output_names.index(name)
         return kind, i
 
     def __getitem__(self, name):
@@ -228,8 +228,8 @@ class Solution:
     # -- export ----------------------------------------------------------------------
     def names(self) -> list[str]:
         """Every state, algebraic and control, then the outputs not named like one."""
-        variables = self.dae.state_names + self.dae.algebraic_names + self.dae.control_names
-        return variables + [name for name in self.dae.outputs if name not in set(variables)]
+        variables = self.dae.state_names + self.dae.algebraic_names + self.dae.input_names
+        return variables + [name for name in self.dae.output_names if name not in set(variables)]
 
     def to_csv(self, path: str | os.PathLike) -> str | os.PathLike:
         """All variables at every point (empty where a variable is undefined);

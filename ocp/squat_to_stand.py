@@ -101,7 +101,7 @@ def squat_to_stand_problem(model_path: str | os.PathLike, intervals: int = 50,
     ``problem.squat_muscles`` lists the muscles, ``problem.squat_coordinates``
     the coordinates."""
     model, ranges = squat_to_stand_model(model_path)
-    dae = model.dae().to_implicit_dae()
+    dae = model.dae()
     problem = OptimalControlProblem(dae, t_final=FreeTime(*FINAL_TIME_BOUNDS),
                                     intervals=intervals, transcription=transcription)
     for coordinate, (start_degrees, upper) in START_POSE.items():
@@ -154,7 +154,7 @@ def trajectory_of(solution: Solution, problem: OptimalControlProblem) -> dict:
             "states": {name: [float(v) for v in solution[name]]
                        for name in problem.dae.state_names},
             "controls": {name: [float(v) for v in solution[name]]
-                         for name in problem.dae.control_names}}
+                         for name in problem.dae.input_names}}
 
 
 def our_names_of_moco(moco_solution: Mapping, control_names: Iterable[str] | None = None
@@ -225,7 +225,7 @@ def decision_variables_of(problem: OptimalControlProblem, moco_solution: Mapping
     activation rows of the residual are ``da/dt - rate``)."""
     built = problem.build()
     nlp, dae = built["nlp"], problem.dae
-    names = our_names_of_moco(moco_solution, dae.control_names)
+    names = our_names_of_moco(moco_solution, dae.input_names)
     times = np.asarray(moco_solution["time"], dtype=float)
     tau = (times - times[0]) / (times[-1] - times[0])
     columns = {"x": {}, "u": {}, "xdot": {}}
@@ -237,7 +237,7 @@ def decision_variables_of(problem: OptimalControlProblem, moco_solution: Mapping
         columns["u"][name] = moco_solution["controls"][path]
     for path, name in names["rates"].items():
         columns["xdot"][name] = moco_solution["derivatives"][path]
-    kind_names = {"x": dae.state_names, "xdot": dae.state_names, "u": dae.control_names}
+    kind_names = {"x": dae.state_names, "xdot": dae.state_names, "u": dae.input_names}
     values = {}
     for kind, symbol, point_tau in nlp.blocks:
         column = np.zeros(symbol.numel())

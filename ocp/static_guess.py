@@ -134,7 +134,7 @@ def static_optimization_guess(problem: OptimalControlProblem,
     guess = StaticGuess(times, success=bool(stats["success"]), status=stats["return_status"],
                         iterations=int(stats["iter_count"]))
     blocks = [(nxf, [dae.state_names[i] for i in x_free]), (nz, dae.algebraic_names),
-              (nu, dae.control_names)]
+              (nu, dae.input_names)]
     offset = 0
     for size, names in blocks:
         part = values[offset:offset + size * count].reshape(count, size).T

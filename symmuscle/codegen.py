@@ -612,7 +612,7 @@ def _model_function(args):
     dae = model.dae()
     u, p = dae.read_inputs(), dae.read_parameters()
     if args.name == "residual":
-        return dae.residual, [np.zeros(dae.states.size), dae.x0, [], u, p, 0.0]
+        return dae.residual_function(), [np.zeros(dae.states.size), dae.x0, [], u, p, 0.0]
     return backward_euler_step(dae), [dae.x0, 0.0, 0.01, u, p, p]
 
 

@@ -25,7 +25,7 @@ def generated(tmp_path_factory):
     # the simulator's step with CasADi's code-generable Newton
     generable = backward_euler_step(dae, name="arm_step")
     directory = tmp_path_factory.mktemp("arm")
-    code = codegen.generate([dae.residual, generable], directory, "arm")
+    code = codegen.generate([dae.residual_function(), generable], directory, "arm")
     # the step's C is long: compile without optimization to keep the test short
     # (the warnings stay errors)
     code.build(flags=codegen.C_FLAGS.replace("-O2", "-O0"))
@@ -39,8 +39,8 @@ def test_generated_residual_matches_casadi(generated):
     for _ in range(5):
         x = rng.uniform([-1, -2, 0.35, -2], [2.5, 2, 2.5, 2])   # elbow 0.35..2.5 (wraps too)
         xdot = rng.normal(size=4)
-        expected = np.asarray(dae.residual(xdot, x, [], u, p, 0.0)).ravel()
-        ours = library[dae.residual.name()](xdot, x, np.zeros(0), u, p, 0.0).ravel()
+        expected = np.asarray(dae.residual_function()(xdot, x, [], u, p, 0.0)).ravel()
+        ours = library[dae.residual_function().name()](xdot, x, np.zeros(0), u, p, 0.0).ravel()
         np.testing.assert_allclose(ours, expected, rtol=1e-12, atol=1e-12)
 
 

@@ -128,10 +128,9 @@ def test_residual_on_opensims_trajectory_is_opensims_moment_arm_convention(case)
         xdot[:, dae.states.slice(c, "value")], xdot[:, dae.states.slice(c, "speed")] = \
             u[:, k:k + 1], a[:, k:k + 1]
     U, P = np.tile(dae.u0[:, None], n), np.tile(dae.p0[:, None], n)
-    residual = np.asarray(dae.residual.map(n)(xdot.T, x.T, np.zeros((0, n)), U, P,
-                                              t[None, :])).T
-    outputs = np.asarray(dae.outputs.map(n)(x.T, U, P, t[None, :])).T
-    tension = outputs[:, dae.output_slices["TRIlat.force"]].ravel()
+    arguments = (xdot.T, x.T, np.zeros((0, n)), U, P, t[None, :])
+    residual = np.asarray(dae.residual_function().map(n)(*arguments)).T
+    tension = np.asarray(dae.output_function(["TRIlat.force"]).map(n)(*arguments)).ravel()
     skipped = tension * _trilat_same_body_arm(q[:, 1])
     shoulder = residual[:, dae.states.slice("r_shoulder_elev", "speed")].ravel()
     elbow = residual[:, dae.states.slice("r_elbow_flex", "speed")].ravel()

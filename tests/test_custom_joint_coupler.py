@@ -19,7 +19,7 @@ MASS, COM, IZZ = 1.7, np.array([0.0, -0.3, 0.0]), 0.05
 
 
 def _rows(dae, x, xdot):
-    r = np.asarray(dae.residual(xdot, x, np.zeros(0), dae.read_inputs(),
+    r = np.asarray(dae.residual_function()(xdot, x, np.zeros(0), dae.read_inputs(),
                                 dae.read_parameters(), 0.0)).ravel()
     return r
 

@@ -18,7 +18,8 @@ G = 9.81
 
 def _residual(dae, x, xdot, u=None, t=0.0):
     u = dae.read_inputs() if u is None else u
-    return np.asarray(dae.residual(xdot, x, np.zeros(0), u, dae.read_parameters(), t)).ravel()
+    residual = dae.residual_function()
+    return np.asarray(residual(xdot, x, np.zeros(0), u, dae.read_parameters(), t)).ravel()
 
 
 def _speed_rows(dae, residual, coordinates):
@@ -348,9 +349,9 @@ def test_locked_and_prescribed_coordinates_have_no_state():
     assert outputs["elbow_theta.value"] == pytest.approx(q[1], rel=1e-14)
     assert outputs["elbow_theta.speed"] == pytest.approx(u[1], rel=1e-14)
     # the generalized forces that hold the lock and drive the motion
-    assert dae.constraint_force_names == ["shoulder_theta.constraint_force",
+    assert list(dae.constraint_forces) == ["shoulder_theta.constraint_force",
                                           "elbow_theta.constraint_force"]
-    forces = np.asarray(dae.constraint_forces([], [], [], [], dae.p0, t)).ravel()
+    forces = np.asarray(dae.constraint_force_function()([], [], [], [], dae.p0, t)).ravel()
     np.testing.assert_allclose(forces, expected, rtol=1e-12)
 
 
@@ -365,7 +366,7 @@ def test_constraint_force_of_a_locked_shoulder_under_a_swinging_elbow():
     expected, _, _ = double_pendulum_lagrange(q, u, a)
     residual = _residual(dae, np.array([q[1], u[1]]), np.array([u[1], a[1]]))
     assert residual[1] == pytest.approx(expected[1], rel=1e-12)
-    force = dae.constraint_forces([u[1], a[1]], [q[1], u[1]], [], [], dae.p0, 0.0)
+    force = dae.constraint_force_function()([u[1], a[1]], [q[1], u[1]], [], [], dae.p0, 0.0)
     assert float(force) == pytest.approx(expected[0], rel=1e-12)
 
 
@@ -376,7 +377,7 @@ def test_coordinate_actuator_holds_the_pendulum_against_gravity():
                  for c in (shoulder, elbow)]
     dae = model.dae()
     assert dae.input_names == ["tau_shoulder_theta.control", "tau_elbow_theta.control"]
-    assert dae.to_implicit_dae().control_bounds["tau_elbow_theta.control"] == (-1.0, 1.0)
+    assert dae.input_bounds["tau_elbow_theta.control"] == (-1.0, 1.0)
     q = np.array([0.4, 0.3])
     _, _, gravity = double_pendulum_lagrange(q, [0, 0], [0, 0])
     controls = gravity / 50.0
@@ -473,14 +474,14 @@ def test_damped_limit_dissipates():
 # -- joint reactions ---------------------------------------------------------------------------
 def _reactions(dae, x, xdot, u=None):
     u = dae.read_inputs() if u is None else u
-    values = np.asarray(dae.joint_reactions(xdot, x, [], u, dae.p0, 0.0)).ravel()
-    return {name: values[3 * k:3 * k + 3] for k, name in enumerate(dae.joint_reaction_names)}
+    values = np.asarray(dae.joint_reaction_function()(xdot, x, [], u, dae.p0, 0.0)).ravel()
+    return {name: values[3 * k:3 * k + 3] for k, name in enumerate(list(dae.joint_reactions))}
 
 
 def test_joint_reactions_of_a_swinging_double_pendulum():
     model = double_pendulum()
     dae = model.dae(joint_reactions=True)
-    assert dae.joint_reaction_names == ["shoulder.reaction_torque", "shoulder.reaction_force",
+    assert list(dae.joint_reactions) == ["shoulder.reaction_torque", "shoulder.reaction_force",
                                         "elbow.reaction_torque", "elbow.reaction_force"]
     m1, m2, c1, c2, l1, I2 = (DP[k] for k in ("m1", "m2", "c1", "c2", "l1", "I2"))
     # hanging at rest: each joint carries the weight below it

@@ -42,9 +42,8 @@ def test_parameter_layout_names_and_values():
     assert len(fixed.parameter_names) == 12          # two anchors: position, velocity
     np.testing.assert_array_equal(dae.p0, np.concatenate([fixed.p0, [100.0, 0.2]]))
     np.testing.assert_array_equal(dae.x0, fixed.x0)  # same initial equilibrium
-    implicit = dae.to_implicit_dae()
-    assert implicit.parameter_names[-2:] == ["Fo_left", "T_right"]
-    assert implicit.parameter_values[-2:].tolist() == [100.0, 0.2]
+    assert dae.parameter_names[-2:] == ["Fo_left", "T_right"]
+    assert dae.p0[-2:].tolist() == [100.0, 0.2]
     # the left tendon force is Fo * f_T(...): doubling p's Fo doubles it at the same state
     p = dae.p0.copy()
     p[-2] = 200.0

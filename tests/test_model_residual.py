@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from symmuscle.dae import ImplicitDAE
 from symmuscle.demos import (build_equilibrium_muscle_demo, build_rigid_body_spring,
                              build_simple_muscle)
 from symmuscle.materials import LinearAxialMaterial, SimpleAxialMuscle
@@ -19,7 +20,7 @@ def _evaluate(dae, xdot=None, u=None, t=0.0):
     x = dae.x0
     xdot = np.zeros_like(x) if xdot is None else xdot
     u = dae.read_inputs() if u is None else u
-    return dae.residual(xdot, x, np.zeros(0), u, dae.read_parameters(), t)
+    return dae.residual_function()(xdot, x, np.zeros(0), u, dae.read_parameters(), t)
 
 
 def _two_particles(material, spring_class=AxialSpring, positions=((0, 0, 0), (1, 0, 0)),
@@ -171,12 +172,16 @@ def test_fixed_body_marker_is_a_parameter():
     assert dae.evaluate_outputs(dae.x0)["s.length"] == pytest.approx(1.5)
 
 
-def test_to_implicit_dae_shares_the_residual():
-    pytest.importorskip("symmuscle.dae")
+def test_a_hand_written_dae_of_the_same_expressions_has_the_same_residual():
     dae = build_equilibrium_muscle_demo().dae()
-    implicit = dae.to_implicit_dae()
-    assert implicit.state_names == dae.state_names
+    hand = ImplicitDAE(dae.x, dae.xdot, dae.residual, dae.z, dae.u, dae.p, dae.t,
+                       state_names=dae.state_names, input_names=dae.input_names,
+                       parameter_names=dae.parameter_names, p0=dae.p0)
+    assert hand.states.names == dae.state_names and hand.x0.tolist() == [0.0] * dae.nx
     args = [np.ones(dae.states.size) * 0.1, dae.x0, np.zeros(0), dae.read_inputs(),
             dae.read_parameters(), 0.2]
-    np.testing.assert_allclose(np.asarray(implicit.residual_function()(*args)),
-                               np.asarray(dae.residual(*args)), rtol=1e-15)
+    np.testing.assert_array_equal(np.asarray(hand.residual_function()(*args)),
+                                  np.asarray(dae.residual_function()(*args)))
+    np.testing.assert_array_equal(hand.read_parameters(), dae.read_parameters())
+    with pytest.raises(ValueError, match="not built from a model"):
+        hand.write_state(dae.x0)

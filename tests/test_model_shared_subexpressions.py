@@ -28,18 +28,14 @@ def arm_dae():
 
 
 def test_residual_has_no_repeated_subexpression(arm_dae):
-    s = arm_dae.symbols
-    arguments = [s["xdot"], s["x"], s["z"], s["u"], s["p"], s["t"]]
-    F = arm_dae.expressions["residual"]
-    again = instructions(arguments, [ca.cse(F)])
-    assert again >= (1 - LEFT_OVER) * arm_dae.residual.n_instructions()
+    F = arm_dae.residual
+    again = instructions(arm_dae.arguments, [ca.cse(F)])
+    assert again >= (1 - LEFT_OVER) * arm_dae.residual_function().n_instructions()
 
 
 def test_residual_and_outputs_share_their_subexpressions(arm_dae):
-    s = arm_dae.symbols
-    arguments = [s["xdot"], s["x"], s["z"], s["u"], s["p"], s["t"]]
-    expressions = [arm_dae.expressions["residual"]] + list(
-        arm_dae.expressions["outputs"].values())
+    arguments = arm_dae.arguments
+    expressions = [arm_dae.residual] + list(arm_dae.outputs.values())
     again = instructions(arguments, ca.cse(expressions))
     assert again >= (1 - LEFT_OVER) * instructions(arguments, expressions)
 
@@ -47,14 +43,19 @@ def test_residual_and_outputs_share_their_subexpressions(arm_dae):
 def test_sharing_changes_no_value(arm_dae, monkeypatch):
     monkeypatch.setattr(_Builder, "share_subexpressions", lambda builder, residual: residual)
     plain = build_model("arm").dae()
-    assert plain.residual.n_instructions() > 1.1 * arm_dae.residual.n_instructions()
+    assert plain.residual_function().n_instructions() > \
+        1.1 * arm_dae.residual_function().n_instructions()
     rng = np.random.default_rng(3)
     for _ in range(5):
         x = arm_dae.x0 + 0.05 * rng.standard_normal(arm_dae.states.size)
         xdot = rng.standard_normal(arm_dae.states.size)
         u = rng.uniform(0, 1, arm_dae.inputs.size)
         p = arm_dae.read_parameters()
-        np.testing.assert_array_equal(np.asarray(arm_dae.residual(xdot, x, [], u, p, 0.1)),
-                                      np.asarray(plain.residual(xdot, x, [], u, p, 0.1)))
-        np.testing.assert_array_equal(np.asarray(arm_dae.outputs(x, u, p, 0.1)),
-                                      np.asarray(plain.outputs(x, u, p, 0.1)))
+        np.testing.assert_array_equal(
+            np.asarray(arm_dae.residual_function()(xdot, x, [], u, p, 0.1)),
+            np.asarray(plain.residual_function()(xdot, x, [], u, p, 0.1)))
+        shared, unshared = arm_dae.evaluate_outputs(x, u, p, 0.1), plain.evaluate_outputs(
+            x, u, p, 0.1)
+        assert list(shared) == list(unshared)
+        for name in shared:
+            np.testing.assert_array_equal(shared[name], unshared[name], err_msg=name)

@@ -19,7 +19,8 @@ G = 9.81
 
 def _residual(dae, x, xdot, u=None, t=0.0):
     u = dae.read_inputs() if u is None else u
-    return np.asarray(dae.residual(xdot, x, np.zeros(0), u, dae.read_parameters(), t)).ravel()
+    residual = dae.residual_function()
+    return np.asarray(residual(xdot, x, np.zeros(0), u, dae.read_parameters(), t)).ravel()
 
 
 @pytest.fixture(scope="module")
@@ -279,9 +280,9 @@ def test_shoulder_reaction_balances_gravity_and_the_muscles_from_the_ground():
     q = np.array([0.4, 0.8])                          # no wrapping at this pose
     x = _arm_state(dae, q, (0, 0))
     out = dae.evaluate_outputs(x)
-    values = np.asarray(dae.joint_reactions(np.zeros(4), x, [], dae.read_inputs(), dae.p0,
+    values = np.asarray(dae.joint_reaction_function()(np.zeros(4), x, [], dae.read_inputs(), dae.p0,
                                             0.0)).ravel()
-    reactions = {n: values[3 * k:3 * k + 3] for k, n in enumerate(dae.joint_reaction_names)}
+    reactions = {n: values[3 * k:3 * k + 3] for k, n in enumerate(list(dae.joint_reactions))}
     R = out["humerus.rotation"].reshape(3, 3)        # shoulder M axes = humerus axes
     reaction = R @ reactions["shoulder.reaction_force"]
     total = reaction.copy()

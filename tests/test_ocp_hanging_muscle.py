@@ -5,11 +5,13 @@ benchmarks/moco_hanging_muscle.py in OpenSim's own environment)."""
 import json
 import os
 
+import numpy as np
 import pytest
 
-from ocp.reference_problems import HANGING_MUSCLE_NAMES, hanging_muscle_problem
+from ocp.reference_problems import (HANGING_MUSCLE_NAMES, hanging_muscle_equations,
+                                    hanging_muscle_model, hanging_muscle_problem)
 
-NAMES = HANGING_MUSCLE_NAMES["components"]
+NAMES = HANGING_MUSCLE_NAMES
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
@@ -53,17 +55,34 @@ def test_solution_is_physical():
     assert abs(solution.derivative(NAMES["normalized_tendon_force"])[0]) < 0.05
     assert excitation[0] > 0.5
     assert excitation[2:] == pytest.approx(0.01, abs=1e-6)
-    # the mass stays on the x axis
-    assert abs(solution["mass.position.y"]).max() < 1e-9
+    # the muscle's path runs from the ground's origin to the body's: its length is the height
+    assert solution["muscle.length"] == pytest.approx(height, abs=1e-15)
 
 
-@pytest.mark.parametrize("transcription", ["hermite_simpson", "radau"])
-def test_components_and_hand_written_dae_reach_the_same_optimum(transcription):
+def test_component_residual_is_the_hand_written_equations():
+    # the model's DAE has Moco's four states, in the order of the hand-written
+    # equations, and the same residual wherever the height is positive
+    dae = hanging_muscle_model().dae()
+    assert dae.state_names == [NAMES[role] for role in
+                               ("height", "speed", "activation", "normalized_tendon_force")]
+    assert dae.input_names == [NAMES["excitation"]] and dae.np == 0
+    assert dae.x0[:3].tolist() == [0.15, 0.0, 0.5]
+    ours, hand = dae.residual_function(), hanging_muscle_equations()
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        x = rng.uniform([0.12, -1.0, 0.01, 0.0], [0.18, 1.0, 1.0, 3.0])
+        xdot, u = rng.uniform(-5.0, 5.0, 4), rng.uniform(0.0, 1.0, 1)
+        expected = np.asarray(hand(xdot, x, u)).ravel()
+        got = np.asarray(ours(xdot, x, [], u, [], 0.0)).ravel()
+        np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-13 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("transcription, hand_written_optimum",
+                         [("hermite_simpson", 0.0661916950812133), ("radau", 0.06606087832802116)])
+def test_the_optimum_is_the_hand_written_daes(transcription, hand_written_optimum):
+    # t_f of the earlier hand-written four-state DAE (same NLP) at tolerance 1e-8
     ours = hanging_muscle_problem(transcription=transcription).solve(quiet=True, tolerance=1e-8)
-    hand = hanging_muscle_problem(transcription=transcription, built_from="dae").solve(
-        quiet=True, tolerance=1e-8)
-    assert ours.t_final == pytest.approx(hand.t_final, rel=1e-5)
-    assert ours["muscle.excitation"] == pytest.approx(hand["excitation"], abs=1e-4)
+    assert ours.t_final == pytest.approx(hand_written_optimum, rel=1e-5)
 
 
 def test_radau_reaches_moco_within_its_discretization_error():

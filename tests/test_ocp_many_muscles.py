@@ -21,7 +21,7 @@ HOLD = 0.01          # m, the held x position
 
 
 def held_problem(muscles=4, intervals=4):
-    problem = OptimalControlProblem(star_model(muscles).dae().to_implicit_dae(), t_final=0.5,
+    problem = OptimalControlProblem(star_model(muscles).dae(), t_final=0.5,
                                     intervals=intervals)
     for state in ("position", "velocity"):
         for coordinate in "xyz":
@@ -35,7 +35,7 @@ def output(problem, name, guess, k):
     dae = problem.dae
     x = np.array([guess.values[n][k] if n in guess.values else problem.guesses[n][1][0]
                   for n in dae.state_names])
-    u = np.array([guess.values[n][k] for n in dae.control_names])
+    u = np.array([guess.values[n][k] for n in dae.input_names])
     function = dae.output_function([name])
     return float(function(np.zeros(dae.nx), x, np.zeros(dae.nz), u,
                           problem.parameter_values, guess.times[k]))
@@ -77,7 +77,7 @@ def test_bad_motion_and_samples_are_refused():
         problem.guess_from_static_optimization(motion=["m0.excitation"])
     with pytest.raises(ValueError, match="samples must be an integer >= 2"):
         problem.guess_from_static_optimization(samples=1)
-    bare = OptimalControlProblem(star_model(2).dae().to_implicit_dae(), t_final=0.5,
+    bare = OptimalControlProblem(star_model(2).dae(), t_final=0.5,
                                  intervals=2)
     with pytest.raises(ValueError, match="needs the guessed motion"):
         bare.guess_from_static_optimization()
@@ -95,7 +95,7 @@ def test_a_failed_static_optimization_sets_nothing():
 
 
 def test_set_guess_samples_also_guess_the_rate():
-    problem = OptimalControlProblem(star_model(2).dae().to_implicit_dae(), t_final=1.0,
+    problem = OptimalControlProblem(star_model(2).dae(), t_final=1.0,
                                     intervals=4)
     t = np.linspace(0, 1, 201)
     problem.set_guess("mass.position.x", 0.01 * np.sin(2 * np.pi * t), t)

@@ -17,8 +17,8 @@ def double_integrator():
     k = ca.SX.sym("stiffness")
     return ImplicitDAE(x=x, xdot=xdot, u=u, p=k,
                        residual=ca.vertcat(xdot[0] - x[1], xdot[1] + k * x[0] - u),
-                       state_names=["q", "v"], control_names=["f"],
-                       parameter_names=["stiffness"], parameter_values=[0.0])
+                       state_names=["q", "v"], input_names=["f"],
+                       parameter_names=["stiffness"], p0=[0.0])
 
 
 TIMES = np.linspace(0, 1, 21)

@@ -18,7 +18,7 @@ def double_integrator(force_range=None):
     x, xdot, u = ca.SX.sym("x", 2), ca.SX.sym("xdot", 2), ca.SX.sym("u")
     bounds = {} if force_range is None else {"f": force_range}
     return ImplicitDAE(x=x, xdot=xdot, u=u, residual=ca.vertcat(xdot[0] - x[1], xdot[1] - u),
-                       state_names=["q", "v"], control_names=["f"], control_bounds=bounds)
+                       state_names=["q", "v"], input_names=["f"], input_bounds=bounds)
 
 
 def rest_to_rest(problem, distance=1.0):
@@ -114,10 +114,9 @@ def test_control_bounds_are_intersected_with_the_physical_range():
 def test_an_excitation_never_leaves_zero_to_one():
     # with bounds [0, 1.5] on the excitation the minimum-time hanging muscle
     # once returned excitation 1.5 as a success
-    for built_from, name in (("components", "muscle.excitation"), ("dae", "excitation")):
-        problem = hanging_muscle_problem(built_from=built_from)
-        problem.set_bounds(name, 0.01, 1.5)
-        assert problem.bounds[name] == (0.01, 1.0)
+    problem = hanging_muscle_problem()
+    problem.set_bounds("muscle.excitation", 0.01, 1.5)
+    assert problem.bounds["muscle.excitation"] == (0.01, 1.0)
 
 
 def test_physical_bounds_of_model_excitations():

@@ -15,7 +15,7 @@ from symmuscle.dae import ImplicitDAE
 def double_integrator():
     x, xdot, u = ca.SX.sym("x", 2), ca.SX.sym("xdot", 2), ca.SX.sym("u")
     return ImplicitDAE(x=x, xdot=xdot, u=u, residual=ca.vertcat(xdot[0] - x[1], xdot[1] - u),
-                       state_names=["q", "v"], control_names=["f"],
+                       state_names=["q", "v"], input_names=["f"],
                        outputs={"energy": 0.5 * x[1] ** 2})
 
 

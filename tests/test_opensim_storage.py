@@ -216,26 +216,28 @@ def test_moco_accepts_our_arm_simulation_for_the_arm_model():
 
 def test_solution_writer_on_a_fresh_solve(tmp_path):
     from ocp.reference_problems import hanging_muscle_problem
-    solution = hanging_muscle_problem(intervals=8, built_from="dae").solve(quiet=True)
+    solution = hanging_muscle_problem(intervals=8).solve(quiet=True)
     assert solution.success
-    rename = {"height": "/jointset/slider/height/value",
-              "excitation": "/forceset/muscle"}
-    path = write_solution_sto(tmp_path / "s.sto", solution, rename=rename)
+    rename = {"height.value": "/jointset/slider/height/value",
+              "muscle.excitation": "/forceset/muscle"}
+    only = {"rename": rename, "muscles": []}         # no default muscle paths
+    path = write_solution_sto(tmp_path / "s.sto", solution, **only)
     table = read_storage(path)
     assert table.labels == ["/jointset/slider/height/value", "/forceset/muscle"]
     assert table.moco_counts()["num_states"] == 1
     assert table.moco_counts()["num_controls"] == 1
     nodes = np.asarray(solution.is_node)
     assert np.array_equal(table.time, solution.time[nodes])
-    assert np.array_equal(table["/forceset/muscle"], solution["excitation"][nodes])
+    assert np.array_equal(table["/forceset/muscle"], solution["muscle.excitation"][nodes])
     committed = read_storage(DATA / "symmuscle_solution.sto")
     assert np.allclose(table["/jointset/slider/height/value"],
                        committed["/jointset/slider/height/value"], atol=1e-8)
-    every = read_storage(write_solution_sto(tmp_path / "a.sto", solution, rename=rename,
+    every = read_storage(write_solution_sto(tmp_path / "a.sto", solution, **only,
                                             points="all"))
     assert np.array_equal(every.time, solution.time)
-    with pytest.raises(ValueError, match=r"no OpenSim path for \['speed', 'activation'"):
-        write_solution_sto(tmp_path / "e.sto", solution, rename=rename, unmapped="error")
+    with pytest.raises(ValueError,
+                       match=r"no OpenSim path for \['height.speed', 'muscle.activation'"):
+        write_solution_sto(tmp_path / "e.sto", solution, **only, unmapped="error")
 
 
 # ---------------------------------------------------------------------------

@@ -17,10 +17,8 @@ def test_point_to_point_actuator_is_finite_where_its_points_coincide():
     tip = model.add_frame_marker(FrameMarker("tip", 0.0, 0.5, 0.0), rod)
     model.add_actuator(PointToPointActuator(anchor, tip, 20.0, name="pull")).set_control(0.5)
     dae = model.dae()
-    s = dae.symbols
-    residual, jac = ca.Function("r", [s["xdot"], s["x"], s["u"], s["p"], s["t"]],
-                                [dae.expressions["residual"],
-                                 ca.jacobian(dae.expressions["residual"], s["x"])])(
+    residual, jac = ca.Function("r", [dae.xdot, dae.x, dae.u, dae.p, dae.t],
+                                [dae.residual, ca.jacobian(dae.residual, dae.x)])(
         np.zeros(2), np.zeros(2), dae.read_inputs(), dae.read_parameters(), 0.0)
     assert np.all(np.isfinite(np.asarray(residual))), residual
     assert np.all(np.isfinite(np.asarray(jac))), jac

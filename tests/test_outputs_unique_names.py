@@ -30,9 +30,9 @@ def test_a_coordinate_actuator_may_take_its_coordinates_name():
     assert "angle.control" in dae.input_names
     assert {"angle.value", "angle.force"} <= set(dae.output_names)
     # the actuator's torque reaches the coordinate it is named after
-    x, z = dae.x0, np.zeros(dae.residual.size1_in(2))
+    x, z, residual = dae.x0, np.zeros(dae.nz), dae.residual_function()
     speed = dae.state_names.index("angle.speed")
-    rows = [np.asarray(dae.residual(np.zeros(len(x)), x, z, [u], dae.p0, 0.0)).ravel()[speed]
+    rows = [np.asarray(residual(np.zeros(len(x)), x, z, [u], dae.p0, 0.0)).ravel()[speed]
             for u in (0.0, 0.5)]
     assert rows[0] - rows[1] == pytest.approx(0.5 * 2.0)
 

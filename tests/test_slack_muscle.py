@@ -170,7 +170,7 @@ def test_demo_step_jacobian_condition_number(slack_demo):
         n = dae.states.size
         x, x0, t = ca.SX.sym("x", n), ca.SX.sym("x0", n), ca.SX.sym("t")
         u, p = ca.SX.sym("u", dae.inputs.size), ca.SX.sym("p", dae.parameters.size)
-        F = dae.residual((x - x0) / STEP, x, ca.SX(0, 1), u, p, t)
+        F = dae.residual_function()((x - x0) / STEP, x, ca.SX(0, 1), u, p, t)
         J = ca.Function("J", [x, x0, u, p, t], [ca.jacobian(F, x)])
         u0, p0 = dae.read_inputs(), dae.read_parameters()
         conditions[e0] = np.array([np.linalg.cond(np.array(J(r.states[k], r.states[k - 1], u0,

@@ -24,9 +24,9 @@ SQUAT_MODEL = os.environ.get("SYMMUSCLE_SQUAT_MODEL", "")
 
 def test_state_rate_effort_is_simpson_of_weighted_squared_rates():
     intervals = 4
-    problem = hanging_muscle_problem(intervals=intervals, built_from="dae")
-    goal = problem.add_goal(StateRateEffort({"speed": 2.0, "normalized_tendon_force": 1.0},
-                                            weight=0.5, name="rates"))
+    problem = hanging_muscle_problem(intervals=intervals)
+    goal = problem.add_goal(StateRateEffort(
+        {"height.speed": 2.0, "muscle.normalized_tendon_force": 1.0}, weight=0.5, name="rates"))
     built = problem.build()
     nlp = built["nlp"]
     value = ca.Function("v", [nlp.w, nlp.P], [nlp.goal_values[problem.goals.index(goal)]])
@@ -40,7 +40,8 @@ def test_state_rate_effort_is_simpson_of_weighted_squared_rates():
             rates.append((tau, w[offset:offset + symbol.numel()]))
         offset += symbol.numel()
     rates.sort(key=lambda item: item[0])
-    speed, force = (problem.dae.state_names.index(n) for n in ("speed", "normalized_tendon_force"))
+    speed, force = (problem.dae.state_names.index(n)
+                    for n in ("height.speed", "muscle.normalized_tendon_force"))
     integrand = np.array([2.0 * r[speed] ** 2 + r[force] ** 2 for _, r in rates])
     weights = _simpson_weights(np.linspace(0, tf, 2 * intervals + 1))
     assert len(rates) == 2 * intervals + 1
@@ -54,8 +55,8 @@ def test_simpson_weights_integrate_cubics_exactly():
 
 
 def test_state_rate_effort_refuses_a_negative_factor():
-    with pytest.raises(ValueError, match="factor of 'speed' must be in"):
-        StateRateEffort({"speed": -1.0})
+    with pytest.raises(ValueError, match="factor of 'height.speed' must be in"):
+        StateRateEffort({"height.speed": -1.0})
 
 
 def _recorded_moco():

@@ -77,11 +77,11 @@ def write_samples(out):
 
     from ocp.reference_problems import hanging_muscle_problem
     solution = hanging_muscle_problem(intervals=8).solve(quiet=True)
-    rename = {"height": "/jointset/slider/height/value",
-              "speed": "/jointset/slider/height/speed",
-              "activation": "/forceset/muscle/activation",
-              "normalized_tendon_force": "/forceset/muscle/normalized_tendon_force",
-              "excitation": "/forceset/muscle"}
+    rename = {"height.value": "/jointset/slider/height/value",
+              "height.speed": "/jointset/slider/height/speed",
+              "muscle.activation": "/forceset/muscle/activation",
+              "muscle.normalized_tendon_force": "/forceset/muscle/normalized_tendon_force",
+              "muscle.excitation": "/forceset/muscle"}
     write_solution_sto(out / "symmuscle_solution.sto", solution, rename=rename,
                        unmapped="error")
 

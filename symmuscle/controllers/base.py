@@ -25,7 +25,7 @@ from ..attributes import CheckedAttributes
 from ..model import Controller, MechModel, Muscle
 
 if TYPE_CHECKING:
-    from ..model.residual import ModelDAE
+    from ..dae import ImplicitDAE
 
 
 class ControllerError(RuntimeError):
@@ -77,7 +77,7 @@ def check_finite(name: str, values: ArrayLike) -> np.ndarray:
     return array
 
 
-def read_state(dae: ModelDAE, model: MechModel) -> np.ndarray:
+def read_state(dae: ImplicitDAE, model: MechModel) -> np.ndarray:
     """The model's current state vector, read from its components (the
     simulator writes each step's start state into them before calling the
     controllers)."""

@@ -23,20 +23,20 @@ from ..simulation.integrators import build_step_function
 from .base import check_count, check_positive
 
 if TYPE_CHECKING:
-    from ..model.residual import ModelDAE
+    from ..dae import ImplicitDAE
 
 #: Maximum Newton iterations of the generated step.
 STEP_ITERATIONS = 20
 
 
-def backward_euler_residual(dae: ModelDAE, x0: ca.SX | ca.MX, x1: ca.SX | ca.MX, u: ca.SX | ca.MX,
-                            p: ca.SX | ca.MX, t1: ca.SX | ca.MX | float,
+def backward_euler_residual(dae: ImplicitDAE, x0: ca.SX | ca.MX, x1: ca.SX | ca.MX,
+                            u: ca.SX | ca.MX, p: ca.SX | ca.MX, t1: ca.SX | ca.MX | float,
                             h: ca.SX | ca.MX | float) -> ca.SX | ca.MX:
-    """The backward-Euler equations of ``dae`` (a ModelDAE) from ``x0`` to ``x1``."""
-    return dae.residual((x1 - x0) / h, x1, ca.DM.zeros(0), u, p, t1)
+    """The backward-Euler equations of ``dae`` (an ImplicitDAE) from ``x0`` to ``x1``."""
+    return dae.residual_function()((x1 - x0) / h, x1, ca.DM.zeros(0), u, p, t1)
 
 
-def backward_euler_step(dae: ModelDAE, tol: float = 1e-10, max_iter: int = STEP_ITERATIONS,
+def backward_euler_step(dae: ImplicitDAE, tol: float = 1e-10, max_iter: int = STEP_ITERATIONS,
                         name: str | None = None) -> ca.Function:
     """One backward-Euler step of ``dae`` as a code-generable ``casadi.Function``
     with the simulator's signature ``(x0, t0, h, u, p0, p1) -> (x1, residual_norm)``.
@@ -48,9 +48,9 @@ def backward_euler_step(dae: ModelDAE, tol: float = 1e-10, max_iter: int = STEP_
     """
     check_positive("tol", tol)
     check_count("max_iter", max_iter)
-    step = build_step_function(dae.residual, dae.states.size, dae.inputs.size,
+    step = build_step_function(dae.residual_function(), dae.states.size, dae.inputs.size,
                                dae.parameters.size, stages=1, tol=float(tol), max_iter=max_iter,
-                               project=dae.project,
+                               project=dae.projection_function(),
                                name=name or f"{dae.name}_backward_euler_step",
                                rootfinder="fast_newton")
     return nan_guarded(step, valid=lambda inputs: inputs[2] > 0)   # inputs[2] is h

@@ -166,8 +166,8 @@ class InverseForceController(ModelController):
     def _build(self) -> ca.Function:
         dae, nm = self.dae, len(self.muscles)
         x, t, force = ca.MX.sym("x", dae.states.size), ca.MX.sym("t"), ca.MX.sym("force", nm)
-        s, outputs = dae.symbols, dae.expressions["outputs"]
-        kinematics = ca.Function("muscle_kinematics", [s["x"], s["u"], s["p"], s["t"]], [
+        outputs = dae.outputs
+        kinematics = ca.Function("muscle_kinematics", [dae.x, dae.u, dae.p, dae.t], [
             ca.vertcat(*[outputs[f"{m.name}.length"] for m in self.muscles]),
             ca.vertcat(*[outputs[f"{m.name}.length_rate"] for m in self.muscles])])
         lengths, rates = kinematics(x, ca.DM.zeros(dae.inputs.size), self.parameters, t)

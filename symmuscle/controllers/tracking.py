@@ -40,25 +40,24 @@ from .base import (ControllerError, ModelController, check_finite, check_nonnega
 from .discretization import backward_euler_step
 
 if TYPE_CHECKING:
-    from ..model.residual import ModelDAE
+    from ..dae import ImplicitDAE
 
 #: Options of qrqp (quiet, and no exception: the residual output reports failure).
 QRQP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False,
                 "error_on_fail": False}
 
 
-def target_positions(dae: ModelDAE, names: list[str]) -> ca.Function:
+def target_positions(dae: ImplicitDAE, names: list[str]) -> ca.Function:
     """``(x, u, p, t) -> positions``: the stacked positions of the points
     ``names`` (ValueError naming the model's points if one is unknown)."""
-    expressions = dae.expressions["outputs"]
+    expressions = dae.outputs
     points = sorted(k[:-len(".position")] for k in expressions if k.endswith(".position"))
     for name in names:
         if name not in points:
             raise ValueError(f"target {name!r} is not a point of model {dae.name!r}; points "
                              f"are {points}")
-    s = dae.symbols
     positions = ca.vertcat(*[expressions[f"{name}.position"] for name in names])
-    return ca.Function("target_positions", [s["x"], s["u"], s["p"], s["t"]], [positions],
+    return ca.Function("target_positions", [dae.x, dae.u, dae.p, dae.t], [positions],
                        ["x", "u", "p", "t"], ["positions"])
 
 

@@ -2,7 +2,8 @@
 
 ``MechModel`` holds particles, rigid bodies, joints with named coordinates,
 frame markers, axial springs, multi-point springs and muscles, actuators and
-controllers; ``MechModel.dae()`` turns it into one implicit DAE residual
+controllers; ``MechModel.dae()`` turns it into one implicit DAE residual, a
+:class:`symmuscle.dae.ImplicitDAE`
 (:mod:`symmuscle.model.residual`; jointed bodies: :mod:`symmuscle.model.multibody`).
 """
 
@@ -19,7 +20,7 @@ from .path_functions import (Constant, LinearFunction, MultiplierFunction, Natur
 from .paths import (ConditionalPathPoint, MovingPathPoint, MultiPointMuscle, MultiPointSpring,
                     PathPoint, moment_arms)
 from .points import FrameMarker, Particle, Point
-from .residual import ModelDAE, build_dae, equilibrium_muscle_length
+from .residual import build_dae, equilibrium_muscle_length
 from .rigid_body import RigidBody, quaternion_from_rotation, rotation_matrix
 from .wrapping_ellipsoid import RigidEllipsoid
 from .wrapping import RigidCylinder, RigidSphere
@@ -27,7 +28,7 @@ from .description import build_model  # noqa: E402  (needs the classes above)
 
 __all__ = [
     "AxialSpring", "Muscle", "MechModel", "Point", "Particle", "FrameMarker", "RigidBody",
-    "Controller", "ExcitationController", "ModelDAE", "build_dae",
+    "Controller", "ExcitationController", "build_dae",
     "equilibrium_muscle_length",
     "rotation_matrix", "quaternion_from_rotation",
     "MultiPointSpring", "MultiPointMuscle", "PathPoint", "ConditionalPathPoint",

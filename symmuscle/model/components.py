@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from .axial_spring import AxialSpring
     from .mech_model import MechModel
     from .multibody import TreeDynamics
-    from .residual import ModelDAE
+    from ..dae import ImplicitDAE
     from .residual import _Builder as Builder
 
 #: 5-point Gauss-Legendre nodes and weights on [0, 1] (elastic potential by quadrature).
@@ -91,7 +91,7 @@ class ComponentGroup:
         """``(kinetic, potential)`` contributions."""
         return 0, 0
 
-    def initial_state(self, b: Builder, dae: ModelDAE, x0: np.ndarray) -> None:
+    def initial_state(self, b: Builder, dae: ImplicitDAE, x0: np.ndarray) -> None:
         """Initial values no component stores, written into ``x0``."""
 
 
@@ -391,7 +391,7 @@ class Springs(ComponentGroup):
     def rows(self, b: Builder) -> list:
         return [row for spring in self.springs for row in self.state_rows[id(spring)]]
 
-    def initial_state(self, b: Builder, dae: ModelDAE, x0: np.ndarray) -> None:
+    def initial_state(self, b: Builder, dae: ImplicitDAE, x0: np.ndarray) -> None:
         springs = [s for s in self.springs if s.internal_states()]
         if not springs:
             return

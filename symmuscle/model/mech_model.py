@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from .coordinate_forces import CoordinateLimitForce
     from .coordinates import Coordinate, CoordinateCoupler
     from .points import Point
-    from .residual import ModelDAE
+    from ..dae import ImplicitDAE
 
 
 class MechModel(CheckedAttributes):
@@ -287,10 +287,11 @@ class MechModel(CheckedAttributes):
         return self._parameters[name]
 
     # -- the residual ----------------------------------------------------------
-    def dae(self, joint_reactions: bool = False) -> ModelDAE:
-        """The model as one implicit DAE (:class:`symmuscle.model.residual.ModelDAE`),
-        built from the components' current values; ``joint_reactions`` also
-        builds the joints' reaction wrenches (``ModelDAE.joint_reactions``)."""
+    def dae(self, joint_reactions: bool = False) -> ImplicitDAE:
+        """The model as one implicit DAE (:class:`symmuscle.dae.ImplicitDAE`,
+        laid out as :mod:`symmuscle.model.residual` describes), built from
+        the components' current values; ``joint_reactions`` also builds the
+        joints' reaction wrenches (``ImplicitDAE.joint_reactions``)."""
         from .residual import build_dae
 
         return build_dae(self, joint_reactions)

@@ -45,22 +45,22 @@ elastic energy of springs without a muscle-length state, by 5-point
 Gauss-Legendre quadrature of F(s, 0) from the rest length: exact for linear
 springs; and of coordinate limit forces) and ``MODEL.energy``.
 
-:func:`build_dae` returns a :class:`ModelDAE` holding the residual function,
-the layouts, the initial state, named outputs and the quaternion projection.
-All its expressions share each repeated subexpression (``casadi.cse``), so
+:func:`build_dae` returns the :class:`~symmuscle.dae.ImplicitDAE` (the one
+DAE container) holding the residual, the layouts, the initial state, the
+named outputs, the quaternion projection and the readers and writers of the
+components' values.  All its expressions share each repeated subexpression (``casadi.cse``), so
 every user of the DAE evaluates and differentiates fewer operations
 (``benchmarks/bench_cse.py``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
-from numpy.typing import ArrayLike
 
+from ..dae import ImplicitDAE, Layout
 from ..evaluation import is_symbolic
 from .components import (component_groups, equilibrium_muscle_length,  # noqa: F401
                          initial_internal_states, initial_muscle_length, is_path)
@@ -68,203 +68,10 @@ from .multibody import TreeDynamics
 from .points import Particle
 
 if TYPE_CHECKING:
-    from ..dae import ImplicitDAE
     from .mech_model import MechModel
 
-VECTOR_LABELS = {3: ("x", "y", "z"), 4: ("w", "x", "y", "z")}
-
-
-def _joined(owner: str, field: str | None) -> str:
-    return owner if field is None else f"{owner}.{field}"
-
-
-class Layout:
-    """Named blocks ``(owner, field)`` of a flat vector."""
-
-    def __init__(self):
-        self._blocks = {}
-        self.names = []
-
-    def add(self, owner: str, field: str | None, size: int) -> slice:
-        """A block named ``owner.field`` (just ``owner`` when ``field`` is None);
-        two blocks with one name are refused (two components whose variables
-        would be confused)."""
-        if (owner, field) in self._blocks:
-            raise ValueError(f"two model variables are named {_joined(owner, field)!r}; "
-                             "rename one of the components")
-        start = len(self.names)
-        labels = VECTOR_LABELS.get(size) if size > 1 else None
-        head = _joined(owner, field)
-        for i in range(size):
-            suffix = f".{labels[i]}" if labels else (f"[{i}]" if size > 1 else "")
-            self.names.append(f"{head}{suffix}")
-        block = slice(start, start + size)
-        self._blocks[(owner, field)] = block
-        return block
-
-    def slice(self, owner: str, field: str) -> slice:
-        """The slice of the block ``owner.field``."""
-        return self._blocks[(owner, field)]
-
-    def blocks(self) -> list:
-        """``((owner, field), slice)`` pairs in vector order."""
-        return list(self._blocks.items())
-
-    @property
-    def size(self) -> int:
-        """Length of the vector."""
-        return len(self.names)
-
-    def __contains__(self, key):
-        return key in self._blocks
-
-
-@dataclass
-class ModelDAE:
-    """The implicit DAE of a model and everything needed to use it.
-
-    Functions (``casadi.Function``, SX):
-
-    * ``residual(xdot, x, z, u, p, t) -> F``;
-    * ``outputs(x, u, p, t) -> y``, the named outputs stacked
-      (``output_slices[name]`` locates each, e.g. ``"mus1.force_norm"``);
-    * ``project(x) -> x`` with each quaternion normalized;
-    * ``constraint_forces(xdot, x, z, u, p, t) -> Q``: the generalized force
-      each locked or prescribed coordinate needs (``constraint_force_names``,
-      ``COORD.constraint_force``); it depends on accelerations, so it is not
-      among the outputs;
-    * ``joint_reactions(xdot, x, z, u, p, t)`` (built with
-      ``model.dae(joint_reactions=True)``): per joint the wrench it
-      transmits from the parent to the child, at the origin of the child's
-      joint frame M and in M's axes: ``JOINT.reaction_torque`` (3) then
-      ``JOINT.reaction_force`` (3) (``joint_reaction_names``).  Along a
-      joint's free directions it is the generalized force of coordinate
-      actuators and coordinate forces there.
-
-    ``x0`` is the initial state (muscle lengths at their zero-velocity
-    equilibrium unless set), ``u0`` / ``p0`` the current inputs and
-    parameters.  :meth:`read_inputs` and :meth:`read_parameters` read the
-    current values from the components (after controllers ran);
-    :meth:`write_state` stores a state back into them.
-    """
-
-    name: str
-    residual: ca.Function
-    outputs: ca.Function
-    project: ca.Function
-    states: Layout
-    inputs: Layout
-    parameters: Layout
-    output_slices: dict
-    x0: np.ndarray
-    symbols: dict = field(repr=False)
-    expressions: dict = field(repr=False)
-    _readers: list = field(repr=False)
-    _writers: list = field(repr=False)
-    input_bounds: dict = field(default_factory=dict)
-    constraint_forces: ca.Function | None = field(default=None, repr=False)
-    constraint_force_names: list = field(default_factory=list)
-    state_bounds: dict = field(default_factory=dict)
-    joint_reactions: ca.Function | None = field(default=None, repr=False)
-    joint_reaction_names: list = field(default_factory=list)
-
-    @property
-    def state_names(self) -> list:
-        """Names of the states, in vector order."""
-        return list(self.states.names)
-
-    @property
-    def input_names(self) -> list:
-        """Names of the inputs (excitations, controls), in vector order."""
-        return list(self.inputs.names)
-
-    @property
-    def parameter_names(self) -> list:
-        """Names of the parameters, in vector order."""
-        return list(self.parameters.names)
-
-    @property
-    def output_names(self) -> list:
-        """Names of the outputs."""
-        return list(self.output_slices)
-
-    @property
-    def u0(self) -> np.ndarray:
-        """The current inputs (:meth:`read_inputs`)."""
-        return self.read_inputs()
-
-    @property
-    def p0(self) -> np.ndarray:
-        """The current parameters (:meth:`read_parameters`)."""
-        return self.read_parameters()
-
-    def read_inputs(self) -> np.ndarray:
-        """The inputs as the components hold them now (after controllers ran)."""
-        u = np.zeros(self.inputs.size)
-        for target, block, read in self._readers:
-            if target == "u":
-                u[block] = read()
-        return u
-
-    def read_parameters(self) -> np.ndarray:
-        """The parameters as the components hold them now."""
-        p = np.zeros(self.parameters.size)
-        for target, block, read in self._readers:
-            if target == "p":
-                p[block] = read()
-        return p
-
-    def read_state(self) -> np.ndarray:
-        """The current state, read from the components (as written by
-        :meth:`write_state`, e.g. by the simulator before each step); internal
-        states that no component stores keep their initial value."""
-        x = self.x0.copy()
-        for target, block, read in self._readers:
-            value = read() if target == "x" else None
-            if value is not None:
-                x[block] = value
-        return x
-
-    def write_state(self, x: ArrayLike) -> None:
-        """Store state ``x`` into the components (positions, velocities, muscle lengths)."""
-        x = np.asarray(x, dtype=float).reshape(-1)
-        for block, write in self._writers:
-            write(x[block])
-
-    def evaluate_outputs(self, x: ArrayLike, u: ArrayLike | None = None,
-                         p: ArrayLike | None = None, t: float = 0.0) -> dict:
-        """All named outputs at one point, as floats or NumPy vectors."""
-        u = self.read_inputs() if u is None else u
-        p = self.read_parameters() if p is None else p
-        y = np.asarray(self.outputs(x, u, p, t)).reshape(-1)
-        return {name: (float(y[s][0]) if s.stop - s.start == 1 else y[s].copy())
-                for name, s in self.output_slices.items()}
-
-    def state(self, x: ArrayLike, owner: str, field: str) -> np.ndarray:
-        """The block ``owner.field`` of a state vector (or of rows of states)."""
-        return np.asarray(x)[..., self.states.slice(owner, field)]
-
-    def to_implicit_dae(self) -> ImplicitDAE:
-        """The same residual as a :class:`symmuscle.dae.ImplicitDAE` (the
-        optimal-control layer's container); excitations are bounded to [0, 1],
-        actuator controls to their ``control_bounds``, coordinate values to
-        their ranges."""
-        from ..dae import ImplicitDAE
-
-        s = self.symbols
-        return ImplicitDAE(
-            x=s["x"], xdot=s["xdot"], residual=self.expressions["residual"], z=s["z"],
-            u=s["u"], p=s["p"], t=s["t"], state_names=self.state_names,
-            control_names=self.input_names, parameter_names=self.parameter_names,
-            outputs=dict(self.expressions["outputs"]), initial_state=self.x0,
-            parameter_values=self.read_parameters(),
-            control_bounds={name: self.input_bounds.get(name, (0.0, 1.0))
-                            for name in self.input_names},
-            state_bounds=dict(self.state_bounds))
-
-
 class _Builder:
-    """Assembles a :class:`ModelDAE` from a MechModel (used by :func:`build_dae`).
+    """Assembles the :class:`~symmuscle.dae.ImplicitDAE` of a MechModel (used by :func:`build_dae`).
 
     It knows no component kind: the groups of :mod:`symmuscle.model.components`
     declare their states, inputs, parameters, kinematics, forces, rows and
@@ -446,7 +253,7 @@ class _Builder:
         self.outputs[f"{name}.energy"] = kinetic + potential
 
     # -- assembly ------------------------------------------------------------------
-    def build(self) -> ModelDAE:
+    def build(self) -> ImplicitDAE:
         self._each("check")
         self.allocate()
         self.symbols()
@@ -458,35 +265,16 @@ class _Builder:
         self.energy_outputs()
         residual = self.substitute_coordinates(residual)
         residual = self.share_subexpressions(residual)
-        x, xdot, z, u, p, t = self.x, self.xdot, self.z, self.u, self.p, self.t
-        residual_fn = ca.Function(f"{self.model.name}_residual", [xdot, x, z, u, p, t],
-                                  [residual], ["xdot", "x", "z", "u", "p", "t"], ["F"])
-        slices, columns, start = {}, [], 0
-        for name, value in self.outputs.items():
-            columns.append(ca.reshape(value, value.numel(), 1))
-            slices[name] = slice(start, start + value.numel())
-            start += value.numel()
-        outputs_fn = ca.Function(f"{self.model.name}_outputs", [x, u, p, t],
-                                 [ca.vertcat(*columns)], ["x", "u", "p", "t"], ["y"])
-        symbols = {"xdot": xdot, "x": x, "z": z, "u": u, "p": p, "t": t}
-        def of_accelerations(name, table):
-            columns = [ca.SX(v) for v in table.values()]
-            return ca.Function(f"{self.model.name}_{name}", [xdot, x, z, u, p, t],
-                               [ca.vertcat(ca.SX(0, 1), *columns)],
-                               ["xdot", "x", "z", "u", "p", "t"], [name])
-
-        constraint_fn = of_accelerations("constraint_forces", self.constraint_forces)
-        reaction_fn = of_accelerations("joint_reactions", self.reactions)
-        expressions = {"residual": residual,
-                       "outputs": {name: ca.SX(v) for name, v in self.outputs.items()}}
-        dae = ModelDAE(self.model.name, residual_fn, outputs_fn, self.projection(), self.states,
-                       self.inputs, self.parameters, slices, np.zeros(self.states.size),
-                       symbols, expressions, self.readers, self.writers, self.input_bounds,
-                       constraint_fn, list(self.constraint_forces),
-                       {f"{c.name}.value": c.range for c in self.tree.coordinates
-                        if c.is_free and c.range != (-np.inf, np.inf)},
-                       reaction_fn, list(self.reactions))
-        dae.x0 = self.initial_state(dae)
+        dae = ImplicitDAE(
+            self.x, self.xdot, residual, self.z, self.u, self.p, self.t, name=self.model.name,
+            state_names=self.states, input_names=self.inputs, parameter_names=self.parameters,
+            outputs=self.outputs, input_bounds=self.input_bounds,
+            state_bounds={f"{c.name}.value": c.range for c in self.tree.coordinates
+                          if c.is_free and c.range != (-np.inf, np.inf)},
+            projection=self.projection(), constraint_forces=self.constraint_forces,
+            joint_reactions=self.reactions, readers=self.readers, writers=self.writers)
+        dae.x0 = dae.read_state()           # the values the components store, then
+        self._each("initial_state", dae, dae.x0)     # the ones they compute
         return dae
 
     def substitute_coordinates(self, residual):
@@ -529,22 +317,13 @@ class _Builder:
             start += len(keys)
         return expressions[0]
 
-    def projection(self) -> ca.Function:
-        x = self.x
-        projected = ca.SX(x)
+    def projection(self) -> ca.SX:
+        """The state with each quaternion normalized."""
+        projected = ca.SX(self.x)
         for (owner, field_name), block in self.states.blocks():
             if field_name == "orientation":
-                projected[block] = x[block] / ca.norm_2(x[block])
-        return ca.Function(f"{self.model.name}_project", [x], [projected], ["x"], ["x_projected"])
-
-    def initial_state(self, dae) -> np.ndarray:
-        x0 = np.zeros(self.states.size)
-        for target, block, read in self.readers:
-            value = read() if target == "x" else None
-            if value is not None:
-                x0[block] = value
-        self._each("initial_state", dae, x0)
-        return x0
+                projected[block] = self.x[block] / ca.norm_2(self.x[block])
+        return projected
 
 
 class _Named:
@@ -554,8 +333,9 @@ class _Named:
         self.name = name
 
 
-def build_dae(model: MechModel, joint_reactions: bool = False) -> ModelDAE:
-    """Turn ``model`` into its :class:`ModelDAE` (see the module docstring);
-    ``joint_reactions`` adds the function ``joint_reactions`` (it makes the
-    residual's construction longer, not the residual)."""
+def build_dae(model: MechModel, joint_reactions: bool = False) -> ImplicitDAE:
+    """Turn ``model`` into its :class:`~symmuscle.dae.ImplicitDAE` (see the
+    module docstring); ``joint_reactions`` adds the joints' reaction wrenches
+    (``ImplicitDAE.joint_reactions``; it makes the residual's construction
+    longer, not the residual)."""
     return _Builder(model, joint_reactions).build()

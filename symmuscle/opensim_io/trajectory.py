@@ -203,7 +203,7 @@ def write_solution_sto(path: str | os.PathLike, solution: Solution,
 
     dae = solution.dae
     states = {n: on_points(n) for n in dae.state_names}
-    controls = {n: on_points(n) for n in dae.control_names}
+    controls = {n: on_points(n) for n in dae.input_names}
     columns, n_states, n_controls = _trajectory_columns(states, controls, coordinates,
                                                         muscles, rename, unmapped)
     return write_storage(path, time[keep], columns, in_degrees=in_degrees,

@@ -1,4 +1,4 @@
-"""Fixed-step implicit discretizations of a :class:`~symmuscle.model.ModelDAE`.
+"""Fixed-step implicit discretizations of a :class:`~symmuscle.dae.ImplicitDAE`.
 
 Both integrators are Radau IIA collocation methods on the implicit residual
 ``F(xdot, x, z, u, p, t) = 0``:
@@ -165,10 +165,10 @@ class Stepper:
 
     def _build(self) -> ca.Function:
         dae = self.dae
-        return build_step_function(dae.residual, dae.states.size, dae.inputs.size,
+        return build_step_function(dae.residual_function(), dae.states.size, dae.inputs.size,
                                    dae.parameters.size, self.stages, self.tol, self.max_iter,
-                                   project=dae.project, name=f"{dae.name}_{self.integrator}"
-                                   f"{self.stages}_step")
+                                   project=dae.projection_function(),
+                                   name=f"{dae.name}_{self.integrator}{self.stages}_step")
 
     def __call__(self, x0, t0, h, u, p0, p1):
         x1, norm = self.function(x0, t0, h, u, p0, p1)

@@ -262,10 +262,14 @@ class Simulator:
 
     def _outputs(self, times, states, inputs, parameters) -> dict:
         dae = self.dae
-        y = dae.outputs.map(len(times))(states.T, inputs.T, parameters.T, times[None, :])
-        y = np.asarray(y).T
-        return {name: (y[:, s][:, 0] if s.stop - s.start == 1 else y[:, s])
-                for name, s in dae.output_slices.items()}
+        n, names = len(times), list(dae.outputs)
+        values = dae.output_function(names).map(n)(
+            np.zeros((dae.nx, n)), states.T, np.zeros((dae.nz, n)), inputs.T, parameters.T,
+            times[None, :])
+        values = values if isinstance(values, (list, tuple)) else [values]
+        columns = [np.asarray(value).T for value in values]
+        return {name: (column[:, 0] if column.shape[1] == 1 else column)
+                for name, column in zip(names, columns)}
 
 
 class _Progress:
