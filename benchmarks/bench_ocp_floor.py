@@ -40,8 +40,8 @@ TOLERANCE = 1e-4
 TENDON_FORCE_GUESS = float(hanging_muscle_model().dae().x0[3])
 
 
-def settings():
-    return SolverSettings(TOLERANCE, TOLERANCE, quiet=True, objective_scaling=INTERVALS)
+def settings(tolerance=TOLERANCE):
+    return SolverSettings(tolerance, tolerance, quiet=True, objective_scaling=INTERVALS)
 
 
 def floor_nlp(intervals=INTERVALS):
@@ -84,10 +84,11 @@ def floor_nlp(intervals=INTERVALS):
     return nlp, dict(x0=w0, lbx=lbw, ubx=ubw, lbg=0, ubg=0)
 
 
-def time_floor():
+def time_floor(tolerance=TOLERANCE):
+    """Build and solve the floor; its times (s), final time and iterations."""
     start = time.perf_counter()
     nlp, arguments = floor_nlp()
-    solver = ca.nlpsol("floor", "ipopt", nlp, settings().nlpsol_options())
+    solver = ca.nlpsol("floor", "ipopt", nlp, settings(tolerance).nlpsol_options())
     built = time.perf_counter()
     result = solver(**arguments)
     done = time.perf_counter()

@@ -11,7 +11,7 @@ from symmuscle.opensim_io.trajectory import write_solution_sto
 
 class Names:
     state_names = ["height.value"]
-    control_names = ["mus.excitation"]
+    input_names = ["mus.excitation"]
 
 
 class TimedSolution:
