@@ -133,8 +133,10 @@ def _vector(value, n, what):
 
 
 def _column(expression) -> ca.SX:
-    expression = ca.SX(expression)
-    return ca.reshape(expression, expression.numel(), 1)
+    if not isinstance(expression, ca.SX):
+        expression = ca.SX(expression)
+    return expression if expression.size2() == 1 else \
+        ca.reshape(expression, expression.numel(), 1)
 
 
 class ImplicitDAE:
@@ -191,10 +193,9 @@ class ImplicitDAE:
         if len(set(variables)) != len(variables):
             raise ValueError("state, algebraic and input names must be unique")
         self.outputs = {key: _column(value) for key, value in (outputs or {}).items()}
-        self._output_entries = {}
-        for key, value in self.outputs.items():
-            for i, entry in enumerate(entry_names(key, value.numel())):
-                self._output_entries[entry] = value[i]
+        #: scalar entry name -> (output name, index)
+        self._output_entries = {entry: (key, i) for key, value in self.outputs.items()
+                                for i, entry in enumerate(entry_names(key, value.numel()))}
         self.x0 = _vector(x0, self.nx, "x0")
         self.z0 = _vector(z0, self.nz, "z0")
         self._u0 = _vector(u0, self.nu, "u0")
@@ -353,7 +354,8 @@ class ImplicitDAE:
             if name in self.outputs:
                 expressions.append(self.outputs[name])
             elif name in self._output_entries:
-                expressions.append(self._output_entries[name])
+                key, i = self._output_entries[name]
+                expressions.append(self.outputs[key][i])
             else:
                 raise ValueError(f"unknown output {name!r}; outputs are {sorted(self.outputs)}")
         return self._function(("outputs", names), "outputs", expressions, names)

@@ -45,12 +45,22 @@ elastic energy of springs without a muscle-length state, by 5-point
 Gauss-Legendre quadrature of F(s, 0) from the rest length: exact for linear
 springs; and of coordinate limit forces) and ``MODEL.energy``.
 
+Named expressions that depend on accelerations, so not among the outputs:
+``constraint_forces``, the generalized force each locked or prescribed
+coordinate needs (``COORD.constraint_force``), and, with
+``model.dae(joint_reactions=True)``, ``joint_reactions``: per joint the
+wrench it transmits from the parent to the child, at the origin of the
+child's joint frame M and in M's axes, ``JOINT.reaction_torque`` (3) and
+``JOINT.reaction_force`` (3).  Along a joint's free directions it is the
+generalized force of coordinate actuators and coordinate forces there.
+
 :func:`build_dae` returns the :class:`~symmuscle.dae.ImplicitDAE` (the one
-DAE container) holding the residual, the layouts, the initial state, the
-named outputs, the quaternion projection and the readers and writers of the
-components' values.  All its expressions share each repeated subexpression (``casadi.cse``), so
-every user of the DAE evaluates and differentiates fewer operations
-(``benchmarks/bench_cse.py``).
+DAE container) holding the residual, the layouts, the initial state (muscle
+lengths at their zero-velocity equilibrium unless set), the named outputs,
+the quaternion projection and the readers and writers of the components'
+values.  All its expressions share each repeated subexpression
+(``casadi.cse``), so every user of the DAE evaluates and differentiates
+fewer operations (``benchmarks/bench_cse.py``).
 """
 
 from __future__ import annotations
@@ -71,7 +81,8 @@ if TYPE_CHECKING:
     from .mech_model import MechModel
 
 class _Builder:
-    """Assembles the :class:`~symmuscle.dae.ImplicitDAE` of a MechModel (used by :func:`build_dae`).
+    """Assembles the :class:`~symmuscle.dae.ImplicitDAE` of a MechModel (used by
+    :func:`build_dae`).
 
     It knows no component kind: the groups of :mod:`symmuscle.model.components`
     declare their states, inputs, parameters, kinematics, forces, rows and
