@@ -114,16 +114,16 @@ def hanging_muscle_problem(intervals: int = 25,
                            muscle: DeGrooteFregly2016AxialMuscle | None = None
                            ) -> OptimalControlProblem:
     """Moco's exampleHangingMuscle as an :class:`OptimalControlProblem` on
-    ``hanging_muscle_model(muscle).dae()``: raise the mass from 0.15 m to
+    :func:`hanging_muscle_model` (through ``model.dae()``; the model also
+    gives the coordinate's units): raise the mass from 0.15 m to
     0.14 m, at rest at both ends, in minimum time t_f in [0.05, 1] s, with
     excitation in [0.01, 1], the initial activation equal to the initial
     excitation, and a 0.001-weighted cost on the initial velocity-equilibrium
     residual.  ``HANGING_MUSCLE_NAMES`` maps the roles to the variable names."""
     muscle = muscle or hanging_muscle_material()
     names = HANGING_MUSCLE_NAMES
-    problem = OptimalControlProblem(hanging_muscle_model(muscle).dae(),
-                                    t_final=FreeTime(0.05, 1.0), intervals=intervals,
-                                    transcription=transcription)
+    problem = OptimalControlProblem(hanging_muscle_model(muscle), t_final=FreeTime(0.05, 1.0),
+                                    intervals=intervals, transcription=transcription)
     problem.set_bounds(names["height"], 0.14, 0.16)
     problem.set_initial(names["height"], 0.15)
     problem.set_final(names["height"], 0.14)
