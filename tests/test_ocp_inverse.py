@@ -100,9 +100,9 @@ def test_solution_meets_the_models_own_equations_of_motion(solved):
         xdot[i] = solution[f"{owner}.speed"] if kind == "value" else \
             solution[f"{owner}.acceleration"] if kind == "speed" else \
             solution[f"{owner}.tendon_force_rate"] if kind == "normalized_tendon_force" else 0
-    u = np.array([solution[name] for name in dae.control_names])
+    u = np.array([solution[name] for name in dae.input_names])
     rows = np.asarray(dae.residual_function().map(n)(
-        xdot, x, np.zeros((0, n)), u, np.tile(dae.parameter_values[:, None], n),
+        xdot, x, np.zeros((0, n)), u, np.tile(dae.p0[:, None], n),
         solution.time))
     for coordinate in problem.coordinates:
         row = rows[dae.state_names.index(f"{coordinate}.speed")]

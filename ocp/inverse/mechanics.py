@@ -80,7 +80,7 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
     value = [_index(names, f"{c}.value", "coordinate") for c in coordinates]
     speed = [_index(names, f"{c}.speed", "coordinate") for c in coordinates]
     force = [_index(names, f"{m}.{TENDON_FORCE}", "tendon-force state") for m in muscles]
-    control = [_index(dae.control_names, c, "control") for c in controls]
+    control = [_index(dae.input_names, c, "control") for c in controls]
     n_t, n_c, n_m, n_u = len(times), len(coordinates), len(muscles), len(controls)
     x = np.zeros((dae.nx, n_t))
     xdot = np.zeros((dae.nx, n_t))
@@ -97,7 +97,7 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
         us[column, (1 + n_m + j) * n_t:(2 + n_m + j) * n_t] = 1.0
     residual = dae.residual_function().map(n_t * cases)
     rows = np.asarray(residual(np.tile(xdot, cases), xs, np.zeros((0, n_t * cases)), us,
-                               np.tile(np.reshape(dae.parameter_values, (-1, 1)),
+                               np.tile(np.reshape(dae.p0, (-1, 1)),
                                        n_t * cases), np.tile(times, cases)))[speed]
     rows = rows.reshape(n_c, cases, n_t)            # (coordinate, case, time)
     required = rows[:, 0, :].T
@@ -108,7 +108,7 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
                  if f"{m}.moment_arm.{c}" in dae.outputs]
     outputs = dae.output_function(wanted + arm_names).map(n_t)(
         xdot, x, np.zeros((0, n_t)), np.zeros((dae.nu, n_t)),
-        np.tile(np.reshape(dae.parameter_values, (-1, 1)), n_t), times)
+        np.tile(np.reshape(dae.p0, (-1, 1)), n_t), times)
     outputs = dict(zip(wanted + arm_names, (np.asarray(o).ravel() for o in outputs)))
     moment_arms = np.zeros((n_t, n_c, n_m))
     for i, m in enumerate(muscles):

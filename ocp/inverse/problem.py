@@ -124,7 +124,7 @@ class MuscleRedundancyProblem:
             else constraint_tolerance)
         self.muscles = self._muscles(model)
         # Evaluated only numerically, at a few dozen points: no subexpression sharing.
-        self.dae = model.dae(share_subexpressions=False).to_implicit_dae()
+        self.dae = model.dae(share_subexpressions=False)
         self.coordinates = [name[:-len(".value")] for name in self.dae.state_names
                             if name.endswith(".value")]
         if isinstance(kinematics, PrescribedKinematics):
@@ -149,7 +149,7 @@ class MuscleRedundancyProblem:
         self.intervals = max(1, math.ceil((tf - t0) / self.mesh_interval - 1e-9))
         self.reserves = self._reserves(reserves)
         self.excitation_bounds = self._excitation_bounds(excitation_bounds)
-        self.actuators = [name for name in self.dae.control_names
+        self.actuators = [name for name in self.dae.input_names
                           if name not in {f"{m.name}.excitation" for m in self.muscles}]
         self._built = None
         self._mechanics = None
@@ -186,7 +186,7 @@ class MuscleRedundancyProblem:
 
     def _excitation_bounds(self, bounds):
         if bounds is None:
-            return {m.name: self.dae.control_bounds[f"{m.name}.excitation"]
+            return {m.name: self.dae.input_bounds[f"{m.name}.excitation"]
                     for m in self.muscles}
         low, high = (_finite(b, "excitation_bounds") for b in bounds)
         if not low < high:
@@ -364,7 +364,7 @@ class _Transcription:
         p = self.problem
         low_e = np.array([p.excitation_bounds[m.name][0] for m in p.muscles])
         high_e = np.array([p.excitation_bounds[m.name][1] for m in p.muscles])
-        actuator_bounds = [p.dae.control_bounds.get(c, (-np.inf, np.inf)) for c in p.actuators]
+        actuator_bounds = [p.dae.input_bounds.get(c, (-np.inf, np.inf)) for c in p.actuators]
         low_u = np.array([b[0] for b in actuator_bounds] + [-np.inf] * len(p.reserves))
         high_u = np.array([b[1] for b in actuator_bounds] + [np.inf] * len(p.reserves))
         n_m = len(p.muscles)
