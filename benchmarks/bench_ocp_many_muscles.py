@@ -24,10 +24,18 @@ the medians over the guesses, iterations, time per iteration and ocp / floor
 motion and, along it, muscle lengths and excitations by
 ``guess_from_static_optimization`` (its time included; no floor).
 
+``--scaling nominal+constraints`` also scales the constraint rows
+(:func:`ocp.scaling.constraint_nominal_values`); ``--muscle degroote``
+builds the star of DeGrooteFregly2016 muscles with their normalized
+tendon-force states instead of Millard2012's muscle lengths.  The floor is
+written for the Millard star in unscaled or variable-scaled form only; the
+other variants run without it.
+
 Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
-[--scaling none|nominal] [--start model|static] [--floors MX SX]``.  Rows
-are merged into ``benchmarks/results/ocp_many_muscles.json`` (keyed by
-muscles, scaling and start), so that large counts can be run one at a time.
+[--scaling none|nominal|nominal+constraints] [--muscle millard|degroote]
+[--start model|static] [--floors MX SX] [--max-iterations N]``.  Rows are
+merged into ``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles,
+scaling, start and muscle), so that large counts can be run one at a time.
 """
 
 from __future__ import annotations
@@ -44,7 +52,7 @@ import numpy as np
 import bench_ocp_scaling
 from bench_ocp_scaling import circle_problem
 from common import write_json
-from ocp.settings import SolverSettings
+from ocp.settings import SCALINGS, SolverSettings
 
 INTERVALS = 50
 TOLERANCE = 1e-6
@@ -130,13 +138,14 @@ def problem_nominal(problem, scaling):
                                    scaling)
 
 
-def fresh_problem(muscles, guess, start="model"):
+def fresh_problem(muscles, guess, start="model", muscle="millard"):
     """The circle problem with the model's excitation ``guess`` (its muscle
     lengths in equilibrium there); ``start='static'`` also guesses the
     circle's positions and velocities and, along them, the muscle lengths
-    and excitations by static optimization (``guess_from_static_optimization``)."""
+    and excitations by static optimization (``guess_from_static_optimization``);
+    ``muscle``: the star's material (``bench_ocp_scaling.MUSCLES``)."""
     bench_ocp_scaling.EXCITATION = guess
-    problem = circle_problem(muscles, INTERVALS)
+    problem = circle_problem(muscles, INTERVALS, muscle=muscle)
     if start == "static":
         t = np.linspace(0, 1, 201)
         omega = 2 * np.pi
@@ -172,16 +181,22 @@ def time_floor(muscles, scaling, guess, symbols):
             "status": solver.stats()["return_status"]}
 
 
-def time_ours(muscles, scaling, guess, start_from="model"):
+def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
+              max_iterations=3000):
     start = time.perf_counter()
-    problem = fresh_problem(muscles, guess, start_from)
+    problem = fresh_problem(muscles, guess, start_from, muscle)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
-                             raise_on_failure=False)
+                             max_iterations=max_iterations, raise_on_failure=False)
     done = time.perf_counter()
     build = solution.stats["build_time"]
     return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
             "objective": solution.objective, "iterations": solution.iterations,
             "status": solution.stats["return_status"]}
+
+
+def row_key(row):
+    """A result row's key: muscles, scaling, start, muscle material."""
+    return row["muscles"], row["scaling"], row["start"], row.get("muscle", "millard")
 
 
 def median_of(runs, key):
@@ -191,7 +206,13 @@ def median_of(runs, key):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--muscles", type=int, nargs="+", default=[1, 2, 4, 8])
-    parser.add_argument("--scaling", choices=["none", "nominal"], default="none")
+    parser.add_argument("--scaling", choices=SCALINGS, default="none",
+                        help="'nominal+constraints': no floor (it scales variables only)")
+    parser.add_argument("--muscle", choices=bench_ocp_scaling.MUSCLES, default="millard",
+                        help="'degroote': DeGrooteFregly2016 with its tendon-force state "
+                             "(no floor)")
+    parser.add_argument("--max-iterations", type=int, default=3000,
+                        help="cap (a run stopped there is reported as not converged)")
     parser.add_argument("--guesses", type=float, nargs="+", default=[0.15, 0.2, 0.25],
                         help="excitation guesses (the model's excitation, its muscle lengths "
                              "in equilibrium there)")
@@ -204,12 +225,15 @@ def main():
     rows = {}
     if os.path.exists(args.out):
         with open(args.out) as fh:
-            rows = {(r["muscles"], r["scaling"], r["start"]): r for r in json.load(fh)["rows"]}
-    floors = args.floors if args.start == "model" else []
+            rows = {row_key(r): r for r in json.load(fh)["rows"]}
+    floor_applies = args.start == "model" and args.muscle == "millard" and \
+        args.scaling in ("none", "nominal")
+    floors = args.floors if floor_applies else []
     for muscles in args.muscles:
         runs = []
         for guess in args.guesses:
-            run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start)}
+            run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start,
+                                                    args.muscle, args.max_iterations)}
             for name in floors:
                 run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
                                                   getattr(ca, name))
@@ -222,7 +246,7 @@ def main():
                 + (f"; ocp / floor {run['ocp_over_floor']:.2f}" if floors else ""), flush=True)
         ocp_runs = [run["ocp"] for run in runs]
         row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
-               "start": args.start,
+               "start": args.start, "muscle": args.muscle,
                "load_average": os.getloadavg(),
                "median_iterations": median_of(ocp_runs, "iterations"),
                "median_total_s": median_of(ocp_runs, "total_s"),
@@ -230,13 +254,14 @@ def main():
                    r["total_s"] / max(r["iterations"], 1) for r in ocp_runs),
                "median_ocp_over_floor": median_of(runs, "ocp_over_floor") if floors else None,
                "runs": runs}
-        rows[(muscles, args.scaling, args.start)] = row
-        print(f"{muscles:2d} muscles ({args.scaling}, {args.start}): median {row['median_iterations']} "
+        rows[row_key(row)] = row
+        print(f"{muscles:2d} {args.muscle} muscles ({args.scaling}, {args.start}): median "
+              f"{row['median_iterations']} "
               f"iterations, {row['median_total_s']:.2f} s, "
               f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration"
               + (f", ocp / floor {row['median_ocp_over_floor']:.2f}" if floors else ""),
               flush=True)
-    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[1], k[2], k[0]))]
+    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[3], k[1], k[2], k[0]))]
     write_json(args.out, {"tolerance": TOLERANCE, "rows": ordered})
 
 

@@ -35,14 +35,35 @@ import numpy as np
 
 from common import write_json
 from ocp import OptimalControlProblem
-from symmuscle.materials import LinearAxialMaterial, Millard2012AxialMuscle
+from symmuscle.materials import (DeGrooteFregly2016AxialMuscle, LinearAxialMaterial,
+                                 Millard2012AxialMuscle)
 from symmuscle.model import AxialSpring, MechModel, Muscle, Particle
 
 RADIUS = 0.3          # anchor distance from the centre (m)
 
 
-def star_model(muscles: int) -> MechModel:
-    """A particle at the origin pulled by ``muscles`` radial muscles."""
+#: The star's muscle materials: Millard2012 with its muscle-length state, or
+#: DeGrooteFregly2016 with De Groote's implicit normalized-tendon-force state.
+MUSCLES = ("millard", "degroote")
+
+
+def star_material(muscle: str = "millard"):
+    """One muscle of the star: Fo 100 N, optimal fibre 0.1 m, tendon slack
+    0.2 m, no pennation, fibre damping 0.1."""
+    if muscle == "millard":
+        material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
+    elif muscle == "degroote":
+        material = DeGrooteFregly2016AxialMuscle(100.0, 0.1, 0.2, 0.0)
+        material.tendon_force_state = True
+    else:
+        raise ValueError(f"muscle must be one of {MUSCLES}, got {muscle!r}")
+    material.fibre_damping = 0.1        # regularizes the equilibrium at low activation
+    return material
+
+
+def star_model(muscles: int, muscle: str = "millard") -> MechModel:
+    """A particle at the origin pulled by ``muscles`` radial muscles of
+    ``muscle`` (:data:`MUSCLES`)."""
     mech = MechModel("star")
     mech.set_gravity(0, 0, 0)
     mass = mech.add_particle(Particle("mass", 1.0, 0, 0, 0))
@@ -56,23 +77,22 @@ def star_model(muscles: int) -> MechModel:
         anchor = mech.add_particle(Particle(f"anchor{i}", 1.0, RADIUS * math.cos(angle),
                                             RADIUS * math.sin(angle), 0))
         anchor.set_dynamic(False)
-        muscle = Muscle(f"m{i}")
-        material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
-        material.fibre_damping = 0.1        # regularizes the equilibrium at low activation
-        muscle.set_material(material)
-        muscle.set_excitation(EXCITATION)
-        mech.attach_axial_spring(anchor, mass, muscle)
+        component = Muscle(f"m{i}")
+        component.set_material(star_material(muscle))
+        component.set_excitation(EXCITATION)
+        mech.attach_axial_spring(anchor, mass, component)
     return mech
 
 
 EXCITATION = 0.2      # the model's excitation: its muscle lengths are in equilibrium there
 
 
-def circle_problem(muscles: int, intervals: int, guess="model") -> OptimalControlProblem:
+def circle_problem(muscles: int, intervals: int, guess="model",
+                   muscle: str = "millard") -> OptimalControlProblem:
     """The tracking problem; ``guess='model'`` starts the excitations at the
-    model's 0.2, consistent with the initial muscle lengths (equilibrium at
+    model's 0.2, consistent with the initial muscle states (equilibrium at
     that excitation), ``'midrange'`` at 0.5."""
-    dae = star_model(muscles).dae().to_implicit_dae()
+    dae = star_model(muscles, muscle).dae().to_implicit_dae()
     problem = OptimalControlProblem(dae, t_final=1.0, intervals=intervals)
     if guess == "model":
         for i in range(muscles):

@@ -61,14 +61,27 @@ class TranscribedNLP:
     def _problem(self, scaling):
         """The ``nlpsol`` problem.  With ``scaling='nominal'`` its variables
         are ``w / D`` and its parameters ``(P, D)``: the nominal values ``D``
-        (:mod:`ocp.scaling`) are numbers of each solve, not of the graph."""
+        (:mod:`ocp.scaling`) are numbers of each solve, not of the graph.
+        ``'nominal+constraints'`` also divides the constraints by their
+        row nominals ``G``, parameters ``(P, D, G)``."""
         if scaling == "none":
             return {"x": self.w, "p": self.P, "f": self.f, "g": self.g}
         n = self.w.numel()
         scaled, nominal = self.symbols.sym("w_scaled", n), self.symbols.sym("nominal", n)
         unscaled = ca.Function("unscaled_nlp", [self.w, self.P], [self.f, self.g])
         f, g = unscaled.call([nominal * scaled, self.P], True, False)   # inlined
-        return {"x": scaled, "p": ca.vertcat(self.P, nominal), "f": f, "g": g}
+        parameters = [self.P, nominal]
+        if scaling == "nominal+constraints":
+            rows = self.symbols.sym("constraint_nominal", self.g.numel())
+            g = g / rows
+            parameters.append(rows)
+        return {"x": scaled, "p": ca.vertcat(*parameters), "f": f, "g": g}
+
+    def constraint_jacobian(self, w: np.ndarray, parameters: np.ndarray) -> ca.DM:
+        """The sparse Jacobian ``dg/dw`` at ``w`` (its function built on first use)."""
+        function = self.cached("constraint_jacobian", lambda: ca.Function(
+            "constraint_jacobian", [self.w, self.P], [ca.jacobian(self.g, self.w)]))
+        return function(w, parameters)
 
     def cached(self, name: str, make: Callable[[], Any]) -> Any:
         """``make()`` on first use, the same object after (evaluation

@@ -17,7 +17,7 @@ from symmuscle.simulation.units import model_units
 
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
-from .scaling import nominal_values
+from .scaling import constraint_nominal_values, nominal_values, residual_rows
 from .static_guess import StaticGuess, static_optimization_guess
 from .settings import SolverSettings, check_nominal
 from .solution import Solution, SolveError
@@ -627,7 +627,11 @@ class OptimalControlProblem:
         solving; slower to build and, on the problems measured so far, not
         faster overall.  ``scaling='nominal'`` divides every variable by a
         nominal value for the solver (:mod:`ocp.scaling`,
-        :meth:`set_nominal`); 'none' (default) leaves them as they are.
+        :meth:`set_nominal`); ``'nominal+constraints'`` also divides each
+        constraint row by its nominal size (from the constraint Jacobian at
+        the guess; Ipopt's constraint tolerance then applies to the scaled
+        rows, and the returned solution is checked on the unscaled ones);
+        'none' (default) leaves them as they are.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,
@@ -641,14 +645,19 @@ class OptimalControlProblem:
             w0 = self._guess_from(initial_guess, nlp)
         parameters = nlp.parameter_values()
         nominal = self._nominal_values(nlp, w0, lbw, ubw, settings.scaling)
+        rows = np.ones(len(nlp.lbg))
         solver_parameters = parameters if settings.scaling == "none" else \
             np.concatenate([parameters, nominal])
-        result = solver_fn(x0=w0 / nominal, p=solver_parameters,
-                           lbx=lbw / nominal, ubx=ubw / nominal, lbg=nlp.lbg, ubg=nlp.ubg)
+        if settings.scaling == "nominal+constraints":
+            rows = constraint_nominal_values(nlp.constraint_jacobian(w0, parameters), nominal,
+                                             residual_rows(nlp.disc, self.dae.nx + self.dae.nz))
+            solver_parameters = np.concatenate([solver_parameters, rows])
+        result = solver_fn(x0=w0 / nominal, p=solver_parameters, lbx=lbw / nominal,
+                           ubx=ubw / nominal, lbg=nlp.lbg / rows, ubg=nlp.ubg / rows)
         stats = dict(solver_fn.stats())
         w_opt = np.asarray(result["x"]).ravel() * nominal
-        violation = TranscribedNLP.violation(w_opt, np.asarray(result["g"]).ravel(), lbw, ubw,
-                                             nlp.lbg, nlp.ubg)
+        violation = TranscribedNLP.violation(w_opt, np.asarray(result["g"]).ravel() * rows, lbw,
+                                             ubw, nlp.lbg, nlp.ubg)
         stats.update(build_time=build_time, constraint_violation=violation,
                      constraint_tolerance=settings.constraint_tolerance,
                      solver_success=bool(stats.get("success", False)))
@@ -664,7 +673,7 @@ class OptimalControlProblem:
         return solution
 
     def _nominal_values(self, nlp, w0, lbw, ubw, scaling):
-        """The solver's variable scale ``D`` (ones unless ``scaling='nominal'``)."""
+        """The solver's variable scale ``D`` (ones if ``scaling='none'``)."""
         if scaling == "none":
             return np.ones(len(w0))
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,

@@ -8,6 +8,13 @@ numbers of order one.  Ipopt's regularization of an indefinite Hessian
 favouring the largest unit.  ``D`` enters the NLP as parameters, so that a
 new guess (and with it new nominal values) needs no rebuild.
 
+With ``scaling="nominal+constraints"`` the constraints are scaled too:
+each row of ``g`` is divided by its nominal size
+(:func:`constraint_nominal_values`, from the constraint Jacobian at the
+guess), so that a force balance in newtons and a kinematic row in metres
+per second, or a defect of a fibre length, weigh alike in Ipopt's
+infeasibility and in its step.
+
 Nominal values, per named variable (:func:`nominal_values`):
 
 * a value given by :meth:`~ocp.OptimalControlProblem.set_nominal`;
@@ -98,3 +105,46 @@ def _rate_nominal(blocks, state_names, state_nominal, duration, w0, given):
             value = max(candidates, default=0.0) or state_nominal[i] / duration
         values.append(value)
     return np.array(values)
+
+
+def residual_rows(disc, equations: int) -> tuple[int, int, int] | None:
+    """Where the DAE residual sits in the constraints of ``disc`` (a
+    :class:`~ocp.transcriptions.Discretization`): ``(first row, points,
+    equations)``, the residual's ``equations`` rows at each point stacked
+    point after point; ``None`` if the transcription has no residual
+    block."""
+    if not disc.residual_points or not disc.constraints or equations == 0:
+        return None
+    points = len(disc.residual_points)
+    if disc.constraints[-1].numel() != points * equations:
+        return None
+    first = sum(c.numel() for c in disc.constraints[:-1])
+    return first, points, equations
+
+
+def constraint_nominal_values(jacobian, variable_nominal: ArrayLike,
+                              residual: tuple[int, int, int] | None = None) -> np.ndarray:
+    """The nominal size of each constraint row: the largest change of the
+    row when one variable moves by its nominal value, ``max_j |J_ij| D_j``,
+    with ``J`` the constraint Jacobian (a sparse ``casadi.DM``) at the
+    guess and ``D`` the variables' nominal values.
+
+    A row of the DAE residual (``residual``: ``(first row, points,
+    equations)``, :func:`residual_rows`) is one equation of the model at
+    every point and gets one nominal, the largest over the points: a force
+    balance the size of the forces the muscles' ``Fo`` and excitations make,
+    a kinematic row ``pdot - v`` the nominal velocity, at every point alike,
+    also where a slack tendon makes the row's derivatives vanish at the
+    guess.  A row that depends on nothing at the guess gets 1."""
+    variable_nominal = np.asarray(variable_nominal, dtype=float)
+    rows, columns = (np.asarray(index, dtype=int)
+                     for index in jacobian.sparsity().get_triplet())
+    sizes = np.abs(np.asarray(jacobian.nonzeros(), dtype=float)) * variable_nominal[columns]
+    nominal = np.zeros(jacobian.size1())
+    np.maximum.at(nominal, rows, np.where(np.isfinite(sizes), sizes, 0.0))
+    if residual is not None:
+        first, points, equations = residual
+        block = nominal[first:first + points * equations].reshape(points, equations)
+        block[:] = block.max(axis=0)
+    nominal[nominal == 0] = 1.0
+    return nominal

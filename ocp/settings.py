@@ -23,7 +23,7 @@ def _positive_finite(value, name):
 
 
 #: Accepted values of ``scaling`` (:mod:`ocp.scaling`).
-SCALINGS = ("none", "nominal")
+SCALINGS = ("none", "nominal", "nominal+constraints")
 
 
 def check_scaling(scaling: str) -> str:
@@ -51,8 +51,9 @@ class SolverSettings:
     * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default);
     * ``options``: extra ``nlpsol`` options, merged over the ones derived here
       (a nested dict such as ``{"ipopt": {...}}`` updates that dict);
-    * ``scaling``: 'none' or 'nominal' (variables divided by nominal
-      values, :mod:`ocp.scaling`);
+    * ``scaling``: 'none', 'nominal' (variables divided by nominal
+      values, :mod:`ocp.scaling`) or 'nominal+constraints' (and each
+      constraint row by its nominal size);
     * ``objective_scaling``: Ipopt's ``obj_scaling_factor``.  A transcribed
       problem passes its number of mesh intervals N: every per-point entry of
       the Lagrangian gradient carries a quadrature weight h ~ T/N, so an

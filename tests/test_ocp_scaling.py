@@ -1,12 +1,21 @@
 """Variable scaling from nominal values (``solve(scaling='nominal')``,
-``set_nominal``): the nominal values follow their documented rule, the
-optimum does not change, and bad input is refused."""
+``set_nominal``) and constraint scaling (``scaling='nominal+constraints'``):
+the nominal values follow their documented rule, the optimum does not
+change, and bad input is refused."""
 
+import os
+import sys
+
+import casadi as ca
 import numpy as np
 import pytest
 
 from ocp.reference_problems import hanging_muscle_problem
+from ocp.scaling import constraint_nominal_values, residual_rows
 from ocp.settings import SolverSettings
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks"))
+from bench_ocp_scaling import circle_problem  # noqa: E402
 
 
 def nominal(problem):
@@ -93,7 +102,8 @@ def test_nominal_names_are_checked():
 
 
 def test_bad_scaling_is_refused():
-    with pytest.raises(ValueError, match=r"scaling must be one of \('none', 'nominal'\)"):
+    with pytest.raises(ValueError, match=r"scaling must be one of \('none', 'nominal', "
+                                         r"'nominal\+constraints'\)"):
         SolverSettings(scaling="gradient")
     with pytest.raises(ValueError, match="scaling must be one of"):
         hanging_muscle_problem(built_from="dae").solve(quiet=True, scaling=None)
@@ -102,5 +112,83 @@ def test_bad_scaling_is_refused():
 def test_scaling_keeps_the_radau_optimum():
     """Radau's blocks (an initial point with a state only) scale too."""
     solutions = [hanging_muscle_problem(built_from="dae", transcription="radau").solve(
-        quiet=True, tolerance=1e-8, scaling=scaling) for scaling in ("none", "nominal")]
-    assert solutions[1].t_final == pytest.approx(solutions[0].t_final, rel=1e-7)
+        quiet=True, tolerance=1e-8, scaling=scaling)
+        for scaling in ("none", "nominal", "nominal+constraints")]
+    for scaled in solutions[1:]:
+        assert scaled.t_final == pytest.approx(solutions[0].t_final, rel=1e-7)
+
+
+# -- constraint scaling --------------------------------------------------------
+
+def test_constraint_nominals_follow_the_rule():
+    """Row nominal max_j |J_ij| D_j; the residual's rows share one nominal
+    per equation over the points; a row with no entries gets 1."""
+    jacobian = ca.DM.zeros(7, 3)
+    jacobian[0, 0], jacobian[0, 2] = 2.0, -0.5           # a defect: 2 * 0.1, 0.5 * 4
+    for row, value in ((1, 3.0), (2, 0.0), (3, -1.0), (4, 5.0)):   # residual, 2 points
+        jacobian[row, 1] = value
+    jacobian[5, 1] = 7.0                                  # a user constraint after it
+    jacobian = ca.sparsify(jacobian)
+    nominal = np.array([0.1, 10.0, 4.0])
+    rows = constraint_nominal_values(jacobian, nominal, residual=(1, 2, 2))
+    # residual equation 0 at the points: rows 1 and 3 (30, 10); equation 1:
+    # rows 2 and 4 (0, 50), the zero at the guess lifted to the equation's 50
+    assert rows == pytest.approx([2.0, 30.0, 50.0, 30.0, 50.0, 70.0, 1.0], rel=1e-15)
+
+
+def test_residual_rows_locate_the_dae_residual():
+    problem = hanging_muscle_problem(built_from="dae")
+    built = problem.build()
+    nlp, dae = built["nlp"], problem.dae
+    first, points, equations = residual_rows(nlp.disc, dae.nx + dae.nz)
+    assert (points, equations) == (2 * problem.intervals + 1, dae.nx)
+    g = np.asarray(ca.Function("g", [nlp.w, nlp.P], [nlp.g])(built["w0"], built["p"])).ravel()
+    n = dae.nx
+    x, xdot, u = built["w0"][:n], built["w0"][n:2 * n], built["w0"][2 * n:2 * n + dae.nu]
+    at_start = dae.residual_function()(xdot, x, np.zeros(dae.nz), u, problem.parameter_values,
+                                       problem.t_initial)
+    assert g[first:first + equations] == pytest.approx(np.asarray(at_start).ravel(), abs=1e-12)
+
+
+def test_constraint_scaling_keeps_the_optimum():
+    """The hanging muscle's optimum, 0.06619170 s, with the constraints
+    scaled; the violation is checked on the unscaled rows."""
+    unscaled = hanging_muscle_problem(built_from="dae").solve(quiet=True, tolerance=1e-8)
+    scaled = hanging_muscle_problem(built_from="dae").solve(quiet=True, tolerance=1e-8,
+                                                            scaling="nominal+constraints")
+    assert scaled.success and unscaled.success
+    assert scaled.t_final == pytest.approx(0.06619170, rel=2e-7)
+    assert scaled.objective == pytest.approx(unscaled.objective, rel=1e-7)
+    assert np.max(np.abs(scaled["excitation"] - unscaled["excitation"])) < 1e-4
+
+
+def test_constraint_scaling_reports_the_unscaled_violation():
+    """Stopped at the guess, the reported violation is that of the model's
+    equations in their units (the force rows' ~ 15 N, not the scaled ~ 1)."""
+    problem = hanging_muscle_problem(built_from="dae")
+    built = problem.build()
+    nlp = built["nlp"]
+    g = np.asarray(ca.Function("g", [nlp.w, nlp.P], [nlp.g])(built["w0"], built["p"])).ravel()
+    at_guess = nlp.violation(built["w0"], g, built["lbw"], built["ubw"], nlp.lbg, nlp.ubg)
+    stopped = problem.solve(quiet=True, max_iterations=0, raise_on_failure=False,
+                            scaling="nominal+constraints")
+    assert at_guess > 1.0
+    assert stopped.stats["constraint_violation"] == pytest.approx(at_guess, rel=1e-3)
+
+
+def test_constraint_scaling_keeps_the_star_optimum():
+    """Three De Groote muscles of the star (tendon-force states), 10
+    intervals: the same optimum with the constraints scaled as without any
+    scaling.  (The Millard star on this coarse mesh has several local optima,
+    and the two solves end in different ones.)"""
+    solutions = [circle_problem(3, 10, muscle="degroote").solve(quiet=True, tolerance=1e-8,
+                                                                scaling=scaling)
+                 for scaling in ("none", "nominal+constraints")]
+    assert all(solution.success for solution in solutions)
+    assert solutions[1].objective == pytest.approx(solutions[0].objective, rel=1e-6)
+    assert solutions[0].objective == pytest.approx(3.2122e-5, rel=1e-4)
+    for name in ("mass.position.x", "mass.position.y"):
+        assert np.max(np.abs(solutions[1][name] - solutions[0][name])) < 1e-7
+    for i in range(3):
+        excitation = f"m{i}.excitation"
+        assert np.max(np.abs(solutions[1][excitation] - solutions[0][excitation])) < 1e-4
