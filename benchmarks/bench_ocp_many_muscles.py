@@ -191,7 +191,7 @@ def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
     build = solution.stats["build_time"]
     return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
             "objective": solution.objective, "iterations": solution.iterations,
-            "status": solution.stats["return_status"]}
+            "status": solution.stats["return_status"], "success": solution.success}
 
 
 def row_key(row):
@@ -253,12 +253,14 @@ def main():
                "median_per_iteration_s": statistics.median(
                    r["total_s"] / max(r["iterations"], 1) for r in ocp_runs),
                "median_ocp_over_floor": median_of(runs, "ocp_over_floor") if floors else None,
+               "failures": sum(not run.get("success", True) for run in ocp_runs),
                "runs": runs}
         rows[row_key(row)] = row
         print(f"{muscles:2d} {args.muscle} muscles ({args.scaling}, {args.start}): median "
               f"{row['median_iterations']} "
               f"iterations, {row['median_total_s']:.2f} s, "
-              f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration"
+              f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration, "
+              f"{row['failures']} of {len(ocp_runs)} not converged"
               + (f", ocp / floor {row['median_ocp_over_floor']:.2f}" if floors else ""),
               flush=True)
     ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[3], k[1], k[2], k[0]))]

@@ -9,11 +9,11 @@ favouring the largest unit.  ``D`` enters the NLP as parameters, so that a
 new guess (and with it new nominal values) needs no rebuild.
 
 With ``scaling="nominal+constraints"`` the constraints are scaled too:
-each row of ``g`` is divided by its nominal size
+each row of ``g`` whose nominal size is below 1 is divided by it
 (:func:`constraint_nominal_values`, from the constraint Jacobian at the
-guess), so that a force balance in newtons and a kinematic row in metres
-per second, or a defect of a fibre length, weigh alike in Ipopt's
-infeasibility and in its step.
+guess), so that a defect of a fibre length of 0.1 m or a row of a 1 cm
+motion weighs in Ipopt's infeasibility and in its step like a force balance
+in newtons.
 
 Nominal values, per named variable (:func:`nominal_values`):
 
@@ -124,8 +124,9 @@ def residual_rows(disc, equations: int) -> tuple[int, int, int] | None:
 
 def constraint_nominal_values(jacobian, variable_nominal: ArrayLike,
                               residual: tuple[int, int, int] | None = None) -> np.ndarray:
-    """The nominal size of each constraint row: the largest change of the
-    row when one variable moves by its nominal value, ``max_j |J_ij| D_j``,
+    """The nominal size of each constraint row, at most 1: the largest
+    change of the row when one variable moves by its nominal value,
+    ``min(max_j |J_ij| D_j, 1)``,
     with ``J`` the constraint Jacobian (a sparse ``casadi.DM``) at the
     guess and ``D`` the variables' nominal values.
 
@@ -135,7 +136,17 @@ def constraint_nominal_values(jacobian, variable_nominal: ArrayLike,
     balance the size of the forces the muscles' ``Fo`` and excitations make,
     a kinematic row ``pdot - v`` the nominal velocity, at every point alike,
     also where a slack tendon makes the row's derivatives vanish at the
-    guess.  A row that depends on nothing at the guess gets 1."""
+    guess.  A row that depends on nothing at the guess gets 1.
+
+    Rows are only scaled up: a nominal above 1 is taken as 1 (those rows,
+    force balances of muscles of tens of newtons, are left to Ipopt's
+    gradient-based scaling, which divides rows whose gradient exceeds 100).
+    So a scaled row's violation is never below the unscaled one, and the
+    solver's constraint tolerance still holds for the model's equations in
+    their units.  (Dividing by the full nominals, up to 1.7e4 for the force
+    rows of the star benchmark whose positions have nominal 1 m, ended 5 of
+    6 solves with 4 and 8 muscles at unscaled violations of 1.2e-6 to
+    2.2e-4 against a tolerance of 1e-6.)"""
     variable_nominal = np.asarray(variable_nominal, dtype=float)
     rows, columns = (np.asarray(index, dtype=int)
                      for index in jacobian.sparsity().get_triplet())
@@ -147,4 +158,4 @@ def constraint_nominal_values(jacobian, variable_nominal: ArrayLike,
         block = nominal[first:first + points * equations].reshape(points, equations)
         block[:] = block.max(axis=0)
     nominal[nominal == 0] = 1.0
-    return nominal
+    return np.minimum(nominal, 1.0)

@@ -121,19 +121,20 @@ def test_scaling_keeps_the_radau_optimum():
 # -- constraint scaling --------------------------------------------------------
 
 def test_constraint_nominals_follow_the_rule():
-    """Row nominal max_j |J_ij| D_j; the residual's rows share one nominal
-    per equation over the points; a row with no entries gets 1."""
-    jacobian = ca.DM.zeros(7, 3)
-    jacobian[0, 0], jacobian[0, 2] = 2.0, -0.5           # a defect: 2 * 0.1, 0.5 * 4
-    for row, value in ((1, 3.0), (2, 0.0), (3, -1.0), (4, 5.0)):   # residual, 2 points
+    """Row nominal min(max_j |J_ij| D_j, 1); the residual's rows share one
+    nominal per equation over the points; a row with no entries gets 1."""
+    jacobian = ca.DM.zeros(8, 3)
+    jacobian[0, 0], jacobian[0, 2] = 2.0, -0.05          # a defect: 2 * 0.1, 0.05 * 4
+    for row, value in ((1, 0.03), (2, 0.0), (3, -0.01), (4, 0.05)):   # residual, 2 points
         jacobian[row, 1] = value
-    jacobian[5, 1] = 7.0                                  # a user constraint after it
+    jacobian[5, 1] = 0.07                                 # a user constraint after it
+    jacobian[6, 0] = 30.0                                 # a big row: 3, capped at 1
     jacobian = ca.sparsify(jacobian)
     nominal = np.array([0.1, 10.0, 4.0])
     rows = constraint_nominal_values(jacobian, nominal, residual=(1, 2, 2))
-    # residual equation 0 at the points: rows 1 and 3 (30, 10); equation 1:
-    # rows 2 and 4 (0, 50), the zero at the guess lifted to the equation's 50
-    assert rows == pytest.approx([2.0, 30.0, 50.0, 30.0, 50.0, 70.0, 1.0], rel=1e-15)
+    # residual equation 0 at the points: rows 1 and 3 (0.3, 0.1); equation 1:
+    # rows 2 and 4 (0, 0.5), the zero at the guess lifted to the equation's 0.5
+    assert rows == pytest.approx([0.2, 0.3, 0.5, 0.3, 0.5, 0.7, 1.0, 1.0], rel=1e-15)
 
 
 def test_residual_rows_locate_the_dae_residual():
@@ -163,17 +164,17 @@ def test_constraint_scaling_keeps_the_optimum():
 
 
 def test_constraint_scaling_reports_the_unscaled_violation():
-    """Stopped at the guess, the reported violation is that of the model's
-    equations in their units (the force rows' ~ 15 N, not the scaled ~ 1)."""
-    problem = hanging_muscle_problem(built_from="dae")
-    built = problem.build()
-    nlp = built["nlp"]
-    g = np.asarray(ca.Function("g", [nlp.w, nlp.P], [nlp.g])(built["w0"], built["p"])).ravel()
-    at_guess = nlp.violation(built["w0"], g, built["lbw"], built["ubw"], nlp.lbg, nlp.ubg)
+    """Stopped at the guess, the reported violation is that of the
+    constraints in their units, not of the scaled rows: the star's guess
+    satisfies its equations (to 1e-8), and a final constraint of a small
+    row, 1e-3 (x + 1 m) in [1.1e-3, 2e-3] (x >= 10 cm; row nominal 1e-3 x
+    1 m), is violated by 1e-4 at x = 0 (scaled: by 0.1)."""
+    problem = circle_problem(3, 10, muscle="degroote")
+    problem.add_final_constraint(lambda values: 1e-3 * (values["mass.position.x"] + 1.0),
+                                 lower=1.1e-3, upper=2e-3)
     stopped = problem.solve(quiet=True, max_iterations=0, raise_on_failure=False,
                             scaling="nominal+constraints")
-    assert at_guess > 1.0
-    assert stopped.stats["constraint_violation"] == pytest.approx(at_guess, rel=1e-3)
+    assert stopped.stats["constraint_violation"] == pytest.approx(1e-4, rel=1e-3)
 
 
 def test_constraint_scaling_keeps_the_star_optimum():
@@ -185,7 +186,8 @@ def test_constraint_scaling_keeps_the_star_optimum():
                                                                 scaling=scaling)
                  for scaling in ("none", "nominal+constraints")]
     assert all(solution.success for solution in solutions)
-    assert solutions[1].objective == pytest.approx(solutions[0].objective, rel=1e-6)
+    # tolerance 1e-8 on the gradient of the objective scaled by the 10 intervals
+    assert solutions[1].objective == pytest.approx(solutions[0].objective, rel=1e-5)
     assert solutions[0].objective == pytest.approx(3.2122e-5, rel=1e-4)
     for name in ("mass.position.x", "mass.position.y"):
         assert np.max(np.abs(solutions[1][name] - solutions[0][name])) < 1e-7
