@@ -6,6 +6,9 @@ default, which keeps the equilibrium regular at zero activation), anchored
 around it in the x-y plane at equal angles, and a linear spring (200 N/m) to
 a point at -x (so that even one muscle has an antagonist); no gravity.  The problem: track a small circle of the
 particle (1 cm radius, 1 s) with a small effort term, Hermite-Simpson.
+``star_model(n, muscle="degroote")`` (used by ``bench_ocp_many_muscles.py``)
+builds the same star of DeGrooteFregly2016 muscles with De Groote's
+normalized tendon-force states instead.
 
 Sweeps: mesh intervals 25-400 with 2 muscles, and 1-32 muscles on 50
 intervals.  Each point is the median of ``--repeat`` solves (build + solve

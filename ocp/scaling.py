@@ -30,8 +30,15 @@ not scaled (nominal 1).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    import casadi as ca
+
+    from .transcriptions import Discretization
 
 def _largest(values):
     """The largest finite magnitude in ``values`` (0 if none)."""
@@ -107,7 +114,7 @@ def _rate_nominal(blocks, state_names, state_nominal, duration, w0, given):
     return np.array(values)
 
 
-def residual_rows(disc, equations: int) -> tuple[int, int, int] | None:
+def residual_rows(disc: Discretization, equations: int) -> tuple[int, int, int] | None:
     """Where the DAE residual sits in the constraints of ``disc`` (a
     :class:`~ocp.transcriptions.Discretization`): ``(first row, points,
     equations)``, the residual's ``equations`` rows at each point stacked
@@ -122,7 +129,7 @@ def residual_rows(disc, equations: int) -> tuple[int, int, int] | None:
     return first, points, equations
 
 
-def constraint_nominal_values(jacobian, variable_nominal: ArrayLike,
+def constraint_nominal_values(jacobian: ca.DM, variable_nominal: ArrayLike,
                               residual: tuple[int, int, int] | None = None) -> np.ndarray:
     """The nominal size of each constraint row, at most 1: the largest
     change of the row when one variable moves by its nominal value,
@@ -144,7 +151,7 @@ def constraint_nominal_values(jacobian, variable_nominal: ArrayLike,
     So a scaled row's violation is never below the unscaled one, and the
     solver's constraint tolerance still holds for the model's equations in
     their units.  (Dividing by the full nominals, up to 1.7e4 for the force
-    rows of the star benchmark whose positions have nominal 1 m, ended 5 of
+    rows of the star benchmark whose positions have nominal 1 m, ended all
     6 solves with 4 and 8 muscles at unscaled violations of 1.2e-6 to
     2.2e-4 against a tolerance of 1e-6.)"""
     variable_nominal = np.asarray(variable_nominal, dtype=float)
