@@ -53,8 +53,12 @@ class TranscribedNLP:
         if key in self._solvers:
             return self._solvers[key], 0.0
         start = time.perf_counter()
-        solver = ca.nlpsol("ocp", settings.solver, self._problem(settings.scaling),
-                           settings.nlpsol_options())
+        options = settings.nlpsol_options()
+        if settings.derivatives == "pointwise":
+            from .pointwise import pointwise_options
+
+            options.update(pointwise_options(self, settings))
+        solver = ca.nlpsol("ocp", settings.solver, self._problem(settings.scaling), options)
         self._solvers[key] = solver
         return solver, time.perf_counter() - start
 

@@ -601,7 +601,8 @@ class OptimalControlProblem:
               tolerance: float = 1e-6, constraint_tolerance: float | None = None,
               max_iterations: int = 3000, solver: str = "ipopt", options: dict | None = None,
               raise_on_failure: bool = True, expand: bool = False,
-              scaling: str = "none") -> Solution:
+              scaling: str = "none", derivatives: str = "automatic", threads: int = 1,
+              compiled: bool = False) -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``tolerance`` is the optimality tolerance; ``constraint_tolerance``
@@ -628,10 +629,18 @@ class OptimalControlProblem:
         faster overall.  ``scaling='nominal'`` divides every variable by a
         nominal value for the solver (:mod:`ocp.scaling`,
         :meth:`set_nominal`); 'none' (default) leaves them as they are.
+        ``derivatives='pointwise'`` gives Ipopt the Jacobian and Hessian
+        assembled from the model residual's sparse per-point derivatives
+        (:mod:`ocp.pointwise`; same solution, far fewer operations on large
+        models), evaluated on ``threads`` threads and, with
+        ``compiled=True``, as C compiled once and cached on disk
+        (:mod:`ocp.compiled`); 'automatic' (default) differentiates the
+        whole NLP with CasADi.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,
-                                  scaling=scaling)
+                                  scaling=scaling, derivatives=derivatives, threads=threads,
+                                  compiled=compiled)
         start = time.perf_counter()
         nlp = self._symbolic_nlp()
         solver_fn, _ = nlp.solver(settings)

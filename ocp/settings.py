@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -21,6 +22,12 @@ def _positive_finite(value, name):
         raise ValueError(f"{name} must be in (0, inf), got {value!r}")
     return number
 
+
+#: Accepted values of ``derivatives`` (:mod:`ocp.pointwise`).
+DERIVATIVES = ("automatic", "pointwise")
+
+#: C compiler flags of ``compiled=True`` (:mod:`ocp.compiled`).
+DEFAULT_COMPILE_FLAGS = ("-O1",)
 
 #: Accepted values of ``scaling`` (:mod:`ocp.scaling`).
 SCALINGS = ("none", "nominal")
@@ -59,7 +66,16 @@ class SolverSettings:
       absolute stopping test on it loosens the pointwise optimality
       conditions by N as the mesh is refined (the hanging muscle once
       "converged" to t_f = 0.204 s at N = 1000 instead of 0.066 s).  Scaling
-      the objective by N measures those conditions independently of the mesh.
+      the objective by N measures those conditions independently of the mesh;
+    * ``derivatives``: 'automatic' (CasADi's AD of the whole NLP) or
+      'pointwise' (Ipopt's Jacobian and Hessian assembled from the sparse
+      per-point derivatives of the model residual, :mod:`ocp.pointwise`;
+      Ipopt only);
+    * ``threads``: an integer >= 1, the threads evaluating the per-point
+      derivatives ('pointwise' only);
+    * ``compiled``: evaluate the per-point functions as C compiled with
+      ``compile_flags`` ('pointwise' only, :mod:`ocp.compiled`), cached in
+      ``cache_dir`` (default: :func:`ocp.compiled.default_cache_dir`).
     """
 
     tolerance: float = 1e-6
@@ -71,6 +87,11 @@ class SolverSettings:
     options: dict = field(default_factory=dict)
     objective_scaling: float = 1.0
     scaling: str = "none"
+    derivatives: str = "automatic"
+    threads: int = 1
+    compiled: bool = False
+    compile_flags: tuple = DEFAULT_COMPILE_FLAGS
+    cache_dir: str | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -93,6 +114,33 @@ class SolverSettings:
         set_(self, "objective_scaling",
              _positive_finite(self.objective_scaling, "objective_scaling"))
         check_scaling(self.scaling)
+        self._check_derivative_options()
+
+    def _check_derivative_options(self):
+        set_ = object.__setattr__
+        if self.derivatives not in DERIVATIVES:
+            raise ValueError(f"derivatives must be one of {DERIVATIVES}, "
+                             f"got {self.derivatives!r}")
+        if isinstance(self.threads, bool) or not isinstance(self.threads, (int, float)) or \
+                int(self.threads) != self.threads or self.threads < 1:
+            raise ValueError(f"threads must be an integer in [1, inf), got {self.threads!r}")
+        set_(self, "threads", int(self.threads))
+        if not isinstance(self.compiled, bool):
+            raise ValueError(f"compiled must be True or False, got {self.compiled!r}")
+        if isinstance(self.compile_flags, str) or not all(
+                isinstance(flag, str) for flag in self.compile_flags):
+            raise ValueError(f"compile_flags must be a sequence of strings such as "
+                             f"('-O1',), got {self.compile_flags!r}")
+        set_(self, "compile_flags", tuple(self.compile_flags))
+        if self.cache_dir is not None and not isinstance(self.cache_dir, (str, os.PathLike)):
+            raise ValueError(f"cache_dir must be a directory path or None, "
+                             f"got {self.cache_dir!r}")
+        if self.derivatives == "automatic" and (self.threads > 1 or self.compiled):
+            raise ValueError(f"threads={self.threads} and compiled={self.compiled} apply to "
+                             "derivatives='pointwise' only; set derivatives='pointwise'")
+        if self.derivatives == "pointwise" and self.solver != "ipopt":
+            raise ValueError(f"derivatives='pointwise' needs solver='ipopt', "
+                             f"got {self.solver!r}")
 
     def nlpsol_options(self) -> dict:
         """The options passed to ``casadi.nlpsol``."""
@@ -120,5 +168,6 @@ class SolverSettings:
 
     def key(self) -> str:
         """A hashable summary: equal keys give the same solver."""
-        return repr((self.scaling, sorted(self.nlpsol_options().items(),
+        return repr((self.scaling, self.derivatives, self.threads, self.compiled,
+                     self.compile_flags, self.cache_dir, sorted(self.nlpsol_options().items(),
                                           key=lambda item: item[0])))

@@ -80,6 +80,11 @@ class Discretization:
     points: list = field(default_factory=list)
     residual_points: list = field(default_factory=list)  # points where F = 0 holds
     symbols: type = ca.SX                            # casadi.SX or casadi.MX
+    #: the residual's constraint (one of ``constraints``), the function and
+    #: parameters it was mapped with (:mod:`ocp.pointwise` differentiates it)
+    residual: object = None
+    residual_function: object = None
+    residual_parameters: object = None
 
     def variable(self, kind: str, n: int, tau: float, name: str) -> Symbolic:
         """A new block of ``n`` decision variables of ``kind`` at normalized time ``tau``."""
@@ -97,7 +102,9 @@ class Discretization:
         points = self.residual_points
         if not points:
             return
-        self.equal(ca.vec(map_over_points(dae.residual_function(), points, p)[0]))
+        self.residual_function, self.residual_parameters = dae.residual_function(), p
+        self.residual = ca.vec(map_over_points(self.residual_function, points, p)[0])
+        self.equal(self.residual)
 
 
 #: Largest (points x residual instructions) for which ``symbols='auto'`` builds in SX.

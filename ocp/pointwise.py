@@ -1,0 +1,234 @@
+"""Ipopt's constraint Jacobian and Lagrangian Hessian assembled from the
+model residual's per-point derivatives (``solve(derivatives='pointwise')``).
+
+The residual ``F(xdot, x, z, u, p, t) = 0`` holds at every residual point of
+a transcription; stacked, its inputs are a matrix ``V(w, P)`` with one
+column ``v_k`` per point (decision variables, parameters, times).  CasADi's
+own derivatives of the NLP differentiate the mapped residual by directional
+sweeps, every direction through all of ``F``.  Here ``F`` is differentiated
+once, symbolically, at one point: its sparse Jacobian ``J(v) = dF/dv`` and
+the sparse Hessian ``H(v, l) = d2(l'F)/dv2`` keep only the structural
+nonzeros (the squat model's 23 x 57 Jacobian has 146).  Mapped over the
+points (serially or on ``threads`` threads, in CasADi's virtual machine or
+as compiled C, :mod:`ocp.compiled`), they give
+
+* ``jac_g``: the other constraints' Jacobian (CasADi's AD) and, in the
+  residual's rows, ``blockdiag(J_k) dV/dw``;
+* ``hess_lag``: the Hessian of ``sigma f + lambda' g`` without the
+  residual (CasADi's AD), plus ``dV/dw' blockdiag(H_k(v_k, lambda_k)) dV/dw``
+  and, where ``V`` is not affine in ``w``, the curvature of ``V`` weighted
+  by ``J_k' lambda_k``.
+
+These are the NLP's exact derivatives, assembled differently: a solve takes
+the same iterates as with CasADi's, to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import casadi as ca
+
+if TYPE_CHECKING:
+    from .nlp import TranscribedNLP
+    from .settings import SolverSettings
+
+
+@dataclass
+class PointFunctions:
+    """The per-point sparse Jacobian ``J(v)`` of the residual and the full
+    (symmetric) sparse Hessian ``H(v, l)`` of ``l' F`` (``None`` when not
+    needed)."""
+
+    jacobian: ca.Function
+    hessian: ca.Function | None = None
+
+    def functions(self) -> list[ca.Function]:
+        """The functions that exist (for code generation)."""
+        return [f for f in (self.jacobian, self.hessian) if f is not None]
+
+
+def point_functions(residual: ca.Function, hessian: bool = True) -> PointFunctions:
+    """The per-point functions of ``residual`` (a CasADi function of the
+    DAE's residual signature, column-vector inputs), in SX, of one stacked
+    input column ``v``."""
+    inputs = [ca.SX.sym(residual.name_in(i), residual.sparsity_in(i))
+              for i in range(residual.n_in())]
+    v = ca.vertcat(*[ca.vec(part) for part in inputs])
+    offsets = [0]
+    for part in inputs:
+        offsets.append(offsets[-1] + part.numel())
+    pieces = [ca.reshape(v[offsets[i]:offsets[i + 1]], *inputs[i].shape)
+              for i in range(len(inputs))]
+    value = ca.vec(residual.call(pieces)[0])
+    jacobian = ca.jacobian(value, v)
+    functions = PointFunctions(ca.Function("point_jacobian", [v], [jacobian], ["v"], ["J"]))
+    if hessian:
+        multipliers = ca.SX.sym("multipliers", value.numel())
+        second = ca.hessian(ca.dot(multipliers, value), v)[0]
+        functions.hessian = ca.Function("point_hessian", [v, multipliers], [second],
+                                        ["v", "multipliers"], ["H"])
+    return functions
+
+
+def stacked_inputs(nlp: TranscribedNLP) -> ca.GenericExpressionCommon:
+    """``V``: the residual's inputs at the residual points, one column per
+    point, rows in the residual's input order (as the transcription's
+    mapped call passes them)."""
+    disc = nlp.disc
+    points, p = disc.residual_points, disc.residual_parameters
+    kind = nlp.symbols
+    columns = [[pt.xdot for pt in points], [pt.x for pt in points],
+               [pt.z for pt in points], [pt.u for pt in points]]
+    rows = [ca.horzcat(*[kind(part) for part in column]) for column in columns]
+    rows.append(ca.repmat(kind(p), 1, len(points)))
+    rows.append(ca.horzcat(*[kind(pt.t) for pt in points]))
+    return ca.vertcat(*rows)
+
+
+def residual_rows(nlp: TranscribedNLP) -> tuple[int, int]:
+    """The first and one-past-last rows of the residual in ``nlp.g``."""
+    disc = nlp.disc
+    index = next(i for i, c in enumerate(disc.constraints) if c is disc.residual)
+    start = sum(c.numel() for c in disc.constraints[:index])
+    return start, start + disc.residual.numel()
+
+
+def _mapped(function, points, threads):
+    if threads > 1:
+        return function.map(points, "thread", threads)
+    return function.map(points, "serial")
+
+
+def _block_diagonal(symbols, blocks, sparsity, points):
+    """The block-diagonal matrix of the ``points`` blocks of ``sparsity``
+    side by side in ``blocks`` (a mapped call's output)."""
+    pattern = ca.kron(ca.Sparsity.diag(points), sparsity)
+    return symbols(pattern, blocks.nz[:])
+
+
+def _expanded(function):
+    """``function`` as an SX function when it can be expanded (its
+    derivatives are then sparse and cheap), else itself."""
+    try:
+        return function.expand()
+    except RuntimeError:
+        return function
+
+
+class PointwiseDerivatives:
+    """Ipopt's ``jac_g`` and ``hess_lag`` functions of ``nlp`` (unscaled
+    variables ``w``, parameters ``P``) from the per-point functions
+    ``point`` (:func:`point_functions`, or their compiled versions).
+
+    The rest of the NLP (objective, other constraints, the stacking ``V``),
+    with the residual taken out, is expanded to SX and differentiated there."""
+
+    def __init__(self, nlp: TranscribedNLP, point: PointFunctions, threads: int = 1):
+        disc = nlp.disc
+        if not disc.residual_points or getattr(disc, "residual", None) is None:
+            raise ValueError("derivatives='pointwise' needs a collocation transcription "
+                             "(residual points); multiple shooting has none")
+        self.nlp, self.point, self.threads = nlp, point, threads
+        self.n = len(disc.residual_points)
+        self.start, self.stop = residual_rows(nlp)
+        ng = nlp.g.numel()
+        self.other_rows = list(range(self.start)) + list(range(self.stop, ng))
+        g = nlp.g
+        if nlp.symbols is ca.MX:
+            g = ca.graph_substitute(g, [disc.residual], [ca.MX.zeros(disc.residual.sparsity())])
+        rest = _expanded(ca.Function("rest", [nlp.w, nlp.P],
+                                     [nlp.f, g[self.other_rows], ca.vec(stacked_inputs(nlp))]))
+        kind = ca.SX if rest.is_a("SXFunction") else ca.MX
+        self.w, self.P = kind.sym("w", nlp.w.sparsity()), kind.sym("P", nlp.P.sparsity())
+        self.f, self.g_other, self.V = rest(self.w, self.P)
+        self.symbols = kind
+        self._J = None
+
+    def _stacked(self):
+        """``V`` and ``dV/dw`` in the NLP's own symbols."""
+        nlp = self.nlp
+        stack = ca.Function("stack", [self.w, self.P],
+                            [ca.reshape(self.V, -1, self.n), ca.jacobian(self.V, self.w)])
+        return stack(nlp.w, nlp.P)
+
+    def _jacobian_blocks(self, V):
+        """``blockdiag(J_k)`` (rows: residual rows; columns: stacked ``V``)."""
+        values = _mapped(self.point.jacobian, self.n, self.threads)(V)
+        return _block_diagonal(self.nlp.symbols, values, self.point.jacobian.sparsity_out(0),
+                               self.n)
+
+    def jacobian(self) -> ca.Function:
+        """``(w, P) -> (g, dg/dw)``."""
+        nlp = self.nlp
+        other = ca.Function("other_jacobian", [self.w, self.P],
+                            [ca.jacobian(self.g_other, self.w)])(nlp.w, nlp.P)
+        V, dV = self._stacked()
+        residual = ca.mtimes(self._jacobian_blocks(V), dV)
+        jac = ca.vertcat(other[:self.start, :], residual, other[self.start:, :])
+        return ca.Function("nlp_jac_g", [nlp.w, nlp.P], [nlp.g, jac], ["x", "p"], ["g", "jac"])
+
+    def hessian(self) -> ca.Function:
+        """``(w, P, sigma, lambda) -> triu(d2(sigma f + lambda' g)/dw2)``."""
+        nlp, kind = self.nlp, self.nlp.symbols
+        sigma, lam = kind.sym("lam_f"), kind.sym("lam_g", nlp.g.numel())
+        lam_residual = lam[self.start:self.stop]
+        s_sigma = self.symbols.sym("sigma")
+        s_lam = self.symbols.sym("lam", len(self.other_rows))
+        s_weights = self.symbols.sym("weights", self.V.numel())
+        rest = s_sigma * self.f + ca.dot(s_lam, self.g_other)
+        curvature = ca.hessian(ca.dot(s_weights, self.V), self.w)[0]
+        affine = curvature.nnz() == 0
+        second = ca.Function("other_hessian", [self.w, self.P, s_sigma, s_lam, s_weights],
+                             [ca.hessian(rest, self.w)[0] + (0 if affine else curvature)])
+        V, dV = self._stacked()
+        rows = self.point.jacobian.size1_out(0)
+        values = _mapped(self.point.hessian, self.n, self.threads)(
+            V, ca.reshape(lam_residual, rows, self.n))
+        blocks = _block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
+        weights = 0 if affine else ca.mtimes(self._jacobian_blocks(V).T, lam_residual)
+        hess = second(nlp.w, nlp.P, sigma, lam[self.other_rows], weights) + \
+            ca.mtimes(dV.T, ca.mtimes(blocks, dV))
+        return ca.Function("nlp_hess_l", [nlp.w, nlp.P, sigma, lam], [ca.triu(hess)],
+                           ["x", "p", "lam_f", "lam_g"], ["hess"])
+
+
+def _scaled(function, nlp, hessian):
+    """``function`` of the scaled variables ``w / D`` and parameters
+    ``(P, D)`` (``scaling='nominal'``): ``dg/dx = dg/dw D`` and
+    ``d2L/dx2 = D d2L/dw2 D``."""
+    kind, n, nP = nlp.symbols, nlp.w.numel(), nlp.P.numel()
+    x, PD = kind.sym("x", n), kind.sym("p", nP + n)
+    P, D = PD[:nP], PD[nP:]
+    scale = ca.diag(D)
+    if hessian:
+        sigma, lam = kind.sym("lam_f"), kind.sym("lam_g", nlp.g.numel())
+        hess = function(D * x, P, sigma, lam)
+        return ca.Function(function.name(), [x, PD, sigma, lam],
+                           [ca.mtimes(scale, ca.mtimes(hess, scale))],
+                           function.name_in(), function.name_out())
+    g, jac = function(D * x, P)
+    return ca.Function(function.name(), [x, PD], [g, ca.mtimes(jac, scale)],
+                       function.name_in(), function.name_out())
+
+
+def pointwise_options(nlp: TranscribedNLP, settings: SolverSettings) -> dict:
+    """The ``nlpsol`` options ``jac_g`` and (with an exact Hessian)
+    ``hess_lag`` for ``settings.derivatives == 'pointwise'``."""
+    exact = settings.nlpsol_options().get("ipopt", {}).get(
+        "hessian_approximation", "exact") == "exact"
+    if settings.compiled:
+        from .compiled import compiled_point_functions
+
+        point = compiled_point_functions(nlp.disc.residual_function, exact,
+                                         settings.compile_flags, settings.cache_dir)
+    else:
+        point = point_functions(nlp.disc.residual_function, hessian=exact)
+    derivatives = PointwiseDerivatives(nlp, point, settings.threads)
+    functions = {"jac_g": derivatives.jacobian()}
+    if exact:
+        functions["hess_lag"] = derivatives.hessian()
+    if settings.scaling != "none":
+        functions = {name: _scaled(f, nlp, name == "hess_lag") for name, f in functions.items()}
+    return functions
