@@ -95,6 +95,13 @@ def residual_rows(nlp: TranscribedNLP) -> tuple[int, int]:
     return start, start + disc.residual.numel()
 
 
+def check_residual_points(nlp: TranscribedNLP) -> None:
+    """``ValueError`` unless the NLP has residual points (collocation)."""
+    if not nlp.disc.residual_points or nlp.disc.residual is None:
+        raise ValueError("derivatives='pointwise' needs a collocation transcription "
+                         "(residual points); multiple shooting has none")
+
+
 def _mapped(function, points, threads):
     if threads > 1:
         return function.map(points, "thread", threads)
@@ -127,9 +134,7 @@ class PointwiseDerivatives:
 
     def __init__(self, nlp: TranscribedNLP, point: PointFunctions, threads: int = 1):
         disc = nlp.disc
-        if not disc.residual_points or getattr(disc, "residual", None) is None:
-            raise ValueError("derivatives='pointwise' needs a collocation transcription "
-                             "(residual points); multiple shooting has none")
+        check_residual_points(nlp)
         self.nlp, self.point, self.threads = nlp, point, threads
         self.n = len(disc.residual_points)
         self.start, self.stop = residual_rows(nlp)
@@ -216,6 +221,7 @@ def _scaled(function, nlp, hessian):
 def pointwise_options(nlp: TranscribedNLP, settings: SolverSettings) -> dict:
     """The ``nlpsol`` options ``jac_g`` and (with an exact Hessian)
     ``hess_lag`` for ``settings.derivatives == 'pointwise'``."""
+    check_residual_points(nlp)
     exact = settings.nlpsol_options().get("ipopt", {}).get(
         "hessian_approximation", "exact") == "exact"
     if settings.compiled:
