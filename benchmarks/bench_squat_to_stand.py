@@ -48,7 +48,20 @@ ROOT = os.path.dirname(HERE)
 MOCO_RESULT = os.path.join(HERE, "results", "moco_squat_to_stand.json")
 
 
-def solve_once(model_path, intervals):
+#: The fastest solver settings measured (README, "The race on a real model"):
+#: the residual's sparse per-point derivatives, compiled, on 2 threads.
+FASTEST = {"derivatives": "pointwise", "compiled": True, "threads": 2}
+
+
+def solver_options(args):
+    """The ``solve`` keywords of the command line: :data:`FASTEST` unless
+    ``--automatic-derivatives``; ``--threads`` and ``--no-compile`` adjust."""
+    if args.automatic_derivatives:
+        return {}
+    return {**FASTEST, "threads": args.threads, "compiled": not args.no_compile}
+
+
+def solve_once(model_path, intervals, options):
     """One build + solve in this process; the numbers and the trajectory."""
     start = time.perf_counter()
     from ocp.squat_to_stand import (TOLERANCE, squat_to_stand_problem, trajectory_of,
@@ -57,7 +70,7 @@ def solve_once(model_path, intervals):
     problem = squat_to_stand_problem(model_path, intervals=intervals)
     setup = time.perf_counter() - start
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, constraint_tolerance=TOLERANCE,
-                             raise_on_failure=False)
+                             raise_on_failure=False, **options)
     stats = solution.stats
     return {"final_time": solution.t_final, "objective": solution.objective,
             "objective_terms": weighted_terms(problem, solution.goals), "iterations": solution.iterations,
@@ -68,14 +81,18 @@ def solve_once(model_path, intervals):
             "in_process_s": time.perf_counter() - start,
             "function_evaluation_s": {key[len("t_wall_"):]: value for key, value in stats.items()
                                       if key.startswith("t_wall_nlp")},
-            "solution": trajectory_of(solution, problem)}
+            "options": options, "solution": trajectory_of(solution, problem)}
 
 
-def run_ours(model_path, intervals):
+def run_ours(model_path, intervals, flags, cache_dir=None):
+    """One solve in a fresh process; with ``cache_dir``, compiled code is
+    cached there (a new empty directory: a cold run that compiles)."""
+    if cache_dir is not None:
+        os.environ["SYMMUSCLE_CACHE_DIR"] = cache_dir      # inherited by the child
     with tempfile.TemporaryDirectory() as scratch:
         path = os.path.join(scratch, "run.json")
         wall, rss = run_measured([sys.executable, os.path.abspath(__file__), model_path,
-                                  "--child", path, "--intervals", str(intervals)])
+                                  "--child", path, "--intervals", str(intervals), *flags])
         with open(path) as fh:
             result = json.load(fh)
     result["process_wall_s"], result["peak_rss_mb"] = wall, rss
@@ -145,6 +162,16 @@ def main():
                         help="Moco's recorded solve used without --moco-python")
     parser.add_argument("--intervals", type=int, default=50)
     parser.add_argument("--out", default=os.path.join(HERE, "results", "squat_to_stand.json"))
+    parser.add_argument("--automatic-derivatives", action="store_true",
+                        help="solve with CasADi's derivatives of the whole NLP (the default "
+                             "of solve()) instead of the fastest settings")
+    parser.add_argument("--threads", type=int, default=FASTEST["threads"],
+                        help="threads of the per-point derivatives (default 2)")
+    parser.add_argument("--no-compile", action="store_true",
+                        help="evaluate the per-point derivatives in CasADi's virtual machine")
+    parser.add_argument("--cold", action="store_true",
+                        help="compile in every run (an empty cache each time): the first-run "
+                             "cost; default: a cache warmed by one untimed run")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     model_path = os.path.abspath(args.model)
@@ -153,13 +180,21 @@ def main():
     for name in ("repeat", "moco_repeat", "intervals"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be a positive integer")
+    options = solver_options(args)
     if args.child:
         with open(args.child, "w") as fh:
-            json.dump(solve_once(model_path, args.intervals), fh)
+            json.dump(solve_once(model_path, args.intervals, options), fh)
         return
+    flags = [*(["--automatic-derivatives"] if args.automatic_derivatives else []),
+             "--threads", str(args.threads), *(["--no-compile"] if args.no_compile else [])]
+    compiled = options.get("compiled", False)
+    cache = tempfile.TemporaryDirectory(prefix="symmuscle-cache-")
+    if compiled and not args.cold:
+        run_ours(model_path, args.intervals, flags, cache.name)     # warms the cache
     ours, moco = [], []
     for k in range(args.repeat):
-        ours.append(run_ours(model_path, args.intervals))
+        cache_dir = tempfile.mkdtemp(dir=cache.name) if args.cold else cache.name
+        ours.append(run_ours(model_path, args.intervals, flags, cache_dir if compiled else None))
         print(f"symmuscle run {k + 1}/{args.repeat}: {ours[-1]['build_and_solve_s']:.1f} s, "
               f"{ours[-1]['iterations']} iterations, objective {ours[-1]['objective']:.7f}",
               flush=True)
@@ -172,7 +207,11 @@ def main():
     if recorded:
         with open(args.moco_result) as fh:
             moco = [json.load(fh)]
+    cache.cleanup()
     result = {"model": os.path.basename(model_path), "intervals": args.intervals,
+              "solve_options": options, "compiled_cache": ("cold: compiled in every run"
+                                                           if args.cold else "warm")
+              if compiled else None,
               "repeats": args.repeat, "machine": f"{os.cpu_count()} cores, shared (loaded)",
               "symmuscle": summary(ours, ("build_and_solve_s", "build_s", "solve_s",
                                           "process_wall_s", "peak_rss_mb")),

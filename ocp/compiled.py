@@ -8,7 +8,8 @@ minutes and gigabytes of memory on one function of that size (gcc 12: 99 s
 and 13 GB at -O0 for the squat model's Jacobian).  The source is therefore
 rewritten before compiling: the registers become one array and the
 statements are split into functions of :data:`STATEMENTS_PER_PART` lines,
-which compile in seconds.
+which compile quickly, in translation units of :data:`PARTS_PER_FILE`
+parts compiled in parallel (one per core).
 
 The library is cached in :func:`default_cache_dir` (or ``cache_dir``),
 named by a hash of what determines it: the residual function (CasADi's
@@ -36,8 +37,11 @@ from .pointwise import PointFunctions, point_functions
 #: optimize across, small enough to compile quickly.
 STATEMENTS_PER_PART = 2000
 
+#: Parts per translation unit: the units compile in parallel.
+PARTS_PER_FILE = 24
+
 #: Version of the generated source's layout (part of the cache key).
-FORMAT = 1
+FORMAT = 2
 
 _NAMES = ("point_jacobian", "point_hessian")
 _REGISTER = re.compile(r"\ba(\d+)\b")
@@ -70,9 +74,10 @@ def _compiler_version(path):
     return result.stdout.splitlines()[0] if result.stdout else path
 
 
-def _split_function(name, body):
+def _split_function(prefix, name, body):
     """One generated SX function body rewritten: registers in an array,
-    statements in parts (see the module)."""
+    statements in parts (see the module); returns ``(parts, function)``:
+    the parts' C definitions and the function that calls them."""
     lines = body.splitlines()
     declarations = [line for line in lines if line.startswith("  casadi_real a")]
     statements = [line for line in lines if not line.startswith("  casadi_real a")]
@@ -85,23 +90,40 @@ def _split_function(name, body):
     for start in range(0, len(statements), STATEMENTS_PER_PART):
         chunk = "\n".join(_REGISTER.sub(lambda match: f"a[{int(match.group(1))}]", line)
                           for line in statements[start:start + STATEMENTS_PER_PART])
-        part = f"{name}_part{len(parts)}"
-        parts.append(f"static void {part}(const casadi_real** arg, casadi_real** res, "
-                     f"casadi_real* a) {{\n{chunk}\n}}\n")
+        part = f"{prefix}_{name}_part{len(parts)}"
+        signature = (f"void {part}(const casadi_real** arg, casadi_real** res, "
+                     f"casadi_real* restrict a)")
+        parts.append((signature, f"{signature} {{\n{chunk}\n}}\n"))
         calls.append(f"  {part}(arg, res, a);")
     calls = "\n".join(calls)
-    main = (f"static int {name}(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
-            f"casadi_real* w, int mem) {{\n"
-            f"  casadi_real* a = (casadi_real*) malloc({registers} * sizeof(casadi_real));\n"
-            f"  if (!a) return 1;\n{calls}\n  free(a);\n  return 0;\n}}\n")
-    return "".join(parts) + main
+    function = (f"static int {name}(const casadi_real** arg, casadi_real** res, "
+                f"casadi_int* iw, casadi_real* w, int mem) {{\n"
+                f"  casadi_real* a = (casadi_real*) malloc({registers} * sizeof(casadi_real));\n"
+                f"  if (!a) return 1;\n{calls}\n  free(a);\n  return 0;\n}}\n")
+    return parts, function
 
 
-def split_source(source: str) -> str:
-    """CasADi's generated C with every SX function split (see the module)."""
-    if "#include <stdlib.h>" not in source:
-        source = "#include <stdlib.h>\n" + source
-    return _BODY.sub(lambda match: _split_function(match.group(1), match.group(2)), source)
+def split_source(source: str, prefix: str = "point",
+                 parts_per_file: int = PARTS_PER_FILE) -> tuple[str, list[str]]:
+    """CasADi's generated C with every SX function split (see the module):
+    ``(main source, [sources of the parts])``, each part source a
+    translation unit of its own with the helpers it needs."""
+    prelude = source[:source.index("/* Configuration this file was compiled with */")]
+    prelude = re.sub(r"^casadi_real (casadi_\w+)\(", r"static casadi_real \1(", prelude,
+                     flags=re.MULTILINE)
+    parts = []
+
+    def rewrite(match):
+        pieces, function = _split_function(prefix, match.group(1), match.group(2))
+        parts.extend(pieces)
+        return "".join(f"{signature};\n" for signature, _ in pieces) + function
+
+    main = _BODY.sub(rewrite, source)
+    if "#include <stdlib.h>" not in main:
+        main = "#include <stdlib.h>\n" + main
+    files = ["".join(definition for _, definition in parts[k:k + parts_per_file])
+             for k in range(0, len(parts), parts_per_file)]
+    return main, [prelude + text for text in files]
 
 
 def _cache_key(residual, hessian, flags, compiler_path):
@@ -114,32 +136,46 @@ def _cache_key(residual, hessian, flags, compiler_path):
 
 
 def _generate(point, directory, name):
-    """Write ``NAME.c`` (split) in ``directory``; returns its path."""
+    """Write the split sources of ``point`` in ``directory``; returns their paths."""
     generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     for function in point.functions():
         generator.add(function)
-    here = os.getcwd()
-    try:
-        os.chdir(directory)
-        generator.generate()
-    finally:
-        os.chdir(here)
-    path = os.path.join(directory, f"{name}.c")
-    with open(path) as fh:
-        source = split_source(fh.read())
-    with open(path, "w") as fh:
-        fh.write(source)
-    return path
+    main, parts = split_source(generator.dump(), name)
+    paths = []
+    for k, text in enumerate([main, *parts]):
+        paths.append(os.path.join(directory, f"{name}_{k}.c"))
+        with open(paths[-1], "w") as fh:
+            fh.write(text)
+    return paths
 
 
-def _compile(source, library, flags, compiler_path):
-    """Compile ``source`` to the shared ``library`` (written atomically)."""
+def _compile(sources, library, flags, compiler_path, jobs=None):
+    """Compile ``sources`` (``jobs`` at a time, default: one per core) and
+    link them into the shared ``library`` (written atomically)."""
+    jobs = jobs or os.cpu_count() or 1
+    objects, running, failures = [], [], []
+
+    def finish(process, command):
+        _, error = process.communicate()
+        if process.returncode != 0:
+            failures.append(f"{' '.join(command)}:\n{error[-2000:]}")
+
+    for source in sources:
+        objects.append(source[:-2] + ".o")
+        command = [compiler_path, "-std=c99", *flags, "-fPIC", "-c", source, "-o", objects[-1]]
+        running.append((subprocess.Popen(command, stderr=subprocess.PIPE, text=True), command))
+        while len(running) >= jobs:
+            finish(*running.pop(0))
+    for process, command in running:
+        finish(process, command)
+    if failures:
+        raise RuntimeError("compiling the per-point derivatives failed: " + failures[0])
     temporary = f"{library}.{os.getpid()}.tmp"
-    command = [compiler_path, *flags, "-fPIC", "-shared", source, "-o", temporary, "-lm"]
+    command = [compiler_path, "-shared", *objects, "-o", temporary, "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
-        raise RuntimeError(f"compiling the per-point derivatives failed "
-                           f"({' '.join(command)}):\n{result.stderr[-2000:]}")
+        raise RuntimeError(f"linking the per-point derivatives failed ({' '.join(command)}):"
+                           f"\n{result.stderr[-2000:]}")
     os.replace(temporary, library)
 
 

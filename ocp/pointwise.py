@@ -142,7 +142,8 @@ class PointwiseDerivatives:
         self.other_rows = list(range(self.start)) + list(range(self.stop, ng))
         g = nlp.g
         if nlp.symbols is ca.MX:
-            g = ca.graph_substitute(g, [disc.residual], [ca.MX.zeros(disc.residual.sparsity())])
+            values = disc.residual_values          # (its vec is not a node of g)
+            g = ca.graph_substitute(g, [values], [ca.MX.zeros(values.sparsity())])
         rest = _expanded(ca.Function("rest", [nlp.w, nlp.P],
                                      [nlp.f, g[self.other_rows], ca.vec(stacked_inputs(nlp))]))
         kind = ca.SX if rest.is_a("SXFunction") else ca.MX

@@ -80,9 +80,11 @@ class Discretization:
     points: list = field(default_factory=list)
     residual_points: list = field(default_factory=list)  # points where F = 0 holds
     symbols: type = ca.SX                            # casadi.SX or casadi.MX
-    #: the residual's constraint (one of ``constraints``), the function and
-    #: parameters it was mapped with (:mod:`ocp.pointwise` differentiates it)
+    #: the residual's constraint (one of ``constraints``), its values (one
+    #: column per point), the function and parameters it was mapped with
+    #: (:mod:`ocp.pointwise` differentiates it)
     residual: object = None
+    residual_values: object = None
     residual_function: object = None
     residual_parameters: object = None
 
@@ -103,7 +105,8 @@ class Discretization:
         if not points:
             return
         self.residual_function, self.residual_parameters = dae.residual_function(), p
-        self.residual = ca.vec(map_over_points(self.residual_function, points, p)[0])
+        self.residual_values = map_over_points(self.residual_function, points, p)[0]
+        self.residual = ca.vec(self.residual_values)
         self.equal(self.residual)
 
 

@@ -119,9 +119,10 @@ def test_split_source_puts_registers_in_an_array_and_parts():
     function = ca.Function("f", [x], [ca.sin(x[0]) * x[1] + x[2] ** 2])
     generator = ca.CodeGenerator("f.c")
     generator.add(function)
-    source = split_source(generator.dump())
-    assert "casadi_real a0" not in source and "a[0]" in source
-    assert "casadi_f0_part0(arg, res, a);" in source
+    main, parts = split_source(generator.dump(), "lib")
+    assert "casadi_real a0" not in main and len(parts) == 1
+    assert "lib_casadi_f0_part0(arg, res, a);" in main
+    assert "void lib_casadi_f0_part0(" in parts[0] and "a[0]" in parts[0]
 
 
 @pytest.mark.parametrize("options, message", [
