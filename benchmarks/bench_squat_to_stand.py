@@ -189,8 +189,12 @@ def main():
              "--threads", str(args.threads), *(["--no-compile"] if args.no_compile else [])]
     compiled = options.get("compiled", False)
     cache = tempfile.TemporaryDirectory(prefix="symmuscle-cache-")
-    if compiled and not args.cold:
-        run_ours(model_path, args.intervals, flags, cache.name)     # warms the cache
+    cold_run = None
+    if compiled and not args.cold:           # warms the cache: what a first run costs
+        cold_run = run_ours(model_path, args.intervals, flags, cache.name)
+        cold_run.pop("solution")
+        print(f"symmuscle first run (compiles): {cold_run['build_and_solve_s']:.1f} s, "
+              f"build {cold_run['build_s']:.1f} s", flush=True)
     ours, moco = [], []
     for k in range(args.repeat):
         cache_dir = tempfile.mkdtemp(dir=cache.name) if args.cold else cache.name
@@ -217,7 +221,7 @@ def main():
                                           "process_wall_s", "peak_rss_mb")),
               "moco": summary(moco, ("solve_wall_s", "setup_wall_s", "process_wall_s",
                                      "peak_rss_mb")),
-              "moco_from_recorded_result": recorded}
+              "moco_from_recorded_result": recorded, "symmuscle_first_compiling_run": cold_run}
     result["moco"]["objective_terms"] = moco[0].get("objective_terms")
     result["symmuscle"]["objective_terms"] = ours[0]["objective_terms"]
     result["speedup_moco_solve_over_symmuscle_build_and_solve"] = \

@@ -30,6 +30,10 @@ from typing import TYPE_CHECKING
 
 import casadi as ca
 
+from symmuscle.evaluation import Symbolic
+
+from .transcriptions import point_inputs
+
 if TYPE_CHECKING:
     from .nlp import TranscribedNLP
     from .settings import SolverSettings
@@ -72,19 +76,12 @@ def point_functions(residual: ca.Function, hessian: bool = True) -> PointFunctio
     return functions
 
 
-def stacked_inputs(nlp: TranscribedNLP) -> ca.GenericExpressionCommon:
+def stacked_inputs(nlp: TranscribedNLP) -> Symbolic:
     """``V``: the residual's inputs at the residual points, one column per
     point, rows in the residual's input order (as the transcription's
     mapped call passes them)."""
     disc = nlp.disc
-    points, p = disc.residual_points, disc.residual_parameters
-    kind = nlp.symbols
-    columns = [[pt.xdot for pt in points], [pt.x for pt in points],
-               [pt.z for pt in points], [pt.u for pt in points]]
-    rows = [ca.horzcat(*[kind(part) for part in column]) for column in columns]
-    rows.append(ca.repmat(kind(p), 1, len(points)))
-    rows.append(ca.horzcat(*[kind(pt.t) for pt in points]))
-    return ca.vertcat(*rows)
+    return ca.vertcat(*point_inputs(disc.residual_points, disc.residual_parameters))
 
 
 def residual_rows(nlp: TranscribedNLP) -> tuple[int, int]:

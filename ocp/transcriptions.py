@@ -61,13 +61,19 @@ def map_over_points(function: ca.Function, points: list[Point], p: Value
                     ) -> list[Symbolic]:
     """``function(xdot, x, z, u, p, t)`` at every point, as one mapped call;
     returns its outputs, one column per point (SX or MX, as ``p``)."""
+    mapped = function.map(len(points), "serial")
+    values = mapped(*point_inputs(points, p))
+    return list(values) if isinstance(values, (list, tuple)) else [values]
+
+
+def point_inputs(points: list[Point], p: Value) -> list[Symbolic]:
+    """The inputs ``xdot, x, z, u, p, t`` at ``points``, one column per
+    point (SX or MX, as ``p``)."""
     kind = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
     stack = lambda parts: ca.horzcat(*[kind(part) for part in parts])  # noqa: E731
-    mapped = function.map(len(points), "serial")
-    values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
-                    stack(pt.z for pt in points), stack(pt.u for pt in points),
-                    ca.repmat(p, 1, len(points)), stack(pt.t for pt in points))
-    return list(values) if isinstance(values, (list, tuple)) else [values]
+    return [stack(pt.xdot for pt in points), stack(pt.x for pt in points),
+            stack(pt.z for pt in points), stack(pt.u for pt in points),
+            ca.repmat(p, 1, len(points)), stack(pt.t for pt in points)]
 
 
 @dataclass
