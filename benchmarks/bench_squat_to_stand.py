@@ -111,7 +111,8 @@ def run_moco(python, model_path, intervals):
 
 
 def median(runs, key):
-    return statistics.median(run[key] for run in runs if key in run)
+    values = [run[key] for run in runs if key in run]
+    return statistics.median(values) if values else None
 
 
 def comparison(ours, moco, model_path, intervals):
@@ -238,7 +239,7 @@ def main():
     print(f"Moco:      {m['median_solve_wall_s']:.1f} s (median of {len(moco)}"
           f"{', recorded' if recorded else ''}), {m['iterations']} iterations, objective "
           f"{m['objective']:.7f}, t_f {m['final_time']:.7f} s"
-          + (f", peak {m['median_peak_rss_mb']:.0f} MB" if "median_peak_rss_mb" in m
+          + (f", peak {m['median_peak_rss_mb']:.0f} MB" if m.get("median_peak_rss_mb")
              and not recorded else ""))
     print(f"speed-up {result['speedup_moco_solve_over_symmuscle_build_and_solve']:.1f}x; "
           f"objective {result['objective_relative_difference']:+.2e}, final time "
