@@ -23,6 +23,12 @@ https://github.com/stanfordnmbl/mocopaper.  Usage::
     python benchmarks/bench_squat_to_stand.py MODEL --repeat 3 \\
         --moco-python /work/opensim-venv/bin/python --moco-repeat 1
 
+Our solves use :data:`FASTEST` (``derivatives='pointwise'``, 2 threads);
+``--compile`` adds ``compiled=True`` (its first, compiling run is timed
+and recorded too; ``--cold`` compiles in every run), ``--threads`` sets
+the threads and ``--automatic-derivatives`` solves with ``solve()``'s
+defaults.
+
 Without ``--moco-python``, Moco's numbers are read from
 ``benchmarks/results/moco_squat_to_stand.json`` (``--moco-result``), a
 solve recorded earlier on the same machine.  Writes
@@ -48,17 +54,19 @@ ROOT = os.path.dirname(HERE)
 MOCO_RESULT = os.path.join(HERE, "results", "moco_squat_to_stand.json")
 
 
-#: The fastest solver settings measured (README, "The race on a real model"):
-#: the residual's sparse per-point derivatives, compiled, on 2 threads.
-FASTEST = {"derivatives": "pointwise", "compiled": True, "threads": 2}
+#: The fastest solver settings measured, a first run included (README, "The
+#: race on a real model"): the residual's sparse per-point derivatives on 2
+#: threads, not compiled (compiling costs minutes once, and did not pay
+#: reliably on the loaded machine).
+FASTEST = {"derivatives": "pointwise", "compiled": False, "threads": 2}
 
 
 def solver_options(args):
     """The ``solve`` keywords of the command line: :data:`FASTEST` unless
-    ``--automatic-derivatives``; ``--threads`` and ``--no-compile`` adjust."""
+    ``--automatic-derivatives``; ``--threads`` and ``--compile`` adjust."""
     if args.automatic_derivatives:
         return {}
-    return {**FASTEST, "threads": args.threads, "compiled": not args.no_compile}
+    return {**FASTEST, "threads": args.threads, "compiled": args.compile}
 
 
 def solve_once(model_path, intervals, options):
@@ -168,11 +176,13 @@ def main():
                              "of solve()) instead of the fastest settings")
     parser.add_argument("--threads", type=int, default=FASTEST["threads"],
                         help="threads of the per-point derivatives (default 2)")
-    parser.add_argument("--no-compile", action="store_true",
-                        help="evaluate the per-point derivatives in CasADi's virtual machine")
+    parser.add_argument("--compile", action="store_true",
+                        help="evaluate the per-point derivatives as compiled C (compiled once, "
+                             "in a first run that is timed too, then cached)")
     parser.add_argument("--cold", action="store_true",
-                        help="compile in every run (an empty cache each time): the first-run "
-                             "cost; default: a cache warmed by one untimed run")
+                        help="with --compile: compile in every run (an empty cache each "
+                             "time); default: one first run compiles (recorded apart) and the "
+                             "repeats load its library")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     model_path = os.path.abspath(args.model)
@@ -187,7 +197,7 @@ def main():
             json.dump(solve_once(model_path, args.intervals, options), fh)
         return
     flags = [*(["--automatic-derivatives"] if args.automatic_derivatives else []),
-             "--threads", str(args.threads), *(["--no-compile"] if args.no_compile else [])]
+             "--threads", str(args.threads), *(["--compile"] if args.compile else [])]
     compiled = options.get("compiled", False)
     cache = tempfile.TemporaryDirectory(prefix="symmuscle-cache-")
     cold_run = None

@@ -211,5 +211,9 @@ def compiled_point_functions(residual: ca.Function, hessian: bool = True,
     loaded = [ca.external(function, library) for function in _NAMES[:1 + hessian]]
     compiled = PointFunctions(*loaded)
     if reference is not None:
-        _check(compiled, reference)
+        try:
+            _check(compiled, reference)
+        except RuntimeError:
+            os.remove(library)                 # never load a wrong library again
+            raise
     return compiled
