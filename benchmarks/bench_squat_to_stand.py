@@ -23,6 +23,12 @@ https://github.com/stanfordnmbl/mocopaper.  Usage::
     python benchmarks/bench_squat_to_stand.py MODEL --repeat 3 \\
         --moco-python /work/opensim-venv/bin/python --moco-repeat 1
 
+Our solves use :data:`FASTEST` (``derivatives='pointwise'``, 2 threads);
+``--compile`` adds ``compiled=True`` (its first, compiling run is timed
+and recorded too; ``--cold`` compiles in every run), ``--threads`` sets
+the threads and ``--automatic-derivatives`` solves with ``solve()``'s
+defaults.
+
 Without ``--moco-python``, Moco's numbers are read from
 ``benchmarks/results/moco_squat_to_stand.json`` (``--moco-result``), a
 solve recorded earlier on the same machine.  Writes
@@ -48,7 +54,22 @@ ROOT = os.path.dirname(HERE)
 MOCO_RESULT = os.path.join(HERE, "results", "moco_squat_to_stand.json")
 
 
-def solve_once(model_path, intervals):
+#: The fastest solver settings measured, a first run included (README, "The
+#: race on a real model"): the residual's sparse per-point derivatives on 2
+#: threads, not compiled (compiling costs minutes once, and did not pay
+#: reliably on the loaded machine).
+FASTEST = {"derivatives": "pointwise", "compiled": False, "threads": 2}
+
+
+def solver_options(args):
+    """The ``solve`` keywords of the command line: :data:`FASTEST` unless
+    ``--automatic-derivatives``; ``--threads`` and ``--compile`` adjust."""
+    if args.automatic_derivatives:
+        return {}
+    return {**FASTEST, "threads": args.threads, "compiled": args.compile}
+
+
+def solve_once(model_path, intervals, options):
     """One build + solve in this process; the numbers and the trajectory."""
     start = time.perf_counter()
     from ocp.squat_to_stand import (TOLERANCE, squat_to_stand_problem, trajectory_of,
@@ -57,7 +78,7 @@ def solve_once(model_path, intervals):
     problem = squat_to_stand_problem(model_path, intervals=intervals)
     setup = time.perf_counter() - start
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, constraint_tolerance=TOLERANCE,
-                             raise_on_failure=False)
+                             raise_on_failure=False, **options)
     stats = solution.stats
     return {"final_time": solution.t_final, "objective": solution.objective,
             "objective_terms": weighted_terms(problem, solution.goals), "iterations": solution.iterations,
@@ -68,14 +89,18 @@ def solve_once(model_path, intervals):
             "in_process_s": time.perf_counter() - start,
             "function_evaluation_s": {key[len("t_wall_"):]: value for key, value in stats.items()
                                       if key.startswith("t_wall_nlp")},
-            "solution": trajectory_of(solution, problem)}
+            "options": options, "solution": trajectory_of(solution, problem)}
 
 
-def run_ours(model_path, intervals):
+def run_ours(model_path, intervals, flags, cache_dir=None):
+    """One solve in a fresh process; with ``cache_dir``, compiled code is
+    cached there (a new empty directory: a cold run that compiles)."""
+    if cache_dir is not None:
+        os.environ["SYMMUSCLE_CACHE_DIR"] = cache_dir      # inherited by the child
     with tempfile.TemporaryDirectory() as scratch:
         path = os.path.join(scratch, "run.json")
         wall, rss = run_measured([sys.executable, os.path.abspath(__file__), model_path,
-                                  "--child", path, "--intervals", str(intervals)])
+                                  "--child", path, "--intervals", str(intervals), *flags])
         with open(path) as fh:
             result = json.load(fh)
     result["process_wall_s"], result["peak_rss_mb"] = wall, rss
@@ -94,7 +119,8 @@ def run_moco(python, model_path, intervals):
 
 
 def median(runs, key):
-    return statistics.median(run[key] for run in runs if key in run)
+    values = [run[key] for run in runs if key in run]
+    return statistics.median(values) if values else None
 
 
 def comparison(ours, moco, model_path, intervals):
@@ -145,6 +171,18 @@ def main():
                         help="Moco's recorded solve used without --moco-python")
     parser.add_argument("--intervals", type=int, default=50)
     parser.add_argument("--out", default=os.path.join(HERE, "results", "squat_to_stand.json"))
+    parser.add_argument("--automatic-derivatives", action="store_true",
+                        help="solve with CasADi's derivatives of the whole NLP (the default "
+                             "of solve()) instead of the fastest settings")
+    parser.add_argument("--threads", type=int, default=FASTEST["threads"],
+                        help="threads of the per-point derivatives (default 2)")
+    parser.add_argument("--compile", action="store_true",
+                        help="evaluate the per-point derivatives as compiled C (compiled once, "
+                             "in a first run that is timed too, then cached)")
+    parser.add_argument("--cold", action="store_true",
+                        help="with --compile: compile in every run (an empty cache each "
+                             "time); default: one first run compiles (recorded apart) and the "
+                             "repeats load its library")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
     model_path = os.path.abspath(args.model)
@@ -153,13 +191,25 @@ def main():
     for name in ("repeat", "moco_repeat", "intervals"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be a positive integer")
+    options = solver_options(args)
     if args.child:
         with open(args.child, "w") as fh:
-            json.dump(solve_once(model_path, args.intervals), fh)
+            json.dump(solve_once(model_path, args.intervals, options), fh)
         return
+    flags = [*(["--automatic-derivatives"] if args.automatic_derivatives else []),
+             "--threads", str(args.threads), *(["--compile"] if args.compile else [])]
+    compiled = options.get("compiled", False)
+    cache = tempfile.TemporaryDirectory(prefix="symmuscle-cache-")
+    cold_run = None
+    if compiled and not args.cold:           # warms the cache: what a first run costs
+        cold_run = run_ours(model_path, args.intervals, flags, cache.name)
+        cold_run.pop("solution")
+        print(f"symmuscle first run (compiles): {cold_run['build_and_solve_s']:.1f} s, "
+              f"build {cold_run['build_s']:.1f} s", flush=True)
     ours, moco = [], []
     for k in range(args.repeat):
-        ours.append(run_ours(model_path, args.intervals))
+        cache_dir = tempfile.mkdtemp(dir=cache.name) if args.cold else cache.name
+        ours.append(run_ours(model_path, args.intervals, flags, cache_dir if compiled else None))
         print(f"symmuscle run {k + 1}/{args.repeat}: {ours[-1]['build_and_solve_s']:.1f} s, "
               f"{ours[-1]['iterations']} iterations, objective {ours[-1]['objective']:.7f}",
               flush=True)
@@ -172,13 +222,17 @@ def main():
     if recorded:
         with open(args.moco_result) as fh:
             moco = [json.load(fh)]
+    cache.cleanup()
     result = {"model": os.path.basename(model_path), "intervals": args.intervals,
+              "solve_options": options, "compiled_cache": ("cold: compiled in every run"
+                                                           if args.cold else "warm")
+              if compiled else None,
               "repeats": args.repeat, "machine": f"{os.cpu_count()} cores, shared (loaded)",
               "symmuscle": summary(ours, ("build_and_solve_s", "build_s", "solve_s",
                                           "process_wall_s", "peak_rss_mb")),
               "moco": summary(moco, ("solve_wall_s", "setup_wall_s", "process_wall_s",
                                      "peak_rss_mb")),
-              "moco_from_recorded_result": recorded}
+              "moco_from_recorded_result": recorded, "symmuscle_first_compiling_run": cold_run}
     result["moco"]["objective_terms"] = moco[0].get("objective_terms")
     result["symmuscle"]["objective_terms"] = ours[0]["objective_terms"]
     result["speedup_moco_solve_over_symmuscle_build_and_solve"] = \
@@ -195,7 +249,7 @@ def main():
     print(f"Moco:      {m['median_solve_wall_s']:.1f} s (median of {len(moco)}"
           f"{', recorded' if recorded else ''}), {m['iterations']} iterations, objective "
           f"{m['objective']:.7f}, t_f {m['final_time']:.7f} s"
-          + (f", peak {m['median_peak_rss_mb']:.0f} MB" if "median_peak_rss_mb" in m
+          + (f", peak {m['median_peak_rss_mb']:.0f} MB" if m.get("median_peak_rss_mb")
              and not recorded else ""))
     print(f"speed-up {result['speedup_moco_solve_over_symmuscle_build_and_solve']:.1f}x; "
           f"objective {result['objective_relative_difference']:+.2e}, final time "

@@ -120,13 +120,10 @@ def residual_rows(disc: Discretization, equations: int) -> tuple[int, int, int] 
     equations)``, the residual's ``equations`` rows at each point stacked
     point after point; ``None`` if the transcription has no residual
     block."""
-    if not disc.residual_points or not disc.constraints or equations == 0:
+    rows = disc.residual_rows()
+    if rows is None or equations == 0:
         return None
-    points = len(disc.residual_points)
-    if disc.constraints[-1].numel() != points * equations:
-        return None
-    first = sum(c.numel() for c in disc.constraints[:-1])
-    return first, points, equations
+    return rows[0], len(disc.residual_points), equations
 
 
 def constraint_nominal_values(jacobian: ca.DM, variable_nominal: ArrayLike,

@@ -61,13 +61,19 @@ def map_over_points(function: ca.Function, points: list[Point], p: Value
                     ) -> list[Symbolic]:
     """``function(xdot, x, z, u, p, t)`` at every point, as one mapped call;
     returns its outputs, one column per point (SX or MX, as ``p``)."""
+    mapped = function.map(len(points), "serial")
+    values = mapped(*point_inputs(points, p))
+    return list(values) if isinstance(values, (list, tuple)) else [values]
+
+
+def point_inputs(points: list[Point], p: Value) -> list[Symbolic]:
+    """The inputs ``xdot, x, z, u, p, t`` at ``points``, one column per
+    point (SX or MX, as ``p``)."""
     kind = type(p) if isinstance(p, (ca.SX, ca.MX)) else ca.MX
     stack = lambda parts: ca.horzcat(*[kind(part) for part in parts])  # noqa: E731
-    mapped = function.map(len(points), "serial")
-    values = mapped(stack(pt.xdot for pt in points), stack(pt.x for pt in points),
-                    stack(pt.z for pt in points), stack(pt.u for pt in points),
-                    ca.repmat(p, 1, len(points)), stack(pt.t for pt in points))
-    return list(values) if isinstance(values, (list, tuple)) else [values]
+    return [stack(pt.xdot for pt in points), stack(pt.x for pt in points),
+            stack(pt.z for pt in points), stack(pt.u for pt in points),
+            ca.repmat(p, 1, len(points)), stack(pt.t for pt in points)]
 
 
 @dataclass
@@ -80,6 +86,23 @@ class Discretization:
     points: list = field(default_factory=list)
     residual_points: list = field(default_factory=list)  # points where F = 0 holds
     symbols: type = ca.SX                            # casadi.SX or casadi.MX
+    #: the residual's constraint (one of ``constraints``), its values (one
+    #: column per point), the function and parameters it was mapped with
+    #: (:mod:`ocp.pointwise` differentiates it)
+    residual: object = None
+    residual_values: object = None
+    residual_function: object = None
+    residual_parameters: object = None
+
+    def residual_rows(self) -> tuple[int, int] | None:
+        """The first and one-past-last rows of the residual's constraint among
+        the stacked ``constraints`` (points after points, each point's
+        equations together); ``None`` without residual points."""
+        if self.residual is None:
+            return None
+        index = next(i for i, c in enumerate(self.constraints) if c is self.residual)
+        start = sum(c.numel() for c in self.constraints[:index])
+        return start, start + self.residual.numel()
 
     def variable(self, kind: str, n: int, tau: float, name: str) -> Symbolic:
         """A new block of ``n`` decision variables of ``kind`` at normalized time ``tau``."""
@@ -97,7 +120,10 @@ class Discretization:
         points = self.residual_points
         if not points:
             return
-        self.equal(ca.vec(map_over_points(dae.residual_function(), points, p)[0]))
+        self.residual_function, self.residual_parameters = dae.residual_function(), p
+        self.residual_values = map_over_points(self.residual_function, points, p)[0]
+        self.residual = ca.vec(self.residual_values)
+        self.equal(self.residual)
 
 
 #: Largest (points x residual instructions) for which ``symbols='auto'`` builds in SX.
