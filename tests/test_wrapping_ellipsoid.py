@@ -8,7 +8,10 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
+from geodesic_support import shortest_path_by_shooting
 from paths_support import HingeChain, central_difference
 from test_wrapping import DATA, FreePoints, evaluate, transition, wrapped_in_opensim
 from symmuscle.model import (MultiPointSpring, PathPoint, RigidEllipsoid, RigidSphere,
@@ -46,11 +49,11 @@ CONFIGURATIONS = [((-0.08, 0.01, 0.02), (0.07, 0.02, -0.03)),
 
 
 def test_solve_has_converged():
-    """The default truncation (6 Chebyshev terms, 16 nodes, 6 Newton steps) against a
-    much finer solve."""
+    """The default truncation (6 polynomial terms, 16 nodes) against a much finer
+    solve."""
     default = segment(RigidEllipsoid("e", DIMENSIONS))
     finer = RigidEllipsoid("e", DIMENSIONS)
-    finer.modes, finer.nodes, finer.iterations = 10, 32, 12
+    finer.modes, finer.nodes = 10, 32
     finer = segment(finer)
     for p1, p2 in CONFIGURATIONS:
         ours, straight, wraps = default(p1, p2)
@@ -62,13 +65,15 @@ def test_solve_has_converged():
                                   "ellipsoid"], ids=lambda c: c["name"])
 def test_wraps_where_opensim_does(case):
     """OpenSim's WrapEllipsoid (a planar cut and 1 mm chords, not a geodesic): the same
-    wrap status everywhere; unconstrained, our path is up to 0.4 mm shorter except in
-    one pose with the end points nearly opposite each other (seen from the centre),
-    where our solve, started from the scaled great circle, stays on a route 4.2 mm
-    longer than OpenSim's.  With quadrant -y OpenSim puts the path on another side in
-    three poses (its ellipsoid applies the quadrant differently), and returns NaN in
+    wrap status everywhere; unconstrained, our path is up to 0.13 mm shorter or at
+    most 1.6e-7 m longer (OpenSim's chords lie inside the surface, so its polyline
+    can be shorter than the curve it samples) except in one pose with the end
+    points nearly opposite each other (seen from the centre), where our geodesic,
+    reached from the scaled great circle, takes a route 8.8 mm longer than
+    OpenSim's.  With quadrant -y OpenSim puts the path on another side in three
+    poses (its ellipsoid applies the quadrant differently), and returns NaN in
     one."""
-    longer = {"ellipsoid all": {18: 4.3e-3}, "ellipsoid -y": {4: 0.03, 27: 0.05, 38: 0.05}}
+    longer = {"ellipsoid all": {18: 8.9e-3}, "ellipsoid -y": {4: 0.03, 27: 0.052, 38: 0.05}}
     for k, (pose, opensim, ours) in enumerate(evaluate(case)):
         straight = float(np.linalg.norm(np.subtract(*pose["points"])))
         assert (ours > straight + 1e-12) == wrapped_in_opensim(pose), k
@@ -79,7 +84,7 @@ def test_wraps_where_opensim_does(case):
         elif k in longer[case["name"]]:
             assert 0 < ours - opensim <= longer[case["name"]][k], k
         else:
-            assert -4.2e-4 <= ours - opensim <= 1e-9, k
+            assert -1.3e-4 <= ours - opensim <= 1.6e-7, k
 
 
 def test_length_is_c1_across_the_wrap_onset():
@@ -113,30 +118,112 @@ def test_bad_dimensions_are_rejected():
 
 
 
-def test_the_solve_is_one_call_per_meeting_with_the_values_of_the_inlined_solve():
+def test_the_solve_is_one_call_per_meeting_with_derivatives_of_the_length():
     """A segment over an ellipsoid and a cylinder is solved by Gauss-Seidel sweeps
     that meet the ellipsoid once per sweep (3 times here); each meeting is one
-    call of the surface's wrap function, so the path stays small (inlined: about
-    4.5e5 nodes per meeting), with the same length and moment arm as the
-    inlined solve."""
+    call of the surface's wrap function, so the path stays small, and the
+    gradient of its length (through the calls' implicit derivatives) is the
+    length's central difference."""
     from symmuscle.model import RigidCylinder
 
-    def length_function(ellipsoid):
-        points = FreePoints(2)
-        spring = MultiPointSpring("path", points=points.points)
-        spring.multi_wrap_sweeps = 2
-        spring.add_wrappable(ellipsoid)
-        spring.add_wrappable(RigidCylinder("c", 0.01, 0.5, translation=(-0.05, 0.1, 0.0)))
-        length = spring.path_length(points)
-        return ca.Function("f", [points.x], [length, ca.jacobian(length, points.x)])
-
-    called = length_function(RigidEllipsoid("e", DIMENSIONS))
-    inlined_surface = RigidEllipsoid("e", DIMENSIONS)
-    inlined_surface.wrap_local = inlined_surface._solve
-    inlined = length_function(inlined_surface)
-    assert called.n_nodes() < 20000 < inlined.n_nodes() / 20
+    points = FreePoints(2)
+    spring = MultiPointSpring("path", points=points.points)
+    spring.multi_wrap_sweeps = 2
+    spring.add_wrappable(RigidEllipsoid("e", DIMENSIONS))
+    spring.add_wrappable(RigidCylinder("c", 0.01, 0.5, translation=(-0.05, 0.1, 0.0)))
+    length = spring.path_length(points)
+    f = ca.Function("f", [points.x], [length, ca.jacobian(length, points.x)])
+    assert f.n_nodes() < 20000
     x = np.column_stack([(0.1, -0.2, 0.0), (-0.1, 0.2, 0.01)])
-    ours, theirs = called(x), inlined(x)
-    assert float(ours[0]) > np.linalg.norm(x[:, 1] - x[:, 0]) + 1e-3      # it wraps
-    assert float(ours[0]) == pytest.approx(float(theirs[0]), abs=1e-15)
-    np.testing.assert_allclose(np.array(ours[1]), np.array(theirs[1]), rtol=0, atol=1e-13)
+    value, gradient = (np.array(v) for v in f(x))
+    assert value.item() > np.linalg.norm(x[:, 1] - x[:, 0]) + 1e-3      # it wraps
+    h = 1e-6
+    for i in range(6):
+        step = h * np.eye(6)[i].reshape(2, 3).T
+        difference = (float(f(x + step)[0]) - float(f(x - step)[0])) / (2 * h)
+        assert gradient.ravel(order="F")[i] == pytest.approx(difference, abs=1e-8)
+
+
+# -- the solve: optimality, an independent computation, implicit derivatives -------------
+def solved(surface, p1, p2):
+    """Outputs of the surface's wrap function as NumPy arrays, by name."""
+    out = surface.wrap_function()(p1, p2)
+    names = surface.wrap_function().name_out()
+    return {name: np.array(value).ravel() for name, value in zip(names, out)}
+
+
+def assert_optimal_and_shortest(surface, p1, p2, tolerance=1e-9):
+    """The solution's optimality conditions (tangent straight parts leaving along
+    the surface curve, stationarity), and its length against shooting with the
+    geodesic equation (tests/geodesic_support.py)."""
+    out = solved(surface, p1, p2)
+    D = surface.dimensions
+    assert out["residual"][0] <= 1e-13
+    for p, r in ((p1, out["r1"]), (p2, out["r2"])):
+        assert np.sum((r / D) ** 2) == pytest.approx(1, abs=1e-14)        # on the surface
+        assert np.dot(r / D, np.asarray(p) / D) == pytest.approx(1, abs=1e-12)   # tangent
+    length, r1, r2, arc = shortest_path_by_shooting(p1, p2, D, out["r1"], out["arc"][0])
+    assert out["wrapped"][0] == pytest.approx(length, abs=tolerance)
+    np.testing.assert_allclose(out["r1"], r1, atol=1e-6)
+    np.testing.assert_allclose(out["r2"], r2, atol=1e-6)
+    return out
+
+
+# arm26's BIClong over its humeral-head ellipsoid at shoulder 0.3, elbow 1.5 (end points
+# in the ellipsoid's frame): the former solve, a minimisation of the length over the
+# free curve, stalled here (the tangency is degenerate as a condition of stationarity)
+# and returned 0.0376586 m, shorter than the geodesic, its straight part cutting
+# through the surface
+STALL = ((0.011745455397231496, -0.007655059166888183, 0.017741412448881378),
+         (-0.0031765727153984687, -0.01942309418969696, -0.012231524757034349))
+
+
+def test_the_formerly_stalling_pose_is_solved():
+    surface = RigidEllipsoid("BIClonghh", (0.025, 0.02, 0.02), quadrant="-y")
+    out = assert_optimal_and_shortest(surface, *STALL, tolerance=1e-13)
+    assert out["wrapped"][0] == pytest.approx(0.0377333796254718, abs=1e-13)
+
+
+semi_axis = st.floats(0.01, 0.05)
+direction = st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: np.linalg.norm(v) > 0.2)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(st.tuples(semi_axis, semi_axis, semi_axis), direction, direction,
+       st.floats(1.1, 3.0), st.floats(1.1, 3.0))
+def test_solution_is_the_geodesic_for_random_poses(dimensions, u1, offset, d1, d2):
+    """Ellipsoids with axis ratios up to 2.5 (arm26's: 1.25), end points 1.1 to 3
+    times the surface's distance from the centre in their directions, the second
+    roughly opposite the first."""
+    D = np.array(dimensions)
+    assume(D.max() / D.min() <= 2.5)
+    u1 = np.asarray(u1) / np.linalg.norm(u1)
+    u2 = -u1 + 0.6 * np.asarray(offset)
+    p1, p2 = (d * u / np.linalg.norm(u / D) for d, u in ((d1, u1), (d2, u2)))
+    surface = RigidEllipsoid("e", D)
+    out = solved(surface, p1, p2)
+    assume(out["mandatory"][0])
+    assert_optimal_and_shortest(surface, p1, p2)
+
+
+def test_derivatives_match_finite_differences():
+    """First derivatives of the length and tangent points (implicit, through the
+    rootfinder) and second derivatives of the length, against central differences."""
+    surface = RigidEllipsoid("e", DIMENSIONS)
+    p = ca.SX.sym("p", 6)
+    out = surface.wrap_function()(p[:3], p[3:])
+    value = ca.vertcat(out[1], out[4], out[5])
+    gradient = ca.gradient(out[1], p)
+    f = ca.Function("f", [p], [value, ca.jacobian(value, p), gradient, ca.jacobian(gradient, p)])
+    for p1, p2 in CONFIGURATIONS:
+        x = np.concatenate([p1, p2])
+        _, jacobian, g, hessian = (np.array(v) for v in f(x))
+        h = 1e-6
+        for i in range(6):
+            step = h * np.eye(6)[i]
+            plus, minus = f(x + step), f(x - step)
+            np.testing.assert_allclose(jacobian[:, i], np.array(plus[0] - minus[0]).ravel()
+                                       / (2 * h), rtol=0, atol=2e-7)
+            np.testing.assert_allclose(hessian[:, i], np.array(plus[2] - minus[2]).ravel()
+                                       / (2 * h), rtol=0, atol=2e-5)
+        assert np.abs(hessian).max() > 1                                  # not trivially 0

@@ -1,42 +1,58 @@
 """Wrapping over an ellipsoid: :class:`RigidEllipsoid` (OpenSim's WrapEllipsoid,
 ArtiSynth's RigidEllipsoid as a wrappable).
 
-There is no closed form for the shortest path over an ellipsoid, so it is found
-by a smooth, fixed-length Newton solve that stays one CasADi expression:
+There is no closed form for the shortest path over an ellipsoid; it is found as
+the stationary point of a smooth, regular problem:
 
 * Scaling by the semi-axes maps the ellipsoid onto the unit sphere; there the
   sphere's closed form (:class:`~symmuscle.model.wrapping.GreatCircleWrap`)
   decides whether the segment wraps (exactly: a segment crosses the ellipsoid iff
   its image crosses the sphere), which way round (the quadrant rule of the sphere,
   unchanged by the scaling) and gives the starting path: a great-circle arc in the
-  plane spanned by ``e1``, ``e2`` with normal ``n``.
-* The surface part of the path is the curve
+  plane spanned by ``e1``, ``e2`` with normal ``n``, from angle ``psi1`` to ``psi2``.
+* A straight part is tangent to the ellipsoid iff its image is tangent to the
+  sphere: the tangent points seen from the scaled end point ``q`` lie on a circle
+  (centre ``q / |q|^2``, radius ``sqrt(1 - 1/|q|^2)``, in the plane normal to
+  ``q``).  Each tangent point is one angle ``beta`` on its circle (0 at the
+  sphere's tangent point), so tangency holds by construction.
+* Between the tangent points the path is the surface curve
   ``x(s) = D u(s) / |u(s)|``, ``u = cos psi(s) e1 + sin psi(s) e2 + w(s) n``,
-  ``s`` in [0, 1], with ``psi`` linear between the tangent-point angles
-  ``psi1``, ``psi2`` and the out-of-plane offset
-  ``w(s) = w0 (1 - s) + w1 s + sum_k c_k sin(k pi s)`` (``modes`` terms).  The
-  length ``|p1 - x(0)| + integral |x'(s)| ds + |x(1) - p2|`` (Gauss-Legendre,
-  ``nodes`` points) is minimised over (psi1, psi2, w0, w1, c_1..c_modes) by
-  ``iterations`` Newton steps, each the better of a full and a half step.
+  ``s`` in [0, 1], with ``psi`` linear and ``w`` linear between the tangent
+  points' values plus ``modes`` polynomial terms ``c_k (T_{k+1} - T_{(k+1) mod 2})
+  (2 s - 1)`` (Chebyshev differences, zero at both ends).
+* The unknowns ``v = (beta1, beta2, c_1..c_modes)`` make the length
+  ``|r1 - p1| + integral |x'(s)| ds + |p2 - r2|`` (Gauss-Legendre, ``nodes``
+  points) stationary: ``dL/dv = 0``.  This system is regular at a geodesic (the
+  tangency conditions, degenerate as conditions of stationarity, are built in),
+  so Newton converges quadratically and the implicit-function theorem gives the
+  derivatives: ``dv/dp = -(d2L/dv2)^-1 d2L/dv dp``.  A penalty of
+  ``1e-10 mean(D) sum c_k^2`` keeps it regular where the arc vanishes (at the
+  wrap onset), changing a wrapped length by less than rounding.
 
-On a sphere the solve starts at the optimum and returns the closed form.  The
-default truncation agrees with a much finer solve to 1e-9 m in the tests.  The
-solve (about 4.5e5 SX nodes) is one never-inlined CasADi function per surface
-(:meth:`RigidEllipsoid.wrap_function`), so a path holds one call node per
-segment it tries on the surface: OpenSim's arm26 TRIlong (a cylinder, this
-ellipsoid and another cylinder on one segment, 13 Gauss-Seidel sweeps) has
-4e4 nodes instead of 2.5e7, and the whole arm26 model's DAE builds in about
-15 s.  The result is a *local* shortest path, the one reached from the
-scaled great circle: with the end points nearly opposite each other seen from
-the centre, a shorter route round another side may exist (4.2 mm shorter in one
-of OpenSim's reference poses).
+The solve: ``iterations`` Newton steps from the sphere's path, each step scaled
+down so no unknown changes by more than ``max_step`` (a trust region that
+keeps the curve from running off towards the poles of the start plane), then
+CasADi's ``fast_newton`` rootfinder (``newton_iterations`` at most, to
+``tolerance`` on ``|dL/dv| / mean(D)``).  Derivatives are the rootfinder's,
+implicit; none is taken through the iterations (their result enters as a
+start only).  The surface's function (:meth:`RigidEllipsoid.wrap_function`) is
+never inlined: a path holds one call node per segment it tries on the
+surface, and its derivatives are calls of the function's derivatives.  Its
+``residual`` output reports the solve's final ``max |dL/dv| / mean(D)``.
+
+The result is the geodesic reached from the scaled great circle: with the end
+points nearly opposite each other seen from the centre, a shorter route round
+another side may exist (8.8 mm shorter in one of OpenSim's reference poses).
+Forced the long way round by a quadrant, the geodesic is a saddle of the length,
+which the stationarity conditions find as well.
 
 Differences from OpenSim 4.6, whose ellipsoid wrap is a planar cut through a
 heuristic surface point with a polyline of 1 mm chords (not reproducible to
 better than about a millimetre without porting its iterations): the wrap status
 agrees on all reference poses, and where both take the same route our length is
-the shorter (by up to 0.4 mm).  The quadrant follows the sphere's rule in the
-scaled space, whereas OpenSim's ellipsoid only moves its heuristic surface point
+the shorter (by up to 0.13 mm) or longer by at most 1.6e-7 m (OpenSim's chords
+cut inside the surface).  The quadrant follows the sphere's rule in the scaled
+space, whereas OpenSim's ellipsoid only moves its heuristic surface point
 to the active side, so with a quadrant the two can pass on different sides.
 OpenSim 4.6 returned NaN for one reference pose.
 """
@@ -52,37 +68,70 @@ import numpy as np
 from ..evaluation import Symbolic
 from .wrapping import GreatCircleWrap, SegmentWrap, WrapSurface, safe_norm
 
+#: layout of the solve's parameter vector: p1, p2, e1, e2, n, D (3 each), psi1, psi2
+_PARAMETERS = 20
+_SHAPE_PENALTY = 1e-10
+
+
+def _tangent_point(beta, q, psi_start, e1, e2, n):
+    """The tangent point seen from the scaled end point ``q`` at angle ``beta`` on
+    its tangent circle (0: the start's point at ``psi_start`` in the e1, e2
+    plane), and its curve coordinates (psi, w)."""
+    q2 = ca.dot(q, q)
+    centre = q / q2
+    radius = ca.sqrt(1 - 1 / q2)
+    along = ca.cos(psi_start) * e1 + ca.sin(psi_start) * e2
+    a = (along - centre) / radius
+    b = ca.cross(q / ca.sqrt(q2), a)
+    y = centre + radius * (ca.cos(beta) * a + ca.sin(beta) * b)
+    across = -ca.sin(psi_start) * e1 + ca.cos(psi_start) * e2
+    psi = psi_start + ca.atan2(ca.dot(y, across), ca.dot(y, along))
+    in_plane = ca.sqrt(ca.dot(y, e1) ** 2 + ca.dot(y, e2) ** 2)
+    return y, psi, ca.dot(y, n) / in_plane
+
 
 @functools.lru_cache(maxsize=None)
-def _curve_functions(modes: int, nodes: int):
-    """(length, (length, Newton step), point) of the path over the curve as CasADi
-    functions of (v, p1, p2, e1, e2, n, D)."""
-    v = ca.SX.sym("v", 4 + modes)
-    p1, p2, e1, e2, n, D = (ca.SX.sym(name, 3) for name in ("p1", "p2", "e1", "e2", "n", "D"))
+def _geodesic_functions(modes: int, nodes: int, max_step: float):
+    """(equations, step, finish) as CasADi functions of (v, parameters):
+    dL/dv / mean(D); the Newton step limited to ``max_step``; (length, r1, r2,
+    arc, max |equations|)."""
+    v = ca.SX.sym("v", 2 + modes)
+    parameters = ca.SX.sym("parameters", _PARAMETERS)
+    p1, p2, e1, e2, n, D = (parameters[3 * k:3 * k + 3] for k in range(6))
+    y1, psi1, w1 = _tangent_point(v[0], p1 / D, parameters[18], e1, e2, n)
+    y2, psi2, w2 = _tangent_point(v[1], p2 / D, parameters[19], e1, e2, n)
     s = ca.SX.sym("s")
-    psi = v[0] + (v[1] - v[0]) * s
-    # w as a Chebyshev series in t = 2 s - 1 (spectral convergence for smooth w)
     t = 2 * s - 1
-    previous, current = 1, t
-    w = v[2] + v[3] * t
-    for k in range(modes):
-        previous, current = current, 2 * t * current - previous
-        w += v[4 + k] * current
+    chebyshev = [1, t]
+    for _ in range(modes):
+        chebyshev.append(2 * t * chebyshev[-1] - chebyshev[-2])
+    w = w1 * (1 - s) + w2 * s
+    for k in range(1, modes + 1):
+        w += v[1 + k] * (chebyshev[k + 1] - chebyshev[(k + 1) % 2])
+    psi = psi1 + (psi2 - psi1) * s
     u = ca.cos(psi) * e1 + ca.sin(psi) * e2 + w * n
-    x = D * u / ca.norm_2(u)
-    speed = safe_norm(ca.jacobian(x, s))
-    point = ca.Function("point", [v, s, e1, e2, n, D], [x, speed])
+    speed = ca.Function("speed", [v, s, parameters],
+                        [safe_norm(ca.jacobian(D * u / ca.norm_2(u), s))])
     s_nodes, weights = np.polynomial.legendre.leggauss(nodes)
-    length = safe_norm(p1 - point(v, 0, e1, e2, n, D)[0]) + \
-        safe_norm(point(v, 1, e1, e2, n, D)[0] - p2)
+    arc = 0
     for node, weight in zip((s_nodes + 1) / 2, weights / 2):
-        length += weight * point(v, node, e1, e2, n, D)[1]
-    inputs = [v, p1, p2, e1, e2, n, D]
-    hessian, gradient = ca.hessian(length, v)
-    step = -ca.solve(hessian + 1e-12 * ca.DM.eye(v.numel()), gradient)
-    return (ca.Function("length", inputs, [length]),
-            ca.Function("newton", inputs, [length, step]),
-            point)
+        arc += weight * speed(v, node, parameters)
+    r1, r2 = D * y1, D * y2
+    length = safe_norm(r1 - p1) + arc + safe_norm(p2 - r2)
+    scale = (D[0] + D[1] + D[2]) / 3
+    # a vanishing arc leaves the shape undetermined: a tiny penalty on it keeps the
+    # system regular there (its effect on a wrapped length is below rounding)
+    objective = length + _SHAPE_PENALTY * scale * ca.sumsqr(v[2:])
+    hessian, gradient = ca.hessian(objective, v)
+    step = -ca.solve(hessian, gradient)
+    largest = ca.mmax(ca.fabs(step))
+    step = step * max_step / ca.fmax(largest, max_step)
+    inputs = [v, parameters]
+    equations = gradient / scale
+    return (ca.Function("geodesic_equations", inputs, [equations]),
+            ca.Function("geodesic_step", inputs, [step]),
+            ca.Function("geodesic", inputs,
+                        [length, r1, r2, arc, ca.mmax(ca.fabs(equations))]))
 
 
 class RigidEllipsoid(WrapSurface):
@@ -90,13 +139,17 @@ class RigidEllipsoid(WrapSurface):
     its frame, centred at its origin.
 
     ``RigidEllipsoid(name, dimensions, frame=None, translation=..., xyz_body_rotation=...,
-    quadrant="all")``.  ``modes``, ``nodes`` and ``iterations`` set the solve (see the
-    module docstring).
+    quadrant="all")``.  ``modes``, ``nodes``, ``iterations``, ``max_step``,
+    ``newton_iterations`` and ``tolerance`` set the solve (see the module
+    docstring).
     """
 
     modes = 6
     nodes = 16
     iterations = 6
+    max_step = 0.5
+    newton_iterations = 20
+    tolerance = 1e-13
 
     def __init__(self, name, dimensions, frame=None, translation=(0.0, 0.0, 0.0),
                  xyz_body_rotation=(0.0, 0.0, 0.0), quadrant="all", rotation=None):
@@ -115,31 +168,56 @@ class RigidEllipsoid(WrapSurface):
     def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
         """The wrap of the segment p1 -> p2 (surface frame), as one call of
         :meth:`wrap_function` (a single node in the path's expression)."""
-        return SegmentWrap(*self.wrap_function()(p1, p2))
+        return SegmentWrap(*self.wrap_function()(p1, p2)[:7])
 
     def wrap_function(self) -> ca.Function:
-        """``wrap(p1, p2) -> (straight, wrapped, mandatory, forced, r1, r2, arc)``
-        (see :class:`~symmuscle.model.wrapping.SegmentWrap`), built once per
-        surface and solve setting.  It is never inlined: a path that meets the
-        surface several times (candidate segments, the Gauss-Seidel sweeps of
-        several surfaces on one segment) holds one call node per meeting
-        instead of a copy of the solve (about 4.5e5 nodes each), and its
-        derivatives are calls of the function's derivatives."""
-        key = (tuple(self.dimensions), self.quadrant, self.modes, self.nodes, self.iterations)
+        """``wrap(p1, p2) -> (straight, wrapped, mandatory, forced, r1, r2, arc,
+        residual)`` (see :class:`~symmuscle.model.wrapping.SegmentWrap`; ``residual``:
+        the solve's final ``max |dL/dv| / mean(D)``, about 1e-16 when converged),
+        built once per surface and solve setting and never inlined."""
+        key = (tuple(self.dimensions), self.quadrant, self.modes, self.nodes, self.iterations,
+               self.max_step, self.newton_iterations, self.tolerance)
         if getattr(self, "_wrap_key", None) != key:
-            p1, p2 = ca.SX.sym("p1", 3), ca.SX.sym("p2", 3)
-            r = self._solve(p1, p2)
-            name = "ellipsoid_wrap_" + "".join(ch if ch.isalnum() else "_" for ch in self.name)
-            self._wrap = ca.Function(
-                name, [p1, p2], [r.straight, r.wrapped, r.mandatory, r.forced, r.r1, r.r2, r.arc],
-                ["p1", "p2"], ["straight", "wrapped", "mandatory", "forced", "r1", "r2", "arc"],
-                {"never_inline": True})
+            self._wrap = self._build_wrap_function()
             self._wrap_key = key
         return self._wrap
 
-    def _solve(self, p1, p2) -> SegmentWrap:
+    def _build_wrap_function(self) -> ca.Function:
+        label = "".join(ch if ch.isalnum() else "_" for ch in self.name)
+        equations, step, geodesic = _geodesic_functions(self.modes, self.nodes,
+                                                        float(self.max_step))
+        p1, p2 = ca.SX.sym("p1", 3), ca.SX.sym("p2", 3)
+        parameters, status = self._parameters(p1, p2)
+        setup = ca.Function(f"ellipsoid_setup_{label}", [p1, p2], [parameters, *status])
+        # the robust start: its derivatives are never taken (declared not
+        # differentiable), those of the solution come from the rootfinder
+        parameters = ca.SX.sym("parameters", _PARAMETERS)
+        v = ca.SX.zeros(2 + self.modes)
+        for _ in range(self.iterations):
+            v = v + step(v, parameters)
+        start = ca.Function(f"ellipsoid_start_{label}", [parameters], [v],
+                            {"is_diff_in": [False], "is_diff_out": [False]})
+        v = ca.SX.sym("v", 2 + self.modes)
+        solve = ca.rootfinder(f"ellipsoid_geodesic_{label}", "fast_newton",
+                              {"x": v, "p": parameters, "g": equations(v, parameters)},
+                              {"max_iter": int(self.newton_iterations),
+                               "abstol": float(self.tolerance), "abstolStep": 1e-300,
+                               "error_on_fail": False})
+        p1, p2 = ca.MX.sym("p1", 3), ca.MX.sym("p2", 3)
+        parameters, straight, mandatory, forced = setup(p1, p2)
+        solution = solve(start(parameters), parameters)
+        length, r1, r2, arc, residual = geodesic(solution, parameters)
+        wrapped = ca.if_else(ca.logic_or(mandatory, forced), length, straight)
+        return ca.Function(
+            f"ellipsoid_wrap_{label}", [p1, p2],
+            [straight, wrapped, mandatory, forced, r1, r2, arc, residual], ["p1", "p2"],
+            ["straight", "wrapped", "mandatory", "forced", "r1", "r2", "arc", "residual"],
+            {"never_inline": True})
+
+    def _parameters(self, p1, p2):
+        """(the solve's parameters, (straight, mandatory, forced)) for the segment
+        p1 -> p2; the sphere's path is v = 0."""
         D = ca.DM(self.dimensions)
-        # on the unit sphere of the scaled points: status, side and the starting path
         sphere = GreatCircleWrap(self, p1 / D, p2 / D, 1.0)
         wraps = ca.logic_or(sphere.mandatory, sphere.forced)
         # where it does not wrap, solve a stand-in problem (finite everywhere): in the
@@ -151,23 +229,8 @@ class RigidEllipsoid(WrapSurface):
         psi2 = ca.if_else(wraps, sphere.psi2, 2.8 - tangent)
         q1 = ca.if_else(wraps, p1, D * ca.DM([2, 0, 0]))
         q2 = ca.if_else(wraps, p2, D * ca.DM([2 * math.cos(2.8), 2 * math.sin(2.8), 0]))
-        n = ca.cross(e1, e2)
-        length_of, newton, point = _curve_functions(self.modes, self.nodes)
-        v = ca.vertcat(psi1, psi2, type(psi1).zeros(2 + self.modes))
-        for _ in range(self.iterations):
-            length, step = newton(v, q1, q2, e1, e2, n, D)
-            full = v + step
-            half = v + 0.5 * step
-            l_full, l_half = length_of(full, q1, q2, e1, e2, n, D), \
-                length_of(half, q1, q2, e1, e2, n, D)
-            best = ca.if_else(l_full <= l_half, full, half)
-            v = ca.if_else(ca.fmin(l_full, l_half) < length, best, v)
-        solved = length_of(v, q1, q2, e1, e2, n, D)
-        r1, r2 = point(v, 0, e1, e2, n, D)[0], point(v, 1, e1, e2, n, D)[0]
-        arc = solved - safe_norm(q1 - r1) - safe_norm(r2 - q2)
-        straight = safe_norm(p2 - p1)
-        return SegmentWrap(straight, ca.if_else(wraps, solved, straight),
-                           sphere.mandatory, sphere.forced, r1, r2, arc)
+        parameters = ca.vertcat(q1, q2, e1, e2, ca.cross(e1, e2), D, psi1, psi2)
+        return parameters, (safe_norm(p2 - p1), sphere.mandatory, sphere.forced)
 
     def __repr__(self):
         return f"RigidEllipsoid({self.name!r}, dimensions={self.dimensions.tolist()})"
