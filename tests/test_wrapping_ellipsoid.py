@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 
 from geodesic_support import shortest_path_by_shooting
 from paths_support import HingeChain, central_difference
-from test_wrapping import DATA, FreePoints, evaluate, transition, wrapped_in_opensim
+from test_wrapping import (DATA, FreePoints, evaluate, local, surface_of, transition,
+                           wrapped_in_opensim)
 from symmuscle.model import (MultiPointSpring, PathPoint, RigidEllipsoid, RigidSphere,
                              moment_arms)
 
@@ -67,13 +68,11 @@ def test_wraps_where_opensim_does(case):
     """OpenSim's WrapEllipsoid (a planar cut and 1 mm chords, not a geodesic): the same
     wrap status everywhere; unconstrained, our path is up to 0.13 mm shorter or at
     most 1.6e-7 m longer (OpenSim's chords lie inside the surface, so its polyline
-    can be shorter than the curve it samples) except in one pose with the end
-    points nearly opposite each other (seen from the centre), where our geodesic,
-    reached from the scaled great circle, takes a route 8.8 mm longer than
-    OpenSim's.  With quadrant -y OpenSim puts the path on another side in three
-    poses (its ellipsoid applies the quadrant differently), and returns NaN in
-    one."""
-    longer = {"ellipsoid all": {18: 8.9e-3}, "ellipsoid -y": {4: 0.03, 27: 0.052, 38: 0.05}}
+    can be shorter than the curve it samples).  With quadrant -y OpenSim puts the
+    path on another side in three poses (its ellipsoid applies the quadrant
+    differently; ours is 28 to 51 mm longer), and returns NaN in one; every length of ours is the geodesic's (shooting,
+    test_the_reference_poses_are_geodesics)."""
+    other_side = {"ellipsoid all": {}, "ellipsoid -y": {4: 0.029, 27: 0.051, 38: 0.047}}
     for k, (pose, opensim, ours) in enumerate(evaluate(case)):
         straight = float(np.linalg.norm(np.subtract(*pose["points"])))
         assert (ours > straight + 1e-12) == wrapped_in_opensim(pose), k
@@ -81,10 +80,25 @@ def test_wraps_where_opensim_does(case):
             assert ours == pytest.approx(opensim, abs=1e-15)
         elif math.isnan(opensim):
             assert case["name"] == "ellipsoid -y" and k == 32
-        elif k in longer[case["name"]]:
-            assert 0 < ours - opensim <= longer[case["name"]][k], k
+        elif k in other_side[case["name"]]:
+            assert 0.02 < ours - opensim <= other_side[case["name"]][k], k
         else:
             assert -1.3e-4 <= ours - opensim <= 1.6e-7, k
+
+
+@pytest.mark.parametrize("case", [c for c in DATA["cases"] if c["surface"]["type"] ==
+                                  "ellipsoid"], ids=lambda c: c["name"])
+def test_the_reference_poses_are_geodesics(case):
+    """At every wrapped reference pose: the optimality conditions and the length of
+    shooting along the geodesic equation."""
+    surface = surface_of(case["surface"])
+    checked = 0
+    for pose in case["poses"]:
+        p1, p2 = (local(case, p) for p in pose["points"])
+        if solved(surface, p1, p2)["mandatory"][0] or solved(surface, p1, p2)["forced"][0]:
+            assert_optimal_and_shortest(surface, p1, p2)
+            checked += 1
+    assert checked >= 7
 
 
 def test_length_is_c1_across_the_wrap_onset():
@@ -199,6 +213,8 @@ def test_solution_is_the_geodesic_for_random_poses(dimensions, u1, offset, d1, d
     assume(D.max() / D.min() <= 2.5)
     u1 = np.asarray(u1) / np.linalg.norm(u1)
     u2 = -u1 + 0.6 * np.asarray(offset)
+    # not opposite each other (then every plane through them holds a geodesic)
+    assume(np.linalg.norm(np.cross(u1, u2)) > 0.05 * np.linalg.norm(u2))
     p1, p2 = (d * u / np.linalg.norm(u / D) for d, u in ((d1, u1), (d2, u2)))
     surface = RigidEllipsoid("e", D)
     out = solved(surface, p1, p2)

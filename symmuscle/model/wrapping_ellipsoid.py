@@ -29,9 +29,12 @@ the stationary point of a smooth, regular problem:
   ``1e-10 mean(D) sum c_k^2`` keeps it regular where the arc vanishes (at the
   wrap onset), changing a wrapped length by less than rounding.
 
-The solve: ``iterations`` Newton steps from the sphere's path, each step scaled
-down so no unknown changes by more than ``max_step`` (a trust region that
-keeps the curve from running off towards the poles of the start plane), then
+The solve: ``iterations`` descent steps from the sphere's path, each the best
+of Levenberg-Marquardt steps ``(H + mu I) d = -dL/dv`` over a range of ``mu``,
+scaled down so no unknown changes by more than ``max_step`` and refused where
+the quadrature would be under-resolved (shorter than an inscribed polyline);
+forced the long way round, where the geodesic is a saddle, they are plain
+Newton steps limited in the same way; then
 CasADi's ``fast_newton`` rootfinder (``newton_iterations`` at most, to
 ``tolerance`` on ``|dL/dv| / mean(D)``).  Derivatives are the rootfinder's,
 implicit; none is taken through the iterations (their result enters as a
@@ -40,11 +43,9 @@ never inlined: a path holds one call node per segment it tries on the
 surface, and its derivatives are calls of the function's derivatives.  Its
 ``residual`` output reports the solve's final ``max |dL/dv| / mean(D)``.
 
-The result is the geodesic reached from the scaled great circle: with the end
-points nearly opposite each other seen from the centre, a shorter route round
-another side may exist (8.8 mm shorter in one of OpenSim's reference poses).
-Forced the long way round by a quadrant, the geodesic is a saddle of the length,
-which the stationarity conditions find as well.
+The result is the geodesic reached from the scaled great circle (a local
+minimum of the length; with the end points nearly opposite each other seen
+from the centre, a shorter route round another side may exist).
 
 Differences from OpenSim 4.6, whose ellipsoid wrap is a planar cut through a
 heuristic surface point with a polyline of 1 mm chords (not reproducible to
@@ -68,8 +69,9 @@ import numpy as np
 from ..evaluation import Symbolic
 from .wrapping import GreatCircleWrap, SegmentWrap, WrapSurface, safe_norm
 
-#: layout of the solve's parameter vector: p1, p2, e1, e2, n, D (3 each), psi1, psi2
-_PARAMETERS = 20
+#: layout of the solve's parameter vector: p1, p2, e1, e2, n, D (3 each), psi1, psi2,
+#: forced the long way round (1) or not (0)
+_PARAMETERS = 21
 _SHAPE_PENALTY = 1e-10
 
 
@@ -93,8 +95,8 @@ def _tangent_point(beta, q, psi_start, e1, e2, n):
 @functools.lru_cache(maxsize=None)
 def _geodesic_functions(modes: int, nodes: int, max_step: float):
     """(equations, step, finish) as CasADi functions of (v, parameters):
-    dL/dv / mean(D); the Newton step limited to ``max_step``; (length, r1, r2,
-    arc, max |equations|)."""
+    dL/dv / mean(D); the step of the descent iterations (module docstring);
+    (length, r1, r2, arc, max |equations|)."""
     v = ca.SX.sym("v", 2 + modes)
     parameters = ca.SX.sym("parameters", _PARAMETERS)
     p1, p2, e1, e2, n, D = (parameters[3 * k:3 * k + 3] for k in range(6))
@@ -110,12 +112,19 @@ def _geodesic_functions(modes: int, nodes: int, max_step: float):
         w += v[1 + k] * (chebyshev[k + 1] - chebyshev[(k + 1) % 2])
     psi = psi1 + (psi2 - psi1) * s
     u = ca.cos(psi) * e1 + ca.sin(psi) * e2 + w * n
-    speed = ca.Function("speed", [v, s, parameters],
-                        [safe_norm(ca.jacobian(D * u / ca.norm_2(u), s))])
+    x = D * u / ca.norm_2(u)
+    speed = ca.Function("speed", [v, s, parameters], [safe_norm(ca.jacobian(x, s))])
+    point = ca.Function("point", [v, s, parameters], [x])
     s_nodes, weights = np.polynomial.legendre.leggauss(nodes)
     arc = 0
     for node, weight in zip((s_nodes + 1) / 2, weights / 2):
         arc += weight * speed(v, node, parameters)
+    # a curve is never shorter than a polyline inscribed in it: where the
+    # quadrature says otherwise, the curve is under-resolved (a descent step
+    # there would exploit the quadrature's error), and the step is refused
+    samples = [point(v, node, parameters) for node in np.linspace(0, 1, 2 * nodes + 1)]
+    inscribed = sum(safe_norm(b - a) for a, b in zip(samples[:-1], samples[1:]))
+    resolved = arc >= inscribed * (1 - 1e-9)
     r1, r2 = D * y1, D * y2
     length = safe_norm(r1 - p1) + arc + safe_norm(p2 - r2)
     scale = (D[0] + D[1] + D[2]) / 3
@@ -123,13 +132,30 @@ def _geodesic_functions(modes: int, nodes: int, max_step: float):
     # system regular there (its effect on a wrapped length is below rounding)
     objective = length + _SHAPE_PENALTY * scale * ca.sumsqr(v[2:])
     hessian, gradient = ca.hessian(objective, v)
-    step = -ca.solve(hessian, gradient)
-    largest = ca.mmax(ca.fabs(step))
-    step = step * max_step / ca.fmax(largest, max_step)
     inputs = [v, parameters]
+    objective_of = ca.Function("geodesic_objective", inputs, [objective, resolved])
+
+    def limited(direction):
+        return direction * max_step / ca.fmax(ca.mmax(ca.fabs(direction)), max_step)
+
+    # candidates: Levenberg-Marquardt steps (H + mu I) d = -g for mu from 0 to the
+    # largest diagonal entry of H, each limited to max_step; the step taken is
+    # the one that lowers the length most (none if none does: a descent method,
+    # so it heads for a minimum, not a saddle).  Forced the long way round, the
+    # geodesic is a saddle: there the step is the limited Newton step.
+    size = ca.mmax(ca.fabs(ca.diag(hessian)))
+    newton = limited(-ca.solve(hessian, gradient))
+    best, best_value = 0 * v, objective
+    for mu in (0.0, 1e-6, 1e-4, 1e-3, 1e-2, 1e-1, 1.0):
+        candidate = limited(-ca.solve(hessian + mu * size * ca.SX.eye(v.numel()), gradient))
+        value, resolved_there = objective_of(v + candidate, parameters)
+        better = ca.logic_and(value < best_value, resolved_there)
+        best = ca.if_else(better, candidate, best)
+        best_value = ca.if_else(better, value, best_value)
+    best = ca.if_else(parameters[20] > 0.5, newton, best)
     equations = gradient / scale
     return (ca.Function("geodesic_equations", inputs, [equations]),
-            ca.Function("geodesic_step", inputs, [step]),
+            ca.Function("geodesic_step", inputs, [best]),
             ca.Function("geodesic", inputs,
                         [length, r1, r2, arc, ca.mmax(ca.fabs(equations))]))
 
@@ -190,14 +216,19 @@ class RigidEllipsoid(WrapSurface):
         parameters, status = self._parameters(p1, p2)
         setup = ca.Function(f"ellipsoid_setup_{label}", [p1, p2], [parameters, *status])
         # the robust start: its derivatives are never taken (declared not
-        # differentiable), those of the solution come from the rootfinder
-        parameters = ca.SX.sym("parameters", _PARAMETERS)
-        v = ca.SX.zeros(2 + self.modes)
-        for _ in range(self.iterations):
-            v = v + step(v, parameters)
-        start = ca.Function(f"ellipsoid_start_{label}", [parameters], [v],
+        # differentiable; those of the solution come from the rootfinder); the steps
+        # are one function applied ``iterations`` times (mapaccum), so the surface's
+        # function stays small
+        v, parameters = ca.SX.sym("v", 2 + self.modes), ca.SX.sym("parameters", _PARAMETERS)
+        advance = ca.Function("geodesic_advance", [v, parameters], [v + step(v, parameters)])
+        iterations = max(int(self.iterations), 1)
+        steps = advance.mapaccum("geodesic_steps", iterations)
+        p = ca.MX.sym("parameters", _PARAMETERS)
+        guess = steps(ca.MX.zeros(2 + self.modes), ca.repmat(p, 1, iterations))[:, -1]
+        if self.iterations < 1:
+            guess = ca.MX.zeros(2 + self.modes)
+        start = ca.Function(f"ellipsoid_start_{label}", [p], [guess],
                             {"is_diff_in": [False], "is_diff_out": [False]})
-        v = ca.SX.sym("v", 2 + self.modes)
         solve = ca.rootfinder(f"ellipsoid_geodesic_{label}", "fast_newton",
                               {"x": v, "p": parameters, "g": equations(v, parameters)},
                               {"max_iter": int(self.newton_iterations),
@@ -229,7 +260,8 @@ class RigidEllipsoid(WrapSurface):
         psi2 = ca.if_else(wraps, sphere.psi2, 2.8 - tangent)
         q1 = ca.if_else(wraps, p1, D * ca.DM([2, 0, 0]))
         q2 = ca.if_else(wraps, p2, D * ca.DM([2 * math.cos(2.8), 2 * math.sin(2.8), 0]))
-        parameters = ca.vertcat(q1, q2, e1, e2, ca.cross(e1, e2), D, psi1, psi2)
+        parameters = ca.vertcat(q1, q2, e1, e2, ca.cross(e1, e2), D, psi1, psi2,
+                                ca.logic_and(wraps, sphere.forced))
         return parameters, (safe_norm(p2 - p1), sphere.mandatory, sphere.forced)
 
     def __repr__(self):
