@@ -9,7 +9,12 @@ activation, simulates with symmuscle's simulator (Radau IIA, fixed step
 the repository root, in symmuscle's environment::
 
     python tools/check_osim_forward.py REF.json [--model MODEL.osim] [--h 0.002]
-        [--json OUT.json]
+        [--lengths] [--json OUT.json]
+
+``--lengths`` simulates nothing: it evaluates our path length of every muscle
+at the coordinates of OpenSim's trajectory and prints the largest differences
+to OpenSim's own lengths there (the reference's ``length``), which separates
+what the path geometry (wrapping) contributes to a coordinate difference.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import warnings
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from symmuscle.opensim_io import OsimImportWarning, read_osim_model  # noqa: E402
 from symmuscle.simulation import simulate  # noqa: E402
 
@@ -53,17 +59,49 @@ def forward(model_path, reference, h, integrator="radau_iia"):
     return result, errors, forces
 
 
+def lengths_along(model_path, reference):
+    """{muscle: max |our path length - OpenSim's|} (m) at the coordinates of the
+    reference's samples (no simulation)."""
+    from check_osim_paths import PerMuscle
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OsimImportWarning)
+        model = read_osim_model(model_path)
+    model.name = "m_" + re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_")
+    paths = PerMuscle(model)
+    differences = {name: 0.0 for name in reference["length"]}
+    for k in range(len(reference["t"])):
+        pose = {"q": {c: q[k] for c, q in reference["q"].items()},
+                "qdot": {c: q[k] for c, q in reference["qdot"].items()}}
+        out = paths.evaluate_outputs(pose)
+        for name, lengths in reference["length"].items():
+            differences[name] = max(differences[name],
+                                    abs(out[f"{name}.length"] - lengths[k]))
+    return differences
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("reference", help="JSON written by tools/opensim_forward.py")
     parser.add_argument("--model", help="the .osim file (default: the reference's "
                                         "simulated_model)")
     parser.add_argument("--h", type=float, default=0.002, help="time step (0.002 s)")
+    parser.add_argument("--lengths", action="store_true",
+                        help="only compare path lengths along OpenSim's trajectory")
     parser.add_argument("--json", help="also write the differences to this JSON file")
     args = parser.parse_args()
     with open(args.reference) as f:
         reference = json.load(f)
     model_path = args.model or reference["header"]["simulated_model"]
+    if args.lengths:
+        differences = lengths_along(model_path, reference)
+        for name, value in differences.items():
+            print(f"  {name:24s} max |length - OpenSim's| = {value:.2e} m")
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump({"length": differences}, f, indent=1)
+                f.write("\n")
+        return
     _, errors, forces = forward(model_path, reference, args.h)
     print(f"{model_path}: {reference['t'][-1]:.3g} s, h = {args.h} (OpenSim's error "
           f"estimate {reference['q_error_estimate']:.1e})")

@@ -6,11 +6,13 @@ Runs only inside OpenSim's own virtual environment (never with ``casadi``)::
 
     /work/osim-venv/bin/python tools/opensim_forward.py MODEL.osim OUT.json
         [--excitation 0.3] [--excite NAME=VALUE ...] [--remove NAME ...]
-        [--duration 1.0] [--accuracy 1e-8] [--write-model USED.osim]
+        [--duration 1.0] [--accuracy 1e-8] [--inactive-wraps]
+        [--write-model USED.osim]
 
 Every muscle gets a constant excitation (``--excitation``, or per muscle
 ``--excite``) through a PrescribedController; ``--remove`` deletes forces
-first (then ``--write-model`` writes the model actually simulated, for the
+first and ``--inactive-wraps`` sets ``active`` false on every wrap object
+(then ``--write-model`` writes the model actually simulated, for the
 comparison to read).  Initial state: coordinates at their default values and
 speeds, muscles at their ``default_activation``, fibres equilibrated
 (``equilibrateMuscles``).  Integrator: the Manager's default
@@ -19,7 +21,8 @@ coordinate difference to a run at 1/100 of the accuracy.
 
 Output (JSON): header, ``excitations``, ``initial_activation``,
 ``initial_fiber_length``, ``t``, ``q`` and ``qdot`` {coordinate: samples
-every 0.01 s}, ``tendon_force`` {muscle: samples}, ``q_error_estimate``.
+every 0.01 s}, ``tendon_force`` and ``length`` (the path's) {muscle:
+samples}, ``q_error_estimate``.
 """
 
 import argparse
@@ -44,6 +47,7 @@ FIELDS = {
     "q": "coordinate values (rad or m) at t",
     "qdot": "coordinate speeds at t",
     "tendon_force": "tendon force (N) at t",
+    "length": "muscle path length (m) at t",
     "q_error_estimate": "max |q - q of a run at accuracy / 100| (rad or m)",
 }
 
@@ -53,7 +57,9 @@ def muscles_of(model):
     return [muscles.get(i) for i in range(muscles.getSize())]
 
 
-def prepare(path, removed, excitations):
+def edited(path, removed, inactive_wraps):
+    """The model of ``path`` with the forces ``removed`` deleted and, if
+    ``inactive_wraps``, every wrap object inactive."""
     model = osim.Model(path)
     forces = model.updForceSet()
     for name in removed:
@@ -61,6 +67,18 @@ def prepare(path, removed, excitations):
         if index < 0:
             raise SystemExit(f"--remove: no force named {name!r}")
         forces.remove(index)
+    if inactive_wraps:
+        frames = [model.updGround()] + [model.updBodySet().get(i)
+                                        for i in range(model.getBodySet().getSize())]
+        for frame in frames:
+            wraps = frame.upd_WrapObjectSet()
+            for i in range(wraps.getSize()):
+                wraps.get(i).set_active(False)
+    return model
+
+
+def prepare(path, removed, excitations, inactive_wraps=False):
+    model = edited(path, removed, inactive_wraps)
     controller = osim.PrescribedController()
     controller.setName("constant_excitations")
     for muscle in muscles_of(model):
@@ -79,7 +97,7 @@ def simulate(model, duration, accuracy):
     manager = osim.Manager(model)
     manager.setIntegratorAccuracy(accuracy)
     manager.initialize(state)
-    samples = {"t": [], "q": {}, "qdot": {}, "tendon_force": {}}
+    samples = {"t": [], "q": {}, "qdot": {}, "tendon_force": {}, "length": {}}
     steps = int(round(duration / SAMPLE_INTERVAL))
     for k in range(steps + 1):
         if k:
@@ -91,6 +109,7 @@ def simulate(model, duration, accuracy):
             samples["qdot"].setdefault(c.getName(), []).append(c.getSpeedValue(state))
         for m in muscles_of(model):
             samples["tendon_force"].setdefault(m.getName(), []).append(m.getTendonForce(state))
+            samples["length"].setdefault(m.getName(), []).append(m.getLength(state))
     return start, samples
 
 
@@ -106,6 +125,8 @@ def main():
     parser.add_argument("--duration", type=float, default=1.0, help="simulated time (1 s)")
     parser.add_argument("--accuracy", type=float, default=1e-8,
                         help="integrator accuracy (1e-8)")
+    parser.add_argument("--inactive-wraps", action="store_true",
+                        help="make every wrap object inactive first")
     parser.add_argument("--write-model", help="write the simulated model (.osim) here")
     args = parser.parse_args()
     osim.Logger.removeFileSink()
@@ -118,22 +139,21 @@ def main():
         if name not in excitations:
             parser.error(f"--excite: no muscle named {name!r}")
         excitations[name] = float(value)
-    model = prepare(args.model, args.remove, excitations)
+    model = prepare(args.model, args.remove, excitations, args.inactive_wraps)
     if args.write_model:
-        plain = osim.Model(args.model)
-        for name in args.remove:
-            plain.updForceSet().remove(plain.getForceSet().getIndex(name))
+        plain = edited(args.model, args.remove, args.inactive_wraps)
         plain.finalizeConnections()
         plain.printToXML(args.write_model)
     start, samples = simulate(model, args.duration, args.accuracy)
-    _, fine = simulate(prepare(args.model, args.remove, excitations), args.duration,
-                       args.accuracy / 100)
+    _, fine = simulate(prepare(args.model, args.remove, excitations, args.inactive_wraps),
+                       args.duration, args.accuracy / 100)
     error = max(abs(a - b) for c in samples["q"] for a, b in zip(samples["q"][c],
                                                                  fine["q"][c]))
     output = {
         "header": provenance_header(
             SCRIPT, f"Forward simulation of {os.path.basename(args.model)} with constant "
-            f"excitations (removed: {', '.join(args.remove) or 'none'}), OpenSim's "
+            f"excitations (removed: {', '.join(args.remove) or 'none'}"
+            f"{'; wrap objects inactive' if args.inactive_wraps else ''}), OpenSim's "
             f"Manager at accuracy {args.accuracy}.", FIELDS, accuracy=args.accuracy,
             integrator="RungeKuttaMerson", sample_interval=SAMPLE_INTERVAL,
             simulated_model=args.write_model or args.model),
