@@ -78,3 +78,31 @@ def test_forward_tools_reproduce_the_reference(tmp_path):
     errors = [float(line.split("=")[-1]) for line in checked.stdout.splitlines()
               if "max |q - q_OpenSim|" in line]
     assert len(errors) == 2 and max(errors) <= 1e-5
+
+
+@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
+                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+def test_inactive_wraps_and_path_lengths_along_the_trajectory(tmp_path):
+    """tools/opensim_forward.py --inactive-wraps writes the model with every wrap
+    object inactive and records the path lengths; along that trajectory our
+    lengths (tools/check_osim_forward.py --lengths) are OpenSim's to rounding
+    (no wrap, so no geometric difference)."""
+    reference, used = tmp_path / "forward.json", tmp_path / "used.osim"
+    result = subprocess.run(
+        [OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_forward.py"),
+         str(ROOT / "tests" / "data" / "osim" / "forces.osim"), str(reference), "--remove",
+         "vasti", "gastroc", "hams", "knee_limit", "heel_contact", "--duration", "0.1",
+         "--inactive-wraps", "--write-model", str(used)], cwd=ROOT / "tools",
+        capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    text = used.read_text()
+    assert text.count("<active>false</active>") >= 2 and "<active>true</active>" not in text
+    fresh = json.loads(reference.read_text())
+    assert len(fresh["length"]["glute"]) == len(fresh["t"])
+    out = tmp_path / "lengths.json"
+    checked = subprocess.run([sys.executable, str(ROOT / "tools" / "check_osim_forward.py"),
+                              str(reference), "--lengths", "--json", str(out)],
+                             env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True,
+                             text=True, timeout=600)
+    assert checked.returncode == 0, checked.stderr[-3000:]
+    assert json.loads(out.read_text())["length"]["glute"] <= 1e-12
