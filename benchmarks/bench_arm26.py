@@ -54,14 +54,12 @@ def measure(model_path, repeat, budget=60.0):
         model, read = timed(lambda: read_osim_model(model_path))
     model.name = "arm26"
     dae, build = timed(model.dae)
-    s = dae.symbols
-    arguments = [s["xdot"], s["x"], s["z"], s["u"], s["p"], s["t"]]
-    values = [np.zeros(dae.x0.size), dae.x0, np.zeros(s["z"].numel()), dae.read_inputs(),
+    arguments = [dae.xdot, dae.x, dae.z, dae.u, dae.p, dae.t]
+    values = [np.zeros(dae.nx), dae.x0, np.zeros(dae.nz), dae.read_inputs(),
               dae.read_parameters(), 0.0]
-    residual = dae.residual
+    residual = dae.residual_function()
     jacobian, jacobian_build = timed(lambda: ca.Function(
-        "jacobian", arguments, [ca.jacobian(dae.expressions["residual"],
-                                            ca.vertcat(s["xdot"], s["x"]))]))
+        "jacobian", arguments, [ca.jacobian(dae.residual, ca.vertcat(dae.xdot, dae.x))]))
     _, first = timed(lambda: jacobian(*values))
     residual_time, residual_runs = median(lambda: residual(*values))
     jacobian_time, jacobian_runs = median(lambda: jacobian(*values))

@@ -312,8 +312,16 @@ class _Builder:
         values stay bitwise equal on the chain, star and arm models of
         ``benchmarks/bench_cse.py`` and within 1e-14 relative on the
         squat-to-stand model, derivatives within rounding (their sums
-        accumulate in another order)."""
-        return self.transform_expressions(residual, ca.cse)
+        accumulate in another order).
+
+        Expressions that call functions (the ellipsoid wraps' solves,
+        :meth:`RigidEllipsoid.wrap_function`) are left as they are:
+        ``casadi.cse``'s time grows with the call nodes (arm26, 269 calls:
+        60 s instead of 2 s to build) while the calls, not the shared
+        arithmetic, dominate evaluating them (0.30 s against 0.29 s)."""
+        return self.transform_expressions(
+            residual, lambda expressions: expressions if _calls_functions(expressions)
+            else ca.cse(expressions))
 
     def transform_expressions(self, residual, transform):
         """Apply ``transform`` (list of SX -> list of SX, one call) to the
@@ -337,6 +345,13 @@ class _Builder:
             if field_name == "orientation":
                 projected[block] = self.x[block] / ca.norm_2(self.x[block])
         return projected
+
+
+def _calls_functions(expressions: list) -> bool:
+    """Whether any of the SX ``expressions`` holds a call of a function."""
+    stacked = ca.vertcat(*[ca.vec(e) for e in expressions])
+    scan = ca.Function("scan", ca.symvar(stacked), [stacked])
+    return any(scan.instruction_id(k) == ca.OP_CALL for k in range(scan.n_instructions()))
 
 
 class _Named:
