@@ -57,3 +57,15 @@ def test_sharing_changes_no_value(arm_dae):
         assert list(shared) == list(unshared)
         for name in shared:
             np.testing.assert_array_equal(shared[name], unshared[name], err_msg=name)
+
+
+def test_expressions_that_call_functions_are_left_unshared():
+    """``casadi.cse`` is skipped when an expression calls a function (its
+    time grows with the call nodes); plain arithmetic is still shared."""
+    from symmuscle.model.residual import _calls_functions
+
+    x = ca.SX.sym("x", 2)
+    square = ca.Function("square", [x], [x * x], {"never_inline": True})
+    repeated = ca.sin(x[0]) + ca.sin(x[0])
+    assert not _calls_functions([repeated, x[1]])
+    assert _calls_functions([repeated, square(x)[1]])
