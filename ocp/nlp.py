@@ -54,7 +54,8 @@ class TranscribedNLP:
             return self._solvers[key], 0.0
         start = time.perf_counter()
         options = settings.nlpsol_options()
-        if settings.derivatives == "pointwise":
+        collocation = bool(self.disc.residual_points) and self.disc.residual is not None
+        if settings.resolved_derivatives(collocation) == "pointwise":
             from .pointwise import pointwise_options
 
             options.update(pointwise_options(self, settings))

@@ -597,7 +597,7 @@ class OptimalControlProblem:
               tolerance: float = 1e-6, constraint_tolerance: float | None = None,
               max_iterations: int = 3000, solver: str = "ipopt", options: dict | None = None,
               raise_on_failure: bool = True, expand: bool = False,
-              scaling: str = "none", derivatives: str = "automatic", threads: int = 1,
+              scaling: str = "none", derivatives: str = "auto", threads: int = 1,
               compiled: bool = False) -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
@@ -634,8 +634,9 @@ class OptimalControlProblem:
         (:mod:`ocp.pointwise`; same solution, far fewer operations on large
         models), evaluated on ``threads`` threads and, with
         ``compiled=True``, as C compiled once and cached on disk
-        (:mod:`ocp.compiled`); 'automatic' (default) differentiates the
-        whole NLP with CasADi.
+        (:mod:`ocp.compiled`); 'automatic' differentiates the whole NLP with
+        CasADi; 'auto' (default) is 'pointwise' with Ipopt on a collocation
+        transcription, else 'automatic'.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,

@@ -24,7 +24,7 @@ def _positive_finite(value, name):
 
 
 #: Accepted values of ``derivatives`` (:mod:`ocp.pointwise`).
-DERIVATIVES = ("automatic", "pointwise")
+DERIVATIVES = ("auto", "automatic", "pointwise")
 
 #: C compiler flags of ``compiled=True`` (:mod:`ocp.compiled`).
 DEFAULT_COMPILE_FLAGS = ("-O1",)
@@ -68,14 +68,16 @@ class SolverSettings:
       conditions by N as the mesh is refined (the hanging muscle once
       "converged" to t_f = 0.204 s at N = 1000 instead of 0.066 s).  Scaling
       the objective by N measures those conditions independently of the mesh;
-    * ``derivatives``: 'automatic' (CasADi's AD of the whole NLP) or
+    * ``derivatives``: 'automatic' (CasADi's AD of the whole NLP),
       'pointwise' (Ipopt's Jacobian and Hessian assembled from the sparse
       per-point derivatives of the model residual, :mod:`ocp.pointwise`;
-      Ipopt only);
+      Ipopt and a collocation transcription only) or 'auto' (default:
+      'pointwise' where it applies, else 'automatic'; see
+      :meth:`resolved_derivatives`);
     * ``threads``: an integer >= 1, the threads evaluating the per-point
-      derivatives ('pointwise' only);
+      derivatives ('pointwise' or 'auto' only);
     * ``compiled``: evaluate the per-point functions as C compiled with
-      ``compile_flags`` ('pointwise' only, :mod:`ocp.compiled`), cached in
+      ``compile_flags`` ('pointwise' or 'auto' only, :mod:`ocp.compiled`), cached in
       ``cache_dir`` (default: :func:`ocp.compiled.default_cache_dir`).
     """
 
@@ -88,7 +90,7 @@ class SolverSettings:
     options: dict = field(default_factory=dict)
     objective_scaling: float = 1.0
     scaling: str = "none"
-    derivatives: str = "automatic"
+    derivatives: str = "auto"
     threads: int = 1
     compiled: bool = False
     compile_flags: tuple = DEFAULT_COMPILE_FLAGS
@@ -142,6 +144,24 @@ class SolverSettings:
         if self.derivatives == "pointwise" and self.solver != "ipopt":
             raise ValueError(f"derivatives='pointwise' needs solver='ipopt', "
                              f"got {self.solver!r}")
+
+    def resolved_derivatives(self, collocation: bool) -> str:
+        """'automatic' or 'pointwise' for an NLP that has residual points
+        (``collocation``) or not: 'auto' is 'pointwise' with Ipopt on a
+        collocation transcription (same solutions, far fewer operations on
+        large models), else 'automatic'; ``ValueError`` if ``threads`` or
+        ``compiled`` were asked for where pointwise derivatives do not apply."""
+        if self.derivatives != "auto":
+            return self.derivatives
+        if self.solver == "ipopt" and collocation:
+            return "pointwise"
+        if self.threads > 1 or self.compiled:
+            transcription = "collocation" if collocation else "no residual points"
+            raise ValueError(f"threads={self.threads} and compiled={self.compiled} need "
+                             "pointwise derivatives, which apply to solver='ipopt' with a "
+                             f"collocation transcription; this problem has "
+                             f"solver={self.solver!r} and {transcription}")
+        return "automatic"
 
     def nlpsol_options(self) -> dict:
         """The options passed to ``casadi.nlpsol``."""

@@ -77,7 +77,7 @@ def assert_same_solution(solution, reference, problem):
 @pytest.mark.parametrize("transcription", ["hermite_simpson", ocp.Radau(symbols="MX")],
                          ids=str)
 def test_a_pointwise_solve_finds_the_automatic_solution(transcription, options):
-    problem, reference = solved(transcription, **options)
+    problem, reference = solved(transcription, derivatives="automatic", **options)
     assert reference.stats["success"]
     _, solution = solved(transcription, derivatives="pointwise", threads=2, **options)
     assert_same_solution(solution, reference, problem)
@@ -87,7 +87,7 @@ def test_a_pointwise_solve_finds_the_automatic_solution(transcription, options):
 def test_a_compiled_solve_finds_the_automatic_solution_and_reuses_the_library(
         tmp_path, monkeypatch):
     monkeypatch.setenv("SYMMUSCLE_CACHE_DIR", str(tmp_path))
-    problem, reference = solved(ocp.HermiteSimpson(symbols="MX"))
+    problem, reference = solved(ocp.HermiteSimpson(symbols="MX"), derivatives="automatic")
     _, solution = solved(ocp.HermiteSimpson(symbols="MX"), derivatives="pointwise",
                          compiled=True, threads=2)
     assert_same_solution(solution, reference, problem)
@@ -127,13 +127,14 @@ def test_split_source_puts_registers_in_an_array_and_parts():
 
 
 @pytest.mark.parametrize("options, message", [
-    (dict(derivatives="fast"), r"derivatives must be one of \('automatic', 'pointwise'\)"),
+    (dict(derivatives="fast"), r"derivatives must be one of \('auto', 'automatic', 'pointwise'\)"),
     (dict(derivatives="pointwise", threads=0), r"threads must be an integer in \[1, inf\)"),
     (dict(derivatives="pointwise", threads=1.5), r"threads must be an integer"),
     (dict(derivatives="pointwise", threads=True), r"threads must be an integer"),
     (dict(derivatives="pointwise", compiled="yes"), r"compiled must be True or False"),
-    (dict(threads=2), r"threads=2 and compiled=False apply to derivatives='pointwise'"),
-    (dict(compiled=True), r"apply to derivatives='pointwise' only"),
+    (dict(derivatives="automatic", threads=2),
+     r"threads=2 and compiled=False apply to derivatives='pointwise'"),
+    (dict(derivatives="automatic", compiled=True), r"apply to derivatives='pointwise' only"),
 ])
 def test_bad_derivative_options_are_refused_by_name(options, message):
     problem = hanging_muscle_problem(intervals=3)
@@ -157,3 +158,23 @@ def test_multiple_shooting_has_no_pointwise_derivatives():
     problem.dae = problem.dae                           # same DAE (no algebraics)
     with pytest.raises(ValueError, match="needs a collocation transcription"):
         problem.solve(quiet=True, derivatives="pointwise")
+
+
+def test_auto_derivatives_are_pointwise_where_they_apply():
+    assert SolverSettings().derivatives == "auto"
+    assert SolverSettings().resolved_derivatives(collocation=True) == "pointwise"
+    assert SolverSettings().resolved_derivatives(collocation=False) == "automatic"
+    assert SolverSettings(solver="sqpmethod").resolved_derivatives(True) == "automatic"
+    assert SolverSettings(derivatives="automatic").resolved_derivatives(True) == "automatic"
+    with pytest.raises(ValueError, match=r"threads=2 and compiled=False need pointwise "
+                                         r"derivatives.*no residual points"):
+        SolverSettings(threads=2).resolved_derivatives(collocation=False)
+
+
+def test_auto_derivatives_solve_multiple_shooting_automatically():
+    problem = hanging_muscle_problem(intervals=3)
+    problem.transcription = ocp.MultipleShooting()
+    solution = problem.solve(quiet=True, tolerance=1e-6)
+    assert solution.stats["success"]
+    with pytest.raises(ValueError, match="need pointwise derivatives"):
+        problem.solve(quiet=True, threads=2)
