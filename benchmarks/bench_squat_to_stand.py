@@ -26,8 +26,8 @@ https://github.com/stanfordnmbl/mocopaper.  Usage::
 Our solves use :data:`FASTEST` (``derivatives='pointwise'``, 2 threads);
 ``--compile`` adds ``compiled=True`` (its first, compiling run is timed
 and recorded too; ``--cold`` compiles in every run), ``--threads`` sets
-the threads and ``--automatic-derivatives`` solves with ``solve()``'s
-defaults.
+the threads and ``--automatic-derivatives`` solves with CasADi's
+derivatives of the whole NLP (``derivatives='automatic'``).
 
 Without ``--moco-python``, Moco's numbers are read from
 ``benchmarks/results/moco_squat_to_stand.json`` (``--moco-result``), a
@@ -65,7 +65,7 @@ def solver_options(args):
     """The ``solve`` keywords of the command line: :data:`FASTEST` unless
     ``--automatic-derivatives``; ``--threads`` and ``--compile`` adjust."""
     if args.automatic_derivatives:
-        return {}
+        return {"derivatives": "automatic"}
     return {**FASTEST, "threads": args.threads, "compiled": args.compile}
 
 
@@ -172,8 +172,8 @@ def main():
     parser.add_argument("--intervals", type=int, default=50)
     parser.add_argument("--out", default=os.path.join(HERE, "results", "squat_to_stand.json"))
     parser.add_argument("--automatic-derivatives", action="store_true",
-                        help="solve with CasADi's derivatives of the whole NLP (the default "
-                             "of solve()) instead of the fastest settings")
+                        help="solve with CasADi's derivatives of the whole NLP "
+                             "(derivatives='automatic') instead of the fastest settings")
     parser.add_argument("--threads", type=int, default=FASTEST["threads"],
                         help="threads of the per-point derivatives (default 2)")
     parser.add_argument("--compile", action="store_true",

@@ -112,11 +112,19 @@ def test_bad_scaling_is_refused():
         hanging_muscle_problem().solve(quiet=True, scaling=None)
 
 
-def test_scaling_keeps_the_radau_optimum():
-    """Radau's blocks (an initial point with a state only) scale too."""
-    solutions = [hanging_muscle_problem(transcription="radau").solve(
-        quiet=True, tolerance=1e-8, scaling=scaling)
-        for scaling in ("none", "nominal", "nominal+constraints")]
+@pytest.mark.parametrize("derivatives", ["automatic", "pointwise"])
+def test_scaling_keeps_the_radau_optimum(derivatives):
+    """Radau's blocks (an initial point with a state only) scale too.  With
+    pointwise derivatives and scaled constraint rows, tolerance 1e-8 is at the
+    rounding floor of this NLP's dual infeasibility (Ipopt stalls at 2e-8 on
+    the optimum), so that case is solved to 1e-7."""
+    def solved(scaling):
+        tolerance = 1e-7 if (derivatives, scaling) == ("pointwise", "nominal+constraints") \
+            else 1e-8
+        return hanging_muscle_problem(transcription="radau").solve(
+            quiet=True, tolerance=tolerance, scaling=scaling, derivatives=derivatives)
+
+    solutions = [solved(scaling) for scaling in ("none", "nominal", "nominal+constraints")]
     for scaled in solutions[1:]:
         assert scaled.t_final == pytest.approx(solutions[0].t_final, rel=1e-7)
 
