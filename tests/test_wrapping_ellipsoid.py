@@ -8,7 +8,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from geodesic_support import shortest_path_by_shooting
@@ -50,7 +50,7 @@ CONFIGURATIONS = [((-0.08, 0.01, 0.02), (0.07, 0.02, -0.03)),
 
 
 def test_solve_has_converged():
-    """The default truncation (6 polynomial terms, 16 nodes) against a much finer
+    """The default truncation (8 polynomial terms, 16 nodes) against a much finer
     solve."""
     default = segment(RigidEllipsoid("e", DIMENSIONS))
     finer = RigidEllipsoid("e", DIMENSIONS)
@@ -202,24 +202,57 @@ semi_axis = st.floats(0.01, 0.05)
 direction = st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda v: np.linalg.norm(v) > 0.2)
 
 
+def random_pose(dimensions, u1, offset, d1, d2):
+    """(p1, p2): end points d1, d2 times the surface's distance from the centre in
+    the directions u1 and -u1 + 0.6 offset."""
+    D = np.array(dimensions)
+    u1 = np.asarray(u1, dtype=float) / np.linalg.norm(u1)
+    u2 = -u1 + 0.6 * np.asarray(offset)
+    return tuple(d * u / np.linalg.norm(u / D) for d, u in ((d1, u1), (d2, u2)))
+
+
+# a nearly symmetric pose where the descent's 6 steps stopped outside Newton's
+# basin (the solve returned 0.3228 m with residual 2.4); one where 6 polynomial
+# terms resolved the geodesic to 3.7e-9 m only
+NEARLY_SYMMETRIC = ((0.03125, 0.02828690082853686, 0.04296875), (1, 1, 0), (0, 0, 0.75),
+                    2.0, 2.0)
+UNDER_RESOLVED = ((0.03125, 0.0234375, 0.04296875), (1, 1, 0), (0, 0, 0.5), 2.0, 2.0)
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(st.tuples(semi_axis, semi_axis, semi_axis), direction, direction,
        st.floats(1.1, 3.0), st.floats(1.1, 3.0))
+@example(*NEARLY_SYMMETRIC)
+@example(*UNDER_RESOLVED)
 def test_solution_is_the_geodesic_for_random_poses(dimensions, u1, offset, d1, d2):
     """Ellipsoids with axis ratios up to 2.5 (arm26's: 1.25), end points 1.1 to 3
     times the surface's distance from the centre in their directions, the second
     roughly opposite the first."""
     D = np.array(dimensions)
     assume(D.max() / D.min() <= 2.5)
+    p1, p2 = random_pose(dimensions, u1, offset, d1, d2)
     u1 = np.asarray(u1) / np.linalg.norm(u1)
     u2 = -u1 + 0.6 * np.asarray(offset)
     # not opposite each other (then every plane through them holds a geodesic)
     assume(np.linalg.norm(np.cross(u1, u2)) > 0.05 * np.linalg.norm(u2))
-    p1, p2 = (d * u / np.linalg.norm(u / D) for d, u in ((d1, u1), (d2, u2)))
     surface = RigidEllipsoid("e", D)
     out = solved(surface, p1, p2)
     assume(out["mandatory"][0])
     assert_optimal_and_shortest(surface, p1, p2)
+
+
+def test_a_solve_that_does_not_converge_is_an_error():
+    """Where the solve cannot converge (here: limited to one descent step and one
+    Newton iteration, each time), evaluating the length raises, naming the
+    surface; where the segment does not wrap, the unused solve is not checked."""
+    surface = RigidEllipsoid("humerus", NEARLY_SYMMETRIC[0])
+    surface.iterations, surface.newton_iterations = 1, 1
+    p1, p2 = random_pose(*NEARLY_SYMMETRIC)
+    with pytest.raises(RuntimeError, match="RigidEllipsoid 'humerus': the geodesic solve "
+                                           "did not converge"):
+        surface.wrap_function()(p1, p2)
+    far = solved(surface, 3 * p1, 3 * p1 + np.array([0.0, 0.0, 0.01]))
+    assert not far["mandatory"][0] and far["wrapped"][0] == pytest.approx(0.01, abs=1e-15)
 
 
 def test_derivatives_match_finite_differences():

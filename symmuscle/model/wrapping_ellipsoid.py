@@ -36,12 +36,25 @@ the quadrature would be under-resolved (shorter than an inscribed polyline);
 forced the long way round, where the geodesic is a saddle, they are plain
 Newton steps limited in the same way; then
 CasADi's ``fast_newton`` rootfinder (``newton_iterations`` at most, to
-``tolerance`` on ``|dL/dv| / mean(D)``).  Derivatives are the rootfinder's,
-implicit; none is taken through the iterations (their result enters as a
-start only).  The surface's function (:meth:`RigidEllipsoid.wrap_function`) is
+``tolerance`` on ``|dL/dv| / mean(D)``).  Where Newton ends above
+``failure_residual`` (the descent stopped outside its basin, as it can where
+the end points are nearly symmetric about an axis), the descent goes on from
+where it stopped for another ``iterations`` steps and Newton starts again;
+only that branch is evaluated.  A wrapping segment whose solve still ends
+above ``failure_residual`` is an error (an assertion in the function, raised
+where its length is evaluated, and a failed status in generated C code), never
+a silent wrong length.  Converged, the residual is about 1e-16, rising to about
+1e-9 right at the wrap onset (a vanishing arc); a failed solve ends at 1e-4
+or more.  Derivatives are the rootfinder's, implicit; none is taken through the
+iterations (their result enters as a start only).  The surface's function
+(:meth:`RigidEllipsoid.wrap_function`) is
 never inlined: a path holds one call node per segment it tries on the
 surface, and its derivatives are calls of the function's derivatives.  Its
 ``residual`` output reports the solve's final ``max |dL/dv| / mean(D)``.
+
+Eight polynomial terms (``modes``) by default: six resolved some geodesics
+only to 3.7e-9 m (more quadrature nodes did not help, more terms did: eight
+give 1e-11 m there, at about the same cost per evaluation).
 
 The result is the geodesic reached from the scaled great circle (a local
 minimum of the length; with the end points nearly opposite each other seen
@@ -166,16 +179,17 @@ class RigidEllipsoid(WrapSurface):
 
     ``RigidEllipsoid(name, dimensions, frame=None, translation=..., xyz_body_rotation=...,
     quadrant="all")``.  ``modes``, ``nodes``, ``iterations``, ``max_step``,
-    ``newton_iterations`` and ``tolerance`` set the solve (see the module
-    docstring).
+    ``newton_iterations``, ``tolerance`` and ``failure_residual`` set the solve
+    (see the module docstring).
     """
 
-    modes = 6
+    modes = 8
     nodes = 16
     iterations = 6
     max_step = 0.5
     newton_iterations = 20
     tolerance = 1e-13
+    failure_residual = 1e-6
 
     def __init__(self, name, dimensions, frame=None, translation=(0.0, 0.0, 0.0),
                  xyz_body_rotation=(0.0, 0.0, 0.0), quadrant="all", rotation=None):
@@ -202,7 +216,7 @@ class RigidEllipsoid(WrapSurface):
         the solve's final ``max |dL/dv| / mean(D)``, about 1e-16 when converged),
         built once per surface and solve setting and never inlined."""
         key = (tuple(self.dimensions), self.quadrant, self.modes, self.nodes, self.iterations,
-               self.max_step, self.newton_iterations, self.tolerance)
+               self.max_step, self.newton_iterations, self.tolerance, self.failure_residual)
         if getattr(self, "_wrap_key", None) != key:
             self._wrap = self._build_wrap_function()
             self._wrap_key = key
@@ -223,21 +237,38 @@ class RigidEllipsoid(WrapSurface):
         advance = ca.Function("geodesic_advance", [v, parameters], [v + step(v, parameters)])
         iterations = max(int(self.iterations), 1)
         steps = advance.mapaccum("geodesic_steps", iterations)
-        p = ca.MX.sym("parameters", _PARAMETERS)
-        guess = steps(ca.MX.zeros(2 + self.modes), ca.repmat(p, 1, iterations))[:, -1]
+        p, v0 = ca.MX.sym("parameters", _PARAMETERS), ca.MX.sym("v0", 2 + self.modes)
+        guess = steps(v0, ca.repmat(p, 1, iterations))[:, -1]
         if self.iterations < 1:
-            guess = ca.MX.zeros(2 + self.modes)
-        start = ca.Function(f"ellipsoid_start_{label}", [p], [guess],
-                            {"is_diff_in": [False], "is_diff_out": [False]})
+            guess = v0
+        descend = ca.Function(f"ellipsoid_descent_{label}", [v0, p], [guess],
+                              {"is_diff_in": [False, False], "is_diff_out": [False]})
         solve = ca.rootfinder(f"ellipsoid_geodesic_{label}", "fast_newton",
                               {"x": v, "p": parameters, "g": equations(v, parameters)},
                               {"max_iter": int(self.newton_iterations),
                                "abstol": float(self.tolerance), "abstolStep": 1e-300,
                                "error_on_fail": False})
+        # where Newton from the descent's end has not converged (the descent
+        # stopped outside its basin), the descent goes on from there for another
+        # ``iterations`` steps and Newton starts again; only that branch is
+        # evaluated (short-circuit)
+        retry = ca.Function(f"ellipsoid_retry_{label}", [v0, p],
+                            [solve(descend(v0, p), p)])
         p1, p2 = ca.MX.sym("p1", 3), ca.MX.sym("p2", 3)
         parameters, straight, mandatory, forced = setup(p1, p2)
-        solution = solve(start(parameters), parameters)
+        start = descend(ca.MX.zeros(2 + self.modes), parameters)
+        first = solve(start, parameters)
+        unconverged = geodesic(first, parameters)[4] > self.failure_residual
+        solution = ca.if_else(unconverged, retry(start, parameters), first, True)
         length, r1, r2, arc, residual = geodesic(solution, parameters)
+        # a solve that failed twice is an error where its length is used, never a
+        # silent wrong length
+        length = length.attachAssert(
+            ca.logic_or(residual <= self.failure_residual,
+                        ca.logic_not(ca.logic_or(mandatory, forced))),
+            f"RigidEllipsoid {self.name!r}: the geodesic solve did not converge "
+            f"(max |dL/dv| / mean(D) above {self.failure_residual:g}); raise "
+            f"iterations or modes")
         wrapped = ca.if_else(ca.logic_or(mandatory, forced), length, straight)
         return ca.Function(
             f"ellipsoid_wrap_{label}", [p1, p2],
