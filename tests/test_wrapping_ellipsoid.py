@@ -166,7 +166,7 @@ def solved(surface, p1, p2):
     return {name: np.array(value).ravel() for name, value in zip(names, out)}
 
 
-def assert_optimal_and_shortest(surface, p1, p2, tolerance=1e-9):
+def assert_optimal_and_shortest(surface, p1, p2, tolerance=1e-9, point_tolerance=1e-6):
     """The solution's optimality conditions (tangent straight parts leaving along
     the surface curve, stationarity), and its length against shooting with the
     geodesic equation (tests/geodesic_support.py)."""
@@ -178,8 +178,8 @@ def assert_optimal_and_shortest(surface, p1, p2, tolerance=1e-9):
         assert np.dot(r / D, np.asarray(p) / D) == pytest.approx(1, abs=1e-12)   # tangent
     length, r1, r2, arc = shortest_path_by_shooting(p1, p2, D, out["r1"], out["arc"][0])
     assert out["wrapped"][0] == pytest.approx(length, abs=tolerance)
-    np.testing.assert_allclose(out["r1"], r1, atol=1e-6)
-    np.testing.assert_allclose(out["r2"], r2, atol=1e-6)
+    np.testing.assert_allclose(out["r1"], r1, atol=point_tolerance)
+    np.testing.assert_allclose(out["r2"], r2, atol=point_tolerance)
     return out
 
 
@@ -212,11 +212,16 @@ def random_pose(dimensions, u1, offset, d1, d2):
 
 
 # a nearly symmetric pose where the descent's 6 steps stopped outside Newton's
-# basin (the solve returned 0.3228 m with residual 2.4); one where 6 polynomial
-# terms resolved the geodesic to 3.7e-9 m only
+# basin (the solve returned 0.3228 m with residual 2.4; the descent's
+# continuation now reaches it); one where the default 6 polynomial terms
+# resolve the geodesic to 3.7e-9 m only (test_more_terms_resolve_the_geodesic)
 NEARLY_SYMMETRIC = ((0.03125, 0.02828690082853686, 0.04296875), (1, 1, 0), (0, 0, 0.75),
                     2.0, 2.0)
 UNDER_RESOLVED = ((0.03125, 0.0234375, 0.04296875), (1, 1, 0), (0, 0, 0.5), 2.0, 2.0)
+# nearly opposite end points over oblate ellipsoids: 6 terms leave 6.1e-8 and 1.2e-7 m
+OBLATE = ((0.03125, 0.03125, 0.015625), (1.0, 0.0, 1.0), (0.0, 0.5, 0.0), 2.0, 1.25)
+OBLATE_HARDER = ((0.0390625, 0.046875, 0.0234375), (1.0, 1.0, 0.125), (0.0, -0.5, 0.0), 1.5,
+                 1.25)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
@@ -224,10 +229,17 @@ UNDER_RESOLVED = ((0.03125, 0.0234375, 0.04296875), (1, 1, 0), (0, 0, 0.5), 2.0,
        st.floats(1.1, 3.0), st.floats(1.1, 3.0))
 @example(*NEARLY_SYMMETRIC)
 @example(*UNDER_RESOLVED)
+@example(*OBLATE)
+@example(*OBLATE_HARDER)
 def test_solution_is_the_geodesic_for_random_poses(dimensions, u1, offset, d1, d2):
     """Ellipsoids with axis ratios up to 2.5 (arm26's: 1.25), end points 1.1 to 3
     times the surface's distance from the centre in their directions, the second
-    roughly opposite the first."""
+    roughly opposite the first.  The length agrees with shooting to 2e-7 m and
+    the tangent points to 5e-6 m: the truncation of the default 6 polynomial
+    terms leaves up to 1.2e-7 m in the length (2e-6 m in a tangent point, where
+    the length is stationary) where the end points are nearly opposite over an
+    oblate ellipsoid (module docstring; test_more_terms_resolve_the_geodesic),
+    1e-10 m elsewhere."""
     D = np.array(dimensions)
     assume(D.max() / D.min() <= 2.5)
     p1, p2 = random_pose(dimensions, u1, offset, d1, d2)
@@ -238,7 +250,20 @@ def test_solution_is_the_geodesic_for_random_poses(dimensions, u1, offset, d1, d
     surface = RigidEllipsoid("e", D)
     out = solved(surface, p1, p2)
     assume(out["mandatory"][0])
-    assert_optimal_and_shortest(surface, p1, p2)
+    assert_optimal_and_shortest(surface, p1, p2, tolerance=2e-7, point_tolerance=5e-6)
+
+
+@pytest.mark.parametrize("pose", [UNDER_RESOLVED, OBLATE])
+def test_more_terms_resolve_the_geodesic(pose):
+    """Where the default truncation leaves more than 1e-9 m, the error is the
+    truncation's: 12 terms and 24 nodes agree with shooting to 1e-9 m."""
+    surface = RigidEllipsoid("e", pose[0])
+    p1, p2 = random_pose(*pose)
+    out = solved(surface, p1, p2)
+    length = shortest_path_by_shooting(p1, p2, surface.dimensions, out["r1"], out["arc"][0])[0]
+    assert 1e-9 < abs(out["wrapped"][0] - length) < 2e-7
+    surface.modes, surface.nodes = 12, 24
+    assert_optimal_and_shortest(surface, p1, p2, tolerance=1e-9)
 
 
 def test_a_solve_that_does_not_converge_is_an_error():
