@@ -37,15 +37,15 @@ forced the long way round, where the geodesic is a saddle, they are plain
 Newton steps limited in the same way; then
 CasADi's ``fast_newton`` rootfinder (``newton_iterations`` at most, to
 ``tolerance`` on ``|dL/dv| / mean(D)``).  Where Newton ends above
-``failure_residual`` (the descent stopped outside its basin, as it can where
+``retry_residual`` (the descent stopped outside its basin, as it can where
 the end points are nearly symmetric about an axis), the descent goes on from
 where it stopped for another ``iterations`` steps and Newton starts again;
 only that branch is evaluated.  A wrapping segment whose solve still ends
 above ``failure_residual`` is an error (an assertion in the function, raised
 where its length is evaluated, and a failed status in generated C code), never
 a silent wrong length.  Converged, the residual is about 1e-16, rising to about
-1e-9 right at the wrap onset (a vanishing arc); a failed solve ends at 1e-4
-or more.  Derivatives are the rootfinder's, implicit; none is taken through the
+1e-9 right at the wrap onset (a vanishing arc); failed solves were seen to end
+at 6e-7 (5 cm off) or more.  Derivatives are the rootfinder's, implicit; none is taken through the
 iterations (their result enters as a start only).  The surface's function
 (:meth:`RigidEllipsoid.wrap_function`) is
 never inlined: a path holds one call node per segment it tries on the
@@ -184,7 +184,8 @@ class RigidEllipsoid(WrapSurface):
 
     ``RigidEllipsoid(name, dimensions, frame=None, translation=..., xyz_body_rotation=...,
     quadrant="all")``.  ``modes``, ``nodes``, ``iterations``, ``max_step``,
-    ``newton_iterations``, ``tolerance`` and ``failure_residual`` set the solve
+    ``newton_iterations``, ``tolerance``, ``retry_residual`` and
+    ``failure_residual`` set the solve
     (see the module docstring).
     """
 
@@ -194,7 +195,8 @@ class RigidEllipsoid(WrapSurface):
     max_step = 0.5
     newton_iterations = 20
     tolerance = 1e-13
-    failure_residual = 1e-6
+    retry_residual = 1e-10
+    failure_residual = 1e-8
 
     def __init__(self, name, dimensions, frame=None, translation=(0.0, 0.0, 0.0),
                  xyz_body_rotation=(0.0, 0.0, 0.0), quadrant="all", rotation=None):
@@ -221,7 +223,8 @@ class RigidEllipsoid(WrapSurface):
         the solve's final ``max |dL/dv| / mean(D)``, about 1e-16 when converged),
         built once per surface and solve setting and never inlined."""
         key = (tuple(self.dimensions), self.quadrant, self.modes, self.nodes, self.iterations,
-               self.max_step, self.newton_iterations, self.tolerance, self.failure_residual)
+               self.max_step, self.newton_iterations, self.tolerance, self.retry_residual,
+               self.failure_residual)
         if getattr(self, "_wrap_key", None) != key:
             self._wrap = self._build_wrap_function()
             self._wrap_key = key
@@ -263,7 +266,7 @@ class RigidEllipsoid(WrapSurface):
         parameters, straight, mandatory, forced = setup(p1, p2)
         start = descend(ca.MX.zeros(2 + self.modes), parameters)
         first = solve(start, parameters)
-        unconverged = geodesic(first, parameters)[4] > self.failure_residual
+        unconverged = geodesic(first, parameters)[4] > self.retry_residual
         solution = ca.if_else(unconverged, retry(start, parameters), first, True)
         length, r1, r2, arc, residual = geodesic(solution, parameters)
         # a solve that failed twice is an error where its length is used, never a
