@@ -53,13 +53,13 @@ surface, and its derivatives are calls of the function's derivatives.  Its
 ``residual`` output reports the solve's final ``max |dL/dv| / mean(D)``.
 
 Resolution: the default six polynomial terms (``modes``) represent the geodesic
-to about 1e-10 m in most poses, but only to 4e-9 to 1.2e-7 m where the end
-points are nearly opposite each other over an oblate ellipsoid (axis ratios
-near 2); there the error is the truncation's (more quadrature nodes do not
-reduce it, more terms do: 12 terms and 24 nodes give 1e-13 to 5e-11 m on
-those poses), but more terms make the descent harder and cost about 2.5
-times as much per evaluation, and with them some of those poses no longer
-converge, so the defaults stay.
+to about 1e-10 m in most poses, but only to 4e-9 to 7e-7 m where the end
+points are nearly opposite each other over an ellipsoid with one axis about
+half the others; there the error is the truncation's (more quadrature nodes
+do not reduce it, more terms do: 12 terms and 24 nodes give 1e-13 to 6e-9 m on
+those poses), but more terms make the descent harder and cost about 2.5 times
+as much per evaluation, and with them some of those poses no longer converge,
+so the defaults stay.
 
 The result is the geodesic reached from the scaled great circle (a local
 minimum of the length; with the end points nearly opposite each other seen
