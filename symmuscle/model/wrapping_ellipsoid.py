@@ -59,7 +59,11 @@ half the others; there the error is the truncation's (more quadrature nodes
 do not reduce it, more terms do: 12 terms and 24 nodes give 1e-13 to 6e-9 m on
 those poses), but more terms make the descent harder and cost about 2.5 times
 as much per evaluation, and with them some of those poses no longer converge,
-so the defaults stay.
+so the defaults stay.  Robustness: over random poses the solve is checked for
+axis ratios up to 1.5 (arm26's ellipsoids: 1.25); with flatter ellipsoids
+(ratio 2 and more) and nearly opposite end points the descent can end
+outside Newton's basin, and the wrap then fails with an error naming the
+surface rather than returning a wrong length.
 
 The result is the geodesic reached from the scaled great circle (a local
 minimum of the length; with the end points nearly opposite each other seen
