@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from opensim_support import needs_opensim, run_in_opensim
 
 ROOT = Path(__file__).parent.parent
 REFERENCE = json.loads((ROOT / "tests" / "data" / "opensim_forces_forward.json").read_text())
@@ -51,21 +52,17 @@ def test_one_second_follows_opensims_manager(simulated):
                                                      rel=1e-8)
 
 
-OPENSIM_PYTHON = os.environ.get("SYMMUSCLE_OPENSIM_PYTHON", "/work/osim-venv/bin/python")
 
 
-@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
-                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+@needs_opensim
 def test_forward_tools_reproduce_the_reference(tmp_path):
     """tools/opensim_forward.py (0.2 s of the reference run) and
     tools/check_osim_forward.py on what it wrote."""
     reference, used = tmp_path / "forward.json", tmp_path / "used.osim"
-    result = subprocess.run(
-        [OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_forward.py"),
-         str(ROOT / "tests" / "data" / "osim" / "forces.osim"), str(reference), "--remove",
-         "vasti", "gastroc", "hams", "knee_limit", "heel_contact", "--duration", "0.2",
-         "--write-model", str(used)], cwd=ROOT / "tools", capture_output=True, text=True,
-        timeout=600)
+    result = run_in_opensim(
+        ROOT / "tools" / "opensim_forward.py", ROOT / "tests" / "data" / "osim" / "forces.osim",
+        reference, "--remove", "vasti", "gastroc", "hams", "knee_limit", "heel_contact",
+        "--duration", "0.2", "--write-model", used, cwd=ROOT / "tools")
     assert result.returncode == 0, result.stderr[-3000:]
     fresh = json.loads(reference.read_text())
     for c, values in fresh["q"].items():
@@ -80,20 +77,17 @@ def test_forward_tools_reproduce_the_reference(tmp_path):
     assert len(errors) == 2 and max(errors) <= 1e-5
 
 
-@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
-                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+@needs_opensim
 def test_inactive_wraps_and_path_lengths_along_the_trajectory(tmp_path):
     """tools/opensim_forward.py --inactive-wraps writes the model with every wrap
     object inactive and records the path lengths; along that trajectory our
     lengths (tools/check_osim_forward.py --lengths) are OpenSim's to rounding
     (no wrap, so no geometric difference)."""
     reference, used = tmp_path / "forward.json", tmp_path / "used.osim"
-    result = subprocess.run(
-        [OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_forward.py"),
-         str(ROOT / "tests" / "data" / "osim" / "forces.osim"), str(reference), "--remove",
-         "vasti", "gastroc", "hams", "knee_limit", "heel_contact", "--duration", "0.1",
-         "--inactive-wraps", "--write-model", str(used)], cwd=ROOT / "tools",
-        capture_output=True, text=True, timeout=600)
+    result = run_in_opensim(
+        ROOT / "tools" / "opensim_forward.py", ROOT / "tests" / "data" / "osim" / "forces.osim",
+        reference, "--remove", "vasti", "gastroc", "hams", "knee_limit", "heel_contact",
+        "--duration", "0.1", "--inactive-wraps", "--write-model", used, cwd=ROOT / "tools")
     assert result.returncode == 0, result.stderr[-3000:]
     text = used.read_text()
     assert text.count("<active>false</active>") >= 2 and "<active>true</active>" not in text

@@ -15,6 +15,7 @@ import pytest
 from symmuscle.model import CoordinateCoupler, CustomJoint, SimmSpline, SolidJoint
 from symmuscle.opensim_io import OsimImportWarning, read_osim_model
 from symmuscle.simulation import simulate
+from opensim_support import needs_opensim, run_in_opensim
 
 DATA = Path(__file__).parent / "data"
 MODEL = DATA / "osim" / "leg_skeleton.osim"
@@ -200,7 +201,6 @@ def test_prescribed_without_a_function_is_listed(tmp_path):
 
 
 ROOT = Path(__file__).resolve().parent.parent
-OPENSIM_PYTHON = os.environ.get("SYMMUSCLE_OPENSIM_PYTHON", "/work/osim-venv/bin/python")
 
 
 def _check_tool(reference):
@@ -217,13 +217,11 @@ def test_check_tool_reports_the_leg():
     assert len(errors) == 3 and max(errors) <= 1e-12 and max(errors) > 0
 
 
-@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
-                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+@needs_opensim
 def test_pose_tool_and_check_tool_agree_on_the_leg(tmp_path):
     reference = tmp_path / "leg_poses.json"
-    result = subprocess.run([OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_model_poses.py"),
-                             str(MODEL), str(reference), "--poses", "6"], cwd=ROOT / "tools",
-                            capture_output=True, text=True, timeout=600)
+    result = run_in_opensim(ROOT / "tools" / "opensim_model_poses.py", MODEL, reference,
+                            "--poses", "6", cwd=ROOT / "tools")
     assert result.returncode == 0, result.stderr[-3000:]
     poses = json.loads(reference.read_text())["poses"]
     assert len(poses) == 6 and poses[3]["coordinates"]["patella_beta"] != 0.0

@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from opensim_support import needs_opensim, run_in_opensim
 
 ROOT = Path(__file__).parent.parent
-OPENSIM_PYTHON = os.environ.get("SYMMUSCLE_OPENSIM_PYTHON", "/work/osim-venv/bin/python")
 ARM = ROOT / "tests" / "data" / "osim" / "arm.osim"
 sys.path.insert(0, str(ROOT / "tools"))
 
@@ -41,13 +41,11 @@ def test_check_reports_worst_errors_per_muscle_and_group():
     assert "not imported: gastroc" in text
 
 
-@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
-                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+@needs_opensim
 def test_path_tool_and_check_tool_on_the_arm(tmp_path):
     reference = tmp_path / "arm_paths.json"
-    result = subprocess.run([OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_model_paths.py"),
-                             str(ARM), str(reference), "--poses", "4"], cwd=ROOT / "tools",
-                            capture_output=True, text=True, timeout=600)
+    result = run_in_opensim(ROOT / "tools" / "opensim_model_paths.py", ARM, reference,
+                            "--poses", "4", cwd=ROOT / "tools")
     assert result.returncode == 0, result.stderr[-3000:]
     data = json.loads(reference.read_text())
     assert len(data["poses"]) == 4 and data["independent"] == ["r_shoulder_elev",

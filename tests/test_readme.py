@@ -8,11 +8,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from opensim_support import OPENSIM_PYTHON, needs_opensim, run_in_opensim
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
 CI_SCRIPT = (ROOT / ".ci" / "run").read_text()
-OPENSIM_PYTHON = os.environ.get("SYMMUSCLE_OPENSIM_PYTHON", "/work/osim-venv/bin/python")
 
 
 def python_blocks():
@@ -184,14 +184,12 @@ def test_readme_command_runs(command, argv, tmp_path, monkeypatch, capsys):
     assert any(tmp_path.iterdir()), command          # it wrote its output
 
 
-@pytest.mark.skipif(not os.path.exists(OPENSIM_PYTHON), reason="needs OpenSim's environment "
-                    "(SYMMUSCLE_OPENSIM_PYTHON)")
+@needs_opensim
 def test_opensim_reference_command_reproduces_the_package_data(tmp_path):
     import json
 
-    result = subprocess.run([OPENSIM_PYTHON, str(ROOT / "tools" / "opensim_reference.py"),
-                             "--out", str(tmp_path)], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=900)
+    result = run_in_opensim(ROOT / "tools" / "opensim_reference.py", "--out", tmp_path,
+                            cwd=tmp_path, timeout=900)
     assert result.returncode == 0, result.stderr[-3000:]
     for name in ("opensim_millard2012_curves.json", "opensim_degroote2016_curves.json",
                  "opensim_equilibrium.json"):
@@ -207,9 +205,8 @@ def test_moco_reference_command_reproduces_the_optimum(tmp_path):
     import json
 
     output = tmp_path / "moco.json"
-    result = subprocess.run([OPENSIM_PYTHON, str(ROOT / "benchmarks" / "moco_hanging_muscle.py"),
-                             "--tolerance", "1e-8", "--output", str(output)], cwd=tmp_path,
-                            capture_output=True, text=True, timeout=900)
+    result = run_in_opensim(ROOT / "benchmarks" / "moco_hanging_muscle.py", "--tolerance", "1e-8",
+                            "--output", output, cwd=tmp_path, timeout=900)
     assert result.returncode == 0, result.stderr[-3000:]
     fresh = json.loads(output.read_text())
     shipped = json.loads((ROOT / "tests" / "data" / "moco_hanging_muscle_tol1e-8.json")
