@@ -62,7 +62,9 @@ def test_body_and_marker_poses_match_opensim(leg, k):
                                    err_msg=name)
         np.testing.assert_allclose(R, expected["rotation"], rtol=0, atol=POSE_TOLERANCE,
                                    err_msg=name)
-    assert {m.name for m in model.frame_markers()} == set(pose["markers"])
+    fixed = {p.name for p in model.particles() if not p.is_dynamic()}
+    assert fixed == {"ground_marker", "slider_marker"}           # markers fixed in ground
+    assert {m.name for m in model.frame_markers()} | fixed == set(pose["markers"])
     for name, expected in pose["markers"].items():
         np.testing.assert_allclose(outputs[f"{name}.position"], expected, rtol=0,
                                    atol=POSE_TOLERANCE, err_msg=name)

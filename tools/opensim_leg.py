@@ -25,7 +25,8 @@ Writes ``tests/data/osim/leg_skeleton.osim`` and
   PinJoint whose OpenSim parent is ``shank`` and child ``heel`` (so the child
   is nearer to ground and the joint is used reversed), ``block`` on a
   PlanarJoint of the shank, ``arm`` on a UniversalJoint of the block;
-* markers on tibia, foot, toes, plate and arm.
+* markers on tibia, foot, toes, plate and arm, on ground and on the pelvis
+  slider's offset frame on ground (fixed in ground, away from its origin).
 
 Every body has a mass centre off its origin and an inertia with products.
 The reference holds, for 20 poses (pose 0 the defaults; random values in
@@ -214,7 +215,10 @@ def build():
                                   ("heel_marker", foot, (-0.05, 0.0, 0.01)),
                                   ("toe_marker", toes, (0.04, 0.0, -0.01)),
                                   ("plate_marker", plate, (0.01, 0.02, 0.03)),
-                                  ("hand_marker", arm, (0.3, 0.01, 0.0))):
+                                  ("hand_marker", arm, (0.3, 0.01, 0.0)),
+                                  ("ground_marker", ground, (0.2, 0.0, -0.1)),
+                                  ("slider_marker", pelvis_slider.getParentFrame(),
+                                   (0.05, -0.02, 0.01))):
         model.addMarker(osim.Marker(name, frame, vec(location)))
     model.finalizeConnections()
     knee_angle = model.updCoordinateSet().get("knee_angle")   # CustomJoint coordinates exist now

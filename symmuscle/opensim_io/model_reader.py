@@ -28,10 +28,14 @@
   :class:`~symmuscle.model.CoordinateCoupler` (the dependent coordinate
   follows the independent one);
 * the ``MarkerSet`` as :class:`~symmuscle.model.FrameMarker` (names kept);
+  a marker fixed in ground becomes a non-dynamic
+  :class:`~symmuscle.model.Particle` at its location, as ArtiSynth models
+  fixed points (its position and velocity are DAE parameters, and its
+  ``position`` an output like a marker's);
 * the ``ForceSet`` through :func:`symmuscle.opensim_io.model_forces.add_osim_forces`.
 
 Everything else (other constraints, controllers, contact geometry, probes,
-markers on ground, ...) is listed in ``model.opensim.unsupported``
+...) is listed in ``model.opensim.unsupported``
 (:class:`Unsupported` entries: element kind, name, why) with an
 :class:`~symmuscle.opensim_io.OsimImportWarning` each, or raises
 ``ValueError`` with ``strict=True``.
@@ -57,7 +61,7 @@ from numpy.typing import ArrayLike
 from ..model.coordinates import Coordinate, CoordinateCoupler
 from ..model.joints import OPENSIM_JOINT_AXES, CustomJoint, TransformAxis, opensim_joint
 from ..model.mech_model import MechModel
-from ..model.points import FrameMarker
+from ..model.points import FrameMarker, Particle
 from ..model.rigid_body import RigidBody
 from ..model.wrapping import body_xyz_rotation
 from .functions import numbers, read_function
@@ -233,6 +237,13 @@ class OsimFrames:
             return OsimFrame(None, R.copy(), p.copy())
         body, R_b, p_b = self._placement[name]
         return OsimFrame(body, R_b @ R, R_b @ p + p_b)
+
+
+def fixed_point(name: str, location: ArrayLike) -> Particle:
+    """A point fixed in ground at ``location``: a non-dynamic, massless particle."""
+    point = Particle(name, 0.0, *location)
+    point.set_dynamic(False)
+    return point
 
 
 def _set_objects(model_element, set_tag):
@@ -522,8 +533,7 @@ class _Reader:
             frame = self.frames.resolve(socket, f"/markerset/{name}", where)
             location = numbers(element, "location", where, [0, 0, 0], 3)
             if frame.body is None:
-                self.note(element.tag, name, "fixed in ground: only markers on bodies are "
-                          "imported")
+                self.model.add_particle(fixed_point(name, frame.location(location)))
                 continue
             self.model.add_frame_marker(FrameMarker(name, *frame.location(location)),
                                         frame.body)
