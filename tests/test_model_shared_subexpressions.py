@@ -59,13 +59,26 @@ def test_sharing_changes_no_value(arm_dae):
             np.testing.assert_array_equal(shared[name], unshared[name], err_msg=name)
 
 
-def test_expressions_that_call_functions_are_left_unshared():
-    """``casadi.cse`` is skipped when an expression calls a function (its
-    time grows with the call nodes); plain arithmetic is still shared."""
-    from symmuscle.model.residual import _calls_functions
+def test_expressions_with_many_function_calls_are_left_unshared():
+    """``casadi.cse`` is skipped above CSE_CALL_LIMIT calls of functions (its
+    time grows with the call nodes); with fewer, repeated arithmetic is
+    shared as without calls."""
+    from symmuscle.model.residual import CSE_CALL_LIMIT, _Builder, _function_calls
 
     x = ca.SX.sym("x", 2)
     square = ca.Function("square", [x], [x * x], {"never_inline": True})
-    repeated = ca.sin(x[0]) + ca.sin(x[0])
-    assert not _calls_functions([repeated, x[1]])
-    assert _calls_functions([repeated, square(x)[1]])
+    repeated = ca.exp(x[0] * x[1]) + ca.exp(x[0] * x[1])
+    assert _function_calls([repeated, x[1]]) == 0
+    assert _function_calls([repeated, square(x)[1], square(2 * x)[0]]) == 2
+
+    def shared(calls):
+        builder = _Builder.__new__(_Builder)
+        builder.outputs, builder.constraint_forces, builder.reactions = {}, {}, {}
+        residual = repeated + sum(square(k * x)[1] for k in range(1, calls + 1))
+        return ca.Function("f", [x], [builder.share_subexpressions(residual)])
+
+    few, many = shared(CSE_CALL_LIMIT), shared(CSE_CALL_LIMIT + 1)
+    assert _function_calls([few.call([x])[0]]) == CSE_CALL_LIMIT
+    exponentials = [sum(f.instruction_id(k) == ca.OP_EXP for k in range(f.n_instructions()))
+                    for f in (few, many)]
+    assert exponentials == [1, 2]          # merged with few calls, left with many

@@ -314,14 +314,15 @@ class _Builder:
         squat-to-stand model, derivatives within rounding (their sums
         accumulate in another order).
 
-        Expressions that call functions (the ellipsoid wraps' solves,
-        :meth:`RigidEllipsoid.wrap_function`) are left as they are:
-        ``casadi.cse``'s time grows with the call nodes (arm26, 269 calls:
-        60 s instead of 2 s to build) while the calls, not the shared
-        arithmetic, dominate evaluating them (0.30 s against 0.29 s)."""
+        Expressions with more than :data:`CSE_CALL_LIMIT` calls of functions
+        (the ellipsoid wraps' solves, :meth:`RigidEllipsoid.wrap_function`)
+        are left as they are: ``casadi.cse``'s time grows with the call nodes
+        (arm26, 269 calls: 60 s instead of 2 s to build) while the calls, not
+        the shared arithmetic, dominate evaluating them (0.30 s against
+        0.29 s).  A few calls (tabulated external loads) cost it little."""
         return self.transform_expressions(
-            residual, lambda expressions: expressions if _calls_functions(expressions)
-            else ca.cse(expressions))
+            residual, lambda expressions: expressions
+            if _function_calls(expressions) > CSE_CALL_LIMIT else ca.cse(expressions))
 
     def transform_expressions(self, residual, transform):
         """Apply ``transform`` (list of SX -> list of SX, one call) to the
@@ -347,11 +348,16 @@ class _Builder:
         return projected
 
 
-def _calls_functions(expressions: list) -> bool:
-    """Whether any of the SX ``expressions`` holds a call of a function."""
+#: Most function calls in a model's expressions for which ``casadi.cse`` is
+#: still applied (see :meth:`_Builder.share_subexpressions`).
+CSE_CALL_LIMIT = 16
+
+
+def _function_calls(expressions: list) -> int:
+    """How many calls of functions the SX ``expressions`` hold."""
     stacked = ca.vertcat(*[ca.vec(e) for e in expressions])
     scan = ca.Function("scan", ca.symvar(stacked), [stacked])
-    return any(scan.instruction_id(k) == ca.OP_CALL for k in range(scan.n_instructions()))
+    return sum(scan.instruction_id(k) == ca.OP_CALL for k in range(scan.n_instructions()))
 
 
 class _Named:
