@@ -28,6 +28,17 @@ at 0 as ArtiSynth's tendons are; then, while slack (``ft <= 0``):
   ``ft`` equals the (non-positive) muscle force, ``dR/dft = -1``, and the
   tension is ``Fo max(ft, 0)`` = 0.  The map from ``ft`` to ``lT`` has a
   kink at ``ft = 0`` (C0; the Jacobian stays non-singular on both sides).
+
+In a model the tendon-force state has default bounds for optimal control,
+:data:`TENDON_FORCE_STATE_BOUNDS` = [-0.19, 5]: below slack the curve only
+approaches ``-c3 = -0.2``, where its inverse (a logarithm) is undefined and
+the tendon's stiffness ``kT (ft + c3)``, which divides the fibre velocity's
+tendon term, vanishes.  Unbounded, an optimizer's iterate can run into that
+edge (a NaN residual, then line searches cut to tiny steps: the 8-muscle
+star benchmark stalled there for 1000 iterations); the lower bound keeps the
+state where the stiffness is at least 5 % of its value at slack.  5 is
+Moco's upper bound (Moco also bounds the lower side at 0, which forbids the
+pushing tendon; the Moco-parity problems of :mod:`ocp` set [0, 5]).
 """
 
 from __future__ import annotations
@@ -39,6 +50,11 @@ from ..curves import degroote2016
 from ..evaluation import Value
 from .equilibrium import EquilibriumAxialMuscle
 from .properties import Property, Range
+
+#: Default optimal-control bounds of the normalized tendon-force state: above
+#: 95 % of the curve's lower limit ``-c3`` (where the tendon's stiffness is 5 %
+#: of its slack value) and below Moco's 5 (see the module docstring).
+TENDON_FORCE_STATE_BOUNDS = (-0.95 * degroote2016.TENDON_C[2], 5.0)
 
 
 class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
@@ -101,6 +117,11 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
                                self.activation_dynamics_smoothing)
 
     # -- implicit tendon-force formulation -------------------------------------
+    def tendon_force_state_bounds(self) -> tuple[float, float]:
+        """Default optimal-control bounds of the tendon-force state in a model:
+        :data:`TENDON_FORCE_STATE_BOUNDS` (see the module docstring)."""
+        return TENDON_FORCE_STATE_BOUNDS
+
     def tendon_length_from_force(self, ft: Value) -> Value:
         """lT = T fT^-1(ft) (T for ft <= 0 with ``clip_negative_tendon_force``)."""
         if self.clip_negative_tendon_force:

@@ -109,6 +109,14 @@ class AxialSpring(CheckedAttributes):
         state = self.material_state()
         return [state] if state else []
 
+    def internal_state_bounds(self) -> dict:
+        """Default optimal-control bounds ``(lower, upper)`` of internal states,
+        by name: the normalized tendon force's, from the material
+        (``tendon_force_state_bounds()``)."""
+        if self.material_state() == "normalized_tendon_force":
+            return {"normalized_tendon_force": self._material.tendon_force_state_bounds()}
+        return {}
+
     def activation(self, excitation: Value, states: dict) -> Value:
         """What the material receives as activation."""
         return excitation

@@ -332,9 +332,10 @@ class Springs(ComponentGroup):
 
     def allocate(self, b: Builder) -> None:
         for spring in self.springs:
+            bounds = spring.internal_state_bounds()
             for name in spring.internal_states():
                 read, write = _internal_state_access(spring, name)
-                b.add_state(spring, name, 1, read, write)
+                b.add_state(spring, name, 1, read, write, bounds.get(name))
             if isinstance(spring, Muscle):
                 b.add_input(spring, "excitation", lambda s=spring: float(s.get_excitation()),
                             (0.0, 1.0))

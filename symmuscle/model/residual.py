@@ -98,6 +98,7 @@ class _Builder:
         self.groups = component_groups(model, self.tree)
         self.states, self.inputs, self.parameters = Layout(), Layout(), Layout()
         self.input_bounds = {}
+        self.state_bounds = {}
         self.readers, self.writers = [], []
         self.outputs = {}
         self.property_symbols = {}      # symbol name -> SX symbol (material properties)
@@ -109,10 +110,13 @@ class _Builder:
             getattr(group, hook)(self, *args)
 
     # -- declarations (used by the groups) ---------------------------------------
-    def add_state(self, owner, field, size, read, write):
+    def add_state(self, owner, field, size, read, write, bounds=None):
         """A state block ``owner.field``; ``read()`` gives its current value
-        (``None``: computed by a group's ``initial_state``), ``write(v)`` stores one."""
+        (``None``: computed by a group's ``initial_state``), ``write(v)`` stores one;
+        ``bounds``: default optimal-control bounds of a scalar state."""
         block = self.states.add(owner.name, field, size)
+        if bounds is not None:
+            self.state_bounds[f"{owner.name}.{field}"] = tuple(bounds)
         self.readers.append(("x", block, read))
         self.writers.append((block, write))
 
@@ -282,8 +286,9 @@ class _Builder:
             self.x, self.xdot, residual, self.z, self.u, self.p, self.t, name=self.model.name,
             state_names=self.states, input_names=self.inputs, parameter_names=self.parameters,
             outputs=self.outputs, input_bounds=self.input_bounds,
-            state_bounds={f"{c.name}.value": c.range for c in self.tree.coordinates
-                          if c.is_free and c.range != (-np.inf, np.inf)},
+            state_bounds={**self.state_bounds,
+                          **{f"{c.name}.value": c.range for c in self.tree.coordinates
+                             if c.is_free and c.range != (-np.inf, np.inf)}},
             projection=self.projection(), constraint_forces=self.constraint_forces,
             joint_reactions=self.reactions, readers=self.readers, writers=self.writers)
         dae.x0 = dae.read_state()           # the values the components store, then
