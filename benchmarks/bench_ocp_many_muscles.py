@@ -33,9 +33,11 @@ other variants run without it.
 
 Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
 [--scaling none|nominal|nominal+constraints] [--muscle millard|degroote]
-[--start model|static] [--floors MX SX] [--max-iterations N]``.  Rows are
-merged into ``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles,
-scaling, start and muscle), so that large counts can be run one at a time.
+[--start model|static] [--floors MX SX] [--max-iterations N]
+[--barrier-update adaptive|probing|monotone]``.  Rows are merged into
+``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles, scaling,
+start, muscle and barrier update), so that large counts can be run one at a
+time.
 """
 
 from __future__ import annotations
@@ -52,14 +54,15 @@ import numpy as np
 import bench_ocp_scaling
 from bench_ocp_scaling import circle_problem
 from common import write_json
-from ocp.settings import SCALINGS, SolverSettings
+from ocp.settings import BARRIER_UPDATES, SCALINGS, SolverSettings
 
 INTERVALS = 50
 TOLERANCE = 1e-6
 
 
-def settings(scaling="none"):
-    return SolverSettings(TOLERANCE, quiet=True, objective_scaling=INTERVALS, scaling=scaling)
+def settings(scaling="none", barrier_update="adaptive"):
+    return SolverSettings(TOLERANCE, quiet=True, objective_scaling=INTERVALS, scaling=scaling,
+                          barrier_update=barrier_update)
 
 
 def floor_nlp(problem, nominal, symbols=ca.SX):
@@ -162,7 +165,7 @@ def fresh_problem(muscles, guess, start="model", muscle="millard"):
     return problem
 
 
-def time_floor(muscles, scaling, guess, symbols):
+def time_floor(muscles, scaling, guess, symbols, barrier_update="adaptive"):
     """Build + solve of the floor: the model and its DAE (as ocp's time
     includes them) and the hand-written NLP; ocp's nominal values, numbers
     the floor is given, are computed off the clock."""
@@ -172,7 +175,8 @@ def time_floor(muscles, scaling, guess, symbols):
     nominal = problem_nominal(problem, scaling)
     start += time.perf_counter() - paused
     nlp, arguments = floor_nlp(problem, nominal, symbols)
-    solver = ca.nlpsol("floor", "ipopt", nlp, settings().nlpsol_options())
+    solver = ca.nlpsol("floor", "ipopt", nlp, settings(barrier_update=barrier_update)
+                       .nlpsol_options())
     built = time.perf_counter()
     result = solver(**arguments)
     done = time.perf_counter()
@@ -182,11 +186,12 @@ def time_floor(muscles, scaling, guess, symbols):
 
 
 def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
-              max_iterations=3000):
+              max_iterations=3000, barrier_update="adaptive"):
     start = time.perf_counter()
     problem = fresh_problem(muscles, guess, start_from, muscle)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
-                             max_iterations=max_iterations, raise_on_failure=False)
+                             max_iterations=max_iterations, raise_on_failure=False,
+                             barrier_update=barrier_update)
     done = time.perf_counter()
     build = solution.stats["build_time"]
     return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
@@ -195,8 +200,9 @@ def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
 
 
 def row_key(row):
-    """A result row's key: muscles, scaling, start, muscle material."""
-    return row["muscles"], row["scaling"], row["start"], row.get("muscle", "millard")
+    """A result row's key: muscles, scaling, start, muscle material, barrier update."""
+    return (row["muscles"], row["scaling"], row["start"], row.get("muscle", "millard"),
+            row.get("barrier_update", "adaptive"))
 
 
 def median_of(runs, key):
@@ -213,6 +219,8 @@ def main():
                              "(no floor)")
     parser.add_argument("--max-iterations", type=int, default=3000,
                         help="cap (a run stopped there is reported as not converged)")
+    parser.add_argument("--barrier-update", choices=BARRIER_UPDATES, default="adaptive",
+                        help="Ipopt's barrier strategy (solve(barrier_update=...))")
     parser.add_argument("--guesses", type=float, nargs="+", default=[0.15, 0.2, 0.25],
                         help="excitation guesses (the model's excitation, its muscle lengths "
                              "in equilibrium there)")
@@ -233,10 +241,11 @@ def main():
         runs = []
         for guess in args.guesses:
             run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start,
-                                                    args.muscle, args.max_iterations)}
+                                                    args.muscle, args.max_iterations,
+                                                    args.barrier_update)}
             for name in floors:
                 run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
-                                                  getattr(ca, name))
+                                                  getattr(ca, name), args.barrier_update)
             floor = min((run[f"floor_{name}"]["total_s"] for name in floors), default=None)
             run["ocp_over_floor"] = run["ocp"]["total_s"] / floor if floor else None
             runs.append(run)
@@ -247,6 +256,7 @@ def main():
         ocp_runs = [run["ocp"] for run in runs]
         row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
                "start": args.start, "muscle": args.muscle,
+               "barrier_update": args.barrier_update,
                "load_average": os.getloadavg(),
                "median_iterations": median_of(ocp_runs, "iterations"),
                "median_total_s": median_of(ocp_runs, "total_s"),
@@ -256,14 +266,15 @@ def main():
                "failures": sum(not run.get("success", True) for run in ocp_runs),
                "runs": runs}
         rows[row_key(row)] = row
-        print(f"{muscles:2d} {args.muscle} muscles ({args.scaling}, {args.start}): median "
+        print(f"{muscles:2d} {args.muscle} muscles ({args.scaling}, {args.start}, "
+              f"{args.barrier_update}): median "
               f"{row['median_iterations']} "
               f"iterations, {row['median_total_s']:.2f} s, "
               f"{1e3 * row['median_per_iteration_s']:.1f} ms/iteration, "
               f"{row['failures']} of {len(ocp_runs)} not converged"
               + (f", ocp / floor {row['median_ocp_over_floor']:.2f}" if floors else ""),
               flush=True)
-    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[3], k[1], k[2], k[0]))]
+    ordered = [rows[key] for key in sorted(rows, key=lambda k: (k[3], k[4], k[1], k[2], k[0]))]
     write_json(args.out, {"tolerance": TOLERANCE, "rows": ordered})
 
 

@@ -598,7 +598,7 @@ class OptimalControlProblem:
               max_iterations: int = 3000, solver: str = "ipopt", options: dict | None = None,
               raise_on_failure: bool = True, expand: bool = False,
               scaling: str = "none", derivatives: str = "auto", threads: int = 1,
-              compiled: bool = False) -> Solution:
+              compiled: bool = False, barrier_update: str = "adaptive") -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``tolerance`` is the optimality tolerance; ``constraint_tolerance``
@@ -637,11 +637,13 @@ class OptimalControlProblem:
         (:mod:`ocp.compiled`); 'automatic' differentiates the whole NLP with
         CasADi; 'auto' (default) is 'pointwise' with Ipopt on a collocation
         transcription, else 'automatic'.
+        ``barrier_update`` is Ipopt's barrier strategy: 'adaptive' (default),
+        'probing' or 'monotone' (:data:`~ocp.settings.BARRIER_UPDATES`).
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,
                                   scaling=scaling, derivatives=derivatives, threads=threads,
-                                  compiled=compiled)
+                                  compiled=compiled, barrier_update=barrier_update)
         start = time.perf_counter()
         nlp = self._symbolic_nlp()
         solver_fn, _ = nlp.solver(settings)

@@ -33,6 +33,15 @@ DEFAULT_COMPILE_FLAGS = ("-O1",)
 SCALINGS = ("none", "nominal", "nominal+constraints")
 
 
+#: Accepted values of ``barrier_update``: Ipopt's barrier-parameter strategy
+#: and, for the adaptive one, how it picks the next value (its ``mu_oracle``).
+BARRIER_UPDATES = {
+    "adaptive": {"mu_strategy": "adaptive"},                          # quality function
+    "probing": {"mu_strategy": "adaptive", "mu_oracle": "probing"},   # Mehrotra's probing
+    "monotone": {"mu_strategy": "monotone"},                          # Fiacco-McCormick
+}
+
+
 def check_scaling(scaling: str) -> str:
     """``scaling`` if it is one of :data:`SCALINGS`, else ``ValueError``."""
     if scaling not in SCALINGS:
@@ -61,6 +70,14 @@ class SolverSettings:
     * ``scaling``: 'none', 'nominal' (variables divided by nominal
       values, :mod:`ocp.scaling`) or 'nominal+constraints' (and each
       constraint row by its nominal size);
+    * ``barrier_update``: how Ipopt updates its barrier parameter, one of
+      :data:`BARRIER_UPDATES`: 'adaptive' (default; the next value chosen by
+      minimizing a quality function of the KKT error), 'probing' (adaptive,
+      chosen by Mehrotra's probing heuristic from an affine-scaling step) or
+      'monotone' (decreased only, from ``mu_init``).  On the many-muscle star
+      'adaptive' sometimes raises the barrier near convergence and a huge
+      step throws the iterate far off (hundreds of iterations to recover);
+      'probing' did not (README, "Many muscles");
     * ``objective_scaling``: Ipopt's ``obj_scaling_factor``.  A transcribed
       problem passes its number of mesh intervals N: every per-point entry of
       the Lagrangian gradient carries a quadrature weight h ~ T/N, so an
@@ -90,6 +107,7 @@ class SolverSettings:
     options: dict = field(default_factory=dict)
     objective_scaling: float = 1.0
     scaling: str = "none"
+    barrier_update: str = "adaptive"
     derivatives: str = "auto"
     threads: int = 1
     compiled: bool = False
@@ -117,6 +135,9 @@ class SolverSettings:
         set_(self, "objective_scaling",
              _positive_finite(self.objective_scaling, "objective_scaling"))
         check_scaling(self.scaling)
+        if not isinstance(self.barrier_update, str) or self.barrier_update not in BARRIER_UPDATES:
+            raise ValueError(f"barrier_update must be one of {tuple(BARRIER_UPDATES)}, "
+                             f"got {self.barrier_update!r}")
         self._check_derivative_options()
 
     def _check_derivative_options(self):
@@ -168,7 +189,8 @@ class SolverSettings:
         opts = {}
         if self.solver == "ipopt":
             ipopt = {"max_iter": self.max_iterations, "print_level": 0 if self.quiet else 5,
-                     "mu_strategy": "adaptive", "constr_viol_tol": self.constraint_tolerance,
+                     **BARRIER_UPDATES[self.barrier_update],
+                     "constr_viol_tol": self.constraint_tolerance,
                      "acceptable_constr_viol_tol": self.constraint_tolerance,
                      "obj_scaling_factor": self.objective_scaling}
             for name in ("tol", "dual_inf_tol", "compl_inf_tol", "acceptable_tol",

@@ -166,3 +166,39 @@ def test_moco_radau_degree_and_unknown_spellings():
     with pytest.raises(ValueError, match="unknown transcription 'legendre-gauss-3'.*"
                                          "legendre-gauss-radau-N"):
         ocp.OptimalControlProblem(double_integrator(), 1.0, 4, "legendre-gauss-3")
+
+
+@pytest.mark.parametrize("value", ["quality-function", "Probing", None, 1, ["probing"]])
+def test_bad_barrier_updates_are_refused(value):
+    with pytest.raises(ValueError, match=r"barrier_update must be one of \('adaptive', "
+                                         r"'probing', 'monotone'\)"):
+        SolverSettings(barrier_update=value)
+    with pytest.raises(ValueError, match="barrier_update must be one of"):
+        effort_problem().solve(quiet=True, barrier_update=value)
+
+
+def test_barrier_updates_are_ipopts_options():
+    options = {name: SolverSettings(barrier_update=name).nlpsol_options()["ipopt"]
+               for name in ("adaptive", "probing", "monotone")}
+    assert options["adaptive"]["mu_strategy"] == "adaptive"
+    assert "mu_oracle" not in options["adaptive"]              # Ipopt's quality function
+    assert (options["probing"]["mu_strategy"], options["probing"]["mu_oracle"]) == \
+        ("adaptive", "probing")
+    assert options["monotone"]["mu_strategy"] == "monotone"
+    explicit = SolverSettings(barrier_update="probing",
+                              options={"ipopt": {"mu_oracle": "loqo"}}).nlpsol_options()
+    assert explicit["ipopt"]["mu_oracle"] == "loqo"            # options still win
+
+
+@pytest.mark.parametrize("barrier_update", ["probing", "monotone"])
+def test_every_barrier_update_reaches_the_hanging_muscle_optimum(barrier_update):
+    """Moco's hanging muscle (0.06619170 s at tolerance 1e-8, README) from
+    each barrier strategy; the solver is rebuilt for the new options."""
+    problem = hanging_muscle_problem()
+    default = problem.solve(quiet=True, tolerance=1e-8)
+    other = problem.solve(quiet=True, tolerance=1e-8, barrier_update=barrier_update)
+    assert default.success and other.success
+    assert other.stats["build_time"] > 0
+    assert other.t_final == pytest.approx(0.06619170, rel=2e-7)
+    assert other.objective == pytest.approx(default.objective, rel=1e-7)
+    assert np.max(np.abs(other["muscle.excitation"] - default["muscle.excitation"])) < 1e-4
