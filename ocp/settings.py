@@ -107,12 +107,12 @@ class SolverSettings:
     options: dict = field(default_factory=dict)
     objective_scaling: float = 1.0
     scaling: str = "none"
-    barrier_update: str = "adaptive"
     derivatives: str = "auto"
     threads: int = 1
     compiled: bool = False
     compile_flags: tuple = DEFAULT_COMPILE_FLAGS
     cache_dir: str | None = None
+    barrier_update: str = "adaptive"
 
     def __post_init__(self):
         set_ = object.__setattr__
