@@ -1,7 +1,8 @@
 """Mechanical components and the model residual.
 
 ``MechModel`` holds particles, rigid bodies, joints with named coordinates,
-frame markers, axial springs, multi-point springs and muscles, actuators and
+frame markers, axial springs, multi-point springs and muscles, actuators,
+tabulated external loads (:mod:`symmuscle.model.external_forces`) and
 controllers; ``MechModel.dae()`` turns it into one implicit DAE residual, a
 :class:`symmuscle.dae.ImplicitDAE`
 (:mod:`symmuscle.model.residual`; jointed bodies: :mod:`symmuscle.model.multibody`).
@@ -11,6 +12,7 @@ from .actuators import CoordinateActuator, PointToPointActuator
 from .axial_spring import AxialSpring, Muscle
 from .coordinate_forces import CoordinateLimitForce
 from .coordinates import Coordinate, CoordinateCoupler
+from .external_forces import BodyFrame, ExternalForce
 from .joints import (CustomJoint, FreeJoint, HingeJoint, Joint, PlanarJoint, SliderJoint,
                      SolidJoint, SphericalJoint, TransformAxis, UniversalJoint, opensim_joint)
 from .controllers import Controller, ExcitationController
@@ -38,5 +40,5 @@ __all__ = [
     "RigidCylinder", "RigidSphere",
     "Coordinate", "CoordinateCoupler", "Joint", "HingeJoint", "SliderJoint", "UniversalJoint", "PlanarJoint",
     "SphericalJoint", "FreeJoint", "SolidJoint", "CustomJoint", "TransformAxis", "opensim_joint", "CoordinateActuator", "PointToPointActuator",
-    "CoordinateLimitForce", "build_model",
+    "CoordinateLimitForce", "build_model", "ExternalForce", "BodyFrame",
 ]

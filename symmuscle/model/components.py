@@ -530,8 +530,10 @@ class CoordinateForces(ComponentGroup):
 def component_groups(model: MechModel, tree: TreeDynamics) -> list:
     """The groups of ``model`` in state order."""
     points = {id(p) for p in model.particles()} | {id(m) for m in model.frame_markers()}
+    from .external_forces import ExternalForces
+
     free = [body for body in model.rigid_bodies() if id(body) not in tree.children]
     return [Particles(model.particles()), FreeBodies(free), Joints(tree),
             Markers(model.frame_markers(), model.rigid_bodies()),
             Springs(model.axial_springs(), points), Actuators(model.actuators(), points),
-            CoordinateForces(model.force_effectors())]
+            CoordinateForces(model.force_effectors()), ExternalForces(model.external_forces())]

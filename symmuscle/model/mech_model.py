@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from .controllers import Controller
     from .coordinate_forces import CoordinateLimitForce
     from .coordinates import Coordinate, CoordinateCoupler
+    from .external_forces import ExternalForce
     from .points import Point
     from ..dae import ImplicitDAE
 
@@ -38,7 +39,8 @@ class MechModel(CheckedAttributes):
         self.name = name
         self.gravity = np.array([0.0, 0.0, -9.8])
         self._components = {"particle": [], "body": [], "marker": [], "spring": [],
-                            "joint": [], "actuator": [], "force": [], "coupler": []}
+                            "joint": [], "actuator": [], "force": [], "coupler": [],
+                            "external": []}
         self._controllers = []
         self._output_probes = []
         self._parameters = {}
@@ -167,6 +169,13 @@ class MechModel(CheckedAttributes):
 
         return self._add("force", effector, CoordinateLimitForce)
 
+    def add_external_force(self, load: ExternalForce) -> ExternalForce:
+        """Add a tabulated load on a body
+        (:class:`~symmuscle.model.external_forces.ExternalForce`)."""
+        from .external_forces import ExternalForce
+
+        return self._add("external", load, ExternalForce)
+
     def add_controller(self, controller: Controller) -> Controller:
         """Add an object with ``apply(t0, t1)``, called at the start of each step."""
         if not callable(getattr(controller, "apply", None)):
@@ -207,6 +216,10 @@ class MechModel(CheckedAttributes):
     def force_effectors(self) -> list:
         """The force effectors, in the order added."""
         return list(self._components["force"])
+
+    def external_forces(self) -> list:
+        """The external forces (tabulated loads), in the order added."""
+        return list(self._components["external"])
 
     def coordinates(self) -> list:
         """The scalar coordinates of all joints, in joint order."""
