@@ -86,6 +86,10 @@ the minimum fibre length they imply.  Their static equilibria match
 :func:`muscle_from_osim` gives them OpenSim's activation dynamics as the file
 has them (``ignore_activation_dynamics``, the time constants).
 
+Whole models: :func:`read_osim_model`; their measured loads (ground reaction
+forces of an ``ExternalLoads`` file): :func:`read_external_loads`
+(:mod:`symmuscle.opensim_io.external_loads`).
+
 Deliberate differences (what the imported material does not reproduce):
 
 * ``min_control`` / ``max_control``, ``default_activation``,
@@ -102,6 +106,7 @@ Deliberate differences (what the imported material does not reproduce):
 """
 
 from .defaults import OPENSIM_DEFAULTS
+from .external_loads import read_external_loads
 from .functions import read_function
 from .mapping import SUPPORTED_CLASSES
 from .model_reader import OsimFrame, OsimFrames, OsimModelInfo, Unsupported, read_osim_model
@@ -118,4 +123,5 @@ __all__ = ["OsimMuscle", "OsimPathPoint", "OsimImportWarning", "read_osim_muscle
            "StorageTable", "read_storage", "write_storage", "opensim_paths", "symmuscle_names",
            "write_simulation_sto", "write_solution_sto", "read_tracking_reference",
            "XmlReadError", "parse_xml", "read_osim_model", "read_function", "OsimFrame",
-           "OsimFrames", "OsimModelInfo", "Unsupported", "replace_muscles"]
+           "OsimFrames", "OsimModelInfo", "Unsupported", "replace_muscles",
+           "read_external_loads"]

@@ -566,9 +566,17 @@ class _Reader:
                           f"{entry.reason}", OsimImportWarning, stacklevel=3)
 
 
-def read_osim_model(path: str | os.PathLike, strict: bool = False) -> MechModel:
+def read_osim_model(path: str | os.PathLike, strict: bool = False,
+                    external_loads: str | os.PathLike | None = None) -> MechModel:
     """The :class:`~symmuscle.model.MechModel` of an OpenSim model file (see
     the module docstring).  ``strict``: raise ``ValueError`` for any element
-    that is not imported, instead of warning.  The model has ``model.opensim``
-    (:class:`OsimModelInfo`)."""
-    return _Reader(path, strict).read()
+    that is not imported, instead of warning.  ``external_loads``: an
+    ExternalLoads XML file whose loads are added
+    (:func:`~symmuscle.opensim_io.read_external_loads`).  The model has
+    ``model.opensim`` (:class:`OsimModelInfo`)."""
+    model = _Reader(path, strict).read()
+    if external_loads is not None:
+        from .external_loads import read_external_loads
+
+        read_external_loads(external_loads, model)
+    return model
