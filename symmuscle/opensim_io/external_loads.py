@@ -113,7 +113,8 @@ def read_external_loads(xml_path: str | os.PathLike, model: MechModel, add: bool
     ``model``'s bodies, added to ``model`` unless ``add`` is False.  Raises
     ``ValueError`` naming the file and element for a missing datafile, an
     unknown body or frame, an identifier that does not match three columns,
-    a load with neither force nor torque, or a point without a force."""
+    a load with neither force nor torque, or a point without a force; then
+    no load is added."""
     source = os.fspath(xml_path)
     loads = _loads_element(parse_xml(source), source)
     datafile = _text(loads, "datafile")
@@ -154,5 +155,13 @@ def read_external_loads(xml_path: str | os.PathLike, model: MechModel, add: bool
                                  point_frame=frames["point"], name=name, **samples)
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
-        created.append(model.add_external_force(load) if add else load)
+        created.append(load)
+    names = [load.name for load in created]
+    taken = [n for n in names if model.find(n) is not None or names.count(n) > 1]
+    if add and taken:
+        raise ValueError(f"{source}: the ExternalForce names {sorted(set(taken))} are "
+                         f"repeated or already components of model {model.name!r}")
+    if add:                   # only once every load is read: a bad file adds none
+        for load in created:
+            model.add_external_force(load)
     return created
