@@ -15,7 +15,10 @@ produce the motion's generalized forces.  The problem is the one MocoInverse
   prescribed coordinate, control unbounded (``ModOpAddReserves``);
 * the equations of motion at every point of the transcription: the
   generalized forces the motion requires equal those of the muscle tensions
-  (through the moment arms) and of the reserves and other actuators;
+  (through the moment arms) and of the reserves and other actuators; the
+  required ones include the model's external loads
+  (:class:`~symmuscle.model.ExternalForce`, e.g. ground reaction forces from
+  an OpenSim ExternalLoads file: ``external_loads=``), as ``ModOpAddExternalLoads``;
 * goals (integrals, Simpson's rule on the Hermite-Simpson points):
   ``excitation_effort`` = sum of squared excitations and actuator controls
   (reserves weighted by ``reserves_weight``), ``activation_effort`` = sum of
@@ -44,12 +47,12 @@ from __future__ import annotations
 import math
 import os
 import time as clock
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 
 import casadi as ca
 import numpy as np
 
-from symmuscle.model import MechModel, Muscle
+from symmuscle.model import ExternalForce, MechModel, Muscle
 
 from ..settings import SolverSettings
 from .kinematics import PrescribedKinematics
@@ -73,6 +76,23 @@ def _finite(value, name, low=-math.inf, low_open=False):
         interval = f"({low}, inf)" if low_open else f"[{low}, inf)"
         raise ValueError(f"{name} must be in {interval}, got {value!r}")
     return number
+
+
+def add_external_loads(model: MechModel,
+                       loads: str | os.PathLike | Iterable[ExternalForce]) -> list:
+    """Add ``loads`` (an OpenSim ExternalLoads XML path, or ExternalForce
+    objects) to ``model``, skipping those already in it; the loads added."""
+    if isinstance(loads, (str, os.PathLike)):
+        from symmuscle.opensim_io import read_external_loads
+
+        return read_external_loads(loads, model)
+    loads = list(loads)
+    wrong = [type(load).__name__ for load in loads if not isinstance(load, ExternalForce)]
+    if wrong:
+        raise ValueError(f"external_loads must be an ExternalLoads XML path or ExternalForce "
+                         f"objects, got {wrong}")
+    present = {id(load) for load in model.external_forces()}
+    return [model.add_external_force(load) for load in loads if id(load) not in present]
 
 
 def reserve_name(model: MechModel, coordinate: str) -> str:
@@ -100,7 +120,12 @@ class MuscleRedundancyProblem:
     * ``minimize_sum_squared_activations``, ``reserves_weight``,
       ``tendon_force_rate_weight``: the goals;
     * ``excitation_bounds``: ``(low, high)`` for every muscle (default: the
-      model's), also the activations' bounds.
+      model's), also the activations' bounds;
+    * ``external_loads``: an OpenSim ExternalLoads XML path
+      (:func:`~symmuscle.opensim_io.read_external_loads`) or
+      :class:`~symmuscle.model.ExternalForce` objects, added to ``model``
+      (those already in it are kept once); every external load of the model
+      must cover the problem's time range.
     """
 
     def __init__(self, model: MechModel, kinematics: str | os.PathLike | PrescribedKinematics,
@@ -111,7 +136,8 @@ class MuscleRedundancyProblem:
                  minimize_sum_squared_activations: bool = False, reserves_weight: float = 1.0,
                  tendon_force_rate_weight: float = TENDON_FORCE_RATE_WEIGHT,
                  excitation_bounds: tuple[float, float] | None = None,
-                 lowpass_cutoff: float | None = None, quiet: bool = True):
+                 lowpass_cutoff: float | None = None, quiet: bool = True,
+                 external_loads: str | os.PathLike | Iterable[ExternalForce] | None = None):
         self.model = model
         self.mesh_interval = _finite(mesh_interval, "mesh_interval", 0.0, low_open=True)
         self.reserves_weight = _finite(reserves_weight, "reserves_weight", 0.0)
@@ -123,6 +149,21 @@ class MuscleRedundancyProblem:
             constraint_tolerance=tolerance if constraint_tolerance is None
             else constraint_tolerance)
         self.muscles = self._muscles(model)
+        added = [] if external_loads is None else add_external_loads(model, external_loads)
+        try:
+            self._set_up(kinematics, lowpass_cutoff, initial_time, final_time, reserves,
+                         excitation_bounds)
+        except Exception:                 # bad input: the model as it was
+            for load in added:
+                model.remove_external_force(load)
+            raise
+        self._built = None
+        self._mechanics = None
+
+    def _set_up(self, kinematics, lowpass_cutoff, initial_time, final_time, reserves,
+                excitation_bounds):
+        """The DAE, the kinematics, the time range, reserves and bounds."""
+        model = self.model
         # Evaluated only numerically, at a few dozen points: no subexpression sharing.
         self.dae = model.dae(share_subexpressions=False)
         self.coordinates = [name[:-len(".value")] for name in self.dae.state_names
@@ -146,13 +187,13 @@ class MuscleRedundancyProblem:
         if not tf > t0:
             raise ValueError(f"final_time must exceed initial_time, got [{t0!r}, {tf!r}]")
         self.initial_time, self.final_time = t0, tf
+        for load in model.external_forces():
+            load.check_times([t0, tf], "the problem's time range [initial_time, final_time]")
         self.intervals = max(1, math.ceil((tf - t0) / self.mesh_interval - 1e-9))
         self.reserves = self._reserves(reserves)
         self.excitation_bounds = self._excitation_bounds(excitation_bounds)
         self.actuators = [name for name in self.dae.input_names
                           if name not in {f"{m.name}.excitation" for m in self.muscles}]
-        self._built = None
-        self._mechanics = None
 
     # -- checks ------------------------------------------------------------------
     @staticmethod

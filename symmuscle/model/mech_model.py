@@ -176,6 +176,13 @@ class MechModel(CheckedAttributes):
 
         return self._add("external", load, ExternalForce)
 
+    def remove_external_force(self, load: ExternalForce) -> None:
+        """Remove an external force added with :meth:`add_external_force`."""
+        kept = [c for c in self._components["external"] if c is not load]
+        if len(kept) == len(self._components["external"]):
+            raise ValueError(f"{load!r} is not an external force of model {self.name!r}")
+        self._components["external"] = kept
+
     def add_controller(self, controller: Controller) -> Controller:
         """Add an object with ``apply(t0, t1)``, called at the start of each step."""
         if not callable(getattr(controller, "apply", None)):
