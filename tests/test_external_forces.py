@@ -146,3 +146,40 @@ def test_bad_loads_are_refused_with_their_parameter():
     load = ExternalForce(RigidBody("c", 1.0, np.eye(3)), time, force=[1, 0, 0], name="late")
     with pytest.raises(ValueError, match=r"'late': times must lie within .*\[0.0, 1.0\]"):
         load.check_times([0.5, 1.5])
+
+
+def test_simulation_follows_a_tabulated_torque():
+    """A torque 0.4 t about the hinge axis on a rod of inertia 0.3 + 2 x 0.5^2
+    about it: angle t^3 / 12 (no gravity)."""
+    import symmuscle as sm
+
+    time = np.linspace(0, 1, 11)
+    torque = np.column_stack([0 * time, 0 * time, 0.4 * time])
+    model, _, _ = _pendulum(lambda body: dict(time=time, torque=torque))
+    result = sm.simulate(model, 1.0, h=0.01, integrator="radau_iia")
+    angle = result.states[:, result.state_names.index("angle.value")]
+    np.testing.assert_allclose(angle, result.t ** 3 / 12, atol=1e-9)
+    np.testing.assert_allclose(result.outputs["push.torque"][:, 2], 0.4 * result.t, atol=1e-12)
+
+
+def test_the_residual_with_a_load_compiles_to_c(tmp_path):
+    """The load's never-inlined table function is generated with the residual."""
+    import shutil
+
+    from symmuscle import codegen
+
+    if shutil.which("make") is None or shutil.which("gcc") is None:
+        pytest.skip("needs make and gcc")
+    time, values = _table(5, 25, 9)
+    model, _, _ = _pendulum(lambda body: dict(time=time, force=values[:, :3],
+                                              point=values[:, 3:6], torque=values[:, 6:]))
+    dae = model.dae()
+    residual = dae.residual_function()
+    code = codegen.generate(residual, tmp_path / "c", "loads").build()
+    compiled = code.load()[residual.name()]
+    for when in (time[0], 0.5 * (time[3] + time[4]), time[-1]):
+        inputs = [np.array([0.1, -0.2]), np.array([0.7, 0.3]), np.zeros(0), np.zeros(0),
+                  dae.p0, when]
+        np.testing.assert_allclose(np.asarray(compiled(*inputs)).ravel(),
+                                   np.asarray(residual(*inputs)).ravel(), rtol=1e-13,
+                                   atol=1e-12)
