@@ -45,7 +45,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import warnings
 
 import numpy as np
 
@@ -55,7 +54,8 @@ sys.path.insert(0, os.path.dirname(HERE))
 from common import write_json  # noqa: E402
 
 from ocp.inverse import MuscleRedundancyProblem, PrescribedKinematics, reserve_name  # noqa: E402
-from symmuscle.opensim_io import read_osim_model, replace_muscles, write_storage  # noqa: E402
+from ocp.inverse.models import degroote_inverse_model  # noqa: E402
+from symmuscle.opensim_io import write_storage  # noqa: E402
 
 SETTINGS = {"initial_time": 0.6, "final_time": 1.4, "mesh_interval": 0.05, "tolerance": 1e-4,
             "lowpass_cutoff": 6.0, "width_scale": 1.5}
@@ -66,17 +66,8 @@ LEG_RESERVE = 1.0
 
 def walking_model(model_path):
     """The imported model, its muscles made DeGrooteFregly2016 as the problem needs."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")          # visual geometry and the like
-        model = read_osim_model(model_path)
-    replace_muscles(model, "DeGrooteFregly2016")
-    for muscle in model.axial_springs():
-        material = muscle.material
-        material.rigid_tendon = False
-        material.tendon_force_state = True
-        material.active_force_width_scale = SETTINGS["width_scale"]
-        material.ignore_passive_fibre_force = True
-    return model
+    return degroote_inverse_model(model_path, width_scale=SETTINGS["width_scale"],
+                                  no_passive_force=True)
 
 
 def reserves_of(model):

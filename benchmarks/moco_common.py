@@ -50,3 +50,27 @@ def in_scratch_directory(function, *args):
             return function(*args)
         finally:
             os.chdir(cwd)
+
+
+def degroote_muscles(model, force_scale: float = 1.0, width_scale: float = 1.0,
+                     no_passive_force=()):
+    """Replace ``model``'s muscles by DeGrooteFregly2016 muscles with activation
+    dynamics and an implicit compliant tendon, excitations from 0, maximum
+    isometric forces times ``force_scale``, active force-length width scale
+    ``width_scale``, no passive fibre force for the muscles named in
+    ``no_passive_force`` (True: all)."""
+    model.finalizeConnections()
+    osim.DeGrooteFregly2016Muscle().replaceMuscles(model)
+    muscles = model.updMuscles()
+    for i in range(muscles.getSize()):
+        muscle = muscles.get(i)
+        muscle.setMinControl(0.0)
+        muscle.set_ignore_activation_dynamics(False)
+        muscle.set_ignore_tendon_compliance(False)
+        muscle.set_max_isometric_force(force_scale * muscle.get_max_isometric_force())
+        dgf = osim.DeGrooteFregly2016Muscle.safeDownCast(muscle)
+        dgf.set_active_force_width_scale(width_scale)
+        dgf.set_tendon_compliance_dynamics_mode("implicit")
+        if no_passive_force is True or muscle.getName() in no_passive_force:
+            dgf.set_ignore_passive_fiber_force(True)
+    return model

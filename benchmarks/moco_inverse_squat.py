@@ -43,7 +43,7 @@ import os
 import time
 
 import opensim as osim
-from moco_common import in_scratch_directory, provenance, trajectory
+from moco_common import degroote_muscles, in_scratch_directory, provenance, trajectory
 
 PREDICT_BOUNDS = {
     "/jointset/hip_r/hip_flexion_r/value": ([-2, 0.5], -2, 0),
@@ -73,22 +73,8 @@ def torque_driven_model(path):
 
 
 def muscle_driven_model(path):
-    model = osim.Model(path)
-    model.finalizeConnections()
-    osim.DeGrooteFregly2016Muscle().replaceMuscles(model)
-    muscles = model.updMuscles()
-    for i in range(muscles.getSize()):
-        muscle = muscles.get(i)
-        muscle.setMinControl(0.0)
-        muscle.set_ignore_activation_dynamics(False)
-        muscle.set_ignore_tendon_compliance(False)
-        muscle.set_max_isometric_force(INVERSE["force_scale"] * muscle.get_max_isometric_force())
-        dgf = osim.DeGrooteFregly2016Muscle.safeDownCast(muscle)
-        dgf.set_active_force_width_scale(INVERSE["width_scale"])
-        dgf.set_tendon_compliance_dynamics_mode("implicit")
-        if muscle.getName() == "soleus_r":
-            dgf.set_ignore_passive_fiber_force(True)
-    return model
+    return degroote_muscles(osim.Model(path), INVERSE["force_scale"], INVERSE["width_scale"],
+                            ("soleus_r",))
 
 
 def predict_kinematics(path, sto_path):

@@ -26,27 +26,14 @@ import os
 import time
 
 import opensim as osim
-from moco_common import in_scratch_directory, provenance, trajectory
+from moco_common import degroote_muscles, in_scratch_directory, provenance, trajectory
 
 
 def muscle_driven_model(path, loads, reserves):
     processor = osim.ModelProcessor(path)
     if loads:
         processor.append(osim.ModOpAddExternalLoads(loads))
-    model = processor.process()
-    model.finalizeConnections()
-    osim.DeGrooteFregly2016Muscle().replaceMuscles(model)
-    muscles = model.updMuscles()
-    for i in range(muscles.getSize()):
-        muscle = muscles.get(i)
-        muscle.setMinControl(0.0)
-        muscle.setMaxControl(1.0)
-        muscle.set_ignore_activation_dynamics(False)
-        muscle.set_ignore_tendon_compliance(False)
-        dgf = osim.DeGrooteFregly2016Muscle.safeDownCast(muscle)
-        dgf.set_active_force_width_scale(1.5)
-        dgf.set_ignore_passive_fiber_force(True)
-        dgf.set_tendon_compliance_dynamics_mode("implicit")
+    model = degroote_muscles(processor.process(), width_scale=1.5, no_passive_force=True)
     for name, force in reserves.items():
         coordinate = model.updCoordinateSet().get(name)
         actuator = osim.CoordinateActuator()

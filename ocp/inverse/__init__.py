@@ -6,13 +6,15 @@ solves), built on numbers of the model along the motion:
                                       mesh_interval=0.05, tolerance=1e-4)
     solution = problem.solve()
     print(solution.summary()); solution.write_sto("inverse_solution.sto")
+
+Measured loads (ground reaction forces): ``external_loads="grf.xml"``.
 """
 
 from .kinematics import PrescribedKinematics, QuinticSpline, lowpass_filter
 from .mechanics import MotionMechanics, motion_mechanics
-from .problem import MuscleRedundancyProblem, reserve_name
+from .problem import MuscleRedundancyProblem, add_external_loads, reserve_name
 from .solution import InverseSolution
 
 __all__ = ["MuscleRedundancyProblem", "InverseSolution", "PrescribedKinematics",
            "QuinticSpline", "lowpass_filter", "MotionMechanics", "motion_mechanics",
-           "reserve_name"]
+           "reserve_name", "add_external_loads"]

@@ -12,15 +12,14 @@ interval 0.05 s, tolerances 1e-4; squared activations minimized too.
 from __future__ import annotations
 
 import os
-import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from symmuscle.model import MechModel
-from symmuscle.opensim_io import read_osim_model, replace_muscles
 
+from .models import degroote_inverse_model
 from .problem import MuscleRedundancyProblem, reserve_name
 
 #: The example's settings (``INVERSE`` of ``benchmarks/moco_inverse_squat.py``).
@@ -32,18 +31,9 @@ NO_PASSIVE_FORCE = ("soleus_r",)
 
 def squat_inverse_model(model_path: str | os.PathLike) -> MechModel:
     """The imported model with its muscles processed as the example does."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # visual geometry and the like
-        model = read_osim_model(model_path)
-    replace_muscles(model, "DeGrooteFregly2016")
-    for muscle in model.axial_springs():
-        material = muscle.material
-        material.rigid_tendon = False
-        material.tendon_force_state = True
-        material.max_iso_force = SETTINGS["force_scale"] * material.max_iso_force
-        material.active_force_width_scale = SETTINGS["width_scale"]
-        material.ignore_passive_fibre_force = muscle.name in NO_PASSIVE_FORCE
-    return model
+    return degroote_inverse_model(model_path, force_scale=SETTINGS["force_scale"],
+                                  width_scale=SETTINGS["width_scale"],
+                                  no_passive_force=NO_PASSIVE_FORCE)
 
 
 def squat_inverse_problem(model_path: str | os.PathLike, kinematics_path: str | os.PathLike,
