@@ -26,7 +26,9 @@ optimal force 250 N m (tilt) and 50 N (translations), a lumbar actuator of
 leg joints, all unbounded and weighted 1; mesh interval 0.05 s; tolerances
 1e-4; squared activations minimized too.
 
-Reported per solve: time (problem + build + solve, in this process),
+Reported per solve: time (problem + build + solve, in this process, from
+the imported and processed model: its DAE, the kinematics and loads read
+and splined, the mechanics along the motion, the NLP, Ipopt),
 Ipopt iterations, objective and terms; per coordinate the RMS of the
 required generalized force and of the reserve's (the reserves' share of
 the leg joints: the ratio of their sums); Moco's time, iterations and
@@ -88,8 +90,8 @@ def write_uniform_kinematics(model, ik_path, out_path):
 
 
 def solve_ours(model_path, kinematics_path, loads_path):
-    start = time.perf_counter()
     model = walking_model(model_path)
+    start = time.perf_counter()
     problem = MuscleRedundancyProblem(
         model, kinematics_path, reserves=reserves_of(model),
         initial_time=SETTINGS["initial_time"], final_time=SETTINGS["final_time"],
