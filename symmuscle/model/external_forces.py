@@ -59,7 +59,7 @@ class BodyFrame:
     translation: np.ndarray
 
     @classmethod
-    def of(cls, spec, what: str) -> BodyFrame:
+    def of(cls, spec: object, what: str) -> BodyFrame:
         """The frame of ``spec``: ``None`` (ground), a RigidBody, or an object
         with ``body``, ``rotation`` and ``translation``."""
         if spec is None:
@@ -139,7 +139,7 @@ class ExternalForce:
         """``times`` as an array; ``ValueError`` if any lies outside the table."""
         return self.table.check_times(times, f"ExternalForce {self.name!r}: {what}")
 
-    def local_values(self, t) -> dict:
+    def local_values(self, t: float | ca.SX | ca.MX) -> dict:
         """``{'force', 'point', 'torque'}`` (those given) at time ``t`` (symbolic or
         a number), in their frames' axes."""
         values = self.table.symbolic(t)

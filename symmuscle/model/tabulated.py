@@ -171,7 +171,7 @@ class TabulatedFunction:
                                          {"never_inline": True})
         return self._function
 
-    def symbolic(self, t) -> ca.SX | ca.MX:
+    def symbolic(self, t: float | ca.SX | ca.MX) -> ca.DM | ca.SX | ca.MX:
         """All columns at the (scalar, symbolic or numeric) time ``t``."""
         return self.function()(t)
 
