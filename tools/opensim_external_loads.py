@@ -65,10 +65,14 @@ def build():
     model.setName("loads_leg")
     model.setGravity(vec(GRAVITY))
     ground = model.getGround()
-    pelvis = body(model, "pelvis", 10.0, (0.02, 0.05, -0.01), (0.1, 0.09, 0.08, 0.01, -0.005, 0.002))
-    thigh = body(model, "thigh", 7.0, (0.01, -0.18, 0.02), (0.12, 0.03, 0.11, 0.004, 0.002, -0.003))
-    shank = body(model, "shank", 3.5, (-0.01, -0.2, 0.005), (0.05, 0.01, 0.05, -0.002, 0.001, 0.0015))
-    foot = body(model, "foot", 1.2, (0.05, -0.02, 0.01), (0.004, 0.006, 0.005, 0.0004, -0.0002, 0.0003))
+    pelvis = body(model, "pelvis", 10.0, (0.02, 0.05, -0.01),
+                  (0.1, 0.09, 0.08, 0.01, -0.005, 0.002))
+    thigh = body(model, "thigh", 7.0, (0.01, -0.18, 0.02),
+                 (0.12, 0.03, 0.11, 0.004, 0.002, -0.003))
+    shank = body(model, "shank", 3.5, (-0.01, -0.2, 0.005),
+                 (0.05, 0.01, 0.05, -0.002, 0.001, 0.0015))
+    foot = body(model, "foot", 1.2, (0.05, -0.02, 0.01),
+                (0.004, 0.006, 0.005, 0.0004, -0.0002, 0.0003))
     plate = body(model, "plate", 0.0, (0, 0, 0), (0, 0, 0, 0, 0, 0))
     joints = [
         osim.PlanarJoint("ground_pelvis", ground, vec((0, 0.9, 0)), vec((0, 0, 0)), pelvis,
@@ -105,8 +109,9 @@ def columns(time, rng):
                 continue
             for axis, base in zip("xyz", offset):
                 frequency = rng.uniform(2.0, 8.0)
+                wave = np.sin(frequency * time + rng.uniform(0, 6))
                 data[f"{identifier}{axis}"] = base + scale * (
-                    np.sin(frequency * time + rng.uniform(0, 6)) + 0.1 * rng.normal(size=time.size))
+                    wave + 0.1 * rng.normal(size=time.size))
     return data
 
 
@@ -117,7 +122,8 @@ def write_mot(path, name, time, data):
                      "inDegrees=no\nendheader\n")
         stream.write("\t".join(labels) + "\n")
         for i, t in enumerate(time):
-            stream.write("\t".join([repr(float(t))] + [repr(float(data[k][i])) for k in data]) + "\n")
+            row = [repr(float(t))] + [repr(float(data[k][i])) for k in data]
+            stream.write("\t".join(row) + "\n")
 
 
 def write_loads(path, datafile):
