@@ -88,6 +88,13 @@ class TranscribedNLP:
             "constraint_jacobian", [self.w, self.P], [ca.jacobian(self.g, self.w)]))
         return function(w, parameters)
 
+    def evaluate(self, w: np.ndarray, parameters: np.ndarray) -> tuple[float, np.ndarray]:
+        """The objective and the constraint values at ``w``."""
+        function = self.cached("objective_and_constraints", lambda: ca.Function(
+            "objective_and_constraints", [self.w, self.P], [self.f, self.g]))
+        f, g = function(w, parameters)
+        return float(f), np.asarray(g).ravel()
+
     def cached(self, name: str, make: Callable[[], Any]) -> Any:
         """``make()`` on first use, the same object after (evaluation
         functions of the solution, say)."""

@@ -18,6 +18,7 @@ from symmuscle.simulation.units import model_units
 from .goals import Effort, Endpoint, FinalTime, Goal, Integral, Tracking
 from .nlp import TranscribedNLP
 from .scaling import constraint_nominal_values, nominal_values, residual_rows
+from .stagewise import FATROP, check_stage_form, stage_form
 from .static_guess import StaticGuess, static_optimization_guess
 from .settings import SolverSettings, check_nominal
 from .solution import Solution, SolveError
@@ -465,7 +466,6 @@ class OptimalControlProblem:
         if self._nlp is not None and self._nlp.structure_key == key:
             return self._nlp
         disc, tf, trajectory = self._transcribe()
-        sym = trajectory.symbols
         blocks = list(disc.variables)
         w = [b[1] for b in blocks]
         if tf is not None:
@@ -474,27 +474,41 @@ class OptimalControlProblem:
         g = list(disc.constraints)
         lbg = [np.zeros(c.numel()) for c in g]
         ubg = [np.zeros(c.numel()) for c in g]
-        for where, function, lower, upper in self.constraints:
-            if where == "initial":
-                places = [trajectory.initial()]
-            elif where == "final":
-                places = [trajectory.final()]
-            else:
-                places = [trajectory.at(pt) for pt in disc.points if pt.u is not None]
-            for values in places:
-                expr = sym(function(values))
-                g.append(expr)
-                lbg.append(np.full(expr.numel(), lower, dtype=float))
-                ubg.append(np.full(expr.numel(), upper, dtype=float))
-        goal_values = [sym(goal.value(trajectory)) for goal in self.goals]
-        objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
-                        sym(0))
+        for expr, lower, upper in self._constraint_terms(trajectory):
+            g.append(expr), lbg.append(lower), ubg.append(upper)
+        goal_values, objective = self._objective_terms(trajectory)
         self._nlp = TranscribedNLP(
             disc=disc, trajectory=trajectory, tf=tf, w=ca.vertcat(*w), g=ca.vertcat(*g),
             f=objective, lbg=np.concatenate(lbg) if lbg else np.zeros(0),
             ubg=np.concatenate(ubg) if ubg else np.zeros(0), goal_values=goal_values,
             blocks=blocks, parameters=dict(self._parameter_symbols), structure_key=key)
         return self._nlp
+
+    def _constraint_terms(self, trajectory: Trajectory) -> list:
+        """The added constraints on ``trajectory``'s points, as
+        ``[(expression, lower bounds, upper bounds)]``, one per place."""
+        sym = trajectory.symbols
+        terms = []
+        for where, function, lower, upper in self.constraints:
+            if where == "initial":
+                places = [trajectory.initial()]
+            elif where == "final":
+                places = [trajectory.final()]
+            else:
+                places = [trajectory.at(pt) for pt in trajectory.disc.points if pt.u is not None]
+            for values in places:
+                expr = sym(function(values))
+                terms.append((expr, np.full(expr.numel(), lower, dtype=float),
+                              np.full(expr.numel(), upper, dtype=float)))
+        return terms
+
+    def _objective_terms(self, trajectory: Trajectory) -> tuple[list, Symbolic]:
+        """Each goal's value on ``trajectory`` and the weighted objective."""
+        sym = trajectory.symbols
+        goal_values = [sym(goal.value(trajectory)) for goal in self.goals]
+        objective = sum((goal.weight * value for goal, value in zip(self.goals, goal_values)),
+                        sym(0))
+        return goal_values, objective
 
     def _variable_bounds(self, kind, tau, n):
         names = {"x": self.dae.state_names, "z": self.dae.algebraic_names,
@@ -643,27 +657,28 @@ class OptimalControlProblem:
                                   scaling=scaling, derivatives=derivatives, threads=threads,
                                   compiled=compiled)
         start = time.perf_counter()
+        stagewise = settings.solver == FATROP
+        if stagewise:
+            check_stage_form(self)
         nlp = self._symbolic_nlp()
-        solver_fn, _ = nlp.solver(settings)
+        if stagewise:
+            stages = stage_form(self, nlp)
+            solver_fn, _ = stages.solver(settings)
+        else:
+            solver_fn, _ = nlp.solver(settings)
         build_time = time.perf_counter() - start
         lbw, ubw, w0 = self._numeric(nlp)
         if initial_guess is not None:
             w0 = self._guess_from(initial_guess, nlp)
         parameters = nlp.parameter_values()
         nominal = self._nominal_values(nlp, w0, lbw, ubw, settings.scaling)
-        rows = np.ones(len(nlp.lbg))
-        solver_parameters = parameters if settings.scaling == "none" else \
-            np.concatenate([parameters, nominal])
-        if settings.scaling == "nominal+constraints":
-            rows = constraint_nominal_values(nlp.constraint_jacobian(w0, parameters), nominal,
-                                             residual_rows(nlp.disc, self.dae.nx + self.dae.nz))
-            solver_parameters = np.concatenate([solver_parameters, rows])
-        result = solver_fn(x0=w0 / nominal, p=solver_parameters, lbx=lbw / nominal,
-                           ubx=ubw / nominal, lbg=nlp.lbg / rows, ubg=nlp.ubg / rows)
-        stats = dict(solver_fn.stats())
-        w_opt = np.asarray(result["x"]).ravel() * nominal
-        violation = TranscribedNLP.violation(w_opt, np.asarray(result["g"]).ravel() * rows, lbw,
-                                             ubw, nlp.lbg, nlp.ubg)
+        if stagewise:
+            w_opt, stats = stages.solve(solver_fn, w0, lbw, ubw, parameters, nominal, settings)
+            objective, g_opt = nlp.evaluate(w_opt, parameters)
+        else:
+            w_opt, objective, g_opt, stats = self._solve_transcribed(
+                nlp, settings, solver_fn, w0, lbw, ubw, parameters, nominal)
+        violation = TranscribedNLP.violation(w_opt, g_opt, lbw, ubw, nlp.lbg, nlp.ubg)
         stats.update(build_time=build_time, constraint_violation=violation,
                      constraint_tolerance=settings.constraint_tolerance,
                      solver_success=bool(stats.get("success", False)))
@@ -673,10 +688,26 @@ class OptimalControlProblem:
                                       f"constraint violation {violation:.3g} exceeds "
                                       f"constraint_tolerance {settings.constraint_tolerance:.3g}")
         stats["wall_time"] = time.perf_counter() - start
-        solution = Solution.from_nlp(self, nlp, w_opt, parameters, float(result["f"]), stats)
+        solution = Solution.from_nlp(self, nlp, w_opt, parameters, objective, stats)
         if not stats.get("success", False) and raise_on_failure:
             raise SolveError(stats.get("return_status", "unknown"), solution)
         return solution
+
+    def _solve_transcribed(self, nlp, settings, solver_fn, w0, lbw, ubw, parameters, nominal):
+        """Solve the transcribed NLP itself (every solver but fatrop); returns
+        the variables, objective, constraint values and solver statistics."""
+        rows = np.ones(len(nlp.lbg))
+        solver_parameters = parameters if settings.scaling == "none" else \
+            np.concatenate([parameters, nominal])
+        if settings.scaling == "nominal+constraints":
+            rows = constraint_nominal_values(nlp.constraint_jacobian(w0, parameters), nominal,
+                                             residual_rows(nlp.disc, self.dae.nx + self.dae.nz))
+            solver_parameters = np.concatenate([solver_parameters, rows])
+        result = solver_fn(x0=w0 / nominal, p=solver_parameters, lbx=lbw / nominal,
+                           ubx=ubw / nominal, lbg=nlp.lbg / rows, ubg=nlp.ubg / rows)
+        w_opt = np.asarray(result["x"]).ravel() * nominal
+        return (w_opt, float(result["f"]), np.asarray(result["g"]).ravel() * rows,
+                dict(solver_fn.stats()))
 
     def _nominal_values(self, nlp, w0, lbw, ubw, scaling):
         """The solver's variable scale ``D`` (ones if ``scaling='none'``)."""

@@ -177,6 +177,11 @@ class SolverSettings:
             if self.quiet:
                 ipopt["sb"] = "yes"
             opts = {"ipopt": ipopt, "print_time": not self.quiet}
+        elif self.solver == "fatrop":      # ocp.stagewise; fatrop has no objective scaling
+            opts = {"fatrop": {"max_iter": self.max_iterations, "tol": self.tolerance,
+                               "constr_viol_tol": self.constraint_tolerance,
+                               "print_level": 0 if self.quiet else 5},
+                    "print_time": not self.quiet}
         elif self.quiet:
             opts = {"print_time": False}
         opts["expand"] = self.expand
