@@ -651,6 +651,13 @@ class OptimalControlProblem:
         (:mod:`ocp.compiled`); 'automatic' differentiates the whole NLP with
         CasADi; 'auto' (default) is 'pointwise' with Ipopt on a collocation
         transcription, else 'automatic'.
+        ``solver='fatrop'`` solves the same NLP with CasADi's fatrop, a
+        Riccati-based interior point solver, in stage form
+        (:mod:`ocp.stagewise`): Hermite-Simpson only, no estimated
+        parameters, goals that are sums of per-point terms, automatic
+        derivatives; its iterate is mapped back onto this NLP's variables and
+        checked there.  Other ``solver`` names go to ``casadi.nlpsol`` with the
+        NLP as it is.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,

@@ -55,7 +55,9 @@ class SolverSettings:
       solution may have (default: ``min(tolerance, 1e-6)``), checked again on
       the final iterate after the solver reports success;
     * ``max_iterations``: an integer >= 0;
-    * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default);
+    * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default; 'fatrop'
+      gets the tolerances, the iteration cap and quiet, and the NLP in stage
+      form, :mod:`ocp.stagewise`);
     * ``options``: extra ``nlpsol`` options, merged over the ones derived here
       (a nested dict such as ``{"ipopt": {...}}`` updates that dict);
     * ``scaling``: 'none', 'nominal' (variables divided by nominal

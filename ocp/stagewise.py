@@ -292,4 +292,9 @@ class StageForm:
         y = np.asarray(result["x"]).ravel() * y_nominal
         w = np.empty(self.nlp.w.numel())
         w[self.source[self.primary]] = y[self.primary]
-        return w, dict(solver.stats())
+        stats = dict(solver.stats())
+        # fatrop counts its initial point as an iteration; Ipopt does not
+        stats["iter_count"] = max(int(stats.get("iter_count", 1)) - 1, 0)
+        stats["return_status"] = (f"fatrop return flag {stats.get('return_status')} "
+                                  f"({stats.get('unified_return_status', 'unknown')})")
+        return w, stats

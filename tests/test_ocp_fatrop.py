@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from ocp import FreeTime, OptimalControlProblem
+from ocp import FreeTime, OptimalControlProblem, SolveError
 from ocp.reference_problems import HANGING_MUSCLE_NAMES, hanging_muscle_problem
 from ocp.transcriptions import HermiteSimpson
 
@@ -101,3 +101,13 @@ def test_an_objective_coupling_stages_is_refused():
     problem.track(HANGING_MUSCLE_NAMES["height"], [0.0, 1.0], [0.15, 0.14])
     with pytest.raises(ValueError, match="objective that is a sum of terms of one stage"):
         problem.solve(quiet=True, solver="fatrop")
+
+
+def test_a_failed_solve_hands_back_its_iterate():
+    """Stopped after 2 iterations: SolveError with fatrop's status and the
+    last iterate on ocp's variables."""
+    with pytest.raises(SolveError, match="fatrop return flag") as error:
+        hanging_muscle_problem(5).solve(quiet=True, solver="fatrop", max_iterations=2)
+    solution = error.value.solution
+    assert solution.iterations == 2
+    assert solution["height.value"][0] == pytest.approx(0.15)
