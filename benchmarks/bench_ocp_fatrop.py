@@ -4,8 +4,10 @@ hanging muscle.
 ``solve(solver='fatrop')`` hands CasADi's fatrop ocp's Hermite-Simpson NLP
 in stage form (:mod:`ocp.stagewise`); Ipopt solves the NLP as ocp builds it
 (pointwise derivatives, MUMPS).  For each muscle count of the star
-(``bench_ocp_many_muscles.fresh_problem``: 50 intervals, tolerance 1e-6,
-the model's excitation guesses) both solvers run from the same guesses in
+(``bench_ocp_many_muscles.fresh_problem``: 50 intervals, Ipopt's
+tolerance 1e-6, fatrop's ``--fatrop-tolerance``, 1e-8 by default, since at
+1e-6 it stops at a barrier parameter of 1e-7, up to 9 % above the optimum of
+the star's objective of a few 1e-6; the model's excitation guesses) both solvers run from the same guesses in
 the same process, alternating, and each run records iterations, build and
 solve time, time per iteration and its split: for fatrop its own timers
 (search direction, i.e. the Riccati linear algebra, against function
@@ -48,11 +50,11 @@ def split(stats):
     return None, evaluations
 
 
-def timed(make, solver, scaling):
+def timed(make, solver, scaling, tolerance):
     """Build and solve ``make()`` with ``solver``; the run's numbers."""
     start = time.perf_counter()
     problem = make()
-    solution = problem.solve(quiet=True, tolerance=TOLERANCE, solver=solver, scaling=scaling,
+    solution = problem.solve(quiet=True, tolerance=tolerance, solver=solver, scaling=scaling,
                              raise_on_failure=False)
     total = time.perf_counter() - start
     stats = solution.stats
@@ -78,20 +80,23 @@ def summary(runs):
     return row
 
 
-def measure(label, make_runs, scaling):
-    """Both solvers on each ``make`` of ``make_runs``, alternating; the row."""
+def measure(label, make_runs, scaling, tolerances):
+    """Both solvers on each ``make`` of ``make_runs``, alternating, at their
+    ``tolerances``; the row."""
     runs = []
     for tag, make in make_runs:
         run = {"guess": tag}
         for solver in SOLVERS:
-            run[solver] = timed(make, solver, scaling)
+            run[solver] = timed(make, solver, scaling, tolerances[solver])
+        run["objective_fatrop_over_ipopt"] = run["fatrop"]["objective"] / run["ipopt"]["objective"]
         runs.append(run)
         print(f"{label} ({tag}): " + "; ".join(
             f"{solver} {r['iterations']} it, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
             f"{1e3 * r['per_iteration_s']:.1f} ms/it ({1e3 * r['linear_algebra_per_iteration_s']:.1f}"
             f" linear algebra, {1e3 * r['evaluations_per_iteration_s']:.1f} evaluations), "
             f"objective {r['objective']:.8g}{'' if r['success'] else ' FAILED ' + r['status']}"
-            for solver, r in run.items() if solver in SOLVERS), flush=True)
+            for solver, r in run.items() if solver in SOLVERS)
+            + f"; objectives fatrop / ipopt {run['objective_fatrop_over_ipopt']:.6f}", flush=True)
     row = {solver: summary([run[solver] for run in runs]) for solver in SOLVERS}
     row["fatrop_over_ipopt_total"] = statistics.median(
         run["fatrop"]["total_s"] / run["ipopt"]["total_s"] for run in runs)
@@ -111,9 +116,13 @@ def main():
                         help="the hanging muscle (free final time) instead of the star")
     parser.add_argument("--intervals", type=int, nargs="+", default=[25, 100],
                         help="meshes of the hanging muscle")
+    parser.add_argument("--fatrop-tolerance", type=float, default=1e-8,
+                        help="fatrop's tolerance (Ipopt's is 1e-6): at 1e-6 fatrop stops at mu "
+                             "1e-7, up to 9 %% above the star's optimum")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_fatrop.json"))
     args = parser.parse_args()
+    tolerances = {"ipopt": TOLERANCE, "fatrop": args.fatrop_tolerance}
     rows = {}
     if os.path.exists(args.out):
         with open(args.out) as fh:
@@ -125,7 +134,7 @@ def main():
             rows[key] = {"key": key, "problem": "hanging_muscle", "intervals": n,
                          "scaling": args.scaling,
                          **measure(f"hanging muscle, {n} intervals", [("default", make)],
-                                   args.scaling)}
+                                   args.scaling, tolerances)}
     else:
         for muscles in args.muscles:
             key = ("star", muscles, args.muscle, args.scaling)
@@ -134,8 +143,10 @@ def main():
                      for guess in args.guesses]
             rows[key] = {"key": key, "problem": "star", "muscles": muscles,
                          "intervals": INTERVALS, "muscle": args.muscle, "scaling": args.scaling,
-                         **measure(f"{muscles} {args.muscle} muscles", makes, args.scaling)}
-    write_json(args.out, {"tolerance": TOLERANCE, "rows": [rows[key] for key in sorted(rows)]})
+                         **measure(f"{muscles} {args.muscle} muscles", makes, args.scaling,
+                                    tolerances)}
+    write_json(args.out, {"tolerances": tolerances,
+                          "rows": [rows[key] for key in sorted(rows)]})
 
 
 if __name__ == "__main__":

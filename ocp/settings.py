@@ -182,6 +182,7 @@ class SolverSettings:
         elif self.solver == "fatrop":      # ocp.stagewise; fatrop has no objective scaling
             opts = {"fatrop": {"max_iter": self.max_iterations, "tol": self.tolerance,
                                "constr_viol_tol": self.constraint_tolerance,
+                               "compl_inf_tol": self.tolerance,
                                "print_level": 0 if self.quiet else 5},
                     "print_time": not self.quiet}
         elif self.quiet:
