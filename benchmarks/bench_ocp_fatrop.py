@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
+import queue
 import statistics
 import time
 
@@ -50,8 +52,26 @@ def split(stats):
     return None, evaluations
 
 
-def timed(make, solver, scaling, tolerance):
-    """Build and solve ``make()`` with ``solver``; the run's numbers."""
+def timed(make, solver, scaling, tolerance, limit):
+    """Build and solve ``make()`` with ``solver`` in a child process; the
+    run's numbers, or a failure if it gives none within ``limit`` seconds
+    (fatrop was seen to stop printing iterations and spin: the 8-muscle De
+    Groote star from guess 0.15 at tolerance 1e-8 after 39 iterations)."""
+    context = multiprocessing.get_context("fork")
+    results = context.Queue()
+    child = context.Process(target=_solve, args=(results, make, solver, scaling, tolerance))
+    child.start()
+    try:
+        run = results.get(timeout=limit)
+    except queue.Empty:
+        run = {"iterations": None, "success": False, "status": f"no result within {limit} s",
+               "objective": float("nan"), "total_s": limit}
+        child.terminate()
+    child.join()
+    return run
+
+
+def _solve(results, make, solver, scaling, tolerance):
     start = time.perf_counter()
     problem = make()
     solution = problem.solve(quiet=True, tolerance=tolerance, solver=solver, scaling=scaling,
@@ -63,45 +83,58 @@ def timed(make, solver, scaling, tolerance):
     if linear_algebra is None:          # Ipopt: all of the solve but the evaluations
         linear_algebra = solve - evaluations
     iterations = max(solution.iterations, 1)
-    return {"iterations": solution.iterations, "success": solution.success,
-            "status": str(stats["return_status"]), "objective": solution.objective,
-            "t_final": solution.t_final, "build_s": stats["build_time"], "solve_s": solve,
-            "total_s": total, "per_iteration_s": solve / iterations,
-            "linear_algebra_per_iteration_s": linear_algebra / iterations,
-            "evaluations_per_iteration_s": evaluations / iterations}
+    results.put({"iterations": solution.iterations, "success": solution.success,
+                 "status": str(stats["return_status"]), "objective": solution.objective,
+                 "t_final": solution.t_final, "build_s": stats["build_time"], "solve_s": solve,
+                 "total_s": total, "per_iteration_s": solve / iterations,
+                 "linear_algebra_per_iteration_s": linear_algebra / iterations,
+                 "evaluations_per_iteration_s": evaluations / iterations})
 
 
 def summary(runs):
-    """Medians over the runs of one solver."""
+    """Medians over the runs of one solver that gave a result."""
     keys = ("iterations", "total_s", "build_s", "solve_s", "per_iteration_s",
             "linear_algebra_per_iteration_s", "evaluations_per_iteration_s")
-    row = {f"median_{key}": statistics.median(run[key] for run in runs) for key in keys}
+    done = [run for run in runs if run["iterations"] is not None]
+    row = {f"median_{key}": statistics.median(run[key] for run in done) if done else None
+           for key in keys}
     row["failures"] = sum(not run["success"] for run in runs)
     return row
 
 
-def measure(label, make_runs, scaling, tolerances):
+def ratio(runs, solver, other, key):
+    """The median of ``solver``'s ``key`` over ``other``'s, over runs where both finished."""
+    values = [run[solver][key] / run[other][key] for run in runs
+              if run[solver]["iterations"] is not None and run[other]["iterations"] is not None]
+    return statistics.median(values) if values else None
+
+
+def describe(solver, run):
+    """One solver's run in a line."""
+    if run["iterations"] is None:
+        return f"{solver} FAILED: {run['status']}"
+    return (f"{solver} {run['iterations']} it, {run['total_s']:.2f} s ({run['build_s']:.2f} "
+            f"build), {1e3 * run['per_iteration_s']:.1f} ms/it "
+            f"({1e3 * run['linear_algebra_per_iteration_s']:.1f} linear algebra, "
+            f"{1e3 * run['evaluations_per_iteration_s']:.1f} evaluations), objective "
+            f"{run['objective']:.8g}{'' if run['success'] else ' FAILED ' + run['status']}")
+
+
+def measure(label, make_runs, scaling, tolerances, limit):
     """Both solvers on each ``make`` of ``make_runs``, alternating, at their
-    ``tolerances``; the row."""
+    ``tolerances``, each run given ``limit`` seconds; the row."""
     runs = []
     for tag, make in make_runs:
         run = {"guess": tag}
         for solver in SOLVERS:
-            run[solver] = timed(make, solver, scaling, tolerances[solver])
+            run[solver] = timed(make, solver, scaling, tolerances[solver], limit)
         run["objective_fatrop_over_ipopt"] = run["fatrop"]["objective"] / run["ipopt"]["objective"]
         runs.append(run)
-        print(f"{label} ({tag}): " + "; ".join(
-            f"{solver} {r['iterations']} it, {r['total_s']:.2f} s ({r['build_s']:.2f} build), "
-            f"{1e3 * r['per_iteration_s']:.1f} ms/it ({1e3 * r['linear_algebra_per_iteration_s']:.1f}"
-            f" linear algebra, {1e3 * r['evaluations_per_iteration_s']:.1f} evaluations), "
-            f"objective {r['objective']:.8g}{'' if r['success'] else ' FAILED ' + r['status']}"
-            for solver, r in run.items() if solver in SOLVERS)
-            + f"; objectives fatrop / ipopt {run['objective_fatrop_over_ipopt']:.6f}", flush=True)
+        print(f"{label} ({tag}): " + "; ".join(describe(solver, run[solver]) for solver in SOLVERS)
+              + f"; objectives fatrop / ipopt {run['objective_fatrop_over_ipopt']:.6f}", flush=True)
     row = {solver: summary([run[solver] for run in runs]) for solver in SOLVERS}
-    row["fatrop_over_ipopt_total"] = statistics.median(
-        run["fatrop"]["total_s"] / run["ipopt"]["total_s"] for run in runs)
-    row["fatrop_over_ipopt_per_iteration"] = statistics.median(
-        run["fatrop"]["per_iteration_s"] / run["ipopt"]["per_iteration_s"] for run in runs)
+    row["fatrop_over_ipopt_total"] = ratio(runs, "fatrop", "ipopt", "total_s")
+    row["fatrop_over_ipopt_per_iteration"] = ratio(runs, "fatrop", "ipopt", "per_iteration_s")
     row.update(load_average=os.getloadavg(), runs=runs)
     return row
 
@@ -119,6 +152,8 @@ def main():
     parser.add_argument("--fatrop-tolerance", type=float, default=1e-8,
                         help="fatrop's tolerance (Ipopt's is 1e-6): at 1e-6 fatrop stops at mu "
                              "1e-7, up to 9 %% above the star's optimum")
+    parser.add_argument("--limit", type=float, default=150.0,
+                        help="seconds a run may take (build + solve) before it is stopped")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_fatrop.json"))
     args = parser.parse_args()
@@ -134,7 +169,7 @@ def main():
             rows[key] = {"key": key, "problem": "hanging_muscle", "intervals": n,
                          "scaling": args.scaling,
                          **measure(f"hanging muscle, {n} intervals", [("default", make)],
-                                   args.scaling, tolerances)}
+                                   args.scaling, tolerances, args.limit)}
     else:
         for muscles in args.muscles:
             key = ("star", muscles, args.muscle, args.scaling)
@@ -144,7 +179,7 @@ def main():
             rows[key] = {"key": key, "problem": "star", "muscles": muscles,
                          "intervals": INTERVALS, "muscle": args.muscle, "scaling": args.scaling,
                          **measure(f"{muscles} {args.muscle} muscles", makes, args.scaling,
-                                    tolerances)}
+                                    tolerances, args.limit)}
     write_json(args.out, {"tolerances": tolerances,
                           "rows": [rows[key] for key in sorted(rows)]})
 
