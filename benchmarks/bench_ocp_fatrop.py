@@ -12,8 +12,8 @@ the same process, alternating, and each run records iterations, build and
 solve time, time per iteration and its split: for fatrop its own timers
 (search direction, i.e. the Riccati linear algebra, against function
 evaluations); for Ipopt the time in CasADi's function evaluations
-(``t_wall_nlp_*``) against the rest of the solve (MUMPS and Ipopt's own
-work).  ``--hanging`` runs the hanging muscle instead (free final time).
+(``t_wall_nlp_*``) against the rest of the solve (MUMPS, Ipopt's own work
+and the assembly of the pointwise derivatives).  ``--hanging`` runs the hanging muscle instead (free final time).
 
 Usage: ``python benchmarks/bench_ocp_fatrop.py [--muscles 2 4 8]
 [--muscle degroote|millard] [--scaling nominal+constraints]
