@@ -6,18 +6,21 @@ in stage form (:mod:`ocp.stagewise`); Ipopt solves the NLP as ocp builds it
 (pointwise derivatives, MUMPS).  For each muscle count of the star
 (``bench_ocp_many_muscles.fresh_problem``: 50 intervals, Ipopt's
 tolerance 1e-6, fatrop's ``--fatrop-tolerance``, 1e-8 by default, since at
-1e-6 it stops at a barrier parameter of 1e-7, up to 9 % above the optimum of
-the star's objective of a few 1e-6; the model's excitation guesses) both solvers run from the same guesses in
-the same process, alternating, and each run records iterations, build and
-solve time, time per iteration and its split: for fatrop its own timers
-(search direction, i.e. the Riccati linear algebra, against function
-evaluations); for Ipopt the time in CasADi's function evaluations
-(``t_wall_nlp_*``) against the rest of the solve (MUMPS, Ipopt's own work
-and the assembly of the pointwise derivatives).  ``--hanging`` runs the hanging muscle instead (free final time).
+1e-6 it stops at a barrier parameter of 1e-7, up to 9 % above the optimum
+of the star's objective of a few 1e-6; the model's excitation guesses) both
+solvers run from the same guesses in the same session, alternating, each
+run in a child process stopped after ``--limit`` seconds (fatrop was seen
+to spin without iterating).  Each run records iterations, build and solve
+time, time per iteration and its split: for fatrop its own timers (search
+direction, i.e. the Riccati linear algebra, against function evaluations);
+for Ipopt the time in CasADi's function evaluations (``t_wall_nlp_*``)
+against the rest of the solve (MUMPS, Ipopt's own work and the assembly of
+the pointwise derivatives).  ``--hanging`` runs the hanging muscle instead
+(free final time).
 
 Usage: ``python benchmarks/bench_ocp_fatrop.py [--muscles 2 4 8]
 [--muscle degroote|millard] [--scaling nominal+constraints]
-[--guesses 0.15 0.2 0.25] [--hanging --intervals 25 100]``.  Rows are merged
+[--guesses 0.15 0.2 0.25] [--limit 150] [--hanging --intervals 25 100]``.  Rows are merged
 into ``benchmarks/results/ocp_fatrop.json`` (keyed by problem, size, muscle
 and scaling), so that large counts can be run one at a time.
 """

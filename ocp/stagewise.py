@@ -123,7 +123,7 @@ class StageForm:
         rows = []
         for k in range(n + 1):
             if k < n:
-                rows.append(self._dynamics(stages[k], stages[k + 1], k + 1, duration[k] / n))
+                rows.append(self._dynamics(stages[k], k + 1, duration[k] / n))
             chosen = self.path_of_stage[k]
             rows.append(path[chosen] / self.row_nominal[chosen])
         self.P = P
@@ -204,7 +204,7 @@ class StageForm:
         return stage["x_mid"] - (stage["x"] + self._next_node(stage, h)) / 2 - \
             h / 8 * (stage["xdot"] - stage["next_rate"])
 
-    def _dynamics(self, stage, following, k_next, h):
+    def _dynamics(self, stage, k_next, h):
         """``s_{k+1} / D - F_k / D``: the next stage's scaled states minus
         their dynamics, in the next stage's state order."""
         values = {"x": self._next_node(stage, h), "xdot": stage["next_rate"],
