@@ -41,6 +41,13 @@ Supported: the Hermite-Simpson transcription, fixed or free final time;
 goals whose value is a sum of per-point terms (a tracking goal averaged over
 a free duration couples all stages and is refused).  Not supported:
 estimated parameters.
+
+Measured (README, "fatrop on the stage form"): the same optimum as Ipopt,
+but at tolerance 1e-6 fatrop stops at a barrier parameter of 1e-7, which on
+the star's small objective is several percent above it; its dense
+per-stage factorization grows with the cube of the stage size (many
+muscles: slower per iteration than Ipopt from about 32 muscles); and it was
+seen to spin without returning, which no fatrop option bounds.
 """
 
 from __future__ import annotations

@@ -111,3 +111,17 @@ def test_a_failed_solve_hands_back_its_iterate():
     solution = error.value.solution
     assert solution.iterations == 2
     assert solution["height.value"][0] == pytest.approx(0.15)
+
+
+def test_warm_start_and_reuse():
+    """From Ipopt's solution fatrop needs few iterations, and a second solve
+    of the same problem reuses the stage form and its solver."""
+    problem = hanging_muscle_problem(10)
+    ipopt = problem.solve(quiet=True, tolerance=1e-8)
+    cold = problem.solve(quiet=True, solver="fatrop", tolerance=1e-8)
+    stages = problem._nlp.cached("stage_form", lambda: None)
+    warm = problem.solve(quiet=True, solver="fatrop", tolerance=1e-8, initial_guess=ipopt)
+    assert problem._nlp.cached("stage_form", lambda: None) is stages
+    assert len(stages._solvers) == 1
+    assert warm.iterations < cold.iterations
+    assert warm.t_final == pytest.approx(ipopt.t_final, rel=1e-6)
