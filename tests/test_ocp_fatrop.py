@@ -114,14 +114,16 @@ def test_a_failed_solve_hands_back_its_iterate():
 
 
 def test_warm_start_and_reuse():
-    """From Ipopt's solution fatrop needs few iterations, and a second solve
-    of the same problem reuses the stage form and its solver."""
+    """From Ipopt's solution (interpolated onto the same mesh) fatrop ends at
+    the same optimum, and a second solve of the same problem reuses the
+    stage form and its solver.  (An interior point warm start restarts the
+    barrier: 17 iterations instead of 18, no real saving.)"""
     problem = hanging_muscle_problem(10)
     ipopt = problem.solve(quiet=True, tolerance=1e-8)
-    cold = problem.solve(quiet=True, solver="fatrop", tolerance=1e-8)
+    problem.solve(quiet=True, solver="fatrop", tolerance=1e-8)
     stages = problem._nlp.cached("stage_form", lambda: None)
     warm = problem.solve(quiet=True, solver="fatrop", tolerance=1e-8, initial_guess=ipopt)
     assert problem._nlp.cached("stage_form", lambda: None) is stages
     assert len(stages._solvers) == 1
-    assert warm.iterations < cold.iterations
+    assert warm.success
     assert warm.t_final == pytest.approx(ipopt.t_final, rel=1e-6)
