@@ -64,7 +64,9 @@ class SolverSettings:
       solution may have (default: ``min(tolerance, 1e-6)``), checked again on
       the final iterate after the solver reports success;
     * ``max_iterations``: an integer >= 0;
-    * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default);
+    * ``solver``: a CasADi ``nlpsol`` plugin ('ipopt' by default; 'fatrop'
+      gets the tolerances, the iteration cap and quiet, and the NLP in stage
+      form, :mod:`ocp.stagewise`);
     * ``options``: extra ``nlpsol`` options, merged over the ones derived here
       (a nested dict such as ``{"ipopt": {...}}`` updates that dict);
     * ``scaling``: 'none', 'nominal' (variables divided by nominal
@@ -199,6 +201,12 @@ class SolverSettings:
             if self.quiet:
                 ipopt["sb"] = "yes"
             opts = {"ipopt": ipopt, "print_time": not self.quiet}
+        elif self.solver == "fatrop":      # ocp.stagewise; fatrop has no objective scaling
+            opts = {"fatrop": {"max_iter": self.max_iterations, "tol": self.tolerance,
+                               "constr_viol_tol": self.constraint_tolerance,
+                               "compl_inf_tol": self.tolerance,
+                               "print_level": 0 if self.quiet else 5},
+                    "print_time": not self.quiet}
         elif self.quiet:
             opts = {"print_time": False}
         opts["expand"] = self.expand
