@@ -26,6 +26,7 @@ stage residuals, compiled into a single ``casadi.Function``
 from __future__ import annotations
 
 import math
+import os
 from typing import Callable
 
 import casadi as ca
@@ -80,6 +81,43 @@ def finite_norm(values: Symbolic) -> Symbolic:
     return ca.if_else(ca.sumsqr(values) < math.inf, ca.norm_inf(values), ca.DM.nan())
 
 
+def stage_functions(residual: ca.Function, n: int, nu: int, npar: int, stages: int
+                    ) -> tuple[ca.Function, ca.Function]:
+    """The stacked stage residuals of one ``stages``-stage Radau IIA step and
+    their row scales (see :func:`build_step_function`):
+    ``stage_residual(K, parameters)`` and ``stage_scale(parameters)``, with
+    ``K`` the stage states stacked and ``parameters = (x0, t0, h, u, p0, p1)``."""
+    c, A = radau_iia_tableau(stages)
+    D = np.linalg.inv(A)
+    x0, t0, h = ca.SX.sym("x0", n), ca.SX.sym("t0"), ca.SX.sym("h")
+    u, p0, p1 = ca.SX.sym("u", nu), ca.SX.sym("p0", npar), ca.SX.sym("p1", npar)
+    K = ca.SX.sym("K", n * stages)
+    X = [K[i * n:(i + 1) * n] for i in range(stages)]
+    z = ca.SX.zeros(0)
+    rows, scales = [], []
+    forces, rate_weights = residual_scale_terms(residual, x0, z, u, p1, t0 + h)
+    rate_terms = ca.mtimes(rate_weights, 2 * ca.fabs(x0) / h)
+    for i in range(stages):
+        rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(stages)) / h
+        p = p0 + float(c[i]) * (p1 - p0)
+        rows.append(residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
+        scales.append(1 + forces + float(np.abs(D[i]).sum()) * rate_terms)
+    parameters = ca.vertcat(x0, t0, h, u, p0, p1)
+    return (ca.Function("stage_residual", [K, parameters], [ca.vertcat(*rows)]),
+            ca.Function("stage_scale", [parameters], [ca.vertcat(*scales)]))
+
+
+def point_jacobian_function(residual: ca.Function, n: int, nu: int, npar: int) -> ca.Function:
+    """``point_jacobian(xdot, x, u, p, t) -> (dF/dxdot, dF/dx)`` of the
+    residual (no algebraics)."""
+    xdot, x = ca.SX.sym("xdot", n), ca.SX.sym("x", n)
+    u, p, t = ca.SX.sym("u", nu), ca.SX.sym("p", npar), ca.SX.sym("t")
+    F = residual(xdot, x, ca.SX.zeros(0), u, p, t)
+    return ca.Function("point_jacobian", [xdot, x, u, p, t],
+                       [ca.jacobian(F, xdot), ca.jacobian(F, x)],
+                       ["xdot", "x", "u", "p", "t"], ["dF_dxdot", "dF_dx"])
+
+
 def build_step_function(residual: ca.Function, n: int, nu: int, npar: int, stages: int = 1,
                         tol: float = 1e-10, max_iter: int = 50,
                         project: Callable[[ca.SX], ca.SX] | None = None,
@@ -107,24 +145,9 @@ def build_step_function(residual: ca.Function, n: int, nu: int, npar: int, stage
     ``rootfinder="newton"`` (the simulator's) stops at the tolerance;
     ``"fast_newton"`` runs at most ``max_iter`` iterations and, unlike
     ``"newton"``, can be generated as C (the controllers use it)."""
-    c, A = radau_iia_tableau(stages)
-    D = np.linalg.inv(A)
+    equations, row_scale = stage_functions(residual, n, nu, npar, stages)
     x0, t0, h = ca.SX.sym("x0", n), ca.SX.sym("t0"), ca.SX.sym("h")
     u, p0, p1 = ca.SX.sym("u", nu), ca.SX.sym("p0", npar), ca.SX.sym("p1", npar)
-    K = ca.SX.sym("K", n * stages)
-    X = [K[i * n:(i + 1) * n] for i in range(stages)]
-    z = ca.SX.zeros(0)
-    rows, scales = [], []
-    forces, rate_weights = residual_scale_terms(residual, x0, z, u, p1, t0 + h)
-    rate_terms = ca.mtimes(rate_weights, 2 * ca.fabs(x0) / h)
-    for i in range(stages):
-        rate = sum(float(D[i, j]) * (X[j] - x0) for j in range(stages)) / h
-        p = p0 + float(c[i]) * (p1 - p0)
-        rows.append(residual(rate, X[i], z, u, p, t0 + float(c[i]) * h))
-        scales.append(1 + forces + float(np.abs(D[i]).sum()) * rate_terms)
-    parameters = ca.vertcat(x0, t0, h, u, p0, p1)
-    equations = ca.Function("stage_residual", [K, parameters], [ca.vertcat(*rows)])
-    row_scale = ca.Function("stage_scale", [parameters], [ca.vertcat(*scales)])
     options = {"abstol": tol, "abstolStep": 1e-14, "max_iter": max_iter}
     if rootfinder == "newton":
         options["error_on_fail"] = False
@@ -142,26 +165,176 @@ def build_step_function(residual: ca.Function, n: int, nu: int, npar: int, stage
     return ca.Function(name, mx, [x1, norm], names, ["x1", "residual_norm"])
 
 
-class Stepper:
-    """One implicit step of ``dae`` as a compiled CasADi function.
+#: Newton variants of :class:`Stepper` (see there)
+NEWTON_METHODS = ("exact", "simplified")
 
-    ``Stepper(dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50)``;
-    ``tol`` bounds the infinity norm of the stacked stage residuals, each row
+
+class SimplifiedNewton:
+    """Simplified Newton iterations on the stacked stage residuals of a Radau
+    IIA step, as in Radau5-type integrators: the iteration matrix
+    ``kron(D / h, dF/dxdot) + kron(I, dF/dx)`` takes the residual's Jacobian
+    at one point (the step's last stage) for all stages, and is kept over
+    iterations and steps; it is refreshed, at the current iterate, when an
+    iteration contracts the correction by less than :attr:`CONTRACTION`
+    (or diverges, the iterate then being set back), and rebuilt from the kept
+    Jacobian when ``h`` changes.  Each step starts from the previous step's
+    collocation polynomial extrapolated to the new stage times (from ``x0``
+    at the first step).  The result is decided by the residual alone:
+    the iterations stop, as CasADi's ``newton`` does, when the unscaled
+    residual's infinity norm is within ``tol`` or the correction below
+    ``1e-14``, at most ``max_iter`` iterations per step.
+
+    ``equations(K, parameters)`` and ``row_scale(parameters)`` are
+    :func:`stage_functions`'; ``jacobian`` is :func:`point_jacobian_function`'s;
+    ``project`` (a function of x, or ``None``) is applied to the result.
+    :attr:`counts` holds the iterations, residual and Jacobian evaluations.
+    """
+
+    #: the contraction factor |dK_k| / |dK_k-1| above which the Jacobian is refreshed
+    CONTRACTION = 0.25
+
+    def __init__(self, equations: ca.Function, row_scale: ca.Function, jacobian: ca.Function,
+                 n: int, stages: int, tol: float, max_iter: int,
+                 project: Callable | None = None):
+        self.c, A = radau_iia_tableau(stages)
+        self.D = np.linalg.inv(A)
+        self.equations, self.row_scale, self.jacobian = equations, row_scale, jacobian
+        self.n, self.stages, self.tol, self.max_iter = n, stages, tol, max_iter
+        self.project = project
+        self.reset()
+
+    def reset(self):
+        """Forget the kept Jacobian and zero :attr:`counts`."""
+        self._blocks = None             # (dF/dxdot, dF/dx) at the last refresh
+        self._inverse, self._h = None, None
+        self._last = None               # (t1, h, x0, K) of the last converged step
+        self.counts = {"iterations": 0, "residuals": 0, "jacobians": 0}
+
+    def _residual(self, K, parameters):
+        self.counts["residuals"] += 1
+        return np.asarray(self.equations(K, parameters)).reshape(-1)
+
+    def _refresh(self, K, x0, t1, h, u, p1):
+        """The residual's Jacobian at the last stage of ``K``."""
+        n, s = self.n, self.stages
+        X = K.reshape(s, n)
+        rate = self.D[-1] @ (X - x0) / h
+        dxdot, dx = self.jacobian(rate, X[-1], u, p1, t1)
+        self.counts["jacobians"] += 1
+        self._blocks = (np.asarray(ca.densify(dxdot)), np.asarray(ca.densify(dx)))
+        self._h = None
+
+    def _iteration_matrix_inverse(self, h):
+        if self._h != h:
+            dxdot, dx = self._blocks
+            matrix = np.kron(self.D / h, dxdot) + np.kron(np.eye(self.stages), dx)
+            self._inverse, self._h = np.linalg.inv(matrix), h
+        return self._inverse
+
+    def _guess(self, x0, t0, h):
+        """The stage states' start: the last step's collocation polynomial
+        (through its ``x0`` and stages) at this step's stage times, shifted to
+        start at ``x0``; ``x0`` at every stage when this step does not follow it."""
+        if self._last is None or self._last[0] != t0:
+            return np.tile(x0, self.stages)
+        _, h_last, x_last, K_last = self._last
+        nodes = np.concatenate([[0.0], self.c])
+        values = np.vstack([x_last, K_last.reshape(self.stages, self.n)])
+        targets = 1.0 + self.c * h / h_last
+        weights = np.array([[np.prod([(tau - nodes[l]) / (nodes[m] - nodes[l])
+                                      for l in range(len(nodes)) if l != m])
+                             for m in range(len(nodes))] for tau in targets])
+        guess = weights @ values
+        return (guess + (x0 - values[-1])).reshape(-1)
+
+    def __call__(self, x0, t0, h, u, p0, p1) -> tuple[np.ndarray, float]:
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        t0, h = float(t0), float(h)
+        parameters = np.concatenate([x0, [t0, h], np.ravel(u), np.ravel(p0), np.ravel(p1)])
+        K = self._guess(x0, t0, h)
+        F = self._residual(K, parameters)
+        previous = None                 # (K, F, |dK|) before the last iteration
+        fresh = False                   # the Jacobian was taken in this step
+        for _ in range(self.max_iter):
+            if not np.max(np.abs(F)) > self.tol:          # converged (NaN goes on)
+                break
+            if self._blocks is None:
+                self._refresh(K, x0, t0 + h, h, u, p1)
+                fresh = True
+            dK = -self._iteration_matrix_inverse(h) @ F
+            self.counts["iterations"] += 1
+            size = np.max(np.abs(dK))
+            candidate = K + dK
+            F_candidate = self._residual(candidate, parameters)
+            theta = size / previous[2] if previous is not None and previous[2] > 0 else 0.0
+            diverged = not np.all(np.isfinite(F_candidate)) or theta >= 1
+            if diverged and not fresh:
+                self._refresh(K, x0, t0 + h, h, u, p1)     # set back, new Jacobian
+                fresh, previous = True, None
+                continue
+            previous = (K, F, size)
+            K, F = candidate, F_candidate
+            if size <= 1e-14:
+                break
+            if theta > self.CONTRACTION:
+                self._refresh(K, x0, t0 + h, h, u, p1)
+                fresh, previous = True, None
+        scale = np.asarray(self.row_scale(parameters)).reshape(-1)
+        norm = float(finite_norm(ca.DM(F / scale)))
+        self._last = (t0 + h, h, x0, K) if norm <= self.tol else None
+        x1 = K[(self.stages - 1) * self.n:]
+        if self.project is not None:
+            x1 = np.asarray(self.project(x1)).reshape(-1)
+        return x1, norm
+
+
+class Stepper:
+    """One implicit step of ``dae``.
+
+    ``Stepper(dae, integrator="backward_euler", stages=None, tol=1e-10,
+    max_iter=50, newton="exact", compiled=False, cache_dir=None)``; ``tol``
+    bounds the infinity norm of the stacked stage residuals, each row
     divided by its scale (one plus the magnitude of its terms: forces for
     force rows, velocities for kinematic rows, normalized forces for muscle
     rows; see :func:`build_step_function`).
+
+    ``newton="exact"``: each step is one CasADi function (:attr:`function`,
+    CasADi's ``newton`` rootfinder, the stage Jacobian at every iteration),
+    batched into ``mapaccum`` calls by the simulator.  ``newton="simplified"``:
+    :class:`SimplifiedNewton`, in Python, on the stage residuals and the
+    residual's Jacobian at one point, kept over steps (:attr:`function` is
+    ``None``); for models whose Jacobian costs many residual evaluations.
+    ``compiled=True`` (simplified Newton only) generates those functions as
+    C, compiled and cached by :func:`symmuscle.compiled.compiled_functions`
+    in ``cache_dir`` (default ``$SYMMUSCLE_CACHE_DIR``, see
+    :func:`symmuscle.compiled.default_cache_dir`): the first build of a model
+    compiles (minutes for a large one), later ones load the library.
     """
 
-    def __init__(self, dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50):
+    def __init__(self, dae, integrator="backward_euler", stages=None, tol=1e-10, max_iter=50,
+                 newton="exact", compiled=False, cache_dir=None):
         self.integrator = integrator
         self.stages = check_integrator(integrator, stages)
         if not (isinstance(tol, (int, float)) and tol > 0 and math.isfinite(tol)):
             raise ValueError(f"tol must be in (0, inf), got {tol!r}")
         if not (isinstance(max_iter, int) and max_iter >= 1):
             raise ValueError(f"max_iter must be an integer in [1, inf), got {max_iter!r}")
+        if newton not in NEWTON_METHODS:
+            raise ValueError(f"newton must be one of {list(NEWTON_METHODS)}, got {newton!r}")
+        if not isinstance(compiled, bool):
+            raise ValueError(f"compiled must be True or False, got {compiled!r}")
+        if compiled and newton == "exact":
+            raise ValueError("compiled=True needs newton='simplified' (CasADi's newton "
+                             "rootfinder of newton='exact' cannot be generated as C)")
+        if cache_dir is not None and not isinstance(cache_dir, (str, os.PathLike)):
+            raise ValueError(f"cache_dir must be a directory path or None, got {cache_dir!r}")
         self.tol, self.max_iter = float(tol), max_iter
-        self.dae = dae
-        self.function = self._build()
+        self.newton, self.compiled, self.dae = newton, compiled, dae
+        self.function, self._simplified = None, None
+        if newton == "exact":
+            self.function = self._build()
+        else:
+            self._simplified = self._build_simplified(cache_dir)
 
     def _build(self) -> ca.Function:
         dae = self.dae
@@ -170,6 +343,45 @@ class Stepper:
                                    project=dae.projection_function(),
                                    name=f"{dae.name}_{self.integrator}{self.stages}_step")
 
+    def _build_simplified(self, cache_dir) -> SimplifiedNewton:
+        dae = self.dae
+        n, nu, npar = dae.states.size, dae.inputs.size, dae.parameters.size
+        residual = dae.residual_function()
+        equations, row_scale = stage_functions(residual, n, nu, npar, self.stages)
+        jacobian = point_jacobian_function(residual, n, nu, npar)
+        if self.compiled:
+            equations, row_scale, jacobian = self._compile(
+                (equations, row_scale, jacobian), cache_dir)
+        return SimplifiedNewton(equations, row_scale, jacobian, n, self.stages, self.tol,
+                                self.max_iter, dae.projection_function())
+
+    def _compile(self, functions, cache_dir):
+        """``functions`` as compiled C, checked at the model's initial state."""
+        from ..compiled import compiled_functions
+
+        dae = self.dae
+        x0, u, p = dae.x0, dae.read_inputs(), dae.read_parameters()
+        h = 1e-3
+        parameters = np.concatenate([x0, [0.0, h], u, p, p])
+        points = [[np.tile(x0, self.stages), parameters], [parameters],
+                  [np.zeros(x0.size), x0, u, p, h]]
+        key = "\n".join(function.serialize() for function in functions)
+        return compiled_functions([f.name() for f in functions], lambda: functions, key,
+                                  cache_dir=cache_dir, prefix=f"{dae.name}_step",
+                                  check_points=points)
+
+    def reset(self):
+        """Forget what the simplified Newton kept (its Jacobian), for a new run."""
+        if self._simplified is not None:
+            self._simplified.reset()
+
+    @property
+    def counts(self) -> dict:
+        """The simplified Newton's iteration and evaluation counts (empty for exact)."""
+        return dict(self._simplified.counts) if self._simplified is not None else {}
+
     def __call__(self, x0, t0, h, u, p0, p1):
+        if self._simplified is not None:
+            return self._simplified(x0, t0, h, u, p0, p1)
         x1, norm = self.function(x0, t0, h, u, p0, p1)
         return np.asarray(x1).reshape(-1), float(norm)

@@ -77,7 +77,9 @@ class Simulator:
     """A model's DAE and integrator, built once and run any number of times.
 
     ``Simulator(model, h=0.01, integrator="backward_euler", stages=None,
-    tol=1e-10, max_iter=50)``.  The initial state is the model's state when the
+    tol=1e-10, max_iter=50, newton="exact", compiled=False, cache_dir=None)``
+    (``newton``, ``compiled``, ``cache_dir``: see
+    :class:`~symmuscle.simulation.integrators.Stepper`).  The initial state is the model's state when the
     simulator is built (:attr:`x0`); :meth:`run` writes the final state back
     into the model's components and fills its output probes.
     """
@@ -86,14 +88,15 @@ class Simulator:
     BATCH = 100
 
     def __init__(self, model, h=0.01, integrator="backward_euler", stages=None, tol=1e-10,
-                 max_iter=50):
+                 max_iter=50, newton="exact", compiled=False, cache_dir=None):
         _step_times(1.0, h)
         self.model, self.h = model, float(h)
         start = time.perf_counter()
         self.dae = model.dae()
-        self.stepper = Stepper(self.dae, integrator, stages, tol, max_iter)
+        self.stepper = Stepper(self.dae, integrator, stages, tol, max_iter, newton, compiled,
+                               cache_dir)
         self._batches = {}
-        if not model.controllers():
+        if not model.controllers() and self.stepper.function is not None:
             self._batch(self.BATCH)
         self.build_time = time.perf_counter() - start
         self.x0 = self.dae.x0.copy()
@@ -114,6 +117,7 @@ class Simulator:
         states[0], inputs[0], parameters[0] = self.x0, dae.read_inputs(), dae.read_parameters()
         self._require_finite(states[0], inputs[0], parameters[0], "initial")
         report = _Progress(n, times[-1]) if progress else None
+        self.stepper.reset()
         start = time.perf_counter()
         try:
             if controllers:
@@ -142,7 +146,8 @@ class Simulator:
         stats = {"integrator": self.stepper.integrator, "stages": self.stepper.stages,
                  "h": self.h, "n_steps": n_steps, "build_time": self.build_time,
                  "step_time": step_time,
-                 "output_time": output_time + time.perf_counter() - start}
+                 "output_time": output_time + time.perf_counter() - start,
+                 "newton": self.stepper.newton, **self.stepper.counts}
         result = SimulationResult(times, states, inputs, outputs, dae.state_names,
                                   dae.input_names, stats, model_units(self.model))
         for probe in self.model.output_probes():
@@ -191,6 +196,15 @@ class Simulator:
     def _run_batched(self, times, states, inputs, parameters, report):
         n = len(times) - 1
         inputs[1:], parameters[1:] = inputs[0], parameters[0]
+        if self.stepper.function is None:            # stepped in Python
+            for k in range(n):
+                x1, norm = self.stepper(states[k], times[k], times[k + 1] - times[k],
+                                        inputs[k + 1], parameters[k], parameters[k + 1])
+                self._check(norm, x1, k)
+                states[k + 1] = x1
+                if report:
+                    report(k + 1, times[k + 1])
+            return
         k = 0
         while k < n:
             count = min(self.BATCH, n - k)
@@ -289,6 +303,7 @@ class _Progress:
 
 def simulate(model: MechModel, t_final: float, h: float = 0.01, integrator: str = "backward_euler",
              *, stages: int | None = None, tol: float = 1e-10, max_iter: int = 50,
+             newton: str = "exact", compiled: bool = False, cache_dir: str | None = None,
              progress: bool = False) -> SimulationResult:
     """Simulate ``model`` from its current state to ``t_final`` with fixed steps ``h``.
 
@@ -301,5 +316,12 @@ def simulate(model: MechModel, t_final: float, h: float = 0.01, integrator: str 
     the time, the state and the results computed so far (``error.result``).
     Non-finite initial states, inputs or parameters raise ``ValueError``.  A
     last shorter step ends exactly at ``t_final``.
+
+    For heavy models (many wraps): ``newton="simplified"`` keeps the
+    residual's Jacobian over Newton iterations and steps, and
+    ``compiled=True`` (with it) runs generated C, cached in ``cache_dir``
+    (see :class:`~symmuscle.simulation.integrators.Stepper`); the tolerance
+    decides the result as before.
     """
-    return Simulator(model, h, integrator, stages, tol, max_iter).run(t_final, progress)
+    return Simulator(model, h, integrator, stages, tol, max_iter, newton, compiled,
+                     cache_dir).run(t_final, progress)
