@@ -9,7 +9,13 @@ activation, simulates with symmuscle's simulator (Radau IIA, fixed step
 the repository root, in symmuscle's environment::
 
     python tools/check_osim_forward.py REF.json [--model MODEL.osim] [--h 0.002]
-        [--lengths] [--json OUT.json]
+        [--newton exact|simplified] [--compiled] [--lengths] [--json OUT.json]
+
+``--newton simplified`` (and ``--compiled``) are the simulator's options for
+heavy models (see ``symmuscle.simulation.simulate``); the JSON records the
+wall time of our simulation (model import, DAE and step build included)
+next to OpenSim's from the reference (``wall_time_s``, when it has one) and
+the coordinate differences over time (every reference sample).
 
 ``--lengths`` simulates nothing: it evaluates our path length of every muscle
 at the coordinates of OpenSim's trajectory and prints the largest differences
@@ -24,6 +30,7 @@ import json
 import os
 import re
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -34,9 +41,10 @@ from symmuscle.opensim_io import OsimImportWarning, read_osim_model  # noqa: E40
 from symmuscle.simulation import simulate  # noqa: E402
 
 
-def forward(model_path, reference, h, integrator="radau_iia"):
+def forward(model_path, reference, h, integrator="radau_iia", **options):
     """(our result, {coordinate: max |ours - OpenSim|}, {muscle: max tendon force
-    difference (N)}) over the reference's samples."""
+    difference (N)}) over the reference's samples; ``options`` go to
+    :func:`~symmuscle.simulation.simulate`."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", OsimImportWarning)
         model = read_osim_model(model_path)
@@ -49,7 +57,7 @@ def forward(model_path, reference, h, integrator="radau_iia"):
         if muscle.activation_dynamics:
             muscle.set_activation(reference["initial_activation"][name])
     t = np.array(reference["t"])
-    result = simulate(model, float(t[-1]), h=h, integrator=integrator)
+    result = simulate(model, float(t[-1]), h=h, integrator=integrator, **options)
     errors = {c: float(np.max(np.abs(np.interp(t, result.t, result[f"{c}.value"])
                                      - np.array(q))))
               for c, q in reference["q"].items()}
@@ -86,6 +94,10 @@ def main():
     parser.add_argument("--model", help="the .osim file (default: the reference's "
                                         "simulated_model)")
     parser.add_argument("--h", type=float, default=0.002, help="time step (0.002 s)")
+    parser.add_argument("--newton", choices=("exact", "simplified"), default="exact",
+                        help="the simulator's Newton iterations (exact)")
+    parser.add_argument("--compiled", action="store_true",
+                        help="compiled C stage functions (with --newton simplified)")
     parser.add_argument("--lengths", action="store_true",
                         help="only compare path lengths along OpenSim's trajectory")
     parser.add_argument("--json", help="also write the differences to this JSON file")
@@ -102,16 +114,28 @@ def main():
                 json.dump({"length": differences}, f, indent=1)
                 f.write("\n")
         return
-    _, errors, forces = forward(model_path, reference, args.h)
+    began = time.perf_counter()
+    result, errors, forces = forward(model_path, reference, args.h, newton=args.newton,
+                                     compiled=args.compiled)
+    wall_time = time.perf_counter() - began
     print(f"{model_path}: {reference['t'][-1]:.3g} s, h = {args.h} (OpenSim's error "
-          f"estimate {reference['q_error_estimate']:.1e})")
+          f"estimate {reference['q_error_estimate']:.1e}); {wall_time:.1f} s "
+          f"(OpenSim's: {reference.get('wall_time_s', float('nan')):.2f} s)")
     for name, value in errors.items():
         print(f"  {name:24s} max |q - q_OpenSim| = {value:.2e}")
     for name, value in forces.items():
         print(f"  {name:24s} max |tendon force - OpenSim's| = {value:.2e} N")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"h": args.h, "q": errors, "tendon_force": forces}, f, indent=1)
+            t = np.array(reference["t"])
+            over_time = {c: (np.interp(t, result.t, result[f"{c}.value"]) - np.array(q)).tolist()
+                         for c, q in reference["q"].items()}
+            stats = {k: v for k, v in result.stats.items() if not isinstance(v, str)}
+            json.dump({"h": args.h, "newton": args.newton, "compiled": args.compiled,
+                       "q": errors, "tendon_force": forces, "wall_time_s": wall_time,
+                       "opensim_wall_time_s": reference.get("wall_time_s"),
+                       "stats": stats, "t": t.tolist(), "q_difference": over_time},
+                      f, indent=1)
             f.write("\n")
 
 

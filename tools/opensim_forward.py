@@ -22,13 +22,15 @@ coordinate difference to a run at 1/100 of the accuracy.
 Output (JSON): header, ``excitations``, ``initial_activation``,
 ``initial_fiber_length``, ``t``, ``q`` and ``qdot`` {coordinate: samples
 every 0.01 s}, ``tendon_force`` and ``length`` (the path's) {muscle:
-samples}, ``q_error_estimate``.
+samples}, ``q_error_estimate``, ``wall_time_s`` (the run at ``--accuracy``,
+initSystem and equilibration included).
 """
 
 import argparse
 import json
 import os
 import sys
+import time
 
 import opensim as osim
 
@@ -49,6 +51,7 @@ FIELDS = {
     "tendon_force": "tendon force (N) at t",
     "length": "muscle path length (m) at t",
     "q_error_estimate": "max |q - q of a run at accuracy / 100| (rad or m)",
+    "wall_time_s": "wall time of the run at the accuracy (s), initSystem included",
 }
 
 
@@ -144,7 +147,9 @@ def main():
         plain = edited(args.model, args.remove, args.inactive_wraps)
         plain.finalizeConnections()
         plain.printToXML(args.write_model)
+    began = time.perf_counter()
     start, samples = simulate(model, args.duration, args.accuracy)
+    wall_time = time.perf_counter() - began
     _, fine = simulate(prepare(args.model, args.remove, excitations, args.inactive_wraps),
                        args.duration, args.accuracy / 100)
     error = max(abs(a - b) for c in samples["q"] for a, b in zip(samples["q"][c],
@@ -162,11 +167,12 @@ def main():
         "initial_fiber_length": start["fiber_length"],
         **samples,
         "q_error_estimate": error,
+        "wall_time_s": wall_time,
     }
     with open(args.out, "w") as f:
         json.dump(output, f, indent=1, allow_nan=False)
         f.write("\n")
-    print(f"wrote {args.out}: q error estimate {error:.2e}")
+    print(f"wrote {args.out}: q error estimate {error:.2e}, {wall_time:.2f} s")
 
 
 if __name__ == "__main__":
