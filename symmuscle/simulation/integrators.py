@@ -177,7 +177,9 @@ class SimplifiedNewton:
     iterations and steps; it is refreshed, at the current iterate, when an
     iteration contracts the correction by less than :attr:`CONTRACTION`
     (or diverges, the iterate then being set back), and rebuilt from the kept
-    Jacobian when ``h`` changes.  Each step starts from the previous step's
+    Jacobian when ``h`` changes; not when the scaled residual (see
+    :func:`build_step_function`) is already within ``tol``: a correction
+    that no longer contracts there is rounding, and the step ends.  Each step starts from the previous step's
     collocation polynomial extrapolated to the new stage times (from ``x0``
     at the first step).  The result is decided by the residual alone:
     the iterations stop, as CasADi's ``newton`` does, when the unscaled
@@ -251,6 +253,7 @@ class SimplifiedNewton:
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         t0, h = float(t0), float(h)
         parameters = np.concatenate([x0, [t0, h], np.ravel(u), np.ravel(p0), np.ravel(p1)])
+        scale = np.asarray(self.row_scale(parameters)).reshape(-1)
         K = self._guess(x0, t0, h)
         F = self._residual(K, parameters)
         previous = None                 # (K, F, |dK|) before the last iteration
@@ -277,9 +280,10 @@ class SimplifiedNewton:
             if size <= 1e-14:
                 break
             if theta > self.CONTRACTION:
+                if np.max(np.abs(F / scale)) <= self.tol:        # rounding-limited
+                    break
                 self._refresh(K, x0, t0 + h, h, u, p1)
                 fresh, previous = True, None
-        scale = np.asarray(self.row_scale(parameters)).reshape(-1)
         norm = float(finite_norm(ca.DM(F / scale)))
         self._last = (t0 + h, h, x0, K) if norm <= self.tol else None
         x1 = K[(self.stages - 1) * self.n:]
