@@ -170,26 +170,27 @@ NEWTON_METHODS = ("exact", "simplified")
 
 
 class SimplifiedNewton:
-    """Simplified Newton iterations on the stacked stage residuals of a Radau
-    IIA step, as in Radau5-type integrators: the iteration matrix
-    ``kron(D / h, dF/dxdot) + kron(I, dF/dx)`` takes the residual's Jacobian
-    at one point (the step's last stage) for all stages, and is kept over
-    iterations and steps; it is refreshed, at the current iterate, when an
-    iteration contracts the correction by less than :attr:`CONTRACTION`
-    (or diverges, the iterate then being set back), and rebuilt from the kept
-    Jacobian when ``h`` changes; not when the scaled residual (see
-    :func:`build_step_function`) is already within ``tol``: a correction
-    that no longer contracts there is rounding, and the step ends.  Each step starts from the previous step's
-    collocation polynomial extrapolated to the new stage times (from ``x0``
-    at the first step).  The result is decided by the residual alone:
-    the iterations stop, as CasADi's ``newton`` does, when the unscaled
-    residual's infinity norm is within ``tol`` or the correction below
-    ``1e-14``, at most ``max_iter`` iterations per step.
+    """Newton iterations on the stacked stage residuals of a Radau IIA step
+    with the iteration matrix kept over iterations and steps: the stage
+    Jacobian ``dF_i/dK_j = D_ij / h dF/dxdot(stage i) + delta_ij dF/dx(stage i)``
+    is taken from the residual's Jacobian at each stage of the iterate where
+    it is refreshed, and kept; it is refreshed when an iteration contracts the
+    correction by less than :attr:`CONTRACTION` (or diverges, the iterate then
+    being set back), and rebuilt from the kept Jacobians when ``h`` changes;
+    not when the scaled residual (see :func:`build_step_function`) is already
+    within ``tol``: a correction that no longer contracts there is rounding,
+    and the step ends.  Each step starts from the previous step's collocation
+    polynomial extrapolated to the new stage times (from ``x0`` at the first
+    step).  The result is decided by the residual alone: the iterations stop,
+    as CasADi's ``newton`` does, when the unscaled residual's infinity norm is
+    within ``tol`` or the correction below ``1e-14``, at most ``max_iter``
+    iterations per step.
 
     ``equations(K, parameters)`` and ``row_scale(parameters)`` are
     :func:`stage_functions`'; ``jacobian`` is :func:`point_jacobian_function`'s;
     ``project`` (a function of x, or ``None``) is applied to the result.
-    :attr:`counts` holds the iterations, residual and Jacobian evaluations.
+    :attr:`counts` holds the iterations and the residual (stacked stages)
+    and Jacobian (one stage) evaluations.
     """
 
     #: the contraction factor |dK_k| / |dK_k-1| above which the Jacobian is refreshed
@@ -207,7 +208,7 @@ class SimplifiedNewton:
 
     def reset(self):
         """Forget the kept Jacobian and zero :attr:`counts`."""
-        self._blocks = None             # (dF/dxdot, dF/dx) at the last refresh
+        self._blocks = None             # [(dF/dxdot, dF/dx) per stage] at the last refresh
         self._inverse, self._h = None, None
         self._last = None               # (t1, h, x0, K) of the last converged step
         self.counts = {"iterations": 0, "residuals": 0, "jacobians": 0}
@@ -216,20 +217,25 @@ class SimplifiedNewton:
         self.counts["residuals"] += 1
         return np.asarray(self.equations(K, parameters)).reshape(-1)
 
-    def _refresh(self, K, x0, t1, h, u, p1):
-        """The residual's Jacobian at the last stage of ``K``."""
-        n, s = self.n, self.stages
-        X = K.reshape(s, n)
-        rate = self.D[-1] @ (X - x0) / h
-        dxdot, dx = self.jacobian(rate, X[-1], u, p1, t1)
-        self.counts["jacobians"] += 1
-        self._blocks = (np.asarray(ca.densify(dxdot)), np.asarray(ca.densify(dx)))
+    def _refresh(self, K, x0, t0, h, u, p0, p1):
+        """The residual's Jacobians at the stages of ``K``."""
+        X = K.reshape(self.stages, self.n)
+        self._blocks = []
+        for i, c in enumerate(self.c):
+            rate = self.D[i] @ (X - x0) / h
+            dxdot, dx = self.jacobian(rate, X[i], u, p0 + c * (p1 - p0), t0 + c * h)
+            self._blocks.append((np.asarray(ca.densify(dxdot)), np.asarray(ca.densify(dx))))
+        self.counts["jacobians"] += self.stages
         self._h = None
 
     def _iteration_matrix_inverse(self, h):
         if self._h != h:
-            dxdot, dx = self._blocks
-            matrix = np.kron(self.D / h, dxdot) + np.kron(np.eye(self.stages), dx)
+            n = self.n
+            matrix = np.zeros((n * self.stages, n * self.stages))
+            for i, (dxdot, dx) in enumerate(self._blocks):
+                rows = slice(i * n, (i + 1) * n)
+                matrix[rows] = np.kron(self.D[i:i + 1] / h, dxdot)
+                matrix[rows, rows] += dx
             self._inverse, self._h = np.linalg.inv(matrix), h
         return self._inverse
 
@@ -262,7 +268,7 @@ class SimplifiedNewton:
             if not np.max(np.abs(F)) > self.tol:          # converged (NaN goes on)
                 break
             if self._blocks is None:
-                self._refresh(K, x0, t0 + h, h, u, p1)
+                self._refresh(K, x0, t0, h, u, p0, p1)
                 fresh = True
             dK = -self._iteration_matrix_inverse(h) @ F
             self.counts["iterations"] += 1
@@ -272,7 +278,7 @@ class SimplifiedNewton:
             theta = size / previous[2] if previous is not None and previous[2] > 0 else 0.0
             diverged = not np.all(np.isfinite(F_candidate)) or theta >= 1
             if diverged and not fresh:
-                self._refresh(K, x0, t0 + h, h, u, p1)     # set back, new Jacobian
+                self._refresh(K, x0, t0, h, u, p0, p1)     # set back, new Jacobian
                 fresh, previous = True, None
                 continue
             previous = (K, F, size)
@@ -282,7 +288,7 @@ class SimplifiedNewton:
             if theta > self.CONTRACTION:
                 if np.max(np.abs(F / scale)) <= self.tol:        # rounding-limited
                     break
-                self._refresh(K, x0, t0 + h, h, u, p1)
+                self._refresh(K, x0, t0, h, u, p0, p1)
                 fresh, previous = True, None
         norm = float(finite_norm(ca.DM(F / scale)))
         self._last = (t0 + h, h, x0, K) if norm <= self.tol else None
@@ -306,7 +312,7 @@ class Stepper:
     CasADi's ``newton`` rootfinder, the stage Jacobian at every iteration),
     batched into ``mapaccum`` calls by the simulator.  ``newton="simplified"``:
     :class:`SimplifiedNewton`, in Python, on the stage residuals and the
-    residual's Jacobian at one point, kept over steps (:attr:`function` is
+    residual's Jacobians at the stages, kept over iterations and steps (:attr:`function` is
     ``None``); for models whose Jacobian costs many residual evaluations.
     ``compiled=True`` (simplified Newton only) generates those functions as
     C, compiled and cached by :func:`symmuscle.compiled.compiled_functions`
