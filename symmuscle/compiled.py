@@ -189,7 +189,8 @@ def generate_sources(functions: Sequence[ca.Function], directory: str, name: str
 
 
 def compile_library(sources: Sequence[str], library: str, flags: Sequence[str],
-                    compiler_path: str, jobs: int | None = None, what: str = "functions"):
+                    compiler_path: str, jobs: int | None = None, what: str = "functions"
+                    ) -> None:
     """Compile ``sources`` (``jobs`` at a time, default: one per core) and
     link them into the shared ``library`` (written atomically); ``what``
     names them in errors."""
@@ -221,7 +222,7 @@ def compile_library(sources: Sequence[str], library: str, flags: Sequence[str],
 
 
 def check_against(compiled: Sequence[ca.Function], reference: Sequence[ca.Function],
-                  points: Sequence[Sequence] | None = None):
+                  points: Sequence[Sequence] | None = None) -> None:
     """The compiled functions agree with CasADi's evaluation of ``reference``
     at ``points`` (one input list per function), by default at a random
     point (inputs uniform in [0.2, 0.8]); ``RuntimeError`` if not."""

@@ -17,7 +17,7 @@ ANNOTATED = ["symmuscle/materials", "symmuscle/curves", "symmuscle/simulation",
              "symmuscle/verification.py", "symmuscle/attributes.py",
              "symmuscle/cli_arguments.py", "symmuscle/demos.py", "symmuscle/opensim_io",
              "symmuscle/controllers", "symmuscle/codegen.py", "ocp", "symmuscle/model",
-             "symmuscle/dae.py", "symmuscle/__main__.py"]
+             "symmuscle/dae.py", "symmuscle/__main__.py", "symmuscle/compiled.py"]
 
 @pytest.mark.parametrize("part", ANNOTATED)
 def test_public_functions_are_fully_annotated(part):

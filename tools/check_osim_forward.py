@@ -9,10 +9,12 @@ activation, simulates with symmuscle's simulator (Radau IIA, fixed step
 the repository root, in symmuscle's environment::
 
     python tools/check_osim_forward.py REF.json [--model MODEL.osim] [--h 0.002]
-        [--newton exact|simplified] [--compiled] [--lengths] [--json OUT.json]
+        [--newton exact|simplified] [--compiled] [--t-final T] [--lengths]
+        [--json OUT.json]
 
 ``--newton simplified`` (and ``--compiled``) are the simulator's options for
-heavy models (see ``symmuscle.simulation.simulate``); the JSON records the
+heavy models (see ``symmuscle.simulation.simulate``); ``--t-final`` simulates
+and compares only the reference's samples up to ``T``; the JSON records the
 wall time of our simulation (model import, DAE and step build included)
 next to OpenSim's from the reference (``wall_time_s``, when it has one) and
 the coordinate differences over time (every reference sample).
@@ -88,6 +90,19 @@ def lengths_along(model_path, reference):
     return differences
 
 
+def up_to(reference, t_final):
+    """The reference with only its samples at times up to ``t_final`` (at least two)."""
+    keep = [k for k, t in enumerate(reference["t"]) if t <= t_final + 1e-12]
+    if len(keep) < 2:
+        raise SystemExit(f"--t-final {t_final} keeps fewer than two of the reference's "
+                         f"samples (from t = {reference['t'][0]})")
+    trimmed = dict(reference, t=[reference["t"][k] for k in keep])
+    for field in ("q", "qdot", "tendon_force", "length"):
+        trimmed[field] = {name: [values[k] for k in keep]
+                          for name, values in reference[field].items()}
+    return trimmed
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("reference", help="JSON written by tools/opensim_forward.py")
@@ -98,6 +113,8 @@ def main():
                         help="the simulator's Newton iterations (exact)")
     parser.add_argument("--compiled", action="store_true",
                         help="compiled C stage functions (with --newton simplified)")
+    parser.add_argument("--t-final", type=float,
+                        help="compare only up to this time (default: the reference's end)")
     parser.add_argument("--lengths", action="store_true",
                         help="only compare path lengths along OpenSim's trajectory")
     parser.add_argument("--json", help="also write the differences to this JSON file")
@@ -105,6 +122,8 @@ def main():
     with open(args.reference) as f:
         reference = json.load(f)
     model_path = args.model or reference["header"]["simulated_model"]
+    if args.t_final is not None:
+        reference = up_to(reference, args.t_final)
     if args.lengths:
         differences = lengths_along(model_path, reference)
         for name, value in differences.items():
@@ -131,7 +150,8 @@ def main():
             over_time = {c: (np.interp(t, result.t, result[f"{c}.value"]) - np.array(q)).tolist()
                          for c, q in reference["q"].items()}
             stats = {k: v for k, v in result.stats.items() if not isinstance(v, str)}
-            json.dump({"h": args.h, "newton": args.newton, "compiled": args.compiled,
+            json.dump({"h": args.h, "t_final": reference["t"][-1], "newton": args.newton,
+                       "compiled": args.compiled,
                        "q": errors, "tendon_force": forces, "wall_time_s": wall_time,
                        "opensim_wall_time_s": reference.get("wall_time_s"),
                        "stats": stats, "t": t.tolist(), "q_difference": over_time},

@@ -206,7 +206,7 @@ class SimplifiedNewton:
         self.project = project
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the kept Jacobian and zero :attr:`counts`."""
         self._blocks = None             # [(dF/dxdot, dF/dx) per stage] at the last refresh
         self._inverse, self._h = None, None
@@ -380,7 +380,7 @@ class Stepper:
                                   cache_dir=cache_dir, prefix=f"{dae.name}_step",
                                   check_points=points)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget what the simplified Newton kept (its Jacobian), for a new run."""
         if self._simplified is not None:
             self._simplified.reset()
