@@ -243,7 +243,7 @@ class SimplifiedNewton:
         """The stage states' start: the last step's collocation polynomial
         (through its ``x0`` and stages) at this step's stage times, shifted to
         start at ``x0``; ``x0`` at every stage when this step does not follow it."""
-        if self._last is None or self._last[0] != t0:
+        if self._last is None or abs(self._last[0] - t0) > 1e-9 * h:
             return np.tile(x0, self.stages)
         _, h_last, x_last, K_last = self._last
         nodes = np.concatenate([[0.0], self.c])
@@ -262,7 +262,7 @@ class SimplifiedNewton:
         scale = np.asarray(self.row_scale(parameters)).reshape(-1)
         K = self._guess(x0, t0, h)
         F = self._residual(K, parameters)
-        previous = None                 # (K, F, |dK|) before the last iteration
+        last_size = None                # |dK| of the last iteration
         fresh = False                   # the Jacobian was taken in this step
         for _ in range(self.max_iter):
             if not np.max(np.abs(F)) > self.tol:          # converged (NaN goes on)
@@ -275,13 +275,13 @@ class SimplifiedNewton:
             size = np.max(np.abs(dK))
             candidate = K + dK
             F_candidate = self._residual(candidate, parameters)
-            theta = size / previous[2] if previous is not None and previous[2] > 0 else 0.0
+            theta = size / last_size if last_size else 0.0
             diverged = not np.all(np.isfinite(F_candidate)) or theta >= 1
             if diverged and not fresh:
                 self._refresh(K, x0, t0, h, u, p0, p1)     # set back, new Jacobian
-                fresh, previous = True, None
+                fresh, last_size = True, None
                 continue
-            previous = (K, F, size)
+            last_size = size
             K, F = candidate, F_candidate
             if size <= 1e-14:
                 break
@@ -289,7 +289,7 @@ class SimplifiedNewton:
                 if np.max(np.abs(F / scale)) <= self.tol:        # rounding-limited
                     break
                 self._refresh(K, x0, t0, h, u, p0, p1)
-                fresh, previous = True, None
+                fresh, last_size = True, None
         norm = float(finite_norm(ca.DM(F / scale)))
         self._last = (t0 + h, h, x0, K) if norm <= self.tol else None
         x1 = K[(self.stages - 1) * self.n:]
