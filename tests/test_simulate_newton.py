@@ -13,7 +13,7 @@ from symmuscle.compiled import compiled_functions, split_source
 from symmuscle.materials import SimpleAxialMuscle
 from symmuscle.model import HingeJoint, MechModel, MultiPointMuscle, PathPoint, RigidBody
 from symmuscle.model.wrapping import RigidCylinder
-from symmuscle.simulation import Simulator, simulate
+from symmuscle.simulation import SimulationError, Simulator, simulate
 
 needs_compiler = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler")
 
@@ -85,6 +85,14 @@ def test_compiled_simplified_newton_follows_the_default_and_is_cached(exact, tmp
     assert libraries[0].stat().st_mtime_ns == stamp           # loaded, not rebuilt
     # a rerun of the same simulator starts afresh (the kept Jacobian is forgotten)
     np.testing.assert_array_equal(first.run(1.0).states, result.states)
+
+
+def test_a_step_short_of_iterations_fails_with_the_results_so_far():
+    with pytest.raises(SimulationError, match=r"Newton did not converge .* after at most 1 "
+                                              r"iterations") as failure:
+        simulate(wrapped_hinge(), 0.1, 0.01, "radau_iia", newton="simplified", max_iter=1)
+    assert failure.value.time == 0.0 and failure.value.residual_norm > 1e-10
+    assert len(failure.value.result.t) == 1
 
 
 @pytest.mark.parametrize("options, message", [
