@@ -20,14 +20,16 @@ needs_compiler = pytest.mark.skipif(shutil.which("gcc") is None, reason="no C co
 ORIGIN, INSERTION = np.array([0.4, 0.2]), np.array([0.05, -0.8])   # the latter from the pin
 
 
-def wrapped_hinge():
-    """A rod on a hinge pulled up by a muscle over a ground cylinder, which the
-    path wraps over at the start and leaves as the rod rises."""
+def wrapped_hinge(drum_at=0.3):
+    """A rod on a hinge pulled up by a muscle over a ground cylinder at x =
+    ``drum_at``, which the path wraps over at the start and leaves as the rod
+    rises (at 0.35 its straight line first crosses the cylinder's axis, where
+    the path changes sides)."""
     model = MechModel("wrapped_hinge")
     model.set_gravity(0, -9.81, 0)
     rod = model.add_rigid_body(RigidBody("rod", 2.0, (0.1, 0.01, 0.2)))
     model.add_joint(HingeJoint("pin", None, rod, location_in_child=(0, 0.5, 0)))
-    drum = RigidCylinder("drum", 0.08, 1.0, translation=(0.3, 0.0, 0.0))
+    drum = RigidCylinder("drum", 0.08, 1.0, translation=(drum_at, 0.0, 0.0))
     muscle = MultiPointMuscle("mus", material=SimpleAxialMuscle(0.0, 0.0, 100.0), points=[
         PathPoint(None, (*ORIGIN, 0.0)), PathPoint(rod, (0.05, -0.3, 0))], wraps=[drum])
     model.add_axial_spring(muscle)
@@ -61,6 +63,19 @@ def test_simplified_newton_follows_the_default_trajectory(exact):
     # the Jacobian is kept over steps: far fewer Jacobians than steps
     assert 1 <= stats["jacobians"] < stats["n_steps"] / 5
     assert stats["iterations"] >= stats["n_steps"]
+
+
+@pytest.mark.parametrize("integrator", ["backward_euler", "radau_iia"])
+def test_exact_newton_steps_through_a_wrap_changing_sides(integrator):
+    """Where the path changes sides of the cylinder its moment arm jumps (a
+    kink of the residual): exact Newton cycles there, and the step is solved
+    again by the simplified Newton, to the same trajectory."""
+    exact = simulate(wrapped_hinge(0.35), 1.0, 0.01, integrator)
+    arm = np.asarray(exact["mus.moment_arm.pin_theta"])
+    assert np.abs(np.diff(arm)).max() > 0.1            # the kink: a jump of 0.14 m
+    assert exact.stats["rescued_steps"] >= 1
+    simplified = simulate(wrapped_hinge(0.35), 1.0, 0.01, integrator, newton="simplified")
+    np.testing.assert_allclose(exact.states, simplified.states, rtol=0, atol=1e-10)
 
 
 def test_simplified_newton_with_backward_euler_and_a_last_shorter_step():

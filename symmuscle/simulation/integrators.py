@@ -341,6 +341,7 @@ class Stepper:
         self.tol, self.max_iter = float(tol), max_iter
         self.newton, self.compiled, self.dae = newton, compiled, dae
         self.function, self._simplified = None, None
+        self.rescued_steps = 0
         if newton == "exact":
             self.function = self._build()
         else:
@@ -384,14 +385,38 @@ class Stepper:
         """Forget what the simplified Newton kept (its Jacobian), for a new run."""
         if self._simplified is not None:
             self._simplified.reset()
+        self.rescued_steps = 0
 
     @property
     def counts(self) -> dict:
-        """The simplified Newton's iteration and evaluation counts (empty for exact)."""
-        return dict(self._simplified.counts) if self._simplified is not None else {}
+        """The simplified Newton's iteration and evaluation counts (exact Newton:
+        the steps it did not converge in and the simplified Newton solved,
+        ``rescued_steps``)."""
+        if self.newton == "exact":
+            return {"rescued_steps": self.rescued_steps}
+        return dict(self._simplified.counts)
+
+    def rescue(self, x0, t0, h, u, p0, p1):
+        """The step again, by the simplified Newton, after exact Newton did not
+        converge in it (``newton="exact"`` only; built on first use).
+
+        Exact Newton can cycle where the residual has a kink: a path over a
+        wrap surface without a quadrant changes sides where its straight line
+        crosses the axis, and its moment arm jumps there.  A Jacobian kept
+        over the iterations contracts through such a point instead."""
+        if self.newton != "exact":
+            raise RuntimeError("rescue is for newton='exact' steps")
+        if self._simplified is None:
+            self._simplified = self._build_simplified(None)
+        self.rescued_steps += 1
+        return self._simplified(x0, t0, h, u, p0, p1)
 
     def __call__(self, x0, t0, h, u, p0, p1):
-        if self._simplified is not None:
+        if self.newton == "simplified":
             return self._simplified(x0, t0, h, u, p0, p1)
         x1, norm = self.function(x0, t0, h, u, p0, p1)
         return np.asarray(x1).reshape(-1), float(norm)
+
+    def converged(self, x1, norm) -> bool:
+        """Whether a step ended within the tolerance at a finite state."""
+        return math.isfinite(norm) and norm <= self.tol and bool(np.all(np.isfinite(x1)))

@@ -186,10 +186,7 @@ class Simulator:
                 controller.apply(t0, t1)
             inputs[k + 1], parameters[k + 1] = dae.read_inputs(), dae.read_parameters()
             self._check_inputs(k, inputs[k + 1], parameters[k + 1])
-            x1, norm = self.stepper(states[k], t0, t1 - t0, inputs[k + 1], parameters[k],
-                                    parameters[k + 1])
-            self._check(norm, x1, k)
-            states[k + 1] = x1
+            states[k + 1] = self._step(k, times, states, inputs, parameters)
             if report:
                 report(k + 1, t1)
 
@@ -198,10 +195,7 @@ class Simulator:
         inputs[1:], parameters[1:] = inputs[0], parameters[0]
         if self.stepper.function is None:            # stepped in Python
             for k in range(n):
-                x1, norm = self.stepper(states[k], times[k], times[k + 1] - times[k],
-                                        inputs[k + 1], parameters[k], parameters[k + 1])
-                self._check(norm, x1, k)
-                states[k + 1] = x1
+                states[k + 1] = self._step(k, times, states, inputs, parameters)
                 if report:
                     report(k + 1, times[k + 1])
             return
@@ -215,12 +209,28 @@ class Simulator:
             x, norms = batch(states[k], t0[None, :], h[None, :], inputs[k + 1:k + count + 1].T,
                              p, p)
             x, norms = np.asarray(x).T, np.asarray(norms).reshape(-1)
+            done = count
             for j in range(count):
-                self._check(norms[j], x[j], k + j)
+                if not self.stepper.converged(x[j], norms[j]):
+                    # the batch went on from a failed step: redo it, then batch again
+                    states[k + j + 1] = self._step(k + j, times, states, inputs, parameters)
+                    done = j + 1
+                    break
                 states[k + j + 1] = x[j]
-            k += count
+            k += done
             if report:
                 report(k, times[k])
+
+    def _step(self, k, times, states, inputs, parameters):
+        """The state after step ``k``; exact Newton's failures are solved again
+        by the simplified Newton (:meth:`Stepper.rescue`) before one is an error."""
+        arguments = (states[k], times[k], times[k + 1] - times[k], inputs[k + 1],
+                     parameters[k], parameters[k + 1])
+        x1, norm = self.stepper(*arguments)
+        if self.stepper.newton == "exact" and not self.stepper.converged(x1, norm):
+            x1, norm = self.stepper.rescue(*arguments)
+        self._check(norm, x1, k)
+        return x1
 
     def _batch(self, count):
         if count not in self._batches:
@@ -315,7 +325,11 @@ def simulate(model: MechModel, t_final: float, h: float = 0.01, integrator: str 
     residual or state is NaN or infinite, raises :class:`SimulationError` with
     the time, the state and the results computed so far (``error.result``).
     Non-finite initial states, inputs or parameters raise ``ValueError``.  A
-    last shorter step ends exactly at ``t_final``.
+    last shorter step ends exactly at ``t_final``.  With the default
+    ``newton="exact"``, a step that Newton does not converge in (it can
+    cycle at a kink of the residual, e.g. where a path changes sides of a
+    wrap surface) is solved again by the simplified Newton before it is an
+    error; ``result.stats["rescued_steps"]`` counts them.
 
     For heavy models (many wraps): ``newton="simplified"`` keeps the
     residual's Jacobian over Newton iterations and steps, and
