@@ -119,13 +119,18 @@ def test_taut_trace_is_unchanged_by_the_regularization():
             with_fv, rel=1e-6)
 
 
-def test_plain_residual_fails_on_the_slack_demo():
-    """What the regularization fixes: without it the run stops while slack."""
+@pytest.mark.parametrize("newton", ["exact", "simplified"])
+def test_plain_residual_fails_on_the_slack_demo(newton):
+    """What the regularization fixes: without it the run stops while slack
+    (the singular iteration matrix is a failed step for either Newton, also
+    when the simplified one solves exact Newton's failed step again)."""
     model = build_equilibrium_muscle_demo(excitation=0.0)
     model.get("mus1").material.slack_transition_strain = 0.0
     with pytest.raises(sm.simulation.SimulationError) as failure:
-        simulate(model, 2.0, STEP)
-    assert failure.value.time > 1.3 and failure.value.result.t[-1] == failure.value.time
+        simulate(model, 2.0, STEP, newton=newton)
+    assert failure.value.result.t[-1] == failure.value.time
+    if newton == "exact":
+        assert failure.value.time > 1.3
 
 
 # -- the Jacobian -----------------------------------------------------------------------

@@ -270,7 +270,10 @@ class SimplifiedNewton:
             if self._blocks is None:
                 self._refresh(K, x0, t0, h, u, p0, p1)
                 fresh = True
-            dK = -self._iteration_matrix_inverse(h) @ F
+            try:
+                dK = -self._iteration_matrix_inverse(h) @ F
+            except np.linalg.LinAlgError:               # singular: the step fails
+                break
             self.counts["iterations"] += 1
             size = np.max(np.abs(dK))
             candidate = K + dK
@@ -396,7 +399,8 @@ class Stepper:
             return {"rescued_steps": self.rescued_steps}
         return dict(self._simplified.counts)
 
-    def rescue(self, x0, t0, h, u, p0, p1):
+    def rescue(self, x0: np.ndarray, t0: float, h: float, u: np.ndarray, p0: np.ndarray,
+               p1: np.ndarray) -> tuple[np.ndarray, float]:
         """The step again, by the simplified Newton, after exact Newton did not
         converge in it (``newton="exact"`` only; built on first use).
 
@@ -417,6 +421,6 @@ class Stepper:
         x1, norm = self.function(x0, t0, h, u, p0, p1)
         return np.asarray(x1).reshape(-1), float(norm)
 
-    def converged(self, x1, norm) -> bool:
+    def converged(self, x1: np.ndarray, norm: float) -> bool:
         """Whether a step ended within the tolerance at a finite state."""
         return math.isfinite(norm) and norm <= self.tol and bool(np.all(np.isfinite(x1)))
