@@ -31,6 +31,8 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
+from symmuscle.model.tabulated import times_within
+
 #: The order of the spline's natural end conditions: derivatives 3 and 4 vanish.
 HALF_ORDER = 3
 
@@ -199,15 +201,10 @@ class PrescribedKinematics:
         return cls(time, values, lowpass_cutoff)
 
     def check_times(self, times: ArrayLike, what: str = "times") -> np.ndarray:
-        """``times`` as an array, ``ValueError`` naming ``what`` if any lies
-        outside the table's time range."""
-        times = np.asarray(times, dtype=float).reshape(-1)
-        first, last = float(self.time[0]), float(self.time[-1])
-        slack = 1e-12 * max(1.0, abs(first), abs(last))
-        if times.size and (times.min() < first - slack or times.max() > last + slack):
-            raise ValueError(f"{what} must lie within the kinematics' time range "
-                             f"[{first!r}, {last!r}], got [{times.min()!r}, {times.max()!r}]")
-        return times
+        """``times`` as an array, ``ValueError`` naming ``what`` if any is not
+        finite or lies outside the table's time range."""
+        return times_within(times, float(self.time[0]), float(self.time[-1]), what,
+                            "the kinematics' time range")
 
     def evaluate(self, times: ArrayLike, names: Iterable[str] | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -27,6 +27,20 @@ from numpy.typing import ArrayLike
 TIME_SLACK = 1e-12
 
 
+def times_within(times: ArrayLike, first: float, last: float, what: str,
+                 range_name: str) -> np.ndarray:
+    """``times`` as a flat array; ``ValueError`` (``"{what} must lie within
+    {range_name} [first, last]"``) if any is not finite or lies outside
+    ``[first, last]`` by more than :data:`TIME_SLACK` (relative)."""
+    times = np.asarray(times, dtype=float).reshape(-1)
+    slack = TIME_SLACK * max(1.0, abs(first), abs(last))
+    if times.size and not (np.all(np.isfinite(times)) and times.min() >= first - slack
+                           and times.max() <= last + slack):
+        raise ValueError(f"{what} must lie within {range_name} [{first!r}, {last!r}], got "
+                         f"[{np.min(times)!r}, {np.max(times)!r}]")
+    return times
+
+
 def natural_cubic_second_derivatives(time: np.ndarray, values: np.ndarray) -> np.ndarray:
     """The second derivatives at the samples of the interpolating natural cubic
     spline of each column of ``values`` (samples x columns): zero at both ends,
@@ -115,15 +129,8 @@ class TabulatedFunction:
     def check_times(self, times: ArrayLike, what: str = "times") -> np.ndarray:
         """``times`` as an array; ``ValueError`` naming ``what`` and the table's
         range if any lies outside it."""
-        times = np.asarray(times, dtype=float).reshape(-1)
-        first, last = self.time_range
-        slack = TIME_SLACK * max(1.0, abs(first), abs(last))
-        if times.size and not (np.all(np.isfinite(times)) and times.min() >= first - slack
-                               and times.max() <= last + slack):
-            raise ValueError(f"{self.name}: {what} must lie within the table's time range "
-                             f"[{first!r}, {last!r}], got [{np.min(times)!r}, "
-                             f"{np.max(times)!r}]")
-        return times
+        return times_within(times, *self.time_range, f"{self.name}: {what}",
+                            "the table's time range")
 
     def _piece_index(self, times):
         breaks = self._breaks()
