@@ -189,9 +189,7 @@ class ExternalForces(ComponentGroup):
                 point = origin + ca.mtimes(R_point, local["point"])
             else:
                 point = _frame_in_ground(b, load.frame)[1]
-            torque = ca.cross(point - centre, force)
             free_torque = ca.mtimes(R_force, local["torque"]) if "torque" in local \
                 else ca.SX.zeros(3)
-            b.force[id(load.body)] += force
-            b.torque[id(load.body)] += torque + free_torque
+            b.apply_body_force(load.body, point - centre, force, free_torque)
             b.add_outputs(load, force=force, point=point, torque=free_torque)

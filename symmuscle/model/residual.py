@@ -232,8 +232,13 @@ class _Builder:
             return
         body = point.get_frame()
         _, R, _, _ = self.pose[id(body)]
+        self.apply_body_force(body, ca.mtimes(R, ca.DM(point.get_location())), f)
+
+    def apply_body_force(self, body, arm, f, torque=0):
+        """Add the world force ``f`` on rigid ``body`` at the world offset
+        ``arm`` from its mass centre, and a free world ``torque``."""
         self.force[id(body)] += f
-        self.torque[id(body)] += ca.cross(ca.mtimes(R, ca.DM(point.get_location())), f)
+        self.torque[id(body)] += ca.cross(arm, f) + torque
 
     def forces(self):
         bodies = self.model.rigid_bodies()
