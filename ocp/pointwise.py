@@ -41,9 +41,10 @@ if TYPE_CHECKING:
 
 @dataclass
 class PointFunctions:
-    """The per-point sparse Jacobian ``J(v)`` of the residual and the full
-    (symmetric) sparse Hessian ``H(v, l)`` of ``l' F`` (``None`` when not
-    needed)."""
+    """The per-point residual and its sparse Jacobian, ``v -> (F(v), J(v))``
+    (the residual comes with the Jacobian at no extra cost: ``jac_g`` takes
+    the constraint values from it), and the full (symmetric) sparse Hessian
+    ``H(v, l)`` of ``l' F`` (``None`` when not needed)."""
 
     jacobian: ca.Function
     hessian: ca.Function | None = None
@@ -67,7 +68,8 @@ def point_functions(residual: ca.Function, hessian: bool = True) -> PointFunctio
               for i in range(len(inputs))]
     value = ca.vec(residual.call(pieces)[0])
     jacobian = ca.jacobian(value, v)
-    functions = PointFunctions(ca.Function("point_jacobian", [v], [jacobian], ["v"], ["J"]))
+    functions = PointFunctions(ca.Function("point_jacobian", [v], [value, jacobian], ["v"],
+                                           ["F", "J"]))
     if hessian:
         multipliers = ca.SX.sym("multipliers", value.numel())
         second = ca.hessian(ca.dot(multipliers, value), v)[0]
@@ -148,21 +150,25 @@ class PointwiseDerivatives:
                             [ca.reshape(self.V, -1, self.n), ca.jacobian(self.V, self.w)])
         return stack(nlp.w, nlp.P)
 
-    def _jacobian_blocks(self, V):
-        """``blockdiag(J_k)`` (rows: residual rows; columns: stacked ``V``)."""
-        values = _mapped(self.point.jacobian, self.n, self.threads)(V)
-        return _block_diagonal(self.nlp.symbols, values, self.point.jacobian.sparsity_out(0),
-                               self.n)
+    def _residual_and_jacobian_blocks(self, V):
+        """The residual at the points (one column per point) and
+        ``blockdiag(J_k)`` (rows: residual rows; columns: stacked ``V``)."""
+        values, blocks = _mapped(self.point.jacobian, self.n, self.threads)(V)
+        return values, _block_diagonal(self.nlp.symbols, blocks,
+                                       self.point.jacobian.sparsity_out(1), self.n)
 
     def jacobian(self) -> ca.Function:
-        """``(w, P) -> (g, dg/dw)``."""
+        """``(w, P) -> (g, dg/dw)``; g's residual rows are the per-point
+        function's residual values (not a second evaluation of the residual)."""
         nlp = self.nlp
-        other = ca.Function("other_jacobian", [self.w, self.P],
-                            [ca.jacobian(self.g_other, self.w)])(nlp.w, nlp.P)
+        other_g, other = ca.Function("other_jacobian", [self.w, self.P],
+                                     [self.g_other, ca.jacobian(self.g_other, self.w)]
+                                     )(nlp.w, nlp.P)
         V, dV = self._stacked()
-        residual = ca.mtimes(self._jacobian_blocks(V), dV)
-        jac = ca.vertcat(other[:self.start, :], residual, other[self.start:, :])
-        return ca.Function("nlp_jac_g", [nlp.w, nlp.P], [nlp.g, jac], ["x", "p"], ["g", "jac"])
+        values, blocks = self._residual_and_jacobian_blocks(V)
+        g = ca.vertcat(other_g[:self.start], ca.vec(values), other_g[self.start:])
+        jac = ca.vertcat(other[:self.start, :], ca.mtimes(blocks, dV), other[self.start:, :])
+        return ca.Function("nlp_jac_g", [nlp.w, nlp.P], [g, jac], ["x", "p"], ["g", "jac"])
 
     def hessian(self) -> ca.Function:
         """``(w, P, sigma, lambda) -> triu(d2(sigma f + lambda' g)/dw2)``."""
@@ -178,11 +184,12 @@ class PointwiseDerivatives:
         second = ca.Function("other_hessian", [self.w, self.P, s_sigma, s_lam, s_weights],
                              [ca.hessian(rest, self.w)[0] + (0 if affine else curvature)])
         V, dV = self._stacked()
-        rows = self.point.jacobian.size1_out(0)
+        rows = self.point.jacobian.size1_out(1)
         values = _mapped(self.point.hessian, self.n, self.threads)(
             V, ca.reshape(lam_residual, rows, self.n))
         blocks = _block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
-        weights = 0 if affine else ca.mtimes(self._jacobian_blocks(V).T, lam_residual)
+        weights = 0 if affine else ca.mtimes(self._residual_and_jacobian_blocks(V)[1].T,
+                                             lam_residual)
         hess = second(nlp.w, nlp.P, sigma, lam[self.other_rows], weights) + \
             ca.mtimes(dV.T, ca.mtimes(blocks, dV))
         return ca.Function("nlp_hess_l", [nlp.w, nlp.P, sigma, lam], [ca.triu(hess)],

@@ -50,7 +50,10 @@ def test_jacobian_and_hessian_are_casadis(transcription):
     sigma, lam = 0.7, rng.standard_normal(nlp.g.numel())
     derivatives = PointwiseDerivatives(nlp, point_functions(nlp.disc.residual_function))
     jac, hess = casadi_derivatives(nlp)
-    ours_jac = derivatives.jacobian()(w, built["p"])[1]
+    ours_g, ours_jac = derivatives.jacobian()(w, built["p"])
+    # the constraint values come from the per-point function, not from nlp.g
+    np.testing.assert_allclose(np.asarray(ours_g).ravel(), nlp.evaluate(w, built["p"])[1],
+                               rtol=1e-12, atol=1e-12)
     ours_hess = derivatives.hessian()(w, built["p"], sigma, lam)
     for ours, theirs in ((ours_jac, jac(w, built["p"])),
                          (ours_hess, hess(w, built["p"], sigma, lam))):
@@ -108,11 +111,14 @@ def test_compiled_point_functions_agree_with_casadis(tmp_path):
     compiled = compiled_point_functions(residual, True, ("-O1",), str(tmp_path))
     rng = np.random.default_rng(2)
     for mine, theirs in zip(compiled.functions(), reference.functions()):
-        assert mine.sparsity_out(0) == theirs.sparsity_out(0)
+        assert mine.n_out() == theirs.n_out()
         args = [rng.uniform(0.1, 0.9, theirs.nnz_in(i)) for i in range(theirs.n_in())]
-        np.testing.assert_allclose(np.asarray(ca.densify(mine(*args))),
-                                   np.asarray(ca.densify(theirs(*args))), rtol=1e-12,
-                                   atol=1e-12)
+        ours_out, casadi_out = mine.call(args), theirs.call(args)
+        for k in range(theirs.n_out()):
+            assert mine.sparsity_out(k) == theirs.sparsity_out(k)
+            np.testing.assert_allclose(np.asarray(ca.densify(ours_out[k])),
+                                       np.asarray(ca.densify(casadi_out[k])), rtol=1e-12,
+                                       atol=1e-12)
 
 
 def test_split_source_puts_registers_in_an_array_and_parts():
