@@ -88,6 +88,23 @@ def test_symbolic_value_and_derivative_agree_with_numbers_and_differences(f):
         assert explicit == pytest.approx((f(x + h) - f(x - h)) / (2 * h), abs=1e-6)
 
 
+def test_symbolic_derivatives_go_through_one_piece():
+    """The pieces' coefficients are constants selected by the argument, so the
+    second AD derivative of a 40-knot spline costs less than its value (a
+    selection, not a polynomial per piece, which cost 2.2 times the value);
+    and it is the cubic's second derivative."""
+    knots = np.linspace(0.0, 3.0, 40)
+    f = SimmSpline(knots, np.sin(3 * knots))
+    x = ca.SX.sym("x")
+    value = ca.Function("v", [x], [f(x)])
+    second = ca.Function("dd", [x], [ca.hessian(f(x), x)[0]])
+    assert second.n_instructions() < value.n_instructions()
+    h = 1e-4
+    for point in (0.3, 1.55, 2.9):
+        expected = (f.derivative(point + h) - f.derivative(point - h)) / (2 * h)
+        assert float(second(point)) == pytest.approx(expected, abs=1e-6)
+
+
 def test_symbolic_derivative_at_an_end_knot_is_the_end_slope():
     """The knee splines of the public models start at the default value 0."""
     f = SimmSpline(SQUAT_X, SQUAT_Y)

@@ -169,19 +169,41 @@ class PiecewiseCubic(PathFunction):
         self.x, self.y = x, y
         self.b, self.c, self.d = b, c, d
 
+    def _piece_coefficients(self):
+        """Start, value and the three polynomial coefficients of every piece:
+        the left extension, the cubics, the right extension (straight lines
+        with the end slopes)."""
+        x, y, b, c, d = self.x, self.y, self.b, self.c, self.d
+        inner = len(x) - 1
+        starts = np.concatenate([[x[0]], x[:-1], [x[-1]]])
+        values = np.concatenate([[y[0]], y[:-1], [y[-1]]])
+        slopes = np.concatenate([[b[0]], b[:inner], [b[-1]]])
+        quadratic = np.concatenate([[0.0], c[:inner], [0.0]])
+        cubic = np.concatenate([[0.0], d[:inner], [0.0]])
+        return starts, values, slopes, quadratic, cubic
+
     def _pieces(self, x, derivative):
+        """The function (or its derivative) at ``x``: the piece's constant
+        coefficients are selected first and one polynomial is evaluated, so
+        that a symbolic argument's derivatives go through one cubic, not
+        through every piece."""
         x0, xn = self.x[0], self.x[-1]
-        left = 0.0 * x + self.b[0] if derivative else self.y[0] + (x - x0) * self.b[0]
-        right = 0.0 * x + self.b[-1] if derivative else self.y[-1] + (x - xn) * self.b[-1]
-        result = left
-        for k in range(len(self.x) - 1):
-            t = x - self.x[k]
-            if derivative:
-                piece = self.b[k] + t * (2 * self.c[k] + 3 * t * self.d[k])
-            else:
-                piece = self.y[k] + t * (self.b[k] + t * (self.c[k] + t * self.d[k]))
-            result = _select(x >= self.x[k], piece, result)
-        result = _select(x > xn, right, result)
+        # conditions[k]: x lies in piece k or beyond (piece 0: the left extension)
+        conditions = [x >= knot for knot in self.x[:-1]] + [x > xn]
+
+        def select(per_piece):
+            result = per_piece[0]
+            for condition, value in zip(conditions, per_piece[1:]):
+                result = _select(condition, value, result)
+            return result
+
+        start, value, slope, quadratic, cubic = (select(column)
+                                                 for column in self._piece_coefficients())
+        t = x - start
+        if derivative:
+            result = slope + t * (2 * quadratic + 3 * t * cubic)
+        else:
+            result = value + t * (slope + t * (quadratic + t * cubic))
         if not is_symbolic(x):
             start, end = (self.b[0], self.b[-1]) if derivative else (self.y[0], self.y[-1])
             result = _select((x >= x0) & (x - x0 <= END_SNAP), start, result)
