@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from symmuscle.model import MechModel
+from symmuscle.model.path_lengths import fit_multi_wrap_sweeps
 from symmuscle.opensim_io import read_osim_model, replace_muscles
 
 from .goals import StateRateEffort
@@ -93,21 +94,35 @@ def _moco_guess(problem, name, start, lower, upper, end):
     problem.set_guess(name, [start, middle, middle, end], times=[0.0, edge, tf - edge, tf])
 
 
+def coordinate_bounds() -> dict[str, tuple[float, float]]:
+    """The problem's bounds of each coordinate value (rad): [1.5 x start, upper]."""
+    return {coordinate: (1.5 * math.radians(start_degrees), upper)
+            for coordinate, (start_degrees, upper) in START_POSE.items()}
+
+
 def squat_to_stand_problem(model_path: str | os.PathLike, intervals: int = 50,
-                           transcription: str | Transcription = "hermite_simpson"
-                           ) -> OptimalControlProblem:
+                           transcription: str | Transcription = "hermite_simpson",
+                           fit_sweeps: bool = True) -> OptimalControlProblem:
     """The squat-to-stand :class:`OptimalControlProblem` (see the module);
     solve it with ``tolerance=TOLERANCE, constraint_tolerance=TOLERANCE``.
     ``problem.squat_muscles`` lists the muscles, ``problem.squat_coordinates``
-    the coordinates."""
+    the coordinates.
+
+    With ``fit_sweeps`` (the default), the Gauss-Seidel sweeps of paths over
+    two wrap surfaces are fitted to :func:`coordinate_bounds`
+    (:func:`~symmuscle.model.path_lengths.fit_multi_wrap_sweeps`: med_gas_r's
+    two cylinders never wrap together there, so 1 sweep instead of 12 gives
+    the same lengths at 400 sampled poses and the box's corners);
+    ``problem.multi_wrap_sweeps`` holds the fit's report."""
     model, ranges = squat_to_stand_model(model_path)
+    sweeps = fit_multi_wrap_sweeps(model, coordinate_bounds()) if fit_sweeps else {}
     dae = model.dae()
     problem = OptimalControlProblem(dae, t_final=FreeTime(*FINAL_TIME_BOUNDS),
                                     intervals=intervals, transcription=transcription)
     for coordinate, (start_degrees, upper) in START_POSE.items():
         start = math.radians(start_degrees)
         value, speed = f"{coordinate}.value", f"{coordinate}.speed"
-        problem.set_bounds(value, 1.5 * start, upper)
+        problem.set_bounds(value, *coordinate_bounds()[coordinate])
         problem.set_initial(value, start)
         problem.set_final(value, 0.0)
         _moco_guess(problem, value, start, 1.5 * start, upper, 0.0)
@@ -137,6 +152,7 @@ def squat_to_stand_problem(model_path: str | os.PathLike, intervals: int = 50,
                                      name="tendon_force_rates"))
     problem.squat_muscles = [m.name for m in model.axial_springs()]
     problem.squat_coordinates = list(START_POSE)
+    problem.multi_wrap_sweeps = sweeps
     return problem
 
 

@@ -33,10 +33,10 @@ import re
 import sys
 import warnings
 
-import casadi as ca
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from symmuscle.model.path_lengths import path_length_function  # noqa: E402
 from symmuscle.opensim_io import OsimImportWarning, read_osim_model  # noqa: E402
 
 QUANTITIES = ("length", "lengthening_speed", "moment_arm", "minus_dl_dq")
@@ -79,44 +79,25 @@ class PerMuscle:
     to hold all at once, or to leave slow paths out with ``--skip``."""
 
     def __init__(self, model, skip=()):
-        from symmuscle.model.residual import _Builder
-        builder = _Builder(model)
-        builder._each("check")
-        builder.allocate()
-        builder.symbols()
-        builder.pose, builder.point = {}, {}
-        builder._each("kinematics")
-        # a coupled coordinate's value is an expression of the independent ones (or
-        # one of them itself)
-        free, symbols = [], []
-        for c in model.coordinates():
-            value = builder.coordinate_value(c)
-            if value.is_symbolic() and not any(ca.is_equal(value, v) for v in symbols):
-                free.append(c)
-                symbols.append(value)
-        self.names = [c.name for c in free]
-        q = ca.vertcat(*(builder.coordinate_value(c) for c in free))
         self.functions = {}
         for spring in model.axial_springs():
             if spring.name in skip:
                 continue
-            length = spring.path_length(builder)
-            self.functions[spring.name] = ca.Function(spring.name, [q],
-                                                      [length, ca.jacobian(length, q)])
-            print(f"  built {spring.name}: {self.functions[spring.name].n_nodes()} nodes",
-                  flush=True)
+            function, self.names = path_length_function(model, [spring], moment_arms=True)
+            self.functions[spring.name] = function
+            print(f"  built {spring.name}: {function.n_nodes()} nodes", flush=True)
 
     def evaluate_outputs(self, pose):
         q = [pose["q"][n] for n in self.names]
         qdot = np.array([pose["qdot"][n] for n in self.names])
         out = {}
         for name, function in self.functions.items():
-            length, gradient = function(q)
-            gradient = np.array(gradient).ravel()
+            length, arms = function(q)
+            arms = np.array(arms).ravel()
             out[f"{name}.length"] = float(length)
-            out[f"{name}.lengthening_speed"] = float(gradient @ qdot)
-            for coordinate, value in zip(self.names, gradient):
-                out[f"{name}.moment_arm.{coordinate}"] = -float(value)
+            out[f"{name}.lengthening_speed"] = float(-arms @ qdot)
+            for coordinate, value in zip(self.names, arms):
+                out[f"{name}.moment_arm.{coordinate}"] = float(value)
         return out
 
 

@@ -55,6 +55,7 @@ touch is not picked up.
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from .axial_spring import AxialSpring, Muscle
 from .path_points import (CONDITIONAL_RANGE_TOLERANCE, ConditionalPathPoint,  # noqa: F401
@@ -225,8 +226,24 @@ class MultiPointSpring(AxialSpring):
                     break
         return segments
 
-    #: Gauss-Seidel sweeps that solve a segment over several surfaces
-    multi_wrap_sweeps = 12
+    #: Default Gauss-Seidel sweeps that solve a segment over several surfaces
+    MULTI_WRAP_SWEEPS = 12
+
+    @property
+    def multi_wrap_sweeps(self) -> int:
+        """Gauss-Seidel sweeps over the surfaces of a segment that several
+        select (default :data:`MULTI_WRAP_SWEEPS`; 0: each surface wraps once,
+        in order, from the segment's end points and its predecessor's tangent
+        point).  :func:`symmuscle.model.path_lengths.fit_multi_wrap_sweeps`
+        fits it to a problem's coordinate bounds."""
+        return getattr(self, "_multi_wrap_sweeps", self.MULTI_WRAP_SWEEPS)
+
+    @multi_wrap_sweeps.setter
+    def multi_wrap_sweeps(self, value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+            raise ValueError(f"multi_wrap_sweeps of path {self.name!r} must be a non-negative "
+                             f"integer, got {value!r}")
+        self._multi_wrap_sweeps = int(value)
 
     def path_length(self, kinematics: Kinematics) -> Symbolic:
         """Path length as a CasADi SX expression of the kinematics' variables."""
