@@ -44,7 +44,8 @@ class PointFunctions:
     """The per-point residual and its sparse Jacobian, ``v -> (F(v), J(v))``
     (the residual comes with the Jacobian at no extra cost: ``jac_g`` takes
     the constraint values from it), and the full (symmetric) sparse Hessian
-    ``H(v, l)`` of ``l' F`` (``None`` when not needed)."""
+    of ``l' F`` with the gradient it differentiates, ``(v, l) -> (H, J' l)``
+    (``None`` when not needed)."""
 
     jacobian: ca.Function
     hessian: ca.Function | None = None
@@ -72,9 +73,9 @@ def point_functions(residual: ca.Function, hessian: bool = True) -> PointFunctio
                                            ["F", "J"]))
     if hessian:
         multipliers = ca.SX.sym("multipliers", value.numel())
-        second = ca.hessian(ca.dot(multipliers, value), v)[0]
-        functions.hessian = ca.Function("point_hessian", [v, multipliers], [second],
-                                        ["v", "multipliers"], ["H"])
+        second, first = ca.hessian(ca.dot(multipliers, value), v)
+        functions.hessian = ca.Function("point_hessian", [v, multipliers], [second, first],
+                                        ["v", "multipliers"], ["H", "gradient"])
     return functions
 
 
@@ -185,11 +186,11 @@ class PointwiseDerivatives:
                              [ca.hessian(rest, self.w)[0] + (0 if affine else curvature)])
         V, dV = self._stacked()
         rows = self.point.jacobian.size1_out(1)
-        values = _mapped(self.point.hessian, self.n, self.threads)(
+        values, gradients = _mapped(self.point.hessian, self.n, self.threads)(
             V, ca.reshape(lam_residual, rows, self.n))
         blocks = _block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
-        weights = 0 if affine else ca.mtimes(self._residual_and_jacobian_blocks(V)[1].T,
-                                             lam_residual)
+        # blockdiag(J_k)' lambda: the per-point gradients of l' F, stacked as V is
+        weights = 0 if affine else ca.vec(gradients)
         hess = second(nlp.w, nlp.P, sigma, lam[self.other_rows], weights) + \
             ca.mtimes(dV.T, ca.mtimes(blocks, dV))
         return ca.Function("nlp_hess_l", [nlp.w, nlp.P, sigma, lam], [ca.triu(hess)],
