@@ -165,3 +165,25 @@ def test_disabled_loads_are_not_added(tmp_path):
                   "<applied_to_body>pelvis</applied_to_body><isDisabled>maybe</isDisabled>")
     with pytest.raises(ValueError, match=r"'twist': <isDisabled> must be true or false"):
         read_external_loads(bad, _model())
+
+
+def test_a_model_kinematics_file_is_ignored_with_a_warning_as_in_opensim(tmp_path):
+    reference = read_external_loads(XML, _model(), add=False)
+    path = _edited(tmp_path, "<datafile>loads_leg.mot</datafile>",
+                   "<datafile>loads_leg.mot</datafile><external_loads_model_kinematics_file>"
+                   "ik.mot</external_loads_model_kinematics_file>"
+                   "<lowpass_cutoff_frequency_for_load_kinematics>6"
+                   "</lowpass_cutoff_frequency_for_load_kinematics>")
+    with pytest.warns(OsimImportWarning, match=r"'ik.mot' is ignored, as OpenSim 4.x"):
+        loads = read_external_loads(path, _model(), add=False)
+    assert [load.name for load in loads] == [load.name for load in reference]
+    for ours, theirs in zip(loads, reference):
+        assert ours.parts == theirs.parts and ours.body.name == theirs.body.name
+        np.testing.assert_array_equal(ours.table.values, theirs.table.values)
+    # an empty element, as OpenSim's own files have, says nothing
+    empty = _edited(tmp_path, "<datafile>loads_leg.mot</datafile>",
+                    "<datafile>loads_leg.mot</datafile>"
+                    "<external_loads_model_kinematics_file />")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_external_loads(empty, _model(), add=False)

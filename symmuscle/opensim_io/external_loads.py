@@ -28,8 +28,10 @@ OpenSim origin, and without a point the force acts at that origin.
 
 Differences from OpenSim: a body or frame that is not in the model is an
 error (OpenSim falls back to ground for the force and point frames with a
-warning); ``external_loads_model_kinematics_file`` (the old re-expression of
-ground points in the bodies along filtered kinematics) is not done.
+warning).  A non-empty ``external_loads_model_kinematics_file`` is ignored
+with a warning, as OpenSim 4.x does (it dropped that re-expression of ground
+points in the bodies along filtered kinematics; points given in ground stay
+in ground), and so is ``lowpass_cutoff_frequency_for_load_kinematics``.
 Malformed or hostile XML is refused as for model files
 (:func:`~symmuscle.opensim_io.parse_xml`).
 """
@@ -127,6 +129,11 @@ def read_external_loads(xml_path: str | os.PathLike, model: MechModel, add: bool
         raise ValueError(f"{source}: <datafile> {datafile!r} does not exist (looked for "
                          f"{data_path!r})")
     table = read_storage(data_path, to_radians=False)
+    kinematics = _text(loads, "external_loads_model_kinematics_file")
+    if kinematics is not None:
+        warnings.warn(f"{source}: <external_loads_model_kinematics_file> {kinematics!r} is "
+                      "ignored, as OpenSim 4.x ignores it: points expressed in ground stay in "
+                      "ground", OsimImportWarning, stacklevel=2)
     objects = loads.find("objects")
     elements = [e for e in (objects if objects is not None else []) if e.tag == "ExternalForce"]
     created = []
