@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
+from symmuscle import solver_blas
+
 if TYPE_CHECKING:
     from .settings import SolverSettings
 
@@ -53,6 +55,7 @@ class TranscribedNLP:
         if key in self._solvers:
             return self._solvers[key], 0.0
         start = time.perf_counter()
+        solver_blas.ensure_default_threads()
         options = settings.nlpsol_options()
         collocation = bool(self.disc.residual_points) and self.disc.residual is not None
         if settings.resolved_derivatives(collocation) == "pointwise":

@@ -30,6 +30,8 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
+from symmuscle import solver_blas
+
 if TYPE_CHECKING:
     from .problem import OptimalControlProblem
 
@@ -124,6 +126,7 @@ def static_optimization_guess(problem: OptimalControlProblem,
     w = ca.vertcat(ca.vec(X), ca.vec(Z), ca.vec(U))
 
     lbw, ubw, w0 = _numbers(problem, taus, x_free)
+    solver_blas.ensure_default_threads()
     solver = ca.nlpsol("static_guess", "ipopt", {"x": w, "f": f, "g": g},
                        {"print_time": False,
                         "ipopt": {"print_level": 0, "sb": "yes", "tol": tolerance,

@@ -52,6 +52,7 @@ from collections.abc import Iterable, Mapping
 import casadi as ca
 import numpy as np
 
+from symmuscle import solver_blas
 from symmuscle.model import ExternalForce, MechModel, Muscle
 
 from ..settings import SolverSettings
@@ -390,6 +391,7 @@ class _Transcription:
         }
         g = ca.vertcat(*constraints)
         nlp = {"x": w, "f": sum(terms.values()), "g": g}
+        solver_blas.ensure_default_threads()
         return {
             "nlp": nlp, "variables": list(sizes), "controls": controls, "mechanics": mech,
             "terms": ca.Function("terms", [w], [ca.vertcat(*terms.values())]),

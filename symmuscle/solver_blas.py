@@ -1,0 +1,76 @@
+"""Threads of the BLAS that Ipopt's linear solver uses.
+
+CasADi's wheels bundle an OpenBLAS (``libcasadi-tp-openblas``) that Ipopt's
+MUMPS calls for its dense kernels.  By default it starts a thread per core,
+and between calls those threads spin: on the squat-to-stand problem they
+kept a second core busy in system time (1.7-2.2 s of a 4-5 s solve) and took
+it from the threads that evaluate the per-point derivatives
+(``solve(threads=2)``).  The fronts MUMPS factorizes in these problems are
+small, so one BLAS thread costs it nothing measurable.
+
+:func:`ensure_default_threads` sets that BLAS to one thread the first time
+:mod:`ocp` builds an Ipopt solver, unless ``OPENBLAS_NUM_THREADS`` is set in
+the environment or :func:`set_threads` was called: both are the user's
+choice and are kept.  Where the library is not found (another CasADi
+build), nothing is changed.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+
+_LIBRARY_PATTERNS = ("libcasadi-tp-openblas.so*", "libcasadi-tp-openblas*.dylib",
+                     "libcasadi-tp-openblas*.dll")
+
+#: The default thread count :func:`ensure_default_threads` applies.
+DEFAULT_THREADS = 1
+
+_state = {"library": None, "searched": False, "chosen": False}
+
+
+def bundled_blas():
+    """CasADi's bundled OpenBLAS as a ``ctypes`` library, or ``None``."""
+    if not _state["searched"]:
+        import casadi
+
+        _state["searched"] = True
+        folder = os.path.dirname(casadi.__file__)
+        for pattern in _LIBRARY_PATTERNS:
+            for path in sorted(glob.glob(os.path.join(folder, pattern))):
+                try:
+                    library = ctypes.CDLL(path)
+                    library.openblas_set_num_threads.argtypes = [ctypes.c_int]
+                    library.openblas_get_num_threads.restype = ctypes.c_int
+                except (OSError, AttributeError):
+                    continue
+                _state["library"] = library
+                return library
+    return _state["library"]
+
+
+def threads() -> int | None:
+    """The bundled BLAS's thread count (``None`` without the library)."""
+    library = bundled_blas()
+    return None if library is None else int(library.openblas_get_num_threads())
+
+
+def set_threads(count: int) -> bool:
+    """Let the bundled BLAS use ``count`` threads (an integer >= 1) from now
+    on in this process; ``False`` if there is no such library."""
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ValueError(f"count must be an integer in [1, inf), got {count!r}")
+    _state["chosen"] = True
+    library = bundled_blas()
+    if library is None:
+        return False
+    library.openblas_set_num_threads(count)
+    return True
+
+
+def ensure_default_threads() -> None:
+    """Apply :data:`DEFAULT_THREADS` once, unless the user chose (module)."""
+    if _state["chosen"] or "OPENBLAS_NUM_THREADS" in os.environ:
+        return
+    set_threads(DEFAULT_THREADS)
