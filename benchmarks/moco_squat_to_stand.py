@@ -29,7 +29,8 @@ predictive squat-to-stand of Table 1), as posed here:
 * solver: MocoCasADiSolver, Hermite-Simpson, 50 mesh intervals, implicit
   multibody dynamics with the accelerations' squares added at weight 0.001,
   the implicit auxiliary (tendon force) derivatives' squares at weight 0.001,
-  convergence and constraint tolerances 1e-3, forward finite differences;
+  convergence and constraint tolerances 1e-3 (``--tolerance`` changes both),
+  forward finite differences;
 * initial guess: Moco's default, with normalized tendon forces 0.1 (compliant
   tendons),
   activations and excitations 0.05.
@@ -152,12 +153,19 @@ def main():
     parser.add_argument("model", help="path of squat_to_stand_4dof9musc.osim")
     parser.add_argument("--intervals", type=int, default=50,
                         help="mesh intervals (default %(default)s, as the paper)")
+    parser.add_argument("--tolerance", type=float, default=SOLVER["optim_convergence_tolerance"],
+                        help="convergence and constraint tolerance (default %(default)s, "
+                             "the paper's)")
     parser.add_argument("--output", default=os.path.join(
         os.path.dirname(os.path.abspath(__file__)), "results", "moco_squat_to_stand.json"),
         help="result JSON (default %(default)s)")
     args = parser.parse_args()
     if args.intervals < 1:
         parser.error(f"--intervals must be a positive integer, got {args.intervals}")
+    if not args.tolerance > 0:
+        parser.error(f"--tolerance must be positive, got {args.tolerance}")
+    SOLVER["optim_convergence_tolerance"] = SOLVER["optim_constraint_tolerance"] = \
+        args.tolerance
     model_path = os.path.abspath(args.model)
     if not os.path.isfile(model_path):
         parser.error(f"model file not found: {model_path}")
