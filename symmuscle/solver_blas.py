@@ -21,8 +21,11 @@ import ctypes
 import glob
 import os
 
-_LIBRARY_PATTERNS = ("libcasadi-tp-openblas.so*", "libcasadi-tp-openblas*.dylib",
-                     "libcasadi-tp-openblas*.dll")
+#: The bundled library's file names, the one the solvers link first (wheels
+#: hold copies, not links, under each name: a copy loaded under another name
+#: would be a second, separate library).
+_LIBRARY_PATTERNS = ("libcasadi-tp-openblas.so.[0-9]", "libcasadi-tp-openblas.so*",
+                     "libcasadi-tp-openblas*.dylib", "libcasadi-tp-openblas*.dll")
 
 #: The default thread count :func:`ensure_default_threads` applies.
 DEFAULT_THREADS = 1
@@ -30,23 +33,40 @@ DEFAULT_THREADS = 1
 _state = {"library": None, "searched": False, "chosen": False}
 
 
-def bundled_blas():
-    """CasADi's bundled OpenBLAS as a ``ctypes`` library, or ``None``."""
-    if not _state["searched"]:
-        import casadi
+def _loaded_copies() -> list[str]:
+    """Paths of the bundled BLAS already mapped into this process (Linux)."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = [line.split()[-1] for line in maps if "libcasadi-tp-openblas" in line]
+    except OSError:
+        return []
+    return sorted(set(p for p in paths if os.path.isfile(p)))
 
+
+def _candidates() -> list[str]:
+    import casadi
+
+    folder = os.path.dirname(casadi.__file__)
+    paths = _loaded_copies()
+    for pattern in _LIBRARY_PATTERNS:
+        paths += [p for p in sorted(glob.glob(os.path.join(folder, pattern))) if p not in paths]
+    return paths
+
+
+def bundled_blas():
+    """CasADi's bundled OpenBLAS, the copy Ipopt's MUMPS uses, as a ``ctypes``
+    library, or ``None``."""
+    if not _state["searched"]:
         _state["searched"] = True
-        folder = os.path.dirname(casadi.__file__)
-        for pattern in _LIBRARY_PATTERNS:
-            for path in sorted(glob.glob(os.path.join(folder, pattern))):
-                try:
-                    library = ctypes.CDLL(path)
-                    library.openblas_set_num_threads.argtypes = [ctypes.c_int]
-                    library.openblas_get_num_threads.restype = ctypes.c_int
-                except (OSError, AttributeError):
-                    continue
-                _state["library"] = library
-                return library
+        for path in _candidates():
+            try:
+                library = ctypes.CDLL(path)
+                library.openblas_set_num_threads.argtypes = [ctypes.c_int]
+                library.openblas_get_num_threads.restype = ctypes.c_int
+            except (OSError, AttributeError):
+                continue
+            _state["library"] = library
+            break
     return _state["library"]
 
 

@@ -22,13 +22,30 @@ hanging_muscle_problem(intervals=4).solve(quiet=True)
 print(before, solver_blas.threads())
 """
 
+#: Ipopt (and its MUMPS and BLAS) loaded by the user before ocp's first solve.
+IPOPT_FIRST = """
+import casadi as ca
+x = ca.SX.sym("x")
+ca.nlpsol("s", "ipopt", {"x": x, "f": (x - 1) ** 2}, {"print_time": 0,
+          "ipopt": {"print_level": 0, "sb": "yes"}})(x0=0)
+from ocp.reference_problems import hanging_muscle_problem
+from symmuscle import solver_blas
+hanging_muscle_problem(intervals=4).solve(quiet=True)
+print(len(solver_blas._loaded_copies()), solver_blas.threads(),
+      solver_blas.bundled_blas()._name in solver_blas._loaded_copies())
+"""
 
-def _threads_around_a_solve(environment):
+
+def _run(script, environment):
     env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
     env.update(environment, PYTHONPATH=ROOT)
-    out = subprocess.run([sys.executable, "-c", SOLVE_AND_REPORT], env=env, cwd=ROOT,
+    out = subprocess.run([sys.executable, "-c", script], env=env, cwd=ROOT,
                          capture_output=True, text=True, timeout=300, check=True)
-    before, after = (int(v) for v in out.stdout.split()[-2:])
+    return out.stdout.split()
+
+
+def _threads_around_a_solve(environment):
+    before, after = (int(v) for v in _run(SOLVE_AND_REPORT, environment)[-2:])
     return before, after
 
 
@@ -45,6 +62,14 @@ def test_a_solve_leaves_one_blas_thread():
 @several_cores
 def test_the_environment_variable_is_the_users_choice():
     assert _threads_around_a_solve({"OPENBLAS_NUM_THREADS": "2"}) == (2, 2)
+
+
+@several_cores
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/maps")
+def test_the_copy_set_is_the_one_ipopt_loaded_first():
+    """Wheels hold the library under three names, as copies: the one set must
+    be the copy MUMPS uses, also when Ipopt was loaded before ocp's solve."""
+    assert _run(IPOPT_FIRST, {})[-3:] == ["1", "1", "True"]
 
 
 def test_set_threads_is_applied_and_validated():
