@@ -501,3 +501,31 @@ def test_tangent_points_and_arc_add_up_to_the_wrapped_length(case):
         assert total == pytest.approx(float(result.wrapped), abs=1e-13)
         checked += 1
     assert checked >= 4
+
+
+@pytest.mark.parametrize("surface", [
+    RigidCylinder("c", 0.03, 0.2, quadrant="+x"), RigidSphere("s", 0.04, quadrant="-y")],
+    ids=["cylinder", "sphere"])
+def test_local_wrap_through_its_function_is_wrap_local(surface):
+    """The function built once per geometry gives wrap_local's values, on SX
+    (copied in) and MX (a call), and follows a change of the geometry."""
+    rng = np.random.default_rng(3)
+    p1, p2 = ca.SX.sym("p1", 3), ca.SX.sym("p2", 3)
+    fields = ("straight", "wrapped", "mandatory", "forced", "r1", "r2", "arc")
+
+    def values(wrap, a, b):
+        return ca.Function("f", [a, b], [getattr(wrap, k) for k in fields])
+
+    for _ in range(2):
+        direct = values(surface.wrap_local(p1, p2), p1, p2)
+        through = values(surface.local_wrap(p1, p2), p1, p2)
+        m1, m2 = ca.MX.sym("m1", 3), ca.MX.sym("m2", 3)
+        called = values(surface.local_wrap(m1, m2), m1, m2)
+        assert through.n_instructions() == direct.n_instructions()
+        for _ in range(20):
+            a, b = rng.uniform(-0.1, 0.1, 3), rng.uniform(-0.1, 0.1, 3)
+            expected = [np.asarray(v) for v in direct(a, b)]
+            for function in (through, called):
+                for ours, theirs in zip(function(a, b), expected):
+                    np.testing.assert_array_equal(np.asarray(ours), theirs)
+        surface.radius *= 1.5                      # the cached function is rebuilt

@@ -9,7 +9,7 @@ activation, simulates with symmuscle's simulator (Radau IIA, fixed step
 the repository root, in symmuscle's environment::
 
     python tools/check_osim_forward.py REF.json [--model MODEL.osim] [--h 0.002]
-        [--newton exact|simplified] [--compiled] [--t-final T] [--lengths]
+        [--newton exact|simplified] [--compiled] [--t-final T] [--fit-sweeps] [--lengths]
         [--json OUT.json]
 
 ``--newton simplified`` (and ``--compiled``) are the simulator's options for
@@ -39,18 +39,23 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from symmuscle.model.path_lengths import fit_multi_wrap_sweeps  # noqa: E402
 from symmuscle.opensim_io import OsimImportWarning, read_osim_model  # noqa: E402
 from symmuscle.simulation import simulate  # noqa: E402
 
 
-def forward(model_path, reference, h, integrator="radau_iia", **options):
+def forward(model_path, reference, h, integrator="radau_iia", fit_sweeps=False, **options):
     """(our result, {coordinate: max |ours - OpenSim|}, {muscle: max tendon force
-    difference (N)}) over the reference's samples; ``options`` go to
-    :func:`~symmuscle.simulation.simulate`."""
+    difference (N)}) over the reference's samples; with ``fit_sweeps`` the
+    multi-wrap sweeps are fitted to the model's coordinate ranges
+    (:func:`~symmuscle.model.path_lengths.fit_multi_wrap_sweeps`, printed);
+    ``options`` go to :func:`~symmuscle.simulation.simulate`."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", OsimImportWarning)
         model = read_osim_model(model_path)
     model.name = "m_" + re.sub(r"[^A-Za-z0-9]+", "_", model.name).strip("_")
+    if fit_sweeps:
+        print(f"multi-wrap sweeps: {fit_multi_wrap_sweeps(model)}", flush=True)
     # OpenSim's initial state: activations at default_activation, fibres in
     # equilibrium at that activation (as the model's own initial state takes them)
     for name in reference["excitations"]:
@@ -115,6 +120,8 @@ def main():
                         help="compiled C stage functions (with --newton simplified)")
     parser.add_argument("--t-final", type=float,
                         help="compare only up to this time (default: the reference's end)")
+    parser.add_argument("--fit-sweeps", action="store_true",
+                        help="fit the multi-wrap sweeps to the coordinate ranges first")
     parser.add_argument("--lengths", action="store_true",
                         help="only compare path lengths along OpenSim's trajectory")
     parser.add_argument("--json", help="also write the differences to this JSON file")
@@ -135,7 +142,7 @@ def main():
         return
     began = time.perf_counter()
     result, errors, forces = forward(model_path, reference, args.h, newton=args.newton,
-                                     compiled=args.compiled)
+                                     compiled=args.compiled, fit_sweeps=args.fit_sweeps)
     wall_time = time.perf_counter() - began
     print(f"{model_path}: {reference['t'][-1]:.3g} s, h = {args.h} (OpenSim's error "
           f"estimate {reference['q_error_estimate']:.1e}); {wall_time:.1f} s "
@@ -151,7 +158,7 @@ def main():
                          for c, q in reference["q"].items()}
             stats = {k: v for k, v in result.stats.items() if not isinstance(v, str)}
             json.dump({"h": args.h, "t_final": reference["t"][-1], "newton": args.newton,
-                       "compiled": args.compiled,
+                       "compiled": args.compiled, "fit_sweeps": args.fit_sweeps,
                        "q": errors, "tendon_force": forces, "wall_time_s": wall_time,
                        "opensim_wall_time_s": reference.get("wall_time_s"),
                        "stats": stats, "t": t.tolist(), "q_difference": over_time},

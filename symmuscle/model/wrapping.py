@@ -203,13 +203,38 @@ class WrapSurface:
         """Wrap the segment between world points ``x1`` and ``x2`` (3x1 SX); the
         tangent points of the result are world points."""
         origin, R_w = self.pose(kinematics)
-        result = self.wrap_local(R_w.T @ (x1 - origin), R_w.T @ (x2 - origin))
+        result = self.local_wrap(R_w.T @ (x1 - origin), R_w.T @ (x2 - origin))
         result.r1, result.r2 = origin + R_w @ result.r1, origin + R_w @ result.r2
         return result
 
     def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
         """The wrap of the segment ``p1 -> p2`` given in the surface frame."""
         raise NotImplementedError
+
+    def geometry_key(self) -> tuple:
+        """What :meth:`wrap_local` depends on besides the end points."""
+        return (self.radius, self.quadrant)
+
+    def local_wrap(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
+        """:meth:`wrap_local` through a CasADi function of the end points built
+        once per geometry: with SX points its expression is copied in (the
+        same expression, built without Python's per-operation cost, which
+        dominated building paths over many segments); with MX points it is a
+        call."""
+        key = self.geometry_key()
+        if getattr(self, "_local_key", None) != key:
+            a, b = ca.SX.sym("p1", 3), ca.SX.sym("p2", 3)
+            wrap = self.wrap_local(a, b)
+            label = "".join(ch if ch.isalnum() else "_" for ch in self.name)
+            self._local_function = ca.Function(
+                f"wrap_{label}", [a, b], [wrap.straight, wrap.wrapped, wrap.mandatory,
+                                          wrap.forced, wrap.r1, wrap.r2, wrap.arc])
+            self._local_key = key
+        if isinstance(p1, ca.SX) or isinstance(p2, ca.SX):
+            values = self._local_function.call([ca.SX(p1), ca.SX(p2)])
+        else:
+            values = self._local_function(p1, p2)
+        return SegmentWrap(*values)
 
 
 def safe_norm(v: "ca.SX | ca.MX") -> "ca.SX | ca.MX":
@@ -255,6 +280,9 @@ class RigidCylinder(WrapSurface):
         if self.quadrant is not None and self.quadrant[0] == 2:
             raise ValueError(f"RigidCylinder.quadrant must be about x or y (z is the cylinder "
                              f"axis), got {quadrant!r}")
+
+    def geometry_key(self) -> tuple:
+        return (self.radius, self.length, self.quadrant)
 
     def wrap_local(self, p1: Symbolic, p2: Symbolic) -> SegmentWrap:
         """The helical wrap over the cylinder (surface frame, axis z)."""

@@ -221,6 +221,8 @@ class RigidEllipsoid(WrapSurface):
         :meth:`wrap_function` (a single node in the path's expression)."""
         return SegmentWrap(*self.wrap_function()(p1, p2)[:7])
 
+    local_wrap = wrap_local       # already one call of a function built once
+
     def wrap_function(self) -> ca.Function:
         """``wrap(p1, p2) -> (straight, wrapped, mandatory, forced, r1, r2, arc,
         residual)`` (see :class:`~symmuscle.model.wrapping.SegmentWrap`; ``residual``:
