@@ -43,7 +43,7 @@ import tempfile
 import time
 
 from bench_hanging_muscle import run_measured
-from common import write_json
+from common import machine, write_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -171,6 +171,7 @@ def main():
     parser.add_argument("--out", default=os.path.join(HERE, "results", "moco_inverse.json"))
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    load_start = os.getloadavg()
     model_path = os.path.abspath(args.model)
     if not os.path.isfile(model_path):
         parser.error(f"model file not found: {model_path}")
@@ -215,7 +216,7 @@ def main():
               "runs": [{k: v for k, v in run.items() if k != "solution"} for run in moco]}
     result = {
         "model": os.path.basename(model_path), "kinematics": os.path.basename(kinematics_path),
-        "repeats": args.repeat, "machine": f"{os.cpu_count()} cores, shared (loaded)",
+        "repeats": args.repeat, "machine": machine(load_start),
         "symmuscle": mine, "moco": theirs, "moco_from_recorded_result": recorded,
         "speedup_moco_solve_over_symmuscle_problem_build_solve":
             theirs["median_solve_wall_s"] / mine["median_problem_build_solve_s"],

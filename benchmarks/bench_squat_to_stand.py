@@ -41,13 +41,12 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 
 from bench_hanging_muscle import run_measured
-from common import write_json
+from common import machine, write_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -185,6 +184,7 @@ def main():
                              "repeats load its library")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    load_start = os.getloadavg()
     model_path = os.path.abspath(args.model)
     if not os.path.isfile(model_path):
         parser.error(f"model file not found: {model_path}")
@@ -227,7 +227,7 @@ def main():
               "solve_options": options, "compiled_cache": ("cold: compiled in every run"
                                                            if args.cold else "warm")
               if compiled else None,
-              "repeats": args.repeat, "machine": f"{os.cpu_count()} cores, shared (loaded)",
+              "repeats": args.repeat, "machine": machine(load_start),
               "symmuscle": summary(ours, ("build_and_solve_s", "build_s", "solve_s",
                                           "process_wall_s", "peak_rss_mb")),
               "moco": summary(moco, ("solve_wall_s", "setup_wall_s", "process_wall_s",

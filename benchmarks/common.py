@@ -35,6 +35,14 @@ def median_seconds(run, repeat, calls=1) -> float:
     return statistics.median(times)
 
 
+def machine(load_average_start) -> dict:
+    """The machine a benchmark ran on: cores and the load averages (1, 5,
+    15 minutes) at its start (``load_average_start``, from
+    ``os.getloadavg()``) and now."""
+    return {"cores": os.cpu_count(), "load_average_start": list(load_average_start),
+            "load_average_end": list(os.getloadavg())}
+
+
 def write_json(path, data):
     """Write ``data`` as indented JSON, creating the directory; print the path."""
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
