@@ -8,7 +8,8 @@ a point at -x (so that even one muscle has an antagonist); no gravity.  The prob
 particle (1 cm radius, 1 s) with a small effort term, Hermite-Simpson.
 ``star_model(n, muscle="degroote")`` (used by ``bench_ocp_many_muscles.py``)
 builds the same star of DeGrooteFregly2016 muscles with De Groote's
-normalized tendon-force states instead.
+normalized tendon-force states instead, ``muscle="millard_ft"`` the Millard2012
+star with those tendon-force states.
 
 Sweeps: mesh intervals 25-400 with 2 muscles, and 1-32 muscles on 50
 intervals.  Each point is the median of ``--repeat`` solves (build + solve
@@ -45,16 +46,18 @@ from symmuscle.model import AxialSpring, MechModel, Muscle, Particle
 RADIUS = 0.3          # anchor distance from the centre (m)
 
 
-#: The star's muscle materials: Millard2012 with its muscle-length state, or
-#: DeGrooteFregly2016 with De Groote's implicit normalized-tendon-force state.
-MUSCLES = ("millard", "degroote")
+#: The star's muscle materials: Millard2012 with its muscle-length state or
+#: (``millard_ft``) with De Groote's implicit normalized-tendon-force state, or
+#: DeGrooteFregly2016 with that tendon-force state.
+MUSCLES = ("millard", "millard_ft", "degroote")
 
 
 def star_material(muscle: str = "millard"):
     """One muscle of the star: Fo 100 N, optimal fibre 0.1 m, tendon slack
     0.2 m, no pennation, fibre damping 0.1."""
-    if muscle == "millard":
+    if muscle in ("millard", "millard_ft"):
         material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
+        material.tendon_force_state = muscle == "millard_ft"
     elif muscle == "degroote":
         material = DeGrooteFregly2016AxialMuscle(100.0, 0.1, 0.2, 0.0)
         material.tendon_force_state = True

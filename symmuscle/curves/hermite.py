@@ -12,6 +12,18 @@ A point exactly on a knot uses the segment starting there.  Below the first
 knot and above the last, the curve continues linearly with that knot's slope.
 The coefficients and the evaluation order are those of ArtiSynth, so numeric
 results agree with it to the last bit.
+
+:meth:`CubicHermiteSpline1d.inverse` is x(y) of an increasing spline: on the
+segment of ``y`` (selected by the knot values), :data:`INVERSE_NEWTON_STEPS`
+Newton steps on ``phi(s) = r`` with ``r = y - y_k`` (``phi(s) = y(s) - y_k``);
+where a segment starts with slope 0, ``y - y_k = s^2 (a2 + a3 s)`` and the
+steps solve ``s sqrt(a2 + a3 s) = sqrt(y - y_k)`` instead, which is regular
+at the knot (the inverse itself has a vertical tangent there).  The start is
+the cubic Hermite interpolant of s(r) between the segment's ends (their
+values and the slopes 1/phi'), within about 1e-4 h of the root, so the
+fixed steps converge quadratically to roundoff; all but the last two are
+clamped to [0, h], and AD through the unclamped last steps gives
+dx/dy = 1/y'(x).
 """
 
 from __future__ import annotations
@@ -21,6 +33,9 @@ from typing import Sequence
 import casadi as ca
 
 from ..evaluation import Law, Value
+
+#: Newton steps of :meth:`CubicHermiteSpline1d.inverse` (the last two unclamped).
+INVERSE_NEWTON_STEPS = 5
 
 
 class CubicHermiteSpline1d:
@@ -49,6 +64,7 @@ class CubicHermiteSpline1d:
         self._coefficients.append((0.0, 0.0))  # last knot: linear continuation
         self._value = Law(self._build_value, ["x"], name=name)
         self._slope = Law(self._build_slope, ["x"], name=name + "_slope")
+        self._inverse = Law(self._build_inverse, ["y"], name=name + "_inverse")
 
     @staticmethod
     def _segment_coefficients(knot, next_knot):
@@ -80,6 +96,75 @@ class CubicHermiteSpline1d:
             x, self.knots[0][2] + 0 * x,
             lambda s, knot, c: (3 * c[1] * s + 2 * c[0]) * s + knot[2])
 
+    # -- the inverse x(y) of an increasing spline -----------------------------
+    def _check_increasing(self):
+        """``ValueError`` unless the spline strictly increases on every segment,
+        with positive knot slopes except possibly the first (0 there)."""
+        for k, (knot, next_knot) in enumerate(zip(self.knots, self.knots[1:])):
+            slope = knot[2]
+            if next_knot[1] <= knot[1] or next_knot[2] <= 0 or slope < 0 or \
+                    (slope == 0 and k > 0):
+                raise ValueError(f"{self.name}: the inverse needs an increasing spline with "
+                                 f"positive knot slopes (0 allowed at the first knot), got "
+                                 f"knots {knot} and {next_knot}")
+            a2, a3 = self._coefficients[k]
+            h = next_knot[0] - knot[0]
+            # y'(s) = 3 a3 s^2 + 2 a2 s + slope: positive at both ends; its
+            # interior minimum (a3 > 0) must be positive too
+            if a3 > 0 and 0 < -a2 / (3 * a3) < h and slope - a2 * a2 / (3 * a3) <= 0:
+                raise ValueError(f"{self.name}: the segment from x = {knot[0]!r} to "
+                                 f"{next_knot[0]!r} is not increasing; no inverse")
+
+    def _segment_inverse(self, y, knot, next_knot, coefficients):
+        """x(y) on one segment (``y`` in its range)."""
+        x0, y0, slope0 = knot
+        h = next_knot[0] - x0
+        a2, a3 = coefficients
+        rise = y - y0
+        if slope0 == 0:
+            # phi(s) = s sqrt(a2 + a3 s) = sqrt(y - y0); a2 + a3 s > 0 on (0, h]
+            # because y - y0 = s^2 (a2 + a3 s) > 0 there
+            positive = rise > 0
+            target = ca.sqrt(ca.if_else(positive, rise, 1)) * ca.if_else(positive, 1, 0)
+            phi = lambda s: s * ca.sqrt(a2 + a3 * s)  # noqa: E731
+            dphi = lambda s: (a2 + 1.5 * a3 * s) / ca.sqrt(a2 + a3 * s)  # noqa: E731
+            end, start_slope, end_slope = (next_knot[1] - y0) ** 0.5, a2 ** 0.5, \
+                (a2 + 1.5 * a3 * h) / (a2 + a3 * h) ** 0.5
+        else:
+            target = rise
+            phi = lambda s: ((a3 * s + a2) * s + slope0) * s  # noqa: E731
+            dphi = lambda s: (3 * a3 * s + 2 * a2) * s + slope0  # noqa: E731
+            end, start_slope, end_slope = next_knot[1] - y0, slope0, next_knot[2]
+        # start: cubic Hermite of s(r) from (0, 0, 1/phi'(0)) to (end, h, 1/phi'(h))
+        t = target / end
+        start = h * t * t * (3 - 2 * t) + end * (t * (1 - t) ** 2 / start_slope
+                                                 + t * t * (t - 1) / end_slope)
+        s = ca.fmin(ca.fmax(start, 0), h)
+        for step in range(INVERSE_NEWTON_STEPS):
+            s = s - (phi(s) - target) / dphi(s)
+            if step < INVERSE_NEWTON_STEPS - 2:
+                s = ca.if_else(s < 0, 0, ca.if_else(s > h, h, s))
+        return x0 + s
+
+    def _build_inverse(self, y):
+        self._check_increasing()
+        x0, y0, slope0 = self.knots[0]
+        below = x0 + (y - y0) / slope0 if slope0 > 0 else x0 + 0 * y
+        result = below
+        for knot, next_knot, coefficients in zip(self.knots, self.knots[1:],
+                                                 self._coefficients):
+            result = ca.if_else(y >= knot[1],
+                                self._segment_inverse(y, knot, next_knot, coefficients), result)
+        xn, yn, slope_n = self.knots[-1]
+        return ca.if_else(y >= yn, xn + (y - yn) / slope_n, result)
+
+    def inverse(self, y: Value) -> Value:
+        """x(y) of an increasing spline (see the module documentation): exact
+        to roundoff; linear beyond the last knot; below the first knot linear
+        too, or the first knot's x where its slope is 0 (no inverse there).
+        ``ValueError`` for a spline that is not increasing."""
+        return self._inverse(y)
+
     def __call__(self, x):
         """The curve value y(x)."""
         return self._value(x)
@@ -87,6 +172,13 @@ class CubicHermiteSpline1d:
     def slope(self, x: Value) -> Value:
         """dy/dx from the spline formula (for checks; models use AD)."""
         return self._slope(x)
+
+    def cubic_coefficients(self, k: int) -> tuple[float, float]:
+        """(a2, a3) of segment ``k`` (from knot k to knot k + 1; see the module
+        documentation)."""
+        if not 0 <= k < len(self.knots) - 1:
+            raise ValueError(f"segment index must be in [0, {len(self.knots) - 2}], got {k!r}")
+        return self._coefficients[k]
 
     @property
     def first_knot(self) -> tuple[float, float, float]:

@@ -9,6 +9,8 @@ reaches 0 at its ends where OpenSim's has a floor of 0.1.
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 
 from ..evaluation import Value, law
@@ -79,3 +81,17 @@ def force_velocity(vn: Value) -> Value:
 def tendon_force_length(ltn: Value) -> Value:
     """fT(ltn): normalized tendon force at normalized tendon length ``ltn``."""
     return tendon_force_length_curve(ltn)
+
+
+def tendon_force_at_toe_stiffness(stiffness: float) -> float:
+    """The normalized tendon force where the tendon curve's slope dfT/dltn first
+    reaches ``stiffness``: on the first toe segment, which starts at slack with
+    slope 0 (``fT = a2 s^2 + a3 s^3``, ``s = ltn - 1``), the root of
+    ``3 a3 s^2 + 2 a2 s = stiffness`` nearest 0.  ``stiffness`` must be in
+    (0, the slope at the segment's end]."""
+    (x0, _, _), (x1, _, end_slope) = TENDON_FORCE_LENGTH_KNOTS[:2]
+    if not 0 < stiffness <= end_slope:
+        raise ValueError(f"stiffness must be in (0, {end_slope!r}], got {stiffness!r}")
+    a2, a3 = tendon_force_length_curve.cubic_coefficients(0)
+    s = 2 * stiffness / (2 * a2 + math.sqrt(4 * a2 * a2 + 12 * a3 * stiffness))
+    return (a3 * s + a2) * s * s

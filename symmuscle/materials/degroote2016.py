@@ -48,7 +48,7 @@ import casadi as ca
 from ..activation import activation_rate
 from ..curves import degroote2016
 from ..evaluation import Value
-from .equilibrium import EquilibriumAxialMuscle
+from .equilibrium import EquilibriumAxialMuscle, tendon_force_state_property
 from .properties import Property, Range
 
 #: Default optimal-control bounds of the normalized tendon-force state: above
@@ -84,9 +84,7 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
     clip_negative_tendon_force = Property(
         False, "clip the tendon curve at 0 below slack (OpenSim's is negative there, "
         "down to -0.2: the tendon pushes)", kind=bool)
-    tendon_force_state = Property(
-        False, "in a model, use the normalized tendon force as the state (De Groote's "
-        "implicit formulation) instead of the muscle length", kind=bool)
+    tendon_force_state = tendon_force_state_property()
 
     # -- curves ---------------------------------------------------------------
     def active_force_length(self, ln: Value) -> Value:
@@ -116,45 +114,20 @@ class DeGrooteFregly2016AxialMuscle(EquilibriumAxialMuscle):
                                self.deactivation_time_constant,
                                self.activation_dynamics_smoothing)
 
-    # -- implicit tendon-force formulation -------------------------------------
+    # -- implicit tendon-force formulation (the shared laws are the base's) ------
     def tendon_force_state_bounds(self) -> tuple[float, float]:
         """Default optimal-control bounds of the tendon-force state in a model:
         :data:`TENDON_FORCE_STATE_BOUNDS` (see the module docstring)."""
         return TENDON_FORCE_STATE_BOUNDS
 
-    def tendon_length_from_force(self, ft: Value) -> Value:
-        """lT = T fT^-1(ft) (T for ft <= 0 with ``clip_negative_tendon_force``)."""
-        if self.clip_negative_tendon_force:
-            ft = ca.fmax(ft, 0)
-        return self.tendon_slack_length * degroote2016.tendon_force_length_inverse(
-            ft, self.tendon_strain_at_one_norm_force)
+    def _tendon_curve_clipped(self) -> bool:
+        return bool(self.clip_negative_tendon_force)
 
-    def tension_from_tendon_force(self, ft: Value) -> Value:
-        """The tension of the tendon-force state ``ft``: ``Fo ft`` (``Fo max(ft, 0)``
-        with ``clip_negative_tendon_force``)."""
-        if self.clip_negative_tendon_force:
-            ft = ca.fmax(ft, 0)
-        return self.max_iso_force * ft
+    def _normalized_tendon_length_at_force(self, ft):
+        """The exponential curve's inverse, a logarithm (defined above -c3)."""
+        return degroote2016.tendon_force_length_inverse(ft, self.tendon_strain_at_one_norm_force)
 
-    def muscle_length_from_tendon_force(self, l: Value, ft: Value) -> Value:
-        """lm = l - lT(ft)."""
-        return l - self.tendon_length_from_force(ft)
-
-    def muscle_velocity_from_tendon_force_rate(self, l: Value, ldot: Value, ft: Value,
-                                               dft: Value) -> Value:
-        """vm = ldot - dlT/dt, with dlT/dt = T dft / fT'(lT/T); for this
-        exponential curve fT' = kT (ft + c3).  With ``clip_negative_tendon_force``
-        dlT/dt = 0 while ft <= 0 (lT = T)."""
+    def _tendon_stiffness_at_force(self, ft, ltn):
+        """For this exponential curve fT' = kT (ft + c3)."""
         c3 = degroote2016.TENDON_C[2]
-        slope = degroote2016.tendon_shape(self.tendon_strain_at_one_norm_force) * (ft + c3)
-        stretch_rate = self.tendon_slack_length * dft / slope
-        if self.clip_negative_tendon_force:
-            stretch_rate = ca.if_else(ft > 0, stretch_rate, 0)
-        return ldot - stretch_rate
-
-    def implicit_tendon_force_residual(self, l: Value, ldot: Value, ft: Value, dft: Value,
-                                       excitation: Value) -> Value:
-        """ff(lm, vm, a) cos(phi) - ft with lm, vm from (ft, dft): zero at equilibrium."""
-        lm = self.muscle_length_from_tendon_force(l, ft)
-        vm = self.muscle_velocity_from_tendon_force_rate(l, ldot, ft, dft)
-        return self.normalized_fibre_force(lm, vm, excitation) * self.cos_pennation(lm) - ft
+        return degroote2016.tendon_shape(self.tendon_strain_at_one_norm_force) * (ft + c3)

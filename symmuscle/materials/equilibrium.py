@@ -98,6 +98,27 @@ def _function_cache() -> dict:
     return cache
 
 
+def tendon_force_state_property() -> Property:
+    """The switch ``tendon_force_state`` of the materials with De Groote's
+    implicit tendon-force formulation (DeGrooteFregly2016, Millard2012).
+
+    In a model the normalized tendon force ``ft`` is then the state instead
+    of the muscle length, its rate ``dft`` a free variable, and
+
+        lT = T fT^-1(ft),  lm = l - lT,  vm = ldot - T dft / fT'(lT / T),
+        residual = ff(lm, vm, a) cos(phi) - ft = 0
+
+    (:meth:`EquilibriumAxialMuscle.implicit_tendon_force_residual`; each
+    material supplies only its tendon curve's inverse and slope).  Where the
+    tendon curve is 0 below slack (clipped), ``ft <= 0`` is a slack tendon:
+    ``lT = T`` (``lm = l - T``, ``vm = ldot``), the state equals the
+    (non-positive) muscle force and the tension is ``Fo max(ft, 0)``.
+    """
+    return Property(False, "in a model, use the normalized tendon force as the state "
+                    "(De Groote's implicit formulation) instead of the muscle length",
+                    kind=bool)
+
+
 class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
     """Base of Millard2012AxialMuscle and Thelen2003AxialMuscle.
 
@@ -392,6 +413,76 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
             return tuple(evaluate_symbolic(build, args, RESIDUAL_ARGUMENTS,
                                            self.properties().values(), per_output_guard=True))
         return tuple(evaluate_numeric(self._compiled_function(("regularized_pair",)), args))
+
+    # -- implicit tendon-force formulation (see tendon_force_state_property) ------
+    def tendon_force_state_bounds(self) -> tuple[float, float]:
+        """Default optimal-control bounds of the tendon-force state in a model
+        (materials with a tendon-force formulation define them)."""
+        raise NotImplementedError(self._no_tendon_force_state())
+
+    def _no_tendon_force_state(self) -> str:
+        return f"{type(self).__name__} has no tendon-force formulation"
+
+    def _tendon_curve_clipped(self) -> bool:
+        """Whether the tendon curve is 0 below slack, so that ``ft <= 0`` means a
+        slack tendon (``lT = T``); materials with a tendon-force formulation say."""
+        raise NotImplementedError(self._no_tendon_force_state())
+
+    def _normalized_tendon_length_at_force(self, ft):
+        """fT^-1(ft), for ``ft`` in the curve's range (``ft > 0`` when clipped)."""
+        raise NotImplementedError(self._no_tendon_force_state())
+
+    def _tendon_stiffness_at_force(self, ft, ltn):
+        """fT'(ltn) at ``ltn = fT^-1(ft)`` (both given: either may be the cheaper)."""
+        raise NotImplementedError(self._no_tendon_force_state())
+
+    def _taut_tendon_force(self, ft):
+        """(taut, force): ``ft`` where the tendon may carry it and 1 (any value
+        inside the curve's range) where a clipped tendon is slack, so that no
+        branch of the expressions, nor of their derivatives, is evaluated
+        outside the inverse's domain; ``taut`` is None for an unclipped curve."""
+        if not self._tendon_curve_clipped():
+            return None, ft
+        taut = ft > 0
+        return taut, ca.if_else(taut, ft, 1)
+
+    def tendon_length_from_force(self, ft: Value) -> Value:
+        """lT = T fT^-1(ft); T for ft <= 0 when the curve is clipped (slack)."""
+        taut, force = self._taut_tendon_force(ft)
+        ltn = self._normalized_tendon_length_at_force(force)
+        if taut is not None:
+            ltn = ca.if_else(taut, ltn, 1)
+        return self.tendon_slack_length * ltn
+
+    def tension_from_tendon_force(self, ft: Value) -> Value:
+        """The tension of the tendon-force state ``ft``: ``Fo ft`` (``Fo max(ft, 0)``
+        when the curve is clipped)."""
+        if self._tendon_curve_clipped():
+            ft = ca.fmax(ft, 0)
+        return self.max_iso_force * ft
+
+    def muscle_length_from_tendon_force(self, l: Value, ft: Value) -> Value:
+        """lm = l - lT(ft)."""
+        return l - self.tendon_length_from_force(ft)
+
+    def muscle_velocity_from_tendon_force_rate(self, l: Value, ldot: Value, ft: Value,
+                                               dft: Value) -> Value:
+        """vm = ldot - dlT/dt, with dlT/dt = T dft / fT'(lT/T); dlT/dt = 0 while
+        a clipped tendon is slack (ft <= 0, lT = T)."""
+        taut, force = self._taut_tendon_force(ft)
+        ltn = self._normalized_tendon_length_at_force(force)
+        stretch_rate = self.tendon_slack_length * dft / self._tendon_stiffness_at_force(
+            force, ltn)
+        if taut is not None:
+            stretch_rate = ca.if_else(taut, stretch_rate, 0)
+        return ldot - stretch_rate
+
+    def implicit_tendon_force_residual(self, l: Value, ldot: Value, ft: Value, dft: Value,
+                                       excitation: Value) -> Value:
+        """ff(lm, vm, a) cos(phi) - ft with lm, vm from (ft, dft): zero at equilibrium."""
+        lm = self.muscle_length_from_tendon_force(l, ft)
+        vm = self.muscle_velocity_from_tendon_force_rate(l, ldot, ft, dft)
+        return self.normalized_fibre_force(lm, vm, excitation) * self.cos_pennation(lm) - ft
 
     # -- rigid tendon -----------------------------------------------------------
     def rigid_tendon_force(self, l: Value, ldot: Value, excitation: Value) -> Value:

@@ -1,6 +1,31 @@
 """Millard2012AxialMuscle (manual 4.5.4.1), with ArtiSynth's cubic Hermite
 curves (the default) or OpenSim's quintic Bezier curves and equilibrium
-(``curves="opensim"``)."""
+(``curves="opensim"``).
+
+De Groote's implicit tendon-force formulation (``tendon_force_state = True``;
+the laws are :func:`~symmuscle.materials.equilibrium.tendon_force_state_property`'s)
+is available with ArtiSynth's curves.  Their tendon curve is 0 below slack,
+a cubic Hermite toe (two cubic segments and a straight one) up to
+``ltn = 1.049``, and linear (slope 28.06) beyond; its inverse is
+:meth:`~symmuscle.curves.hermite.CubicHermiteSpline1d.inverse` (exact to
+roundoff).  The curve is clipped: while ``ft <= 0`` the tendon is slack,
+``lT = T``, and the tension is ``Fo max(ft, 0)``.  The toe starts with
+slope 0, so near slack the tendon length grows as ``sqrt(ft)``: at ``ft = 0``
+the map from ``ft`` to ``lT`` has a vertical tangent, and the tendon term
+``T dft / fT'`` of the fibre velocity divides by a stiffness that vanishes.
+An optimizer's iterate that nears it meets unbounded derivatives, so the
+default bounds of the state, :data:`TENDON_FORCE_STATE_BOUNDS`, start where
+the stiffness is 5 % of the linear region's (``ft = 3.85e-4``, a strain of
+5.5e-4): De Groote's rule (5 % of the stiffness at its lower limit) with the
+linear stiffness as reference, since this curve's is 0 at slack.  The price:
+a muscle in an optimal control problem with the default bounds cannot go
+slack; it carries at least 3.85e-4 Fo.  The upper bound is Moco's 5.
+
+With ``curves="opensim"`` the formulation is refused: OpenSim's toe starts
+as a cubic in the Bezier parameter (three coincident control points), so
+Newton's method on the swapped curve converges only linearly near zero
+force and the Bezier machinery's fixed step count does not reach roundoff.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +37,7 @@ import casadi as ca
 from ..curves import millard2012
 from ..curves import opensim_millard2012 as bezier
 from ..evaluation import Value, is_symbolic
-from .equilibrium import EquilibriumAxialMuscle
+from .equilibrium import EquilibriumAxialMuscle, tendon_force_state_property
 from .opensim_rules import OpenSimRules
 from .properties import Property, Range
 
@@ -27,6 +52,13 @@ MIN_DAMPING = 0.001
 #: OpenSim's floor of the active curve and of the activation in the undamped model.
 UNDAMPED_ACTIVE_FLOOR = 0.1
 UNDAMPED_MIN_ACTIVATION = 0.01
+
+#: Default optimal-control bounds of the normalized tendon-force state (ArtiSynth's
+#: curves): from where the tendon's stiffness is 5 % of its linear region's to
+#: Moco's 5 (see the module docstring).
+TENDON_FORCE_STATE_BOUNDS = (
+    millard2012.tendon_force_at_toe_stiffness(
+        0.05 * millard2012.TENDON_FORCE_LENGTH_KNOTS[-1][2]), 5.0)
 
 
 class OptionalProperty(Property):
@@ -131,6 +163,8 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
                                               Range(0.0, 1.0))
     fv_eccentric_curviness = _curve_property(0.9, "force-velocity: lengthening curviness",
                                              Range(0.0, 1.0))
+
+    tendon_force_state = tendon_force_state_property()
 
     def __init__(self, fmax=1000.0, lopt=0.1, tslack=0.2, opt_pen_ang=0.0, curves="artisynth"):
         super().__init__(fmax, lopt, tslack, opt_pen_ang)
@@ -242,6 +276,8 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
 
     def check_properties(self) -> None:
         super().check_properties()
+        if self.tendon_force_state and not self.rigid_tendon:
+            self._require_artisynth_tendon()
         if not self.opensim_curves:
             return
         self.curves_in_use()
@@ -263,3 +299,29 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
         if is_symbolic(length):
             return ca.fmax(length, bezier.SIGNIFICANT_REAL)
         return max(length, bezier.SIGNIFICANT_REAL)
+
+    # -- implicit tendon-force formulation (the shared laws are the base's) -----------
+    def _require_artisynth_tendon(self):
+        if self.opensim_curves:
+            raise ValueError(
+                f"{type(self).__name__}.tendon_force_state=True needs curves='artisynth' "
+                "(the inverse of OpenSim's Bezier tendon curve is not available); set "
+                "tendon_force_state=False or use ArtiSynth's curves")
+
+    def tendon_force_state_bounds(self) -> tuple[float, float]:
+        """Default optimal-control bounds of the tendon-force state in a model:
+        :data:`TENDON_FORCE_STATE_BOUNDS` (see the module docstring)."""
+        self._require_artisynth_tendon()
+        return TENDON_FORCE_STATE_BOUNDS
+
+    def _tendon_curve_clipped(self) -> bool:
+        """ArtiSynth's tendon curve is 0 below slack."""
+        return True
+
+    def _normalized_tendon_length_at_force(self, ft):
+        self._require_artisynth_tendon()
+        return millard2012.tendon_force_length_curve.inverse(ft)
+
+    def _tendon_stiffness_at_force(self, ft, ltn):
+        self._require_artisynth_tendon()
+        return millard2012.tendon_force_length_curve.slope(ltn)
