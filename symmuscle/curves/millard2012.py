@@ -9,6 +9,7 @@ reaches 0 at its ends where OpenSim's has a floor of 0.1.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
@@ -95,3 +96,23 @@ def tendon_force_at_toe_stiffness(stiffness: float) -> float:
     a2, a3 = tendon_force_length_curve.cubic_coefficients(0)
     s = 2 * stiffness / (2 * a2 + math.sqrt(4 * a2 * a2 + 12 * a3 * stiffness))
     return (a3 * s + a2) * s * s
+
+
+@functools.lru_cache(maxsize=64)
+def regularized_tendon_force_length_curve(transition_strain: float) -> CubicHermiteSpline1d:
+    """The tendon curve of a model DAE's slack regularization
+    (:mod:`symmuscle.materials.equilibrium`, ``e0 = transition_strain``) as one
+    increasing spline: linear with slope ``k = fT(1 + e0)/e0`` below slack
+    (``fR = k e``, the slack branch while ``l > T``), the cubic Hermite band
+    from ``(1, 0, k)`` to ``(1 + e0, fT(1 + e0), fT'(1 + e0))``, then the tendon
+    curve itself (its cubic pieces beyond ``1 + e0`` are the same polynomials
+    written from the new knot).  ``transition_strain`` in (0, 0.1]."""
+    e0 = float(transition_strain)
+    if not 0 < e0 <= 0.1:
+        raise ValueError(f"transition_strain must be in (0, 0.1], got {transition_strain!r}")
+    knee = 1.0 + e0
+    force = float(tendon_force_length_curve(knee))
+    slope = float(tendon_force_length_curve.slope(knee))
+    knots = [(1.0, 0.0, force / e0), (knee, force, slope)]
+    knots += [knot for knot in TENDON_FORCE_LENGTH_KNOTS if knot[0] > knee]
+    return CubicHermiteSpline1d(knots, "millard_ft_regularized")

@@ -111,8 +111,10 @@ def tendon_force_state_property() -> Property:
     (:meth:`EquilibriumAxialMuscle.implicit_tendon_force_residual`; each
     material supplies only its tendon curve's inverse and slope).  Where the
     tendon curve is 0 below slack (clipped), ``ft <= 0`` is a slack tendon:
-    ``lT = T`` (``lm = l - T``, ``vm = ldot``), the state equals the
-    (non-positive) muscle force and the tension is ``Fo max(ft, 0)``.
+    the tension is ``Fo max(ft, 0)`` and the state equals the (non-positive)
+    muscle force; the material either holds ``lT = T`` there (``lm = l - T``,
+    ``vm = ldot``) or inverts the slack regularization of the model DAE
+    (``fR = k e`` below slack: Millard2012's default).
     """
     return Property(False, "in a model, use the normalized tendon force as the state "
                     "(De Groote's implicit formulation) instead of the muscle length",
@@ -425,8 +427,14 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
 
     def _tendon_curve_clipped(self) -> bool:
         """Whether the tendon curve is 0 below slack, so that ``ft <= 0`` means a
-        slack tendon (``lT = T``); materials with a tendon-force formulation say."""
+        slack tendon (tension ``Fo max(ft, 0)``); materials with a tendon-force
+        formulation say."""
         raise NotImplementedError(self._no_tendon_force_state())
+
+    def _slack_at_nonpositive_force(self) -> bool:
+        """Whether ``ft <= 0`` means ``lT = T`` (a clipped curve without an
+        inverse there; materials inverting a regularized curve say no)."""
+        return self._tendon_curve_clipped()
 
     def _normalized_tendon_length_at_force(self, ft):
         """fT^-1(ft), for ``ft`` in the curve's range (``ft > 0`` when clipped)."""
@@ -440,14 +448,16 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
         """(taut, force): ``ft`` where the tendon may carry it and 1 (any value
         inside the curve's range) where a clipped tendon is slack, so that no
         branch of the expressions, nor of their derivatives, is evaluated
-        outside the inverse's domain; ``taut`` is None for an unclipped curve."""
-        if not self._tendon_curve_clipped():
+        outside the inverse's domain; ``taut`` is None where the inverse is
+        defined for every ``ft``."""
+        if not self._slack_at_nonpositive_force():
             return None, ft
         taut = ft > 0
         return taut, ca.if_else(taut, ft, 1)
 
     def tendon_length_from_force(self, ft: Value) -> Value:
-        """lT = T fT^-1(ft); T for ft <= 0 when the curve is clipped (slack)."""
+        """lT = T fT^-1(ft); T for ft <= 0 when the curve is clipped and not
+        inverted below slack (:meth:`_slack_at_nonpositive_force`)."""
         taut, force = self._taut_tendon_force(ft)
         ltn = self._normalized_tendon_length_at_force(force)
         if taut is not None:
@@ -468,7 +478,7 @@ class EquilibriumAxialMuscle(ArtiSynthStepping, AxialMaterial):
     def muscle_velocity_from_tendon_force_rate(self, l: Value, ldot: Value, ft: Value,
                                                dft: Value) -> Value:
         """vm = ldot - dlT/dt, with dlT/dt = T dft / fT'(lT/T); dlT/dt = 0 while
-        a clipped tendon is slack (ft <= 0, lT = T)."""
+        a clipped tendon is slack with lT = T (ft <= 0)."""
         taut, force = self._taut_tendon_force(ft)
         ltn = self._normalized_tendon_length_at_force(force)
         stretch_rate = self.tendon_slack_length * dft / self._tendon_stiffness_at_force(

@@ -6,20 +6,40 @@ De Groote's implicit tendon-force formulation (``tendon_force_state = True``;
 the laws are :func:`~symmuscle.materials.equilibrium.tendon_force_state_property`'s)
 is available with ArtiSynth's curves.  Their tendon curve is 0 below slack,
 a cubic Hermite toe (two cubic segments and a straight one) up to
-``ltn = 1.049``, and linear (slope 28.06) beyond; its inverse is
-:meth:`~symmuscle.curves.hermite.CubicHermiteSpline1d.inverse` (exact to
-roundoff).  The curve is clipped: while ``ft <= 0`` the tendon is slack,
-``lT = T``, and the tension is ``Fo max(ft, 0)``.  The toe starts with
-slope 0, so near slack the tendon length grows as ``sqrt(ft)``: at ``ft = 0``
-the map from ``ft`` to ``lT`` has a vertical tangent, and the tendon term
-``T dft / fT'`` of the fibre velocity divides by a stiffness that vanishes.
-An optimizer's iterate that nears it meets unbounded derivatives, so the
-default bounds of the state, :data:`TENDON_FORCE_STATE_BOUNDS`, start where
-the stiffness is 5 % of the linear region's (``ft = 3.85e-4``, a strain of
-5.5e-4): De Groote's rule (5 % of the stiffness at its lower limit) with the
-linear stiffness as reference, since this curve's is 0 at slack.  The price:
-a muscle in an optimal control problem with the default bounds cannot go
-slack; it carries at least 3.85e-4 Fo.  The upper bound is Moco's 5.
+``ltn = 1.049``, and linear (slope 28.06) beyond; the state's tendon length
+is the inverse of a spline, exact to roundoff
+(:meth:`~symmuscle.curves.hermite.CubicHermiteSpline1d.inverse`).  The toe
+starts with slope 0, so the plain curve's inverse grows as ``sqrt(ft)``
+near slack: a vertical tangent at ``ft = 0``, where the tendon term
+``T dft / fT'`` of the fibre velocity divides by a vanishing stiffness.
+Two treatments of slack, by ``slack_transition_strain`` (e0):
+
+* ``e0 > 0`` (the default 1e-4): the state inverts the regularized tendon
+  curve fR of the model DAE's muscle-length form
+  (:func:`~symmuscle.curves.millard2012.regularized_tendon_force_length_curve`:
+  the band below e0, ``fR = k e`` with ``k = fT(1 + e0)/e0`` below slack), so
+  both states describe the same DAE (``ft = fR``; tension ``Fo max(ft, 0)``):
+  smooth (C1) and with stiffness at least ``k`` (0.13 at e0 = 1e-4)
+  everywhere.  A slack tendon has ``ft`` equal to the muscle's (negative)
+  force and is shortened by ``T ft / k``.  (The muscle-length form holds
+  ``lm`` at 0 when ``l < T``; this one does not: it assumes ``l > T``.)
+  Default bounds (:meth:`Millard2012AxialMuscle.tendon_force_state_bounds`):
+  ``[-k, 5]``.  Nothing singular needs keeping away from, but the slack
+  branch is soft (a tendon shortened by ``T ft / k``): below ``-k`` the
+  tendon length would be negative, and an optimizer with free initial
+  states reaches such states (the 3-muscle star on 20 intervals started at
+  ``ft = -0.134``, a tendon of negative length, and relaxed it at once).
+  The upper bound is Moco's 5.
+* ``e0 = 0``: the plain curve, as De Groote's ``clip_negative_tendon_force``:
+  ``lT = T`` for ``ft <= 0``, tension ``Fo max(ft, 0)``.  An optimizer's
+  iterate that nears ``ft = 0`` meets unbounded derivatives (the 4-muscle
+  star with a lower bound of 1e-9 or -0.05 does not converge in 3000
+  iterations), so the default bounds, :data:`PLAIN_TENDON_FORCE_STATE_BOUNDS`,
+  start where the stiffness is 5 % of the linear region's (``ft = 3.85e-4``,
+  strain 5.5e-4): De Groote's rule (5 % of the stiffness at its lower limit)
+  with the linear stiffness as reference, since this curve's is 0 at slack.
+  The price: with them a muscle cannot go slack in an optimal control
+  problem; it carries at least 3.85e-4 Fo.
 
 With ``curves="opensim"`` the formulation is refused: OpenSim's toe starts
 as a cubic in the Bezier parameter (three coincident control points), so
@@ -53,12 +73,15 @@ MIN_DAMPING = 0.001
 UNDAMPED_ACTIVE_FLOOR = 0.1
 UNDAMPED_MIN_ACTIVATION = 0.01
 
-#: Default optimal-control bounds of the normalized tendon-force state (ArtiSynth's
-#: curves): from where the tendon's stiffness is 5 % of its linear region's to
-#: Moco's 5 (see the module docstring).
-TENDON_FORCE_STATE_BOUNDS = (
+#: Upper optimal-control bound of the normalized tendon-force state (Moco's).
+TENDON_FORCE_STATE_UPPER_BOUND = 5.0
+
+#: Default optimal-control bounds of the normalized tendon-force state with the
+#: plain tendon curve (``slack_transition_strain = 0``): from where the tendon's
+#: stiffness is 5 % of its linear region's to Moco's 5 (see the module docstring).
+PLAIN_TENDON_FORCE_STATE_BOUNDS = (
     millard2012.tendon_force_at_toe_stiffness(
-        0.05 * millard2012.TENDON_FORCE_LENGTH_KNOTS[-1][2]), 5.0)
+        0.05 * millard2012.TENDON_FORCE_LENGTH_KNOTS[-1][2]), TENDON_FORCE_STATE_UPPER_BOUND)
 
 
 class OptionalProperty(Property):
@@ -310,18 +333,37 @@ class Millard2012AxialMuscle(OpenSimRules, EquilibriumAxialMuscle):
 
     def tendon_force_state_bounds(self) -> tuple[float, float]:
         """Default optimal-control bounds of the tendon-force state in a model:
-        :data:`TENDON_FORCE_STATE_BOUNDS` (see the module docstring)."""
-        self._require_artisynth_tendon()
-        return TENDON_FORCE_STATE_BOUNDS
+        ``(-k, 5)`` with ``k = fT(1 + e0)/e0`` the slope of the regularized curve
+        below slack (the tendon length stays non-negative), or
+        :data:`PLAIN_TENDON_FORCE_STATE_BOUNDS` with ``slack_transition_strain
+        = 0`` (see the module docstring)."""
+        spline = self._tendon_force_length_spline()
+        if not self._slack_regularized():
+            return PLAIN_TENDON_FORCE_STATE_BOUNDS
+        return -spline.first_knot[2], TENDON_FORCE_STATE_UPPER_BOUND
 
     def _tendon_curve_clipped(self) -> bool:
         """ArtiSynth's tendon curve is 0 below slack."""
         return True
 
-    def _normalized_tendon_length_at_force(self, ft):
+    def _slack_at_nonpositive_force(self) -> bool:
+        """``lT = T`` for ``ft <= 0`` only with the plain curve (e0 = 0)."""
+        return not self._slack_regularized()
+
+    def _tendon_force_length_spline(self):
+        """The spline the state inverts: the regularized tendon curve for e0 > 0,
+        else ArtiSynth's."""
         self._require_artisynth_tendon()
-        return millard2012.tendon_force_length_curve.inverse(ft)
+        e0 = self.slack_transition_strain
+        if is_symbolic(e0):
+            raise ValueError(f"{type(self).__name__}.tendon_force_state needs a numeric "
+                             "slack_transition_strain")
+        if e0 > 0:
+            return millard2012.regularized_tendon_force_length_curve(e0)
+        return millard2012.tendon_force_length_curve
+
+    def _normalized_tendon_length_at_force(self, ft):
+        return self._tendon_force_length_spline().inverse(ft)
 
     def _tendon_stiffness_at_force(self, ft, ltn):
-        self._require_artisynth_tendon()
-        return millard2012.tendon_force_length_curve.slope(ltn)
+        return self._tendon_force_length_spline().slope(ltn)
