@@ -47,17 +47,21 @@ RADIUS = 0.3          # anchor distance from the centre (m)
 
 
 #: The star's muscle materials: Millard2012 with its muscle-length state or
-#: (``millard_ft``) with De Groote's implicit normalized-tendon-force state, or
-#: DeGrooteFregly2016 with that tendon-force state.
-MUSCLES = ("millard", "millard_ft", "degroote")
+#: (``millard_ft``) with De Groote's implicit normalized-tendon-force state
+#: (``millard_ft_plain``: the plain clipped tendon curve, slack transition
+#: strain 0, instead of the DAE's slack regularization), or DeGrooteFregly2016
+#: with that tendon-force state.
+MUSCLES = ("millard", "millard_ft", "millard_ft_plain", "degroote")
 
 
 def star_material(muscle: str = "millard"):
     """One muscle of the star: Fo 100 N, optimal fibre 0.1 m, tendon slack
     0.2 m, no pennation, fibre damping 0.1."""
-    if muscle in ("millard", "millard_ft"):
+    if muscle in ("millard", "millard_ft", "millard_ft_plain"):
         material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
-        material.tendon_force_state = muscle == "millard_ft"
+        material.tendon_force_state = muscle != "millard"
+        if muscle == "millard_ft_plain":
+            material.slack_transition_strain = 0.0
     elif muscle == "degroote":
         material = DeGrooteFregly2016AxialMuscle(100.0, 0.1, 0.2, 0.0)
         material.tendon_force_state = True

@@ -14,16 +14,19 @@ The coefficients and the evaluation order are those of ArtiSynth, so numeric
 results agree with it to the last bit.
 
 :meth:`CubicHermiteSpline1d.inverse` is x(y) of an increasing spline: on the
-segment of ``y`` (selected by the knot values), :data:`INVERSE_NEWTON_STEPS`
-Newton steps on ``phi(s) = r`` with ``r = y - y_k`` (``phi(s) = y(s) - y_k``);
-where a segment starts with slope 0, ``y - y_k = s^2 (a2 + a3 s)`` and the
-steps solve ``s sqrt(a2 + a3 s) = sqrt(y - y_k)`` instead, which is regular
-at the knot (the inverse itself has a vertical tangent there).  The start is
-the cubic Hermite interpolant of s(r) between the segment's ends (their
-values and the slopes 1/phi'), within about 1e-4 h of the root, so the
-fixed steps converge quadratically to roundoff; all but the last two are
-clamped to [0, h], and AD through the unclamped last steps gives
-dx/dy = 1/y'(x).
+segment of ``y`` (selected by the knot values), a fixed number of Newton
+steps on ``phi(s) = r`` with ``r = y - y_k`` (``phi(s) = y(s) - y_k``); where
+a segment starts with slope 0, ``y - y_k = s^2 (a2 + a3 s)`` and the steps
+solve ``s sqrt(a2 + a3 s) = sqrt(y - y_k)`` instead, which is regular at the
+knot (the inverse itself has a vertical tangent there).  The start is the
+cubic Hermite interpolant of s(r) between the segment's ends (their values
+and the slopes 1/phi'); all but the last two steps are clamped to [0, h],
+and AD through the unclamped last ones gives dx/dy = 1/y'(x).  The step
+count is chosen per spline, at the first use of the inverse: one more than
+the steps that bring s within :data:`NEAR_ROOT` h of the root on a dense grid
+of every segment (quadratic convergence then reaches roundoff; 4 for
+ArtiSynth's tendon curve, 7 with a slack band of strain 1e-4 before it,
+whose next segment starts 60 times flatter than it ends).
 """
 
 from __future__ import annotations
@@ -31,11 +34,20 @@ from __future__ import annotations
 from typing import Sequence
 
 import casadi as ca
+import numpy as np
 
 from ..evaluation import Law, Value
 
-#: Newton steps of :meth:`CubicHermiteSpline1d.inverse` (the last two unclamped).
-INVERSE_NEWTON_STEPS = 5
+#: Bounds of the Newton step count of :meth:`CubicHermiteSpline1d.inverse` (the
+#: last two steps unclamped, so at least 3); a spline needing more is refused.
+MIN_INVERSE_STEPS = 3
+MAX_INVERSE_STEPS = 30
+
+#: Grid points per segment on which the step count is chosen, and the distance
+#: from the root (in units of the segment's width) after which one more
+#: Newton step reaches roundoff.
+CHECK_POINTS = 2001
+NEAR_ROOT = 1e-9
 
 
 class CubicHermiteSpline1d:
@@ -49,7 +61,8 @@ class CubicHermiteSpline1d:
         Used for the cached ``casadi.Function``.
     """
 
-    def __init__(self, knots: Sequence[Sequence[float]], name: str = "spline"):
+    def __init__(self, knots: Sequence[Sequence[float]], name: str = "spline",
+                 inverse_steps: int | None = None):
         knots = [tuple(float(v) for v in k) for k in knots]
         if not knots:
             raise ValueError("CubicHermiteSpline1d needs at least one knot")
@@ -64,7 +77,9 @@ class CubicHermiteSpline1d:
         self._coefficients.append((0.0, 0.0))  # last knot: linear continuation
         self._value = Law(self._build_value, ["x"], name=name)
         self._slope = Law(self._build_slope, ["x"], name=name + "_slope")
-        self._inverse = Law(self._build_inverse, ["y"], name=name + "_inverse")
+        self._inverse_steps = inverse_steps
+        self._inverse = Law(lambda y: self._build_inverse(y, self.inverse_steps), ["y"],
+                            name=name + "_inverse")
 
     @staticmethod
     def _segment_coefficients(knot, next_knot):
@@ -115,8 +130,8 @@ class CubicHermiteSpline1d:
                 raise ValueError(f"{self.name}: the segment from x = {knot[0]!r} to "
                                  f"{next_knot[0]!r} is not increasing; no inverse")
 
-    def _segment_inverse(self, y, knot, next_knot, coefficients):
-        """x(y) on one segment (``y`` in its range)."""
+    def _segment_inverse(self, y, knot, next_knot, coefficients, steps):
+        """x(y) on one segment (``y`` in its range) after ``steps`` Newton steps."""
         x0, y0, slope0 = knot
         h = next_knot[0] - x0
         a2, a3 = coefficients
@@ -140,23 +155,54 @@ class CubicHermiteSpline1d:
         start = h * t * t * (3 - 2 * t) + end * (t * (1 - t) ** 2 / start_slope
                                                  + t * t * (t - 1) / end_slope)
         s = ca.fmin(ca.fmax(start, 0), h)
-        for step in range(INVERSE_NEWTON_STEPS):
+        for step in range(steps):
             s = s - (phi(s) - target) / dphi(s)
-            if step < INVERSE_NEWTON_STEPS - 2:
+            if step < steps - 2:
                 s = ca.if_else(s < 0, 0, ca.if_else(s > h, h, s))
         return x0 + s
 
-    def _build_inverse(self, y):
+    def _build_inverse(self, y, steps):
         self._check_increasing()
         x0, y0, slope0 = self.knots[0]
         below = x0 + (y - y0) / slope0 if slope0 > 0 else x0 + 0 * y
         result = below
         for knot, next_knot, coefficients in zip(self.knots, self.knots[1:],
                                                  self._coefficients):
-            result = ca.if_else(y >= knot[1],
-                                self._segment_inverse(y, knot, next_knot, coefficients), result)
+            result = ca.if_else(y >= knot[1], self._segment_inverse(
+                y, knot, next_knot, coefficients, steps), result)
         xn, yn, slope_n = self.knots[-1]
         return ca.if_else(y >= yn, xn + (y - yn) / slope_n, result)
+
+    @property
+    def inverse_steps(self) -> int:
+        """The Newton step count of :meth:`inverse` (given, or chosen at first use;
+        see the module documentation)."""
+        if self._inverse_steps is None:
+            self._inverse_steps = self._choose_inverse_steps()
+        return self._inverse_steps
+
+    def _choose_inverse_steps(self) -> int:
+        self._check_increasing()
+        y = ca.SX.sym("y")
+        grid = []
+        for knot, next_knot in zip(self.knots, self.knots[1:]):
+            rise = next_knot[1] - knot[1]
+            grid += [knot[1] + rise * t for t in
+                     [i / (CHECK_POINTS - 1) for i in range(CHECK_POINTS)]
+                     + [10.0 ** -e for e in range(3, 16)]]
+        widths = np.repeat([next_knot[0] - knot[0] for knot, next_knot
+                            in zip(self.knots, self.knots[1:])], CHECK_POINTS + 13)
+        points = ca.DM(grid).T
+        final = ca.Function("x", [y], [self._build_inverse(y, MAX_INVERSE_STEPS + 8)]).map(
+            len(grid))(points)
+        for steps in range(1, MAX_INVERSE_STEPS + 1):
+            iterate = ca.Function("x", [y], [self._build_inverse(y, max(steps, 2))]).map(
+                len(grid))(points)
+            gaps = np.abs(np.asarray(iterate - final).ravel()) / widths
+            if gaps.max() <= NEAR_ROOT:
+                return max(steps + 1, MIN_INVERSE_STEPS)
+        raise ValueError(f"{self.name}: the inverse does not converge in {MAX_INVERSE_STEPS} "
+                         "Newton steps on every segment")
 
     def inverse(self, y: Value) -> Value:
         """x(y) of an increasing spline (see the module documentation): exact
