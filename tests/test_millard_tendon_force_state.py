@@ -24,6 +24,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmark
 from bench_ocp_scaling import star_model  # noqa: E402
 
 from ocp import OptimalControlProblem  # noqa: E402
+from symmuscle.model import MechModel, Muscle, Particle  # noqa: E402
+from symmuscle.simulation import simulate  # noqa: E402
 
 TENDON = curves.tendon_force_length_curve
 LINEAR_SLOPE = curves.TENDON_FORCE_LENGTH_KNOTS[-1][2]
@@ -204,6 +206,36 @@ def test_plain_curve_holds_the_slack_length_for_non_positive_force():
     assert np.isfinite(float(row(0.2)))
 
 
+def test_simulation_through_slack_and_taut_phases_matches_the_muscle_length_state():
+    """A 0.5 kg mass thrown up at 0.8 m/s below a passive muscle (Fo 30 N, lo
+    0.1 m, T 0.05 m): the tendon goes slack, the mass falls back and stretches
+    it.  The same DAE in both states (the regularized slack branch); l stays
+    above T."""
+    results = {}
+    for state in (False, True):
+        mech = MechModel("thrown")
+        mech.set_gravity(0, 0, -9.81)
+        top = mech.add_particle(Particle("top", 1.0, 0, 0, 0))
+        top.set_dynamic(False)
+        mass = mech.add_particle(Particle("mass", 0.5, 0, 0, -0.15))
+        mass.set_velocity((0, 0, 0.8))
+        m = Millard2012AxialMuscle(30.0, 0.1, 0.05, 0.1)
+        m.fibre_damping = 0.1
+        m.tendon_force_state = state
+        muscle = Muscle("mus")
+        muscle.set_material(m)
+        muscle.set_excitation(0.0)
+        mech.attach_axial_spring(top, mass, muscle)
+        results[state] = simulate(mech, 0.5, 0.001, "radau_iia")
+    lm_form, ft_form = results[False], results[True]
+    slack = lm_form["mus.force"] <= 0
+    assert 100 < slack.sum() < 150 and np.array_equal(ft_form["mus.force"] <= 0, slack)
+    assert lm_form["mus.force"].max() > 15.0 and lm_form["mus.length"].min() > 0.11
+    assert ft_form["mass.position"][:, 2] == pytest.approx(lm_form["mass.position"][:, 2],
+                                                           abs=1e-5)
+    assert ft_form["mus.force"] == pytest.approx(lm_form["mus.force"], abs=0.05)
+
+
 # -- bounds ------------------------------------------------------------------------------
 def test_default_bounds():
     lower, upper = PLAIN_TENDON_FORCE_STATE_BOUNDS
@@ -272,9 +304,10 @@ def test_ocp_reaches_the_muscle_length_optimum():
     assert reference.objective == pytest.approx(1.3504531e-6, rel=1e-6)
     for muscle in ("millard_ft", "millard_ft_plain"):
         solution = solutions[muscle]
-        # the same DAE, other state polynomials: the same optimum to 2.3e-6
+        # the same DAE, other state polynomials: the same optimum to 2.3e-6 and
+        # excitations to 1.4e-6 (a tendon stiffness 2 % off: 7.6e-5 and 6.5e-6)
         assert solution.objective == pytest.approx(reference.objective, rel=1e-5)
-        assert solution["m0.excitation"] == pytest.approx(reference["m0.excitation"], abs=2e-4)
+        assert solution["m0.excitation"] == pytest.approx(reference["m0.excitation"], abs=4e-6)
         assert solution["m0.muscle_length"] == pytest.approx(reference["m0.muscle_length"],
-                                                             abs=2e-5)
+                                                             abs=5e-7)
         assert solution["m0.force"].min() > 1.0       # taut: both slack treatments agree

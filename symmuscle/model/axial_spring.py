@@ -14,9 +14,9 @@ length ``lm``, governed by the implicit equation
 residual, regularized for slack tendons so that it determines ``lm`` in every
 state; see :mod:`symmuscle.materials.equilibrium`); the tension is then
 ``material.regularized_tendon_force(l, lm)`` (both from one
-``material.regularized_equilibrium``).  A DeGrooteFregly2016 material with
-``tendon_force_state`` uses the normalized tendon force ``ft`` as its state
-instead (De Groote's implicit formulation).  A muscle with
+``material.regularized_equilibrium``).  A DeGrooteFregly2016 or Millard2012
+material with ``tendon_force_state`` uses the normalized tendon force ``ft``
+as its state instead (De Groote's implicit formulation).  A muscle with
 ``activation_dynamics`` has an activation state ``a`` with
 ``da/dt = activation_rate(e, a)`` (:mod:`symmuscle.activation`), and its
 material sees ``a`` instead of the excitation.
