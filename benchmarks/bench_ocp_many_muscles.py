@@ -29,12 +29,15 @@ motion and, along it, muscle lengths and excitations by
 builds the star of DeGrooteFregly2016 muscles with their normalized
 tendon-force states instead of Millard2012's muscle lengths, ``--muscle
 millard_ft`` the Millard2012 star with those tendon-force states
-(``millard_ft_plain``: with the plain clipped tendon curve).  The floor is
+(``millard_ft_plain``: with the plain clipped tendon curve); ``degroote_lm``,
+``degroote_clip`` and ``degroote_lm_clip`` are De Groote's muscles with the
+muscle-length state, with the tendon curve clipped at 0 below slack, and
+with both (``bench_ocp_scaling.STAR_MUSCLES``).  The floor is
 written for the Millard star in unscaled or variable-scaled form only; the
 other variants run without it.
 
 Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
-[--scaling none|nominal|nominal+constraints] [--muscle millard|millard_ft|millard_ft_plain|degroote]
+[--scaling none|nominal|nominal+constraints] [--muscle NAME]
 [--start model|static] [--floors MX SX] [--max-iterations N]
 [--barrier-update adaptive|probing|monotone]``.  Rows are merged into
 ``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles, scaling,
@@ -217,9 +220,8 @@ def main():
     parser.add_argument("--scaling", choices=SCALINGS, default="none",
                         help="'nominal+constraints': no floor (it scales variables only)")
     parser.add_argument("--muscle", choices=bench_ocp_scaling.MUSCLES, default="millard",
-                        help="'degroote': DeGrooteFregly2016 with its tendon-force state, "
-                             "'millard_ft' ('millard_ft_plain'): Millard2012 with that state "
-                             "(the plain tendon curve) (no floor)")
+                        help="the star's material (bench_ocp_scaling.STAR_MUSCLES); "
+                             "the floor only for 'millard'")
     parser.add_argument("--max-iterations", type=int, default=3000,
                         help="cap (a run stopped there is reported as not converged)")
     parser.add_argument("--barrier-update", choices=BARRIER_UPDATES, default="adaptive",

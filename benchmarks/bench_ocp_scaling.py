@@ -46,27 +46,37 @@ from symmuscle.model import AxialSpring, MechModel, Muscle, Particle
 RADIUS = 0.3          # anchor distance from the centre (m)
 
 
-#: The star's muscle materials: Millard2012 with its muscle-length state or
-#: (``millard_ft``) with De Groote's implicit normalized-tendon-force state
-#: (``millard_ft_plain``: the plain clipped tendon curve, slack transition
-#: strain 0, instead of the DAE's slack regularization), or DeGrooteFregly2016
-#: with that tendon-force state.
-MUSCLES = ("millard", "millard_ft", "millard_ft_plain", "degroote")
+#: The star's muscle materials by name: the material class and the settings
+#: that differ from its defaults.  Millard2012 with its muscle-length state
+#: (``millard``) or De Groote's implicit normalized-tendon-force state
+#: (``millard_ft``; ``millard_ft_plain``: the plain tendon curve, 0 below
+#: slack, instead of the model DAE's slack regularization); DeGrooteFregly2016
+#: with that tendon-force state (``degroote``), with the muscle-length state
+#: (``degroote_lm``), or with its tendon curve clipped at 0 below slack as
+#: ArtiSynth's tendons are (``degroote_clip``; ``degroote_lm_clip`` with the
+#: muscle-length state and the model DAE's slack regularization).
+STAR_MUSCLES = {
+    "millard": (Millard2012AxialMuscle, {}),
+    "millard_ft": (Millard2012AxialMuscle, {"tendon_force_state": True}),
+    "millard_ft_plain": (Millard2012AxialMuscle, {"tendon_force_state": True,
+                                                  "slack_transition_strain": 0.0}),
+    "degroote": (DeGrooteFregly2016AxialMuscle, {"tendon_force_state": True}),
+    "degroote_lm": (DeGrooteFregly2016AxialMuscle, {}),
+    "degroote_clip": (DeGrooteFregly2016AxialMuscle, {"tendon_force_state": True,
+                                                      "clip_negative_tendon_force": True}),
+    "degroote_lm_clip": (DeGrooteFregly2016AxialMuscle, {"clip_negative_tendon_force": True}),
+}
+MUSCLES = tuple(STAR_MUSCLES)
 
 
 def star_material(muscle: str = "millard"):
-    """One muscle of the star: Fo 100 N, optimal fibre 0.1 m, tendon slack
-    0.2 m, no pennation, fibre damping 0.1."""
-    if muscle in ("millard", "millard_ft", "millard_ft_plain"):
-        material = Millard2012AxialMuscle(100.0, 0.1, 0.2, 0.0)
-        material.tendon_force_state = muscle != "millard"
-        if muscle == "millard_ft_plain":
-            material.slack_transition_strain = 0.0
-    elif muscle == "degroote":
-        material = DeGrooteFregly2016AxialMuscle(100.0, 0.1, 0.2, 0.0)
-        material.tendon_force_state = True
-    else:
+    """One muscle of the star (:data:`STAR_MUSCLES`): Fo 100 N, optimal fibre
+    0.1 m, tendon slack 0.2 m, no pennation, fibre damping 0.1."""
+    if muscle not in STAR_MUSCLES:
         raise ValueError(f"muscle must be one of {MUSCLES}, got {muscle!r}")
+    kind, settings = STAR_MUSCLES[muscle]
+    material = kind(100.0, 0.1, 0.2, 0.0)
+    material.set_properties(**settings)
     material.fibre_damping = 0.1        # regularizes the equilibrium at low activation
     return material
 

@@ -4,7 +4,6 @@ laws against the muscle-length formulation, the slack treatments, the
 default bounds, refusals, and an optimal control problem solved in both
 formulations."""
 
-import math
 import os
 import sys
 
