@@ -84,6 +84,12 @@ def test_the_chosen_newton_steps_are_converged(spline):
     assert np.max(np.abs(np.asarray(fewer.inverse(forces), float) - reference)) > 1e-12
 
 
+@pytest.mark.parametrize("bad", [0, -2, 2.5, True, "4"])
+def test_inverse_steps_must_be_a_positive_integer(bad):
+    with pytest.raises(ValueError, match="inverse_steps must be a positive integer"):
+        CubicHermiteSpline1d(curves.TENDON_FORCE_LENGTH_KNOTS, inverse_steps=bad)
+
+
 def test_a_spline_that_is_not_increasing_has_no_inverse():
     with pytest.raises(ValueError, match="increasing"):
         curves.active_force_length_curve.inverse(0.5)
@@ -163,7 +169,8 @@ def test_plain_curve_residual_is_zero_at_the_taut_equilibrium(l, ldot, vm, a):
        dft=st.floats(-5.0, 5.0), a=st.floats(0.0, 1.0))
 def test_residual_derivatives_by_ad_are_the_finite_differences(l, ldot, ft, dft, a):
     m = material(1e-4)
-    assume(abs(ft) > 1e-3)          # away from the band's knots (C1, not C2)
+    knot_forces = [k[1] for k in curves.regularized_tendon_force_length_curve(1e-4).knots]
+    assume(all(abs(ft - f) > 1e-3 for f in knot_forces))    # C1 there, not C2
     x = ca.SX.sym("x", 4)
     residual = m.implicit_tendon_force_residual(x[0], x[1], x[2], x[3], a)
     f = ca.Function("r", [x], [residual, ca.jacobian(residual, x)])

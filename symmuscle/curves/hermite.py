@@ -59,6 +59,8 @@ class CubicHermiteSpline1d:
         Knot abscissae (strictly increasing), values and slopes.
     name : str
         Used for the cached ``casadi.Function``.
+    inverse_steps : int, optional
+        Newton steps of :meth:`inverse` (default: chosen at its first use).
     """
 
     def __init__(self, knots: Sequence[Sequence[float]], name: str = "spline",
@@ -77,6 +79,11 @@ class CubicHermiteSpline1d:
         self._coefficients.append((0.0, 0.0))  # last knot: linear continuation
         self._value = Law(self._build_value, ["x"], name=name)
         self._slope = Law(self._build_slope, ["x"], name=name + "_slope")
+        if inverse_steps is not None and (isinstance(inverse_steps, bool) or
+                                          not isinstance(inverse_steps, int) or
+                                          inverse_steps < 1):
+            raise ValueError(f"inverse_steps must be a positive integer or None, "
+                             f"got {inverse_steps!r}")
         self._inverse_steps = inverse_steps
         self._inverse = Law(lambda y: self._build_inverse(y, self.inverse_steps), ["y"],
                             name=name + "_inverse")
@@ -196,7 +203,7 @@ class CubicHermiteSpline1d:
         final = ca.Function("x", [y], [self._build_inverse(y, MAX_INVERSE_STEPS + 8)]).map(
             len(grid))(points)
         for steps in range(1, MAX_INVERSE_STEPS + 1):
-            iterate = ca.Function("x", [y], [self._build_inverse(y, max(steps, 2))]).map(
+            iterate = ca.Function("x", [y], [self._build_inverse(y, steps)]).map(
                 len(grid))(points)
             gaps = np.abs(np.asarray(iterate - final).ravel()) / widths
             if gaps.max() <= NEAR_ROOT:

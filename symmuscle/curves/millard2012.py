@@ -90,7 +90,7 @@ def tendon_force_at_toe_stiffness(stiffness: float) -> float:
     slope 0 (``fT = a2 s^2 + a3 s^3``, ``s = ltn - 1``), the root of
     ``3 a3 s^2 + 2 a2 s = stiffness`` nearest 0.  ``stiffness`` must be in
     (0, the slope at the segment's end]."""
-    (x0, _, _), (x1, _, end_slope) = TENDON_FORCE_LENGTH_KNOTS[:2]
+    end_slope = TENDON_FORCE_LENGTH_KNOTS[1][2]
     if not 0 < stiffness <= end_slope:
         raise ValueError(f"stiffness must be in (0, {end_slope!r}], got {stiffness!r}")
     a2, a3 = tendon_force_length_curve.cubic_coefficients(0)
