@@ -9,6 +9,9 @@ reaches 0 at its ends where OpenSim's has a floor of 0.1.
 
 from __future__ import annotations
 
+import functools
+import math
+
 import casadi as ca
 
 from ..evaluation import Value, law
@@ -79,3 +82,37 @@ def force_velocity(vn: Value) -> Value:
 def tendon_force_length(ltn: Value) -> Value:
     """fT(ltn): normalized tendon force at normalized tendon length ``ltn``."""
     return tendon_force_length_curve(ltn)
+
+
+def tendon_force_at_toe_stiffness(stiffness: float) -> float:
+    """The normalized tendon force where the tendon curve's slope dfT/dltn first
+    reaches ``stiffness``: on the first toe segment, which starts at slack with
+    slope 0 (``fT = a2 s^2 + a3 s^3``, ``s = ltn - 1``), the root of
+    ``3 a3 s^2 + 2 a2 s = stiffness`` nearest 0.  ``stiffness`` must be in
+    (0, the slope at the segment's end]."""
+    end_slope = TENDON_FORCE_LENGTH_KNOTS[1][2]
+    if not 0 < stiffness <= end_slope:
+        raise ValueError(f"stiffness must be in (0, {end_slope!r}], got {stiffness!r}")
+    a2, a3 = tendon_force_length_curve.cubic_coefficients(0)
+    s = 2 * stiffness / (2 * a2 + math.sqrt(4 * a2 * a2 + 12 * a3 * stiffness))
+    return (a3 * s + a2) * s * s
+
+
+@functools.lru_cache(maxsize=64)
+def regularized_tendon_force_length_curve(transition_strain: float) -> CubicHermiteSpline1d:
+    """The tendon curve of a model DAE's slack regularization
+    (:mod:`symmuscle.materials.equilibrium`, ``e0 = transition_strain``) as one
+    increasing spline: linear with slope ``k = fT(1 + e0)/e0`` below slack
+    (``fR = k e``, the slack branch while ``l > T``), the cubic Hermite band
+    from ``(1, 0, k)`` to ``(1 + e0, fT(1 + e0), fT'(1 + e0))``, then the tendon
+    curve itself (its cubic pieces beyond ``1 + e0`` are the same polynomials
+    written from the new knot).  ``transition_strain`` in (0, 0.1]."""
+    e0 = float(transition_strain)
+    if not 0 < e0 <= 0.1:
+        raise ValueError(f"transition_strain must be in (0, 0.1], got {transition_strain!r}")
+    knee = 1.0 + e0
+    force = float(tendon_force_length_curve(knee))
+    slope = float(tendon_force_length_curve.slope(knee))
+    knots = [(1.0, 0.0, force / e0), (knee, force, slope)]
+    knots += [knot for knot in TENDON_FORCE_LENGTH_KNOTS if knot[0] > knee]
+    return CubicHermiteSpline1d(knots, "millard_ft_regularized")
