@@ -53,7 +53,7 @@ def _candidates() -> list[str]:
     return paths
 
 
-def bundled_blas():
+def bundled_blas() -> ctypes.CDLL | None:
     """CasADi's bundled OpenBLAS, the copy Ipopt's MUMPS uses, as a ``ctypes``
     library, or ``None``."""
     if not _state["searched"]:

@@ -21,11 +21,15 @@ and documented on the path.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from .paths import MultiPointSpring
+
+if TYPE_CHECKING:
+    from .mech_model import MechModel
 
 
 def _coordinate_symbols(builder, model):
@@ -52,7 +56,7 @@ def _kinematics_builder(model):
     return builder
 
 
-def path_length_function(model, springs: Iterable[MultiPointSpring] | None = None,
+def path_length_function(model: MechModel, springs: Iterable[MultiPointSpring] | None = None,
                          moment_arms: bool = False) -> tuple[ca.Function, list[str]]:
     """``(f, names)``: ``f(q) -> lengths`` (and ``-dl/dq``, one row per spring,
     with ``moment_arms``), the lengths of ``springs`` (default: every path
@@ -92,7 +96,7 @@ def _sample_poses(names, bounds, samples, seed):
     return np.vstack(poses)
 
 
-def fit_multi_wrap_sweeps(model, bounds: Mapping[str, tuple[float, float]] | None = None,
+def fit_multi_wrap_sweeps(model: MechModel, bounds: Mapping[str, tuple[float, float]] | None = None,
                           samples: int = 400, tolerance: float = 1e-12, margin: int = 1,
                           seed: int = 0) -> dict[str, dict]:
     """Set ``multi_wrap_sweeps`` of each path with two or more wrap surfaces to
