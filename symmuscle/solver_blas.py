@@ -9,9 +9,9 @@ it from the threads that evaluate the per-point derivatives
 small, so one BLAS thread costs it nothing measurable.
 
 :func:`ensure_default_threads` sets that BLAS to one thread the first time
-:mod:`ocp` builds an Ipopt solver, unless ``OPENBLAS_NUM_THREADS`` is set in
-the environment or :func:`set_threads` was called: both are the user's
-choice and are kept.  Where the library is not found (another CasADi
+:mod:`ocp` builds an Ipopt solver, unless one of the variables OpenBLAS
+reads (:data:`THREAD_VARIABLES`) is set in the environment or
+:func:`set_threads` was called: both are the user's choice and are kept.  Where the library is not found (another CasADi
 build), nothing is changed.
 """
 
@@ -26,6 +26,9 @@ import os
 #: would be a second, separate library).
 _LIBRARY_PATTERNS = ("libcasadi-tp-openblas.so.[0-9]", "libcasadi-tp-openblas.so*",
                      "libcasadi-tp-openblas*.dylib", "libcasadi-tp-openblas*.dll")
+
+#: The environment variables OpenBLAS takes its thread count from.
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 
 #: The default thread count :func:`ensure_default_threads` applies.
 DEFAULT_THREADS = 1
@@ -91,6 +94,6 @@ def set_threads(count: int) -> bool:
 
 def ensure_default_threads() -> None:
     """Apply :data:`DEFAULT_THREADS` once, unless the user chose (module)."""
-    if _state["chosen"] or "OPENBLAS_NUM_THREADS" in os.environ:
+    if _state["chosen"] or any(name in os.environ for name in THREAD_VARIABLES):
         return
     set_threads(DEFAULT_THREADS)

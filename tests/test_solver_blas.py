@@ -37,7 +37,7 @@ print(len(solver_blas._loaded_copies()), solver_blas.threads(),
 
 
 def _run(script, environment):
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env = {k: v for k, v in os.environ.items() if k not in solver_blas.THREAD_VARIABLES}
     env.update(environment, PYTHONPATH=ROOT)
     out = subprocess.run([sys.executable, "-c", script], env=env, cwd=ROOT,
                          capture_output=True, text=True, timeout=300, check=True)
@@ -60,8 +60,9 @@ def test_a_solve_leaves_one_blas_thread():
 
 
 @several_cores
-def test_the_environment_variable_is_the_users_choice():
-    assert _threads_around_a_solve({"OPENBLAS_NUM_THREADS": "2"}) == (2, 2)
+@pytest.mark.parametrize("variable", ["OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"])
+def test_the_environment_variable_is_the_users_choice(variable):
+    assert _threads_around_a_solve({variable: "2"}) == (2, 2)
 
 
 @several_cores
