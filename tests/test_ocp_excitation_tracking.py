@@ -37,6 +37,17 @@ def test_one_percent_noise_stays_within_the_stated_bound():
     solution = et.recover(times, data)
     errors = et.excitation_error(solution)
     assert errors["left"] < 0.02 and errors["right"] < 0.02, errors
+    # scaled variables: tens of iterations (unscaled: more than 500, same optimum)
+    assert solution.iterations < 100
+
+
+def test_the_scaled_solve_reaches_the_unscaled_optimum():
+    times, data, _ = et.measure(noise=0.01)
+    scaled = et.recover(times, data, intervals=30)
+    unscaled = et.recover(times, data, intervals=30, scaling="none")
+    assert scaled.objective == pytest.approx(unscaled.objective, rel=1e-6)
+    for name in ("left.excitation", "right.excitation"):
+        np.testing.assert_allclose(scaled[name], unscaled[name], atol=1e-4)
 
 
 def test_run_writes_plots(tmp_path):
