@@ -39,10 +39,12 @@ other variants run without it.
 Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
 [--scaling none|nominal|nominal+constraints] [--muscle NAME]
 [--start model|static] [--floors MX SX] [--max-iterations N]
-[--barrier-update adaptive|probing|monotone]``.  Rows are merged into
+[--barrier-update adaptive|probing|monotone] [--ipopt NAME=VALUE ...]``
+(``--ipopt`` adds Ipopt options to both ocp's solve and the floor's, e.g.
+``mumps_permuting_scaling=0``).  Rows are merged into
 ``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles, scaling,
-start, muscle and barrier update), so that large counts can be run one at a
-time.
+start, muscle, barrier update and the added Ipopt options), so that large
+counts can be run one at a time.
 """
 
 from __future__ import annotations
@@ -65,9 +67,22 @@ INTERVALS = 50
 TOLERANCE = 1e-6
 
 
-def settings(scaling="none", barrier_update="adaptive"):
+def settings(scaling="none", barrier_update="adaptive", ipopt=None):
     return SolverSettings(TOLERANCE, quiet=True, objective_scaling=INTERVALS, scaling=scaling,
-                          barrier_update=barrier_update)
+                          barrier_update=barrier_update, options={"ipopt": dict(ipopt or {})})
+
+
+def ipopt_option(text):
+    """``NAME=VALUE`` of ``--ipopt``: the value as an int, a float or a string."""
+    name, separator, value = text.partition("=")
+    if not separator or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    for kind in (int, float):
+        try:
+            return name, kind(value)
+        except ValueError:
+            pass
+    return name, value
 
 
 def floor_nlp(problem, nominal, symbols=ca.SX):
@@ -170,7 +185,7 @@ def fresh_problem(muscles, guess, start="model", muscle="millard"):
     return problem
 
 
-def time_floor(muscles, scaling, guess, symbols, barrier_update="adaptive"):
+def time_floor(muscles, scaling, guess, symbols, barrier_update="adaptive", ipopt=None):
     """Build + solve of the floor: the model and its DAE (as ocp's time
     includes them) and the hand-written NLP; ocp's nominal values, numbers
     the floor is given, are computed off the clock."""
@@ -180,8 +195,8 @@ def time_floor(muscles, scaling, guess, symbols, barrier_update="adaptive"):
     nominal = problem_nominal(problem, scaling)
     start += time.perf_counter() - paused
     nlp, arguments = floor_nlp(problem, nominal, symbols)
-    solver = ca.nlpsol("floor", "ipopt", nlp, settings(barrier_update=barrier_update)
-                       .nlpsol_options())
+    solver = ca.nlpsol("floor", "ipopt", nlp, settings(barrier_update=barrier_update,
+                                                       ipopt=ipopt).nlpsol_options())
     built = time.perf_counter()
     result = solver(**arguments)
     done = time.perf_counter()
@@ -191,12 +206,13 @@ def time_floor(muscles, scaling, guess, symbols, barrier_update="adaptive"):
 
 
 def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
-              max_iterations=3000, barrier_update="adaptive"):
+              max_iterations=3000, barrier_update="adaptive", ipopt=None):
     start = time.perf_counter()
     problem = fresh_problem(muscles, guess, start_from, muscle)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
                              max_iterations=max_iterations, raise_on_failure=False,
-                             barrier_update=barrier_update)
+                             barrier_update=barrier_update,
+                             options={"ipopt": dict(ipopt or {})})
     done = time.perf_counter()
     build = solution.stats["build_time"]
     return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
@@ -205,9 +221,11 @@ def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
 
 
 def row_key(row):
-    """A result row's key: muscles, scaling, start, muscle material, barrier update."""
+    """A result row's key: muscles, scaling, start, muscle material, barrier
+    update, added Ipopt options."""
     return (row["muscles"], row["scaling"], row["start"], row.get("muscle", "millard"),
-            row.get("barrier_update", "adaptive"))
+            row.get("barrier_update", "adaptive"),
+            tuple(sorted(row.get("ipopt_options", {}).items())))
 
 
 def median_of(runs, key):
@@ -232,9 +250,12 @@ def main():
     parser.add_argument("--floors", nargs="*", choices=["MX", "SX"], default=["MX", "SX"])
     parser.add_argument("--start", choices=["model", "static"], default="model",
                         help="'static': static-optimization guess along the circle (no floor)")
+    parser.add_argument("--ipopt", type=ipopt_option, nargs="*", default=[],
+                        metavar="NAME=VALUE", help="Ipopt options added to every solve")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_many_muscles.json"))
     args = parser.parse_args()
+    ipopt = dict(args.ipopt)
     rows = {}
     if os.path.exists(args.out):
         with open(args.out) as fh:
@@ -247,10 +268,11 @@ def main():
         for guess in args.guesses:
             run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start,
                                                     args.muscle, args.max_iterations,
-                                                    args.barrier_update)}
+                                                    args.barrier_update, ipopt)}
             for name in floors:
                 run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
-                                                  getattr(ca, name), args.barrier_update)
+                                                  getattr(ca, name), args.barrier_update,
+                                                  ipopt)
             floor = min((run[f"floor_{name}"]["total_s"] for name in floors), default=None)
             run["ocp_over_floor"] = run["ocp"]["total_s"] / floor if floor else None
             runs.append(run)
@@ -261,7 +283,7 @@ def main():
         ocp_runs = [run["ocp"] for run in runs]
         row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
                "start": args.start, "muscle": args.muscle,
-               "barrier_update": args.barrier_update,
+               "barrier_update": args.barrier_update, "ipopt_options": ipopt,
                "load_average": os.getloadavg(),
                "median_iterations": median_of(ocp_runs, "iterations"),
                "median_total_s": median_of(ocp_runs, "total_s"),
