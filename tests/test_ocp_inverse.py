@@ -148,6 +148,27 @@ def test_moment_arms_are_minus_dl_dq_and_the_gains_minus_moment_arms(solved):
         assert np.max(np.abs(-derivative - mech.moment_arms[:, j, :])) < 1e-7
 
 
+def test_moment_arm_gains_are_the_per_muscle_cases(solved, monkeypatch):
+    """The tension gains taken as minus the moment arms (checked by one case
+    with every tendon force at 1) equal one case per muscle, which a failed
+    check falls back to (forced here)."""
+    from ocp.inverse import mechanics as module
+
+    problem, _ = solved
+    mech = problem.mechanics()
+    forces = np.array([m.material.max_iso_force for m in problem.muscles])
+    names = [m.name for m in problem.muscles]
+    arguments = (problem.dae, names, forces, problem.coordinates, [], mech.times, mech.q,
+                 mech.qdot, mech.qddot)
+    fast = module.motion_mechanics(*arguments)
+    monkeypatch.setattr(module, "GAIN_CHECK_TOLERANCE", -1.0)      # every check fails
+    each = module.motion_mechanics(*arguments)
+    assert fast.tension_gains_from == "moment_arms" and each.tension_gains_from == "cases"
+    assert np.abs(fast.tension_gains).max() > 0.01
+    np.testing.assert_allclose(fast.tension_gains, each.tension_gains, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(fast.required, each.required)
+
+
 def test_given_mechanics_replace_the_models(solved):
     """use_mechanics: the same numbers give the same optimum; doubled moment
     arms give another one that meets the doubled equations; wrong shapes are

@@ -53,6 +53,9 @@ class MotionMechanics:
     required: np.ndarray
     tension_gains: np.ndarray
     control_gains: np.ndarray
+    #: how the tension gains were found: "moment_arms" (checked) or "cases"
+    #: (one residual case per muscle)
+    tension_gains_from: str = "moment_arms"
 
 
 def _index(names, name, what):
@@ -60,6 +63,11 @@ def _index(names, name, what):
         return names.index(name)
     except ValueError:
         raise ValueError(f"the model has no {what} {name!r}") from None
+
+
+#: Relative tolerance of the check of the moment-arm tension gains against
+#: the rows with every tendon force at 1.
+GAIN_CHECK_TOLERANCE = 1e-9
 
 
 def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray,
@@ -73,7 +81,11 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
 
     All numeric: the ``.speed`` rows are linear in the tendon forces and the
     controls, so their gains are differences of the rows at unit values
-    (at ft = 1, inside any tension law's linear range) and at zero."""
+    (at ft = 1, inside any tension law's linear range) and at zero.  A
+    muscle's gains are minus its moment arms (its path's generalized force
+    is the tension times the moment arm); one case with every tendon force
+    at 1 checks that against the rows (:data:`GAIN_CHECK_TOLERANCE`), and
+    where it does not hold each muscle gets a case of its own."""
     if dae.nz:
         raise ValueError(_UNSUPPORTED)
     names = dae.state_names
@@ -81,39 +93,50 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
     speed = [_index(names, f"{c}.speed", "coordinate") for c in coordinates]
     force = [_index(names, f"{m}.{TENDON_FORCE}", "tendon-force state") for m in muscles]
     control = [_index(dae.input_names, c, "control") for c in controls]
-    n_t, n_c, n_m, n_u = len(times), len(coordinates), len(muscles), len(controls)
+    n_t, n_c, n_m = len(times), len(coordinates), len(muscles)
     x = np.zeros((dae.nx, n_t))
     xdot = np.zeros((dae.nx, n_t))
     x[value], x[speed] = q.T, qdot.T
     xdot[value], xdot[speed] = qdot.T, qddot.T
-    # Case 0: no tension, no control; case 1 + i: unit tendon force of muscle i;
-    # case 1 + n_m + j: unit control j.
-    cases = 1 + n_m + n_u
-    xs = np.tile(x, cases)
-    us = np.zeros((dae.nu, n_t * cases))
-    for i, row in enumerate(force):
-        xs[row, (1 + i) * n_t:(2 + i) * n_t] = 1.0
-    for j, column in enumerate(control):
-        us[column, (1 + n_m + j) * n_t:(2 + n_m + j) * n_t] = 1.0
-    residual = dae.residual_function().map(n_t * cases)
-    rows = np.asarray(residual(np.tile(xdot, cases), xs, np.zeros((0, n_t * cases)), us,
-                               np.tile(np.reshape(dae.p0, (-1, 1)),
-                                       n_t * cases), np.tile(times, cases)))[speed]
-    rows = rows.reshape(n_c, cases, n_t)            # (coordinate, case, time)
-    required = rows[:, 0, :].T
-    gains = (rows[:, 1:, :] - rows[:, :1, :]).transpose(2, 0, 1)
-    tension_gains = gains[:, :, :n_m] / np.asarray(max_iso_forces, dtype=float)[None, None, :]
+    parameters = np.reshape(dae.p0, (-1, 1))
     wanted = [f"{m}.{k}" for m in muscles for k in ("length", "lengthening_speed")]
     arm_names = [f"{m}.moment_arm.{c}" for m in muscles for c in coordinates
                  if f"{m}.moment_arm.{c}" in dae.outputs]
     outputs = dae.output_function(wanted + arm_names).map(n_t)(
-        xdot, x, np.zeros((0, n_t)), np.zeros((dae.nu, n_t)),
-        np.tile(np.reshape(dae.p0, (-1, 1)), n_t), times)
+        xdot, x, np.zeros((0, n_t)), np.zeros((dae.nu, n_t)), np.tile(parameters, n_t), times)
     outputs = dict(zip(wanted + arm_names, (np.asarray(o).ravel() for o in outputs)))
     moment_arms = np.zeros((n_t, n_c, n_m))
     for i, m in enumerate(muscles):
         for j, c in enumerate(coordinates):
             moment_arms[:, j, i] = outputs.get(f"{m}.moment_arm.{c}", 0.0)
+    fo = np.asarray(max_iso_forces, dtype=float)
+
+    def speed_rows(cases):
+        """The ``.speed`` rows (time, coordinate, case) at the given cases, each
+        ``(tendon-force rows set to 1, input columns set to 1)``."""
+        xs, us = np.tile(x, len(cases)), np.zeros((dae.nu, n_t * len(cases)))
+        for k, (forces, inputs) in enumerate(cases):
+            block = slice(k * n_t, (k + 1) * n_t)
+            xs[forces, block] = 1.0
+            us[inputs, block] = 1.0
+        residual = dae.residual_function().map(n_t * len(cases))
+        rows = np.asarray(residual(np.tile(xdot, len(cases)), xs,
+                                   np.zeros((0, n_t * len(cases))), us,
+                                   np.tile(parameters, n_t * len(cases)),
+                                   np.tile(times, len(cases))))[speed]
+        return rows.reshape(n_c, len(cases), n_t).transpose(2, 0, 1)
+
+    # Case 0: no tension, no control; then every tendon force at 1 (the check
+    # of the moment-arm gains); then each control at 1.
+    rows = speed_rows([([], []), (force, [])] + [([], [c]) for c in control])
+    required = rows[:, :, 0]
+    control_gains = rows[:, :, 2:] - rows[:, :, :1]
+    tension_gains, gains_from = -moment_arms, "moment_arms"
+    expected = required + np.einsum("tcm,m->tc", tension_gains, fo)
+    scale = max(1.0, float(np.max(np.abs(rows[:, :, 1]))))
+    if n_m and not np.max(np.abs(rows[:, :, 1] - expected)) <= GAIN_CHECK_TOLERANCE * scale:
+        each = speed_rows([([row], []) for row in force])
+        tension_gains, gains_from = (each - required[:, :, None]) / fo[None, None, :], "cases"
     return MotionMechanics(
         times=np.asarray(times, dtype=float), coordinates=list(coordinates),
         muscles=list(muscles), controls=list(controls), q=q, qdot=qdot, qddot=qddot,
@@ -122,7 +145,7 @@ def motion_mechanics(dae: ImplicitDAE, muscles: list, max_iso_forces: np.ndarray
         speeds=np.column_stack([outputs[f"{m}.lengthening_speed"] for m in muscles]) if n_m
         else np.zeros((n_t, 0)),
         moment_arms=moment_arms, required=required, tension_gains=tension_gains,
-        control_gains=gains[:, :, n_m:])
+        control_gains=control_gains, tension_gains_from=gains_from)
 
 
 def _columns(flat: np.ndarray, n_t: int, rows: int, columns: int) -> np.ndarray:
