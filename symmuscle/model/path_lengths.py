@@ -32,28 +32,28 @@ if TYPE_CHECKING:
     from .mech_model import MechModel
 
 
-def _coordinate_symbols(builder, model):
-    """The model's independent coordinates and their symbols (a coupled
+def _path_kinematics(model: MechModel):
+    """``(builder, coordinate names, q)``: the model's kinematics without its
+    DAE, and its independent coordinates and their symbols (a coupled
     coordinate's value is an expression of the others)."""
-    coordinates, symbols = [], []
-    for coordinate in model.coordinates():
-        value = builder.coordinate_value(coordinate)
-        if value.is_symbolic() and not any(ca.is_equal(value, s) for s in symbols):
-            coordinates.append(coordinate)
-            symbols.append(value)
-    return coordinates, symbols
-
-
-def _kinematics_builder(model):
     from .residual import _Builder
 
     builder = _Builder(model)
-    builder._each("check")
-    builder.allocate()
-    builder.symbols()
-    builder.pose, builder.point = {}, {}
-    builder._each("kinematics")
-    return builder
+    builder.kinematics()
+    names, symbols = [], []
+    for coordinate in model.coordinates():
+        value = builder.coordinate_value(coordinate)
+        if value.is_symbolic() and not any(ca.is_equal(value, s) for s in symbols):
+            names.append(coordinate.name)
+            symbols.append(value)
+    return builder, names, ca.vertcat(*symbols)
+
+
+def _length_function(builder, q, paths, moment_arms=False) -> ca.Function:
+    lengths = ca.vertcat(*(ca.SX(s.path_length(builder)) for s in paths))
+    outputs = [lengths] + ([-ca.jacobian(lengths, q)] if moment_arms else [])
+    return ca.Function("path_lengths", [q], outputs, ["q"],
+                       ["lengths", "moment_arms"][:len(outputs)])
 
 
 def path_length_function(model: MechModel, springs: Iterable[MultiPointSpring] | None = None,
@@ -62,20 +62,14 @@ def path_length_function(model: MechModel, springs: Iterable[MultiPointSpring] |
     with ``moment_arms``), the lengths of ``springs`` (default: every path
     spring of ``model``) as one CasADi function of the independent coordinate
     values ``q``, whose names ``names`` gives in order."""
-    builder = _kinematics_builder(model)
-    coordinates, symbols = _coordinate_symbols(builder, model)
     springs = list(model.axial_springs() if springs is None else springs)
     paths = [s for s in springs if hasattr(s, "path_length")]
     if len(paths) != len(springs):
         names = [getattr(s, "name", repr(s)) for s in springs if not hasattr(s, "path_length")]
         raise ValueError(f"springs must be path springs of model {model.name!r}; these are "
                          f"not: {names}")
-    q = ca.vertcat(*symbols)
-    lengths = ca.vertcat(*(ca.SX(s.path_length(builder)) for s in paths))
-    outputs = [lengths] + ([-ca.jacobian(lengths, q)] if moment_arms else [])
-    function = ca.Function("path_lengths", [q], outputs, ["q"],
-                           ["lengths", "moment_arms"][:len(outputs)])
-    return function, [c.name for c in coordinates]
+    builder, names, q = _path_kinematics(model)
+    return _length_function(builder, q, paths, moment_arms), names
 
 
 def _shared_segment_paths(model) -> list[MultiPointSpring]:
@@ -120,7 +114,8 @@ def fit_multi_wrap_sweeps(model: MechModel, bounds: Mapping[str, tuple[float, fl
     if not paths:
         return {}
     full = {p.name: p.multi_wrap_sweeps for p in paths}
-    reference_function, names = path_length_function(model, paths)
+    builder, names, q = _path_kinematics(model)       # one kinematics for every count
+    reference_function = _length_function(builder, q, paths)
     box = _bounds_of(model, names, bounds or {})
     poses = _sample_poses(names, box, samples, seed).T
     reference = np.asarray(reference_function.map(poses.shape[1])(poses))
@@ -132,7 +127,7 @@ def fit_multi_wrap_sweeps(model: MechModel, bounds: Mapping[str, tuple[float, fl
                 break
             for p in open_paths:
                 p.multi_wrap_sweeps = min(count, full[p.name])
-            lengths = np.asarray(path_length_function(model, open_paths)[0]
+            lengths = np.asarray(_length_function(builder, q, open_paths)
                                  .map(poses.shape[1])(poses))
             for row, p in enumerate(open_paths):
                 change = np.max(np.abs(lengths[row] - reference[paths.index(p)]))

@@ -274,12 +274,17 @@ class _Builder:
         self.outputs[f"{name}.energy"] = kinetic + potential
 
     # -- assembly ------------------------------------------------------------------
-    def build(self) -> ImplicitDAE:
+    def kinematics(self) -> None:
+        """Checks, layouts, symbols and the bodies' and points' kinematics: all a
+        path's ``path_length`` reads (the first steps of :meth:`build`)."""
         self._each("check")
         self.allocate()
         self.symbols()
         self.pose, self.point = {}, {}
         self._each("kinematics")
+
+    def build(self) -> ImplicitDAE:
+        self.kinematics()
         self.forces()
         rows = [row for group in self.groups for row in group.rows(self)]
         residual = ca.vertcat(*rows) if rows else ca.SX.zeros(0)
