@@ -115,17 +115,18 @@ def squat_to_stand_problem(model_path: str | os.PathLike, intervals: int = 50,
     the same lengths at 400 sampled poses and the box's corners);
     ``problem.multi_wrap_sweeps`` holds the fit's report."""
     model, ranges = squat_to_stand_model(model_path)
-    sweeps = fit_multi_wrap_sweeps(model, coordinate_bounds()) if fit_sweeps else {}
+    bounds = coordinate_bounds()
+    sweeps = fit_multi_wrap_sweeps(model, bounds) if fit_sweeps else {}
     dae = model.dae()
     problem = OptimalControlProblem(dae, t_final=FreeTime(*FINAL_TIME_BOUNDS),
                                     intervals=intervals, transcription=transcription)
-    for coordinate, (start_degrees, upper) in START_POSE.items():
+    for coordinate, (start_degrees, _) in START_POSE.items():
         start = math.radians(start_degrees)
         value, speed = f"{coordinate}.value", f"{coordinate}.speed"
-        problem.set_bounds(value, *coordinate_bounds()[coordinate])
+        problem.set_bounds(value, *bounds[coordinate])
         problem.set_initial(value, start)
         problem.set_final(value, 0.0)
-        _moco_guess(problem, value, start, 1.5 * start, upper, 0.0)
+        _moco_guess(problem, value, start, *bounds[coordinate], 0.0)
         problem.set_bounds(speed, *SPEED_BOUNDS)
         problem.set_initial(speed, 0.0)
         problem.set_final(speed, 0.0)
