@@ -24,7 +24,7 @@ def test_simulated_motion_is_driven_by_the_excitations(noise_free):
 
 def test_noise_free_excitations_are_recovered_within_1e_3_rms(noise_free):
     *_, solution = noise_free
-    assert solution.success
+    assert solution.success and solution.iterations < 60     # README: 6
     errors = et.excitation_error(solution)
     assert errors["left"] < 1e-3 and errors["right"] < 1e-3, errors
     # the recovered trajectory reproduces the measurements
