@@ -94,13 +94,14 @@ def check_residual_points(nlp: TranscribedNLP) -> None:
                          "(residual points); multiple shooting has none")
 
 
-def _mapped(function, points, threads):
+def mapped(function: ca.Function, points: int, threads: int = 1) -> ca.Function:
+    """``function`` mapped over ``points`` columns, serially or on ``threads``."""
     if threads > 1:
         return function.map(points, "thread", threads)
     return function.map(points, "serial")
 
 
-def _block_diagonal(symbols, blocks, sparsity, points):
+def block_diagonal(symbols, blocks, sparsity: ca.Sparsity, points: int):
     """The block-diagonal matrix of the ``points`` blocks of ``sparsity``
     side by side in ``blocks`` (a mapped call's output)."""
     pattern = ca.kron(ca.Sparsity.diag(points), sparsity)
@@ -154,8 +155,8 @@ class PointwiseDerivatives:
     def _residual_and_jacobian_blocks(self, V):
         """The residual at the points (one column per point) and
         ``blockdiag(J_k)`` (rows: residual rows; columns: stacked ``V``)."""
-        values, blocks = _mapped(self.point.jacobian, self.n, self.threads)(V)
-        return values, _block_diagonal(self.nlp.symbols, blocks,
+        values, blocks = mapped(self.point.jacobian, self.n, self.threads)(V)
+        return values, block_diagonal(self.nlp.symbols, blocks,
                                        self.point.jacobian.sparsity_out(1), self.n)
 
     def jacobian(self) -> ca.Function:
@@ -186,9 +187,9 @@ class PointwiseDerivatives:
                              [ca.hessian(rest, self.w)[0] + (0 if affine else curvature)])
         V, dV = self._stacked()
         rows = self.point.jacobian.size1_out(1)
-        values, gradients = _mapped(self.point.hessian, self.n, self.threads)(
+        values, gradients = mapped(self.point.hessian, self.n, self.threads)(
             V, ca.reshape(lam_residual, rows, self.n))
-        blocks = _block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
+        blocks = block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
         # blockdiag(J_k)' lambda: the per-point gradients of l' F, stacked as V is
         weights = 0 if affine else ca.vec(gradients)
         hess = second(nlp.w, nlp.P, sigma, lam[self.other_rows], weights) + \

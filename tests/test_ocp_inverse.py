@@ -117,6 +117,34 @@ def test_solution_meets_the_models_own_equations_of_motion(solved):
                        solution[f"{problem.muscles[0].name}.excitation"][0], atol=1e-6)
 
 
+def test_assembled_derivatives_are_casadis_of_the_nlp(solved):
+    """The pointwise jac_g and hess_lag the solver is given equal CasADi's own
+    derivatives of the NLP, at random points and multipliers."""
+    import casadi as ca
+
+    problem, _ = solved
+    built = problem.build()
+    nlp = built["nlp"]
+    jac_g = built["solver"].get_function("nlp_jac_g")
+    hess_lag = built["solver"].get_function("nlp_hess_l")
+    sigma, lam = ca.MX.sym("sigma"), ca.MX.sym("lam", nlp["g"].numel())
+    lagrangian = sigma * nlp["f"] + ca.dot(lam, nlp["g"])
+    reference = ca.Function("reference", [nlp["x"], sigma, lam],
+                            [nlp["g"], ca.jacobian(nlp["g"], nlp["x"]),
+                             ca.triu(ca.hessian(lagrangian, nlp["x"])[0])])
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        w = built["w0"] + 0.05 * rng.standard_normal(built["w0"].size)
+        multipliers = rng.standard_normal(nlp["g"].numel())
+        g, jac, hess = (np.asarray(ca.densify(m)) for m in reference(w, 0.7, multipliers))
+        ours_g, ours_jac = (np.asarray(ca.densify(m)) for m in jac_g(w, []))
+        ours_hess = np.asarray(ca.densify(hess_lag(w, [], 0.7, multipliers)))
+        assert np.max(np.abs(ours_g - g)) <= 1e-12 * max(1.0, np.max(np.abs(g)))
+        assert np.max(np.abs(ours_jac - jac)) <= 1e-12 * max(1.0, np.max(np.abs(jac)))
+        assert np.max(np.abs(ours_hess - hess)) <= 1e-12 * max(1.0, np.max(np.abs(hess)))
+        assert np.max(np.abs(hess)) > 0
+
+
 def test_objective_terms_add_up(solved):
     problem, solution = solved
     terms = solution.objective_terms

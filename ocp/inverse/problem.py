@@ -57,6 +57,8 @@ from symmuscle.model import ExternalForce, MechModel, Muscle
 
 from ..settings import SolverSettings
 from .kinematics import PrescribedKinematics
+from ..pointwise import point_functions
+from .derivatives import AffineParts, derivative_functions
 from .mechanics import TENDON_FORCE, MotionMechanics, motion_mechanics
 from .solution import InverseSolution
 
@@ -322,9 +324,9 @@ class _Transcription:
         self.problem = problem
 
     def muscle_function(self) -> ca.Function:
-        """The muscles' laws at one point, as one SX function mapped over the
-        points: ``(a, ft, dft, e, length, speed) -> (da/dt, equilibrium
-        residual, tension)``, each a vector over the muscles."""
+        """The muscles' laws at one point, ``(a, ft, dft, e, length, speed) ->
+        (da/dt, equilibrium residual, tension)`` stacked in one output (each a
+        vector over the muscles), mapped over the points."""
         muscles = self.problem.muscles
         n_m = len(muscles)
         a, ft, dft, e, length, speed = (ca.SX.sym(k, n_m) for k in (
@@ -338,7 +340,71 @@ class _Transcription:
             residuals.append(rows[1])                    # the tendon-force equilibrium
             tensions.append(tension)
         return ca.Function("muscles", [a, ft, dft, e, length, speed],
-                           [ca.vertcat(*rates), ca.vertcat(*residuals), ca.vertcat(*tensions)])
+                           [ca.vertcat(*rates, *residuals, *tensions)])
+
+    def constraints(self, v: dict, laws: ca.MX, mech: MotionMechanics) -> tuple:
+        """``(g, motion)``: the constraints (equilibrium, equations of motion,
+        Hermite-Simpson defects, initial activations) from the variables
+        ``v`` and the muscle laws' outputs ``laws`` at the points (rows
+        da/dt, equilibrium, tension per muscle); ``motion``, the equations of
+        motion's rows."""
+        p = self.problem
+        n_m = len(p.muscles)
+        a, ft, dft, e, u = (v[k] for k in ("activation", TENDON_FORCE, "tendon_force_rate",
+                                           "excitation", "control"))
+        adot, equilibrium, tension = (laws[k * n_m:(k + 1) * n_m, :] for k in range(3))
+        # Equations of motion at every point: required + G tensions + H controls = 0.
+        motion = ca.vec(mech.required.T) + ca.diagcat(*[
+            ca.sparsify(ca.DM(g)) for g in mech.tension_gains]) @ ca.vec(tension)
+        if u.numel():
+            motion = motion + ca.diagcat(*[ca.sparsify(ca.DM(g))
+                                           for g in p.control_gains(mech)]) @ ca.vec(u)
+        # Hermite-Simpson defects of x = (a, ft) with rates (adot, dft).
+        x, xdot = ca.vertcat(a, ft), ca.vertcat(adot, dft)
+        h = (p.final_time - p.initial_time) / p.intervals
+        last = 2 * p.intervals
+        start, middle, end = (ca.Slice(i, last + i - 1, 2) for i in (0, 1, 2))
+        g = ca.vertcat(
+            ca.vec(equilibrium), motion,
+            ca.vec(x[:, middle] - 0.5 * (x[:, start] + x[:, end])
+                   - h / 8 * (xdot[:, start] - xdot[:, end])),
+            ca.vec(x[:, end] - x[:, start] - h / 6 * (
+                xdot[:, start] + 4 * xdot[:, middle] + xdot[:, end])),
+            a[:, 0] - e[:, 0])                           # initial activation = excitation
+        return g, motion
+
+    def variables(self, w, sizes: dict, n_points: int) -> dict:
+        """The variable blocks of ``w`` (SX or MX), each rows x points."""
+        v, offset = {}, 0
+        for name, rows in sizes.items():
+            v[name] = ca.reshape(w[offset:offset + rows * n_points], rows, n_points)
+            offset += rows * n_points
+        return v
+
+    @staticmethod
+    def point_inputs(v: dict, mech: MotionMechanics):
+        """The muscle laws' inputs at the points (one column each)."""
+        return ca.vertcat(v["activation"], v[TENDON_FORCE], v["tendon_force_rate"],
+                          v["excitation"], mech.lengths.T, mech.speeds.T)
+
+    def objective_terms(self, v: dict, n_points: int) -> dict:
+        """The goals (Simpson's rule on the points) of the variables ``v``."""
+        p = self.problem
+        a, e, u = v["activation"], v["excitation"], v["control"]
+        weights = ca.DM(p.quadrature_weights()).T
+        effort = ca.sum1(e ** 2)
+        if u.numel():
+            control_weights = np.array([1.0] * len(p.actuators) +
+                                       [p.reserves_weight] * len(p.reserves))
+            effort = effort + ca.sum1(ca.DM(np.tile(control_weights[:, None], n_points))
+                                      * u ** 2)
+        return {
+            "excitation_effort": ca.sum2(weights * effort),
+            "activation_effort": ca.sum2(weights * ca.sum1(a ** 2))
+            if p.minimize_sum_squared_activations else type(a)(0),
+            "tendon_force_rates": p.tendon_force_rate_weight * ca.sum2(
+                weights * ca.sum1(v["tendon_force_rate"] ** 2)),
+        }
 
     def build(self) -> dict:
         p = self.problem
@@ -348,57 +414,32 @@ class _Transcription:
         n_u = len(controls)
         sizes = {"activation": n_m, TENDON_FORCE: n_m, "tendon_force_rate": n_m,
                  "excitation": n_m, "control": n_u}
-        w = ca.MX.sym("w", sum(sizes.values()) * n_points)
-        v, offset = {}, 0
-        for name, rows in sizes.items():
-            v[name] = ca.reshape(w[offset:offset + rows * n_points], rows, n_points)
-            offset += rows * n_points
-        a, ft, dft, e, u = (v[k] for k in sizes)
-        constraints = []
-        adot, equilibrium, tension = self.muscle_function().map(n_points)(
-            a, ft, dft, e, mech.lengths.T, mech.speeds.T)
-        constraints.append(ca.vec(equilibrium))
-        # Equations of motion at every point: required + G tensions + H controls = 0.
-        control_gains = p.control_gains(mech)
-        motion = ca.vec(mech.required.T) + ca.diagcat(*[
-            ca.sparsify(ca.DM(g)) for g in mech.tension_gains]) @ ca.vec(tension)
-        if n_u:
-            motion = motion + ca.diagcat(*[ca.sparsify(ca.DM(g)) for g in control_gains]) \
-                @ ca.vec(u)
-        constraints.append(motion)
-        # Hermite-Simpson defects of x = (a, ft) with rates (adot, dft).
-        x, xdot = ca.vertcat(a, ft), ca.vertcat(adot, dft)
-        h = (p.final_time - p.initial_time) / p.intervals
-        last = 2 * p.intervals
-        start, middle, end = (ca.Slice(i, last + i - 1, 2) for i in (0, 1, 2))
-        constraints.append(ca.vec(x[:, middle] - 0.5 * (x[:, start] + x[:, end])
-                                  - h / 8 * (xdot[:, start] - xdot[:, end])))
-        constraints.append(ca.vec(x[:, end] - x[:, start] - h / 6 * (
-            xdot[:, start] + 4 * xdot[:, middle] + xdot[:, end])))
-        constraints.append(a[:, 0] - e[:, 0])            # initial activation = excitation
-        weights = ca.DM(p.quadrature_weights()).T
-        control_weights = np.array([1.0] * len(p.actuators) + [p.reserves_weight] *
-                                   len(p.reserves))
-        effort = ca.sum1(e ** 2)
-        if n_u:
-            effort = effort + ca.sum1(ca.DM(np.tile(control_weights[:, None], n_points)) * u ** 2)
-        terms = {
-            "excitation_effort": ca.sum2(weights * effort),
-            "activation_effort": ca.sum2(weights * ca.sum1(a ** 2))
-            if p.minimize_sum_squared_activations else ca.MX(0),
-            "tendon_force_rates": p.tendon_force_rate_weight * ca.sum2(
-                weights * ca.sum1(dft ** 2)),
-        }
-        g = ca.vertcat(*constraints)
+        n_w = sum(sizes.values()) * n_points
+        w = ca.MX.sym("w", n_w)
+        v = self.variables(w, sizes, n_points)
+        laws_function = self.muscle_function()
+        laws = laws_function.map(n_points)(*ca.vertsplit(self.point_inputs(v, mech), n_m))
+        g, motion = self.constraints(v, laws, mech)
+        terms = self.objective_terms(v, n_points)
         nlp = {"x": w, "f": sum(terms.values()), "g": g}
+        # The same NLP in SX with the laws' outputs as symbols: its linear parts.
+        ws = ca.SX.sym("w", n_w)
+        vs = self.variables(ws, sizes, n_points)
+        outputs = ca.SX.sym("laws", laws.sparsity())
+        parts = AffineParts(ws, outputs, self.constraints(vs, outputs, mech)[0],
+                            self.point_inputs(vs, mech),
+                            sum(self.objective_terms(vs, n_points).values()))
+        options = {**p.settings.nlpsol_options(),
+                   **derivative_functions(parts, point_functions(laws_function))}
         solver_blas.ensure_default_threads()
         return {
             "nlp": nlp, "variables": list(sizes), "controls": controls, "mechanics": mech,
             "terms": ca.Function("terms", [w], [ca.vertcat(*terms.values())]),
-            "term_names": list(terms), "tension": ca.Function("tension", [w], [tension]),
+            "term_names": list(terms),
+            "tension": ca.Function("tension", [w], [laws[2 * n_m:, :]]),
             "motion_residual": ca.Function("motion", [w], [motion]),
             "unpack": ca.Function("unpack", [w], list(v.values())),
-            "solver": ca.nlpsol("inverse", "ipopt", nlp, p.settings.nlpsol_options()),
+            "solver": ca.nlpsol("inverse", "ipopt", nlp, options),
             "w0": self._guess(mech, n_points, n_u), "lbg": np.zeros(g.numel()),
             "ubg": np.zeros(g.numel()), **self._bounds(n_points, n_u, controls),
         }
