@@ -11,8 +11,11 @@ process and its peak resident memory.  Moco: the recorded
 ``--moco-python`` (the interpreter of a virtual environment with
 ``opensim``), ``moco_inverse_squat.py --kinematics`` rerun M times in fresh
 processes on the same kinematics table, interleaved with ours.  MocoInverse's ``solve()`` (its wall time) includes
-its model processing and problem set-up, as our "problem + build + solve"
-does.
+its model processing (the reserves) and problem set-up, as our "problem +
+build + solve" does; neither includes reading the ``.osim`` file and making
+its muscles De Groote's (``osim.Model`` and the replacement before Moco's
+timer; ``squat_inverse_model``, timed apart as ``model_s``, for ours, also
+reported added in, ``speedup_including_our_model_read``).
 
 Reported: times, Ipopt iterations, objective and terms, peak memory, the
 ratio of the medians, the relative objective difference, Moco's terms by our
@@ -54,10 +57,12 @@ KINEMATICS = os.path.join(HERE, "results", "moco_inverse_squat_kinematics.sto")
 def solve_once(model_path, kinematics_path):
     """One problem + build + solve in this process."""
     start = time.perf_counter()
-    from ocp.inverse.squat import squat_inverse_problem
+    from ocp.inverse.squat import squat_inverse_model, squat_inverse_problem
 
     imported = time.perf_counter()
-    problem = squat_inverse_problem(model_path, kinematics_path)
+    model = squat_inverse_model(model_path)
+    loaded = time.perf_counter()
+    problem = squat_inverse_problem(model, kinematics_path)
     posed = time.perf_counter()
     problem.build()
     built = time.perf_counter()
@@ -66,9 +71,10 @@ def solve_once(model_path, kinematics_path):
     return {"objective": solution.objective, "objective_terms": solution.objective_terms,
             "iterations": solution.iterations, "status": solution.status,
             "success": solution.success, "motion_residual_nm": solution.motion_residual,
-            "import_s": imported - start, "problem_s": posed - imported,
-            "build_s": built - posed, "solve_s": solved - built,
-            "problem_build_solve_s": solved - imported, "in_process_s": solved - start,
+            "import_s": imported - start, "model_s": loaded - imported,
+            "problem_s": posed - loaded, "build_s": built - posed, "solve_s": solved - built,
+            "problem_build_solve_s": solved - loaded,
+            "model_problem_build_solve_s": solved - imported, "in_process_s": solved - start,
             "solution": {"time": solution.time.tolist(),
                          "series": {k: v.tolist() for k, v in solution.series.items()}}}
 
@@ -204,8 +210,8 @@ def main():
 
     problem = squat_inverse_problem(model_path, kinematics_path)
     check = moco_solution_check(problem, moco[0]["solution"])
-    keys = ("problem_build_solve_s", "problem_s", "build_s", "solve_s", "process_wall_s",
-            "peak_rss_mb")
+    keys = ("problem_build_solve_s", "model_problem_build_solve_s", "model_s", "problem_s",
+            "build_s", "solve_s", "process_wall_s", "peak_rss_mb")
     mine = {"objective": ours[0]["objective"], "objective_terms": ours[0]["objective_terms"],
             "iterations": ours[0]["iterations"], "status": ours[0]["status"],
             **{f"median_{k}": median(ours, k) for k in keys}, "runs": ours}
@@ -220,6 +226,9 @@ def main():
         "symmuscle": mine, "moco": theirs, "moco_from_recorded_result": recorded,
         "speedup_moco_solve_over_symmuscle_problem_build_solve":
             theirs["median_solve_wall_s"] / mine["median_problem_build_solve_s"],
+        "speedup_including_our_model_read":
+            theirs["median_solve_wall_s"] / mine["median_model_problem_build_solve_s"]
+            if mine["median_model_problem_build_solve_s"] else None,
         "objective_relative_difference": mine["objective"] / theirs["objective"] - 1,
         "term_relative_differences": {k: mine["objective_terms"][k] / v - 1
                                       for k, v in theirs["objective_terms"].items()},
@@ -246,7 +255,9 @@ def main():
           f"{s['objective']:.6f}, peak {s['median_peak_rss_mb']:.0f} MB")
     print(f"Moco:      {m['median_solve_wall_s']:.1f} s ({'recorded' if recorded else 'rerun'}),"
           f" {m['iterations']} iterations, objective {m['objective']:.6f}")
-    print(f"speed-up {result['speedup_moco_solve_over_symmuscle_problem_build_solve']:.1f}x; "
+    print(f"speed-up {result['speedup_moco_solve_over_symmuscle_problem_build_solve']:.1f}x "
+          f"({result['speedup_including_our_model_read'] or float('nan'):.1f}x with our model "
+          f"read, {s['median_model_s'] or float('nan'):.2f} s); "
           f"objective {result['objective_relative_difference']:+.2e} (relative); terms "
           + ", ".join(f"{k} {v:+.2e}" for k, v in result["term_relative_differences"].items()))
     print("our motion residual on Moco's solution (N m): " + ", ".join(

@@ -36,18 +36,21 @@ def squat_inverse_model(model_path: str | os.PathLike) -> MechModel:
                                   no_passive_force=NO_PASSIVE_FORCE)
 
 
-def squat_inverse_problem(model_path: str | os.PathLike, kinematics_path: str | os.PathLike,
+def squat_inverse_problem(model: str | os.PathLike | MechModel,
+                          kinematics_path: str | os.PathLike,
                           **options: Any) -> MuscleRedundancyProblem:
     """The example's :class:`MuscleRedundancyProblem` (``options`` override
-    keyword arguments)."""
+    keyword arguments) on ``model``: the path of ``squatToStand_3dof9musc.osim``,
+    or :func:`squat_inverse_model`'s result."""
     arguments = dict(reserves=SETTINGS["reserve_optimal_force"],
                      initial_time=SETTINGS["initial_time"], final_time=SETTINGS["final_time"],
                      mesh_interval=SETTINGS["mesh_interval"], tolerance=SETTINGS["tolerance"],
                      minimize_sum_squared_activations=True, excitation_bounds=(0.0, 1.0),
                      lowpass_cutoff=SETTINGS["lowpass_cutoff"])
     arguments.update(options)
-    return MuscleRedundancyProblem(squat_inverse_model(model_path), kinematics_path,
-                                   **arguments)
+    if not isinstance(model, MechModel):
+        model = squat_inverse_model(model)
+    return MuscleRedundancyProblem(model, kinematics_path, **arguments)
 
 
 def moco_solution_check(problem: MuscleRedundancyProblem, moco_solution: Mapping) -> dict:

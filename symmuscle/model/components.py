@@ -380,10 +380,14 @@ class Springs(ComponentGroup):
                       force_norm=ca.fabs(tension) / spring.force_scaling())
         if is_path(spring) or b.tree.coordinates:
             b.add_outputs(spring, lengthening_speed=ldot)
-            for c in (c for c in b.tree.coordinates if not b.tree.is_dependent(c)):
-                q = b.tree.coordinate_value(c)
-                if ca.depends_on(l, q):
-                    b.outputs[f"{spring.name}.moment_arm.{c.name}"] = moment_arms(l, q)
+            coordinates = [c for c in b.tree.coordinates if not b.tree.is_dependent(c)]
+            if coordinates:
+                q = ca.vertcat(*[b.tree.coordinate_value(c) for c in coordinates])
+                arms = moment_arms(l, q)           # one derivative for every coordinate
+                columns = arms.sparsity().colind()
+                for k, c in enumerate(coordinates):
+                    if columns[k + 1] > columns[k]:             # l depends on q_k
+                        b.outputs[f"{spring.name}.moment_arm.{c.name}"] = arms[:, k]
         if isinstance(spring, Muscle):
             b.add_outputs(spring, excitation=excitation)
             if spring.max_iso_force() is not None:
