@@ -50,6 +50,15 @@ class PointFunctions:
     jacobian: ca.Function
     hessian: ca.Function | None = None
 
+    def hessian_alone(self) -> ca.Function:
+        """``(v, l) -> H`` without the gradient: pruned from an SX Hessian (it
+        costs about as much again); a compiled one is only wrapped."""
+        kind = ca.SX if self.hessian.is_a("SXFunction") else ca.MX
+        v, l = (kind.sym(self.hessian.name_in(i), self.hessian.sparsity_in(i))
+                for i in range(2))
+        return ca.Function("point_hessian_alone", [v, l], [self.hessian(v, l)[0]],
+                           ["v", "multipliers"], ["H"])
+
     def functions(self) -> list[ca.Function]:
         """The functions that exist (for code generation)."""
         return [f for f in (self.jacobian, self.hessian) if f is not None]
@@ -101,7 +110,8 @@ def mapped(function: ca.Function, points: int, threads: int = 1) -> ca.Function:
     return function.map(points, "serial")
 
 
-def block_diagonal(symbols, blocks, sparsity: ca.Sparsity, points: int):
+def block_diagonal(symbols: type, blocks: Symbolic, sparsity: ca.Sparsity,
+                   points: int) -> Symbolic:
     """The block-diagonal matrix of the ``points`` blocks of ``sparsity``
     side by side in ``blocks`` (a mapped call's output)."""
     pattern = ca.kron(ca.Sparsity.diag(points), sparsity)
@@ -187,11 +197,15 @@ class PointwiseDerivatives:
                              [ca.hessian(rest, self.w)[0] + (0 if affine else curvature)])
         V, dV = self._stacked()
         rows = self.point.jacobian.size1_out(1)
-        values, gradients = mapped(self.point.hessian, self.n, self.threads)(
-            V, ca.reshape(lam_residual, rows, self.n))
+        multipliers = ca.reshape(lam_residual, rows, self.n)
+        if affine:
+            values = mapped(self.point.hessian_alone(), self.n, self.threads)(V, multipliers)
+            weights = 0
+        else:
+            values, gradients = mapped(self.point.hessian, self.n, self.threads)(V, multipliers)
+            # blockdiag(J_k)' lambda: the per-point gradients of l' F, stacked as V is
+            weights = ca.vec(gradients)
         blocks = block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
-        # blockdiag(J_k)' lambda: the per-point gradients of l' F, stacked as V is
-        weights = 0 if affine else ca.vec(gradients)
         hess = second(nlp.w, nlp.P, sigma, lam[self.other_rows], weights) + \
             ca.mtimes(dV.T, ca.mtimes(blocks, dV))
         return ca.Function("nlp_hess_l", [nlp.w, nlp.P, sigma, lam], [ca.triu(hess)],

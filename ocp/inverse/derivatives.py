@@ -72,7 +72,7 @@ def derivative_functions(parts: AffineParts, point: PointFunctions) -> dict:
     sigma, lam = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", parts.G_w.size1())
     outputs = point.jacobian.size1_out(0)
     mu = ca.reshape(ca.mtimes(parts.G_y.T, lam), outputs, parts.points)
-    second, _ = mapped(point.hessian, parts.points)(V, mu)
+    second = mapped(point.hessian_alone(), parts.points)(V, mu)
     H = block_diagonal(ca.MX, second, point.hessian.sparsity_out(0), parts.points)
     hess = sigma * parts.d2f + ca.mtimes(parts.dV.T, ca.mtimes(H, parts.dV))
     hess_lag = ca.Function("inverse_hess_lag", [x, p, sigma, lam], [ca.triu(hess)],
