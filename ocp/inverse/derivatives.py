@@ -31,28 +31,27 @@ import casadi as ca
 from ..pointwise import PointFunctions, block_diagonal, mapped
 
 
-def _constant(expression: ca.SX, what: str) -> ca.DM:
-    """The value of an SX ``expression`` that must not depend on any symbol."""
-    if ca.symvar(expression):
-        raise ValueError(f"{what} is not constant: the muscle-redundancy NLP is not "
-                         "linear outside the muscle laws")
-    return ca.evalf(expression)
-
-
 class AffineParts:
     """``G_w``, ``G_y``, ``g0``, ``dV``, ``V0`` and ``d2f`` (module docstring)
-    of an NLP given in SX, in ``w`` and a symbol ``Y`` standing for the point
-    outputs: ``g(w, Y)``, ``V(w)`` (one column per point), ``f(w)``."""
+    of an NLP given in MX, in the symbols ``w`` and ``Y`` (the latter standing
+    for the point outputs): ``g(w, Y)``, ``V(w)`` (one column per point),
+    ``f(w)``.  ``ValueError`` if ``g`` or ``V`` is not affine or ``f`` not
+    quadratic (structurally)."""
 
-    def __init__(self, w: ca.SX, Y: ca.SX, g: ca.SX, V: ca.SX, f: ca.SX):
-        y, stacked = ca.vec(Y), ca.vec(V)
-        self.G_w = _constant(ca.jacobian(g, w), "dg/dw")
-        self.G_y = _constant(ca.jacobian(g, y), "dg/dY")
-        self.dV = _constant(ca.jacobian(stacked, w), "dV/dw")
-        self.d2f = _constant(ca.hessian(f, w)[0], "the objective's Hessian")
-        at_zero = ca.Function("at_zero", [w, y], [g, stacked])
-        g0, V0 = at_zero(ca.DM.zeros(w.sparsity()), ca.DM.zeros(y.sparsity()))
-        self.g0, self.V0 = ca.densify(g0), ca.densify(V0)
+    def __init__(self, w: ca.MX, Y: ca.MX, g: ca.MX, V: ca.MX, f: ca.MX):
+        stacked = ca.vec(V)
+        derivatives = {"dg/dw": ca.jacobian(g, w), "dg/dY": ca.jacobian(g, ca.vec(Y)),
+                       "dV/dw": ca.jacobian(stacked, w),
+                       "the objective's Hessian": ca.hessian(f, w)[0]}
+        for what, value in derivatives.items():
+            if ca.depends_on(value, w) or ca.depends_on(value, Y):
+                raise ValueError(f"{what} is not constant: the muscle-redundancy NLP is not "
+                                 "linear outside the muscle laws")
+        numbers = ca.Function("affine_parts", [w, Y],
+                              [*derivatives.values(), g, stacked])(
+            ca.DM.zeros(w.sparsity()), ca.DM.zeros(Y.sparsity()))
+        self.G_w, self.G_y, self.dV, self.d2f = numbers[:4]
+        self.g0, self.V0 = ca.densify(numbers[4]), ca.densify(numbers[5])
         self.points = V.size2()
         self.rows = V.size1()
 

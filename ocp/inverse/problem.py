@@ -422,13 +422,10 @@ class _Transcription:
         g, motion = self.constraints(v, laws, mech)
         terms = self.objective_terms(v, n_points)
         nlp = {"x": w, "f": sum(terms.values()), "g": g}
-        # The same NLP in SX with the laws' outputs as symbols: its linear parts.
-        ws = ca.SX.sym("w", n_w)
-        vs = self.variables(ws, sizes, n_points)
-        outputs = ca.SX.sym("laws", laws.sparsity())
-        parts = AffineParts(ws, outputs, self.constraints(vs, outputs, mech)[0],
-                            self.point_inputs(vs, mech),
-                            sum(self.objective_terms(vs, n_points).values()))
+        # The same NLP with the laws' outputs as symbols: its linear parts.
+        outputs = ca.MX.sym("laws", laws.sparsity())
+        parts = AffineParts(w, outputs, self.constraints(v, outputs, mech)[0],
+                            self.point_inputs(v, mech), nlp["f"])
         options = {**p.settings.nlpsol_options(),
                    **derivative_functions(parts, point_functions(laws_function))}
         solver_blas.ensure_default_threads()
