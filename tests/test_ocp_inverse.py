@@ -258,6 +258,8 @@ def test_bad_input_names_the_parameter(tmp_path):
         MuscleRedundancyProblem(model, full, reserves={"knee": 1.0})
     with pytest.raises(ValueError, match="mesh_interval"):
         MuscleRedundancyProblem(model, full, mesh_interval=0)
+    with pytest.raises(ValueError, match="barrier_update must be one of"):
+        MuscleRedundancyProblem(model, full, barrier_update="fast")
     rigid = arm_model()
     rigid.axial_springs()[0].material.tendon_force_state = False
     with pytest.raises(ValueError, match="BIClong"):
