@@ -267,6 +267,13 @@ def _check_broadcast(arrays, names):
                          + " cannot be broadcast together") from None
 
 
+def _is_scalar(value: Any) -> bool:
+    """A 1x1 CasADi matrix or a Python / NumPy number."""
+    if isinstance(value, (ca.SX, ca.MX, ca.DM)):
+        return value.shape == (1, 1)
+    return np.ndim(value) == 0
+
+
 class Law:
     """A law written once with CasADi operations, callable on numbers or symbols.
 
@@ -313,7 +320,14 @@ class Law:
 
     def __call__(self, *args, **kwargs):
         values = self._bind(args, kwargs)
-        if symbol_type(values) is not None:
+        kind = symbol_type(values)
+        if kind is ca.SX and all(_is_scalar(v) for v in values):
+            # the cached function's expression copied onto the arguments: the
+            # same expression as building it on them, without Python's cost
+            # per operation (laws are called many times on a large model)
+            results = self.function().call([ca.SX(v) for v in values])
+            return results[0] if len(results) == 1 else tuple(results)
+        if kind is not None:
             return self.build(*values)
         results = evaluate_numeric(self.function(), values, self.names)
         return results[0] if len(results) == 1 else tuple(results)

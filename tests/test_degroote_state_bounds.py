@@ -53,15 +53,15 @@ def test_the_model_dae_carries_them_as_defaults():
 def test_an_optimum_inside_the_bounds_is_unchanged():
     """The 3-muscle De Groote star on 10 intervals (optimum 3.2122e-5, its
     tendon forces above -0.19): the same optimum with the default bounds as
-    with the state unbounded."""
-    solutions = []
-    for bounded in (True, False):
-        problem = circle_problem(3, 10, muscle="degroote")
-        if not bounded:
-            for name in STATES:
-                problem.set_bounds(name, None, None)
-        solutions.append(problem.solve(quiet=True, tolerance=1e-8))
-    bounded, free = solutions
+    with the state unbounded.  The unbounded problem starts from the bounded
+    optimum: from the default guess its iterates can step below the tendon
+    curve's inverse (ft < -0.2, NaN residuals; why the bounds exist), and
+    whether they do depends on rounding."""
+    bounded = circle_problem(3, 10, muscle="degroote").solve(quiet=True, tolerance=1e-8)
+    problem = circle_problem(3, 10, muscle="degroote")
+    for name in STATES:
+        problem.set_bounds(name, None, None)
+    free = problem.solve(initial_guess=bounded, quiet=True, tolerance=1e-8)
     assert bounded.success and free.success
     assert free.objective == pytest.approx(3.2122e-5, rel=1e-4)
     # to the optimality tolerance: 1e-8 on the gradient of the objective
