@@ -41,7 +41,7 @@ hand-written one reads its own ``u0``, ``p0`` and ``x0``.
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -196,6 +196,7 @@ class ImplicitDAE:
         #: scalar entry name -> (output name, index)
         self._output_entries = {entry: (key, i) for key, value in self.outputs.items()
                                 for i, entry in enumerate(entry_names(key, value.numel()))}
+        self._complete_x0 = None
         self.x0 = _vector(x0, self.nx, "x0")
         self.z0 = _vector(z0, self.nz, "z0")
         self._u0 = _vector(u0, self.nu, "u0")
@@ -207,6 +208,27 @@ class ImplicitDAE:
         self.joint_reactions = {k: _column(v) for k, v in (joint_reactions or {}).items()}
         self._readers, self._writers = list(readers), list(writers)
         self._functions = {}
+
+    @property
+    def x0(self) -> np.ndarray:
+        """The initial (or guessed) state; a model's DAE computes the internal
+        states its components do not store (muscle lengths in equilibrium,
+        ...) when it is first read (:meth:`complete_x0_on_first_read`)."""
+        if self._complete_x0 is not None:
+            complete, self._complete_x0 = self._complete_x0, None
+            complete(self._x0)
+        return self._x0
+
+    @x0.setter
+    def x0(self, value: ArrayLike) -> None:
+        self._complete_x0 = None
+        self._x0 = _vector(value, self.nx, "x0")
+
+    def complete_x0_on_first_read(self, complete: Callable[[np.ndarray], None]) -> None:
+        """Defer ``complete(x0)`` (it fills entries of ``x0`` in place) until
+        ``x0`` is first read: a DAE used without its initial state (e.g.
+        evaluated along a prescribed motion) does not pay for it."""
+        self._complete_x0 = complete
 
     def __repr__(self):
         return (f"ImplicitDAE({self.name!r}, {self.nx} states, {self.nz} algebraics, "

@@ -185,3 +185,31 @@ def test_a_hand_written_dae_of_the_same_expressions_has_the_same_residual():
     np.testing.assert_array_equal(hand.read_parameters(), dae.read_parameters())
     with pytest.raises(ValueError, match="not built from a model"):
         hand.write_state(dae.x0)
+
+
+def test_initial_internal_states_are_computed_when_x0_is_first_read(monkeypatch):
+    """A model's DAE defers the equilibrium solves of its internal states to
+    the first read of ``x0`` (a DAE evaluated along a prescribed motion never
+    needs them); the value read is the eagerly computed one's."""
+    import symmuscle.model.components as components
+
+    calls = []
+    original = components.initial_internal_states
+
+    def counted(*args, **kwargs):
+        calls.append(args[0].name)
+        return original(*args, **kwargs)
+
+    reference = build_equilibrium_muscle_demo().dae()
+    expected = np.array(reference.x0)
+    monkeypatch.setattr(components, "initial_internal_states", counted)
+    dae = build_equilibrium_muscle_demo().dae()
+    assert calls == []
+    x0 = np.array(dae.x0)
+    assert len(calls) >= 1
+    assert np.array_equal(x0, expected)
+    count = len(calls)
+    dae.x0                                   # computed once
+    assert len(calls) == count
+    dae.x0 = np.zeros(dae.nx)                # a value set is kept as it is
+    assert np.array_equal(dae.x0, np.zeros(dae.nx))

@@ -302,7 +302,8 @@ class _Builder:
             projection=self.projection(), constraint_forces=self.constraint_forces,
             joint_reactions=self.reactions, readers=self.readers, writers=self.writers)
         dae.x0 = dae.read_state()           # the values the components store, then
-        self._each("initial_state", dae, dae.x0)     # the ones they compute
+        dae.complete_x0_on_first_read(      # the ones they compute, when first read
+            lambda x0: self._each("initial_state", dae, x0))
         return dae
 
     def substitute_coordinates(self, residual):
