@@ -659,7 +659,8 @@ class OptimalControlProblem:
         checked there.  Other ``solver`` names go to ``casadi.nlpsol`` with the
         NLP as it is.
         ``barrier_update`` is Ipopt's barrier strategy: 'adaptive' (default),
-        'probing' or 'monotone' (:data:`~ocp.settings.BARRIER_UPDATES`).
+        'probing', 'monotone' or 'predictor-corrector'
+        (:data:`~ocp.settings.BARRIER_UPDATES`).
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,

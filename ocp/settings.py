@@ -39,6 +39,9 @@ BARRIER_UPDATES = {
     "adaptive": {"mu_strategy": "adaptive"},                          # quality function
     "probing": {"mu_strategy": "adaptive", "mu_oracle": "probing"},   # Mehrotra's probing
     "monotone": {"mu_strategy": "monotone"},                          # Fiacco-McCormick
+    # probing, and each step corrected by Mehrotra's second-order step
+    "predictor-corrector": {"mu_strategy": "adaptive", "mu_oracle": "probing",
+                            "corrector_type": "affine"},
 }
 
 
@@ -75,11 +78,14 @@ class SolverSettings:
     * ``barrier_update``: how Ipopt updates its barrier parameter, one of
       :data:`BARRIER_UPDATES`: 'adaptive' (default; the next value chosen by
       minimizing a quality function of the KKT error), 'probing' (adaptive,
-      chosen by Mehrotra's probing heuristic from an affine-scaling step) or
+      chosen by Mehrotra's probing heuristic from an affine-scaling step),
+      'predictor-corrector' (probing, each step corrected by the affine
+      step's second-order term, Ipopt's ``corrector_type='affine'``) or
       'monotone' (decreased only, from ``mu_init``).  On the many-muscle star
       'adaptive' sometimes raises the barrier near convergence and a huge
       step throws the iterate far off (hundreds of iterations to recover);
-      'probing' did not (README, "Many muscles");
+      'probing' did not, and 'predictor-corrector' took fewer iterations
+      still (README, "Many muscles");
     * ``objective_scaling``: Ipopt's ``obj_scaling_factor``.  A transcribed
       problem passes its number of mesh intervals N: every per-point entry of
       the Lagrangian gradient carries a quadrature weight h ~ T/N, so an

@@ -171,7 +171,7 @@ def test_moco_radau_degree_and_unknown_spellings():
 @pytest.mark.parametrize("value", ["quality-function", "Probing", None, 1, ["probing"]])
 def test_bad_barrier_updates_are_refused(value):
     with pytest.raises(ValueError, match=r"barrier_update must be one of \('adaptive', "
-                                         r"'probing', 'monotone'\)"):
+                                         r"'probing', 'monotone', 'predictor-corrector'\)"):
         SolverSettings(barrier_update=value)
     with pytest.raises(ValueError, match="barrier_update must be one of"):
         effort_problem().solve(quiet=True, barrier_update=value)
@@ -179,18 +179,22 @@ def test_bad_barrier_updates_are_refused(value):
 
 def test_barrier_updates_are_ipopts_options():
     options = {name: SolverSettings(barrier_update=name).nlpsol_options()["ipopt"]
-               for name in ("adaptive", "probing", "monotone")}
+               for name in ("adaptive", "probing", "monotone", "predictor-corrector")}
     assert options["adaptive"]["mu_strategy"] == "adaptive"
     assert "mu_oracle" not in options["adaptive"]              # Ipopt's quality function
     assert (options["probing"]["mu_strategy"], options["probing"]["mu_oracle"]) == \
         ("adaptive", "probing")
     assert options["monotone"]["mu_strategy"] == "monotone"
+    corrected = options["predictor-corrector"]
+    assert (corrected["mu_strategy"], corrected["mu_oracle"], corrected["corrector_type"]) == \
+        ("adaptive", "probing", "affine")
+    assert "corrector_type" not in options["probing"]
     explicit = SolverSettings(barrier_update="probing",
                               options={"ipopt": {"mu_oracle": "loqo"}}).nlpsol_options()
     assert explicit["ipopt"]["mu_oracle"] == "loqo"            # options still win
 
 
-@pytest.mark.parametrize("barrier_update", ["probing", "monotone"])
+@pytest.mark.parametrize("barrier_update", ["probing", "monotone", "predictor-corrector"])
 def test_every_barrier_update_reaches_the_hanging_muscle_optimum(barrier_update):
     """Moco's hanging muscle (0.06619170 s at tolerance 1e-8, README) from
     each barrier strategy; the solver is rebuilt for the new options."""

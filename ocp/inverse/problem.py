@@ -121,9 +121,10 @@ class MuscleRedundancyProblem:
     * ``mesh_interval`` (s), ``tolerance``, ``constraint_tolerance`` (default:
       ``tolerance``), ``max_iterations``, ``quiet`` (Ipopt's output);
     * ``barrier_update``: Ipopt's barrier strategy
-      (:data:`ocp.settings.BARRIER_UPDATES`), by default ``"probing"``: on
-      the MocoInverse squat it stops at the optimum already at tolerance
-      1e-4 (36 iterations), where ``"adaptive"`` stops 0.7 % above it (32);
+      (:data:`ocp.settings.BARRIER_UPDATES`), by default
+      ``"predictor-corrector"``: on the MocoInverse squat it stops at the
+      optimum already at tolerance 1e-4 (26 iterations; ``"probing"`` 36),
+      where ``"adaptive"`` stops 0.7 % above it (32);
     * ``minimize_sum_squared_activations``, ``reserves_weight``,
       ``tendon_force_rate_weight``: the goals;
     * ``excitation_bounds``: ``(low, high)`` for every muscle (default: the
@@ -145,7 +146,7 @@ class MuscleRedundancyProblem:
                  excitation_bounds: tuple[float, float] | None = None,
                  lowpass_cutoff: float | None = None, quiet: bool = True,
                  external_loads: str | os.PathLike | Iterable[ExternalForce] | None = None,
-                 barrier_update: str = "probing"):
+                 barrier_update: str = "predictor-corrector"):
         self.model = model
         self.mesh_interval = _finite(mesh_interval, "mesh_interval", 0.0, low_open=True)
         self.reserves_weight = _finite(reserves_weight, "reserves_weight", 0.0)
