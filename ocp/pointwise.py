@@ -51,8 +51,10 @@ class PointFunctions:
     hessian: ca.Function | None = None
 
     def hessian_alone(self) -> ca.Function:
-        """``(v, l) -> H`` without the gradient: pruned from an SX Hessian (it
-        costs about as much again); a compiled one is only wrapped."""
+        """``(v, l) -> H`` without the gradient, pruned from an SX Hessian; a
+        compiled one is only wrapped.  Worth its build where the gradient is
+        a large part of the work: the muscle laws alone (a third of it,
+        :mod:`ocp.inverse.derivatives`), not a model residual (1-2 %)."""
         kind = ca.SX if self.hessian.is_a("SXFunction") else ca.MX
         v, l = (kind.sym(self.hessian.name_in(i), self.hessian.sparsity_in(i))
                 for i in range(2))
@@ -197,15 +199,11 @@ class PointwiseDerivatives:
                              [ca.hessian(rest, self.w)[0] + (0 if affine else curvature)])
         V, dV = self._stacked()
         rows = self.point.jacobian.size1_out(1)
-        multipliers = ca.reshape(lam_residual, rows, self.n)
-        if affine:
-            values = mapped(self.point.hessian_alone(), self.n, self.threads)(V, multipliers)
-            weights = 0
-        else:
-            values, gradients = mapped(self.point.hessian, self.n, self.threads)(V, multipliers)
-            # blockdiag(J_k)' lambda: the per-point gradients of l' F, stacked as V is
-            weights = ca.vec(gradients)
+        values, gradients = mapped(self.point.hessian, self.n, self.threads)(
+            V, ca.reshape(lam_residual, rows, self.n))
         blocks = block_diagonal(kind, values, self.point.hessian.sparsity_out(0), self.n)
+        # blockdiag(J_k)' lambda: the per-point gradients of l' F, stacked as V is
+        weights = 0 if affine else ca.vec(gradients)
         hess = second(nlp.w, nlp.P, sigma, lam[self.other_rows], weights) + \
             ca.mtimes(dV.T, ca.mtimes(blocks, dV))
         return ca.Function("nlp_hess_l", [nlp.w, nlp.P, sigma, lam], [ca.triu(hess)],
