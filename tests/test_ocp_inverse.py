@@ -266,3 +266,26 @@ def test_bad_input_names_the_parameter(tmp_path):
         MuscleRedundancyProblem(rigid, full)
     with pytest.raises(ValueError, match="cutoff"):
         lowpass_filter([0, 1, 2, 3], [1, 2, 3, 4], -6.0)
+
+
+def test_affine_parts_refuse_a_nonlinear_nlp():
+    """The assembled derivatives assume linearity outside the muscle laws; a
+    nonlinear constraint or stacking is refused, naming which part."""
+    import casadi as ca
+
+    from ocp.inverse.derivatives import AffineParts
+
+    w, Y = ca.MX.sym("w", 3), ca.MX.sym("Y", 2, 1)
+    linear = AffineParts(w, Y, ca.vertcat(w[0] + 2 * Y[0], w[1] - Y[1]),
+                         ca.vertcat(w[2], 1.0), ca.sumsqr(w))
+    assert np.array_equal(np.asarray(ca.densify(linear.G_y)), [[2, 0], [0, -1]])
+    assert np.array_equal(np.asarray(linear.V0).ravel(), [0, 1])
+    assert np.array_equal(np.asarray(ca.densify(linear.d2f)), 2 * np.eye(3))
+    with pytest.raises(ValueError, match="dg/dw is not constant"):
+        AffineParts(w, Y, ca.vertcat(w[0] ** 2, Y[1]), ca.vertcat(w[2], 1.0), ca.sumsqr(w))
+    with pytest.raises(ValueError, match="dg/dY is not constant"):
+        AffineParts(w, Y, ca.vertcat(w[0], Y[1] ** 2), ca.vertcat(w[2], 1.0), ca.sumsqr(w))
+    with pytest.raises(ValueError, match="dV/dw is not constant"):
+        AffineParts(w, Y, ca.vertcat(w[0], Y[1]), ca.vertcat(ca.sin(w[2]), 1.0), ca.sumsqr(w))
+    with pytest.raises(ValueError, match="objective's Hessian is not constant"):
+        AffineParts(w, Y, ca.vertcat(w[0], Y[1]), ca.vertcat(w[2], 1.0), ca.sum1(w ** 3))
