@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from .paths import MultiPointSpring
+from .paths import MultiPointSpring, moment_arms as path_moment_arms
 
 if TYPE_CHECKING:
     from .mech_model import MechModel
@@ -51,7 +51,7 @@ def _path_kinematics(model: MechModel):
 
 def _length_function(builder, q, paths, moment_arms=False) -> ca.Function:
     lengths = ca.vertcat(*(ca.SX(s.path_length(builder)) for s in paths))
-    outputs = [lengths] + ([-ca.jacobian(lengths, q)] if moment_arms else [])
+    outputs = [lengths] + ([path_moment_arms(lengths, q)] if moment_arms else [])
     return ca.Function("path_lengths", [q], outputs, ["q"],
                        ["lengths", "moment_arms"][:len(outputs)])
 
