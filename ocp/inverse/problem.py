@@ -55,10 +55,10 @@ import numpy as np
 from symmuscle import solver_blas
 from symmuscle.model import ExternalForce, MechModel, Muscle
 
-from ..settings import SolverSettings
-from .kinematics import PrescribedKinematics
 from ..pointwise import point_functions
+from ..settings import SolverSettings
 from .derivatives import AffineParts, derivative_functions
+from .kinematics import PrescribedKinematics
 from .mechanics import TENDON_FORCE, MotionMechanics, motion_mechanics
 from .solution import InverseSolution
 
@@ -380,7 +380,7 @@ class _Transcription:
         return g, motion
 
     def variables(self, w, sizes: dict, n_points: int) -> dict:
-        """The variable blocks of ``w`` (SX or MX), each rows x points."""
+        """The variable blocks of ``w``, each rows x points."""
         v, offset = {}, 0
         for name, rows in sizes.items():
             v[name] = ca.reshape(w[offset:offset + rows * n_points], rows, n_points)
@@ -424,14 +424,14 @@ class _Transcription:
         w = ca.MX.sym("w", n_w)
         v = self.variables(w, sizes, n_points)
         laws_function = self.muscle_function()
-        laws = laws_function.map(n_points)(*ca.vertsplit(self.point_inputs(v, mech), n_m))
+        inputs = self.point_inputs(v, mech)
+        laws = laws_function.map(n_points)(*ca.vertsplit(inputs, n_m))
         g, motion = self.constraints(v, laws, mech)
         terms = self.objective_terms(v, n_points)
         nlp = {"x": w, "f": sum(terms.values()), "g": g}
         # The same NLP with the laws' outputs as symbols: its linear parts.
         outputs = ca.MX.sym("laws", laws.sparsity())
-        parts = AffineParts(w, outputs, self.constraints(v, outputs, mech)[0],
-                            self.point_inputs(v, mech), nlp["f"])
+        parts = AffineParts(w, outputs, self.constraints(v, outputs, mech)[0], inputs, nlp["f"])
         options = {**p.settings.nlpsol_options(),
                    **derivative_functions(parts, point_functions(laws_function))}
         solver_blas.ensure_default_threads()
