@@ -278,9 +278,12 @@ class Law:
     """A law written once with CasADi operations, callable on numbers or symbols.
 
     ``build`` takes scalar arguments and returns one expression or a tuple of
-    them.  Called with any CasADi SX/MX argument, the law is built directly on
-    the arguments; called with numbers (floats, NumPy arrays, DM), it runs a
-    cached ``casadi.Function`` of the same expression elementwise.
+    them.  Called with SX scalars (and numbers), the cached
+    ``casadi.Function`` of the law's expression is copied onto them (the
+    same expression, without Python's cost per operation); with SX vectors
+    or any MX argument, the law is built directly on the arguments; called
+    with numbers (floats, NumPy arrays, DM), it runs the cached function
+    elementwise.
     """
 
     def __init__(self, build: Callable, names: Sequence[str], defaults=(),
@@ -322,9 +325,7 @@ class Law:
         values = self._bind(args, kwargs)
         kind = symbol_type(values)
         if kind is ca.SX and all(_is_scalar(v) for v in values):
-            # the cached function's expression copied onto the arguments: the
-            # same expression as building it on them, without Python's cost
-            # per operation (laws are called many times on a large model)
+            # a large model calls each law many times (class docstring)
             results = self.function().call([ca.SX(v) for v in values])
             return results[0] if len(results) == 1 else tuple(results)
         if kind is not None:
