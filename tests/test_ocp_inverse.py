@@ -145,6 +145,14 @@ def test_assembled_derivatives_are_casadis_of_the_nlp(solved):
         assert np.max(np.abs(hess)) > 0
 
 
+def test_default_barrier_update_converges_in_few_iterations(solved):
+    """README: the predictor-corrector barrier update solves this arm in 19
+    iterations (probing 33, adaptive 28-31); held within a factor of 3."""
+    problem, solution = solved
+    assert problem.settings.barrier_update == "predictor-corrector"
+    assert solution.success and solution.iterations <= 60
+
+
 def test_objective_terms_add_up(solved):
     problem, solution = solved
     terms = solution.objective_terms
