@@ -10,6 +10,7 @@ import pytest
 
 from ocp.inverse import (MuscleRedundancyProblem, PrescribedKinematics, QuinticSpline,
                          lowpass_filter, reserve_name)
+from ocp.inverse.problem import DEFAULT_IPOPT_OPTIONS
 from symmuscle.opensim_io import read_osim_model, write_storage
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
@@ -153,6 +154,26 @@ def test_default_barrier_update_converges_in_few_iterations(solved):
     assert solution.success and solution.iterations <= 60
 
 
+def test_mumps_without_permuting_scaling_by_default_and_overridable(solved, tmp_path):
+    """The default Ipopt options (DEFAULT_IPOPT_OPTIONS) switch MUMPS's
+    permuting scaling off; the caller's options win and are kept; solved
+    with MUMPS's automatic choice instead, the arm reaches the same optimum."""
+    problem, solution = solved
+    ipopt = problem.settings.nlpsol_options()["ipopt"]
+    assert ipopt["mumps_permuting_scaling"] == 0 == DEFAULT_IPOPT_OPTIONS[
+        "mumps_permuting_scaling"]
+    path = motion_table(tmp_path / "motion.sto")
+    automatic = MuscleRedundancyProblem(
+        arm_model(), path, reserves=1.0, mesh_interval=0.05, tolerance=1e-6,
+        minimize_sum_squared_activations=True,
+        options={"ipopt": {"mumps_permuting_scaling": 7, "mumps_pivtol": 1e-5}})
+    ipopt = automatic.settings.nlpsol_options()["ipopt"]
+    assert ipopt["mumps_permuting_scaling"] == 7 and ipopt["mumps_pivtol"] == 1e-5
+    other = automatic.solve()
+    assert other.success, other.status
+    assert abs(other.objective - solution.objective) <= 1e-7 * solution.objective
+
+
 def test_objective_terms_add_up(solved):
     problem, solution = solved
     terms = solution.objective_terms
@@ -268,6 +289,10 @@ def test_bad_input_names_the_parameter(tmp_path):
         MuscleRedundancyProblem(model, full, mesh_interval=0)
     with pytest.raises(ValueError, match="barrier_update must be one of"):
         MuscleRedundancyProblem(model, full, barrier_update="fast")
+    with pytest.raises(ValueError, match="options must be a mapping"):
+        MuscleRedundancyProblem(model, full, options="mumps_permuting_scaling=0")
+    with pytest.raises(ValueError, match=r"options\['ipopt'\] must be a mapping"):
+        MuscleRedundancyProblem(model, full, options={"ipopt": 0})
     rigid = arm_model()
     rigid.axial_springs()[0].material.tendon_force_state = False
     with pytest.raises(ValueError, match="BIClong"):

@@ -67,6 +67,14 @@ TENDON_FORCE_BOUNDS = (0.0, 5.0)
 TENDON_FORCE_RATE_BOUNDS = (-1000.0, 1000.0)
 #: Moco's weight of the squared implicit auxiliary derivatives.
 TENDON_FORCE_RATE_WEIGHT = 0.01
+#: Ipopt options of every solve, under the caller's ``options``: MUMPS
+#: without its permuting scaling (a weighted matching).  With it, MUMPS
+#: orders the graph of the matched pivot pairs, which fills these KKT
+#: matrices more; without it the same iterates cost less as muscles are
+#: added: the same iterations and optima, solves 3.1x faster on Rajagopal2016
+#: (80 muscles), 2x on Gait10dof18musc walking (18), equal on the MocoInverse
+#: squat (9) (README, "Muscle redundancy").
+DEFAULT_IPOPT_OPTIONS = {"mumps_permuting_scaling": 0}
 
 
 def _finite(value, name, low=-math.inf, low_open=False):
@@ -79,6 +87,20 @@ def _finite(value, name, low=-math.inf, low_open=False):
         interval = f"({low}, inf)" if low_open else f"[{low}, inf)"
         raise ValueError(f"{name} must be in {interval}, got {value!r}")
     return number
+
+
+def _solver_options(options):
+    """``nlpsol`` options: :data:`DEFAULT_IPOPT_OPTIONS` in ``options['ipopt']``
+    unless ``options`` sets them (a mapping, or None)."""
+    if options is None:
+        options = {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be a mapping of nlpsol options such as "
+                         f"{{'ipopt': {{'mumps_permuting_scaling': 7}}}}, got {options!r}")
+    ipopt = options.get("ipopt", {})
+    if not isinstance(ipopt, Mapping):
+        raise ValueError(f"options['ipopt'] must be a mapping of Ipopt options, got {ipopt!r}")
+    return {**options, "ipopt": {**DEFAULT_IPOPT_OPTIONS, **ipopt}}
 
 
 def add_external_loads(model: MechModel,
@@ -125,6 +147,9 @@ class MuscleRedundancyProblem:
       ``"predictor-corrector"``: on the MocoInverse squat it stops at the
       optimum already at tolerance 1e-4 (26 iterations; ``"probing"`` 36),
       where ``"adaptive"`` stops 0.7 % above it (32);
+    * ``options``: ``nlpsol`` options merged over the ones derived here (a
+      nested ``{'ipopt': {...}}`` updates Ipopt's, which start from
+      :data:`DEFAULT_IPOPT_OPTIONS`);
     * ``minimize_sum_squared_activations``, ``reserves_weight``,
       ``tendon_force_rate_weight``: the goals;
     * ``excitation_bounds``: ``(low, high)`` for every muscle (default: the
@@ -146,7 +171,8 @@ class MuscleRedundancyProblem:
                  excitation_bounds: tuple[float, float] | None = None,
                  lowpass_cutoff: float | None = None, quiet: bool = True,
                  external_loads: str | os.PathLike | Iterable[ExternalForce] | None = None,
-                 barrier_update: str = "predictor-corrector"):
+                 barrier_update: str = "predictor-corrector",
+                 options: Mapping | None = None):
         self.model = model
         self.mesh_interval = _finite(mesh_interval, "mesh_interval", 0.0, low_open=True)
         self.reserves_weight = _finite(reserves_weight, "reserves_weight", 0.0)
@@ -156,7 +182,8 @@ class MuscleRedundancyProblem:
         self.settings = SolverSettings(
             tolerance=tolerance, max_iterations=max_iterations, quiet=quiet,
             constraint_tolerance=tolerance if constraint_tolerance is None
-            else constraint_tolerance, barrier_update=barrier_update)
+            else constraint_tolerance, barrier_update=barrier_update,
+            options=_solver_options(options))
         self.muscles = self._muscles(model)
         added = [] if external_loads is None else add_external_loads(model, external_loads)
         try:
