@@ -5,10 +5,10 @@ MUMPS's permuting scaling off (the problem's default,
 choice (Ipopt's default, ``mumps_permuting_scaling=7``), alternating, in
 one process.
 
-The model files are not part of this repository (opensim-models:
-``Models/RajagopalModel/Rajagopal2016.osim``,
-``Models/Gait10dof18musc/gait10dof18musc.osim``,
-``Pipelines/SquatToStand/squatToStand_3dof9musc.osim`` or the like)::
+The model files are not part of this repository: opensim-models'
+``Models/Rajagopal/Rajagopal2016.osim`` and
+``Models/Gait10dof18musc/gait10dof18musc.osim``, and opensim-core's Moco
+example ``exampleSquatToStand/squatToStand_3dof9musc.osim``::
 
     python benchmarks/bench_inverse_many_muscles.py MODEL [MODEL ...] --repeat 3
 
@@ -44,7 +44,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from bench_inverse_walking import SETTINGS, walking_model  # noqa: E402
-from common import write_json  # noqa: E402
+from common import machine, write_json  # noqa: E402
 
 from ocp.inverse import MuscleRedundancyProblem, PrescribedKinematics  # noqa: E402
 
@@ -99,6 +99,7 @@ def solve_once(model_path, options):
 
 
 def main():
+    load_start = os.getloadavg()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", nargs="+", help="OpenSim model files")
     parser.add_argument("--repeat", type=int, default=3)
@@ -136,7 +137,7 @@ def main():
                           "settings": {**SETTINGS, "duration": DURATION, "samples": SAMPLES,
                                        "pelvis_reserve": PELVIS_RESERVE,
                                        "other_reserve": OTHER_RESERVE},
-                          "machine": f"{os.cpu_count()} CPUs", "rows": rows})
+                          "machine": machine(load_start), "rows": rows})
 
 
 if __name__ == "__main__":

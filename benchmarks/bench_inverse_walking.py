@@ -53,7 +53,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
-from common import write_json  # noqa: E402
+from common import machine, write_json  # noqa: E402
 
 from ocp.inverse import MuscleRedundancyProblem, PrescribedKinematics, reserve_name  # noqa: E402
 from ocp.inverse.models import degroote_inverse_model  # noqa: E402
@@ -146,6 +146,7 @@ def run_moco(python, model_path, kinematics_path, loads_path, reserves, no_loads
 
 
 def main():
+    load_start = os.getloadavg()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("model", help="gait10dof18musc.osim")
     parser.add_argument("ik", help="subject01_walk_IK.mot")
@@ -189,7 +190,7 @@ def main():
         "files": [os.path.basename(p) for p in paths], "settings": SETTINGS,
         "residuals_and_reserves": reserves_of(walking_model(model_path)),
         "kinematics_times_moved_s": moved,
-        "machine": f"{os.cpu_count()} CPUs, shared with other jobs (loaded)",
+        "machine": machine(load_start),
         "with_loads": {"median_problem_build_solve_s": statistics.median(times),
                        "runs": runs},
         "without_loads": unloaded, "moco": moco or None,
