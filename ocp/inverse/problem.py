@@ -71,9 +71,10 @@ TENDON_FORCE_RATE_WEIGHT = 0.01
 #: without its permuting scaling (a weighted matching).  With it, MUMPS
 #: orders the graph of the matched pivot pairs, which fills these KKT
 #: matrices more; without it the same iterates cost less as muscles are
-#: added: the same iterations and optima, solves 3.1x faster on Rajagopal2016
-#: (80 muscles), 2x on Gait10dof18musc walking (18), equal on the MocoInverse
-#: squat (9) (README, "Muscle redundancy").
+#: added: the same iterations and optima, solves 8.6x faster on Rajagopal2016
+#: (80 muscles), 2.1x on Gait10dof18musc (18), equal on the MocoInverse
+#: squat (9) (``benchmarks/bench_inverse_many_muscles.py``; README, "Muscle
+#: redundancy with prescribed kinematics").
 DEFAULT_IPOPT_OPTIONS = {"mumps_permuting_scaling": 0}
 
 
