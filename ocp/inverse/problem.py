@@ -454,12 +454,14 @@ class _Transcription:
         laws_function = self.muscle_function()
         inputs = self.point_inputs(v, mech)
         laws = laws_function.map(n_points)(*ca.vertsplit(inputs, n_m))
-        g, motion = self.constraints(v, laws, mech)
+        # The constraints in the laws' outputs as symbols give the linear
+        # parts; the NLP's have the laws' values substituted.
+        outputs = ca.MX.sym("laws", laws.sparsity())
+        g_linear, motion_linear = self.constraints(v, outputs, mech)
+        g, motion = ca.graph_substitute([g_linear, motion_linear], [outputs], [laws])
         terms = self.objective_terms(v, n_points)
         nlp = {"x": w, "f": sum(terms.values()), "g": g}
-        # The same NLP with the laws' outputs as symbols: its linear parts.
-        outputs = ca.MX.sym("laws", laws.sparsity())
-        parts = AffineParts(w, outputs, self.constraints(v, outputs, mech)[0], inputs, nlp["f"])
+        parts = AffineParts(w, outputs, g_linear, inputs, nlp["f"])
         options = {**p.settings.nlpsol_options(),
                    **derivative_functions(parts, point_functions(laws_function))}
         solver_blas.ensure_default_threads()
