@@ -117,8 +117,9 @@ def main():
                       f"{run['total_s']:.2f} s, solve {run['solve_s']:.2f} s, "
                       f"{run['iterations']} iterations, objective {run['objective']:.6g}, "
                       f"{run['status']}", flush=True)
-        row = {"model": os.path.basename(path), "muscles": runs[name][0]["muscles"],
-               "coordinates": runs[name][0]["coordinates"], "settings": {}}
+        first = next(iter(runs.values()))[0]
+        row = {"model": os.path.basename(path), "muscles": first["muscles"],
+               "coordinates": first["coordinates"], "settings": {}}
         for name, results in runs.items():
             solve = statistics.median(r["solve_s"] for r in results)
             iterations = statistics.median(r["iterations"] for r in results)
