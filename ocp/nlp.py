@@ -36,6 +36,7 @@ class TranscribedNLP:
         self.symbols = trajectory.symbols       # casadi.SX or casadi.MX
         self.P = ca.vertcat(self.symbols(0, 1), *[symbol for symbol, _ in trajectory.parameters])
         self._solvers = {}
+        self._polishes = {}
         self._evaluators = {}
 
     def __getitem__(self, key):
@@ -62,9 +63,35 @@ class TranscribedNLP:
             from .pointwise import pointwise_options
 
             options.update(pointwise_options(self, settings))
-        solver = ca.nlpsol("ocp", settings.solver, self._problem(settings.scaling), options)
+        problem = self._problem(settings.scaling)
+        polish = None
+        if settings.polish == "active-set":
+            polish = self._active_set_polish(settings, problem, options)
+            options = {**options, "iteration_callback": polish.callback}
+        solver = ca.nlpsol("ocp", settings.solver, problem, options)
         self._solvers[key] = solver
+        self._polishes[key] = polish
         return solver, time.perf_counter() - start
+
+    def polish(self, settings: SolverSettings):
+        """The :class:`~ocp.active_set.ActiveSetPolish` of the solver for
+        ``settings`` (built by :meth:`solver`), or None without one."""
+        return self._polishes.get(settings.key())
+
+    @staticmethod
+    def _active_set_polish(settings, problem, options):
+        """The restricted solver (the same problem, functions and options, a
+        warm start and a short iteration cap) wrapped for ``polish='active-set'``."""
+        from .active_set import RESTRICTED_ITERATIONS, ActiveSetPolish
+
+        ipopt = {**options.get("ipopt", {}), "max_iter": RESTRICTED_ITERATIONS,
+                 "warm_start_init_point": "yes", "print_level": 0, "sb": "yes"}
+        restricted = ca.nlpsol("ocp_restricted", settings.solver, problem,
+                               {**options, "ipopt": ipopt, "print_time": False,
+                                "show_eval_warnings": False})
+        sizes = (problem["x"].numel(), problem["g"].numel(), problem["p"].numel())
+        return ActiveSetPolish(restricted, sizes, settings.tolerance,
+                               settings.constraint_tolerance, settings.objective_scaling)
 
     def _problem(self, scaling):
         """The ``nlpsol`` problem.  With ``scaling='nominal'`` its variables

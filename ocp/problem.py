@@ -20,6 +20,7 @@ from .nlp import TranscribedNLP
 from .scaling import constraint_nominal_values, nominal_values, residual_rows
 from .stagewise import FATROP, check_stage_form, stage_form
 from .static_guess import StaticGuess, static_optimization_guess
+from .active_set import polished_stats
 from .settings import SolverSettings, check_nominal
 from .solution import Solution, SolveError
 from .transcriptions import Point, make_transcription, map_over_points
@@ -612,7 +613,8 @@ class OptimalControlProblem:
               max_iterations: int = 3000, solver: str = "ipopt", options: dict | None = None,
               raise_on_failure: bool = True, expand: bool = False,
               scaling: str = "none", derivatives: str = "auto", threads: int = 1,
-              compiled: bool = False, barrier_update: str = "adaptive") -> Solution:
+              compiled: bool = False, barrier_update: str = "adaptive",
+              polish: str = "none") -> Solution:
         """Solve with Ipopt (exact Hessian) and return a :class:`Solution`.
 
         ``tolerance`` is the optimality tolerance; ``constraint_tolerance``
@@ -661,11 +663,18 @@ class OptimalControlProblem:
         ``barrier_update`` is Ipopt's barrier strategy: 'adaptive' (default),
         'probing', 'monotone' or 'predictor-corrector'
         (:data:`~ocp.settings.BARRIER_UPDATES`).
+        ``polish='active-set'`` (Ipopt only; default 'none') finishes, once
+        the set of variables at their bounds has settled, with those fixed
+        and the other bounds dropped, and accepts that point only if it is a
+        KKT point of the full problem (:mod:`ocp.active_set`);
+        ``stats['polish']`` reports the attempts, and ``iterations`` counts
+        Ipopt's and the restricted solves' together.
         """
         settings = SolverSettings(tolerance, constraint_tolerance, max_iterations, solver, quiet,
                                   expand, options or {}, objective_scaling=self.intervals,
                                   scaling=scaling, derivatives=derivatives, threads=threads,
-                                  compiled=compiled, barrier_update=barrier_update)
+                                  compiled=compiled, barrier_update=barrier_update,
+                                  polish=polish)
         start = time.perf_counter()
         stagewise = settings.solver == FATROP
         if stagewise:
@@ -713,11 +722,18 @@ class OptimalControlProblem:
             rows = constraint_nominal_values(nlp.constraint_jacobian(w0, parameters), nominal,
                                              residual_rows(nlp.disc, self.dae.nx + self.dae.nz))
             solver_parameters = np.concatenate([solver_parameters, rows])
-        result = solver_fn(x0=w0 / nominal, p=solver_parameters, lbx=lbw / nominal,
-                           ubx=ubw / nominal, lbg=nlp.lbg / rows, ubg=nlp.ubg / rows)
+        bounds = {"lbx": lbw / nominal, "ubx": ubw / nominal,
+                  "lbg": nlp.lbg / rows, "ubg": nlp.ubg / rows}
+        polish = nlp.polish(settings)
+        if polish is not None:
+            polish.prepare(solver_parameters, **bounds)
+        result = solver_fn(x0=w0 / nominal, p=solver_parameters, **bounds)
+        stats = dict(solver_fn.stats())
+        if polish is not None:
+            stats = polished_stats(stats, polish)
+            result = polish.result or result
         w_opt = np.asarray(result["x"]).ravel() * nominal
-        return (w_opt, float(result["f"]), np.asarray(result["g"]).ravel() * rows,
-                dict(solver_fn.stats()))
+        return (w_opt, float(result["f"]), np.asarray(result["g"]).ravel() * rows, stats)
 
     def _nominal_values(self, nlp, w0, lbw, ubw, scaling):
         """The solver's variable scale ``D`` (ones if ``scaling='none'``)."""

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from .active_set import check_polish
+
 #: The constraint tolerance when none is given: never looser than this,
 #: whatever the optimality tolerance.
 DEFAULT_CONSTRAINT_TOLERANCE = 1e-6
@@ -103,7 +105,11 @@ class SolverSettings:
       derivatives ('pointwise' or 'auto' only);
     * ``compiled``: evaluate the per-point functions as C compiled with
       ``compile_flags`` ('pointwise' or 'auto' only, :mod:`ocp.compiled`), cached in
-      ``cache_dir`` (default: :func:`ocp.compiled.default_cache_dir`).
+      ``cache_dir`` (default: :func:`ocp.compiled.default_cache_dir`);
+    * ``polish``: 'none' (default) or 'active-set' (Ipopt only): once the
+      set of variables at their bounds has settled, try to finish with those
+      fixed and the other bounds dropped, accepting only a KKT point of the
+      full problem (:mod:`ocp.active_set`).
     """
 
     tolerance: float = 1e-6
@@ -121,6 +127,7 @@ class SolverSettings:
     compile_flags: tuple = DEFAULT_COMPILE_FLAGS
     cache_dir: str | None = None
     barrier_update: str = "adaptive"
+    polish: str = "none"
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -146,6 +153,9 @@ class SolverSettings:
         if not isinstance(self.barrier_update, str) or self.barrier_update not in BARRIER_UPDATES:
             raise ValueError(f"barrier_update must be one of {tuple(BARRIER_UPDATES)}, "
                              f"got {self.barrier_update!r}")
+        check_polish(self.polish)
+        if self.polish != "none" and self.solver != "ipopt":
+            raise ValueError(f"polish={self.polish!r} needs solver='ipopt', got {self.solver!r}")
         self._check_derivative_options()
 
     def _check_derivative_options(self):
@@ -225,6 +235,6 @@ class SolverSettings:
 
     def key(self) -> str:
         """A hashable summary: equal keys give the same solver."""
-        return repr((self.scaling, self.derivatives, self.threads, self.compiled,
+        return repr((self.scaling, self.polish, self.derivatives, self.threads, self.compiled,
                      self.compile_flags, self.cache_dir, sorted(self.nlpsol_options().items(),
                                           key=lambda item: item[0])))
