@@ -39,12 +39,14 @@ other variants run without it.
 Usage: ``python benchmarks/bench_ocp_many_muscles.py [--muscles 2 4 8]
 [--scaling none|nominal|nominal+constraints] [--muscle NAME]
 [--start model|static] [--floors MX SX] [--max-iterations N]
-[--barrier-update adaptive|probing|monotone] [--ipopt NAME=VALUE ...]``
+[--barrier-update adaptive|probing|monotone|predictor-corrector]
+[--ipopt NAME=VALUE ...] [--polish none|active-set]``
 (``--ipopt`` adds Ipopt options to both ocp's solve and the floor's, e.g.
-``mumps_permuting_scaling=0``).  Rows are merged into
+``mumps_permuting_scaling=0``; ``--polish active-set`` solves with
+``solve(polish='active-set')``, :mod:`ocp.active_set`, without a floor).  Rows are merged into
 ``benchmarks/results/ocp_many_muscles.json`` (keyed by muscles, scaling,
-start, muscle, barrier update and the added Ipopt options), so that large
-counts can be run one at a time.
+start, muscle, barrier update, the added Ipopt options and the polish), so
+that large counts can be run one at a time.
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ import numpy as np
 import bench_ocp_scaling
 from bench_ocp_scaling import circle_problem
 from common import write_json
+from ocp.active_set import POLISHES
 from ocp.settings import BARRIER_UPDATES, SCALINGS, SolverSettings
 
 INTERVALS = 50
@@ -206,26 +209,28 @@ def time_floor(muscles, scaling, guess, symbols, barrier_update="adaptive", ipop
 
 
 def time_ours(muscles, scaling, guess, start_from="model", muscle="millard",
-              max_iterations=3000, barrier_update="adaptive", ipopt=None):
+              max_iterations=3000, barrier_update="adaptive", ipopt=None, polish="none"):
     start = time.perf_counter()
     problem = fresh_problem(muscles, guess, start_from, muscle)
     solution = problem.solve(quiet=True, tolerance=TOLERANCE, scaling=scaling,
                              max_iterations=max_iterations, raise_on_failure=False,
                              barrier_update=barrier_update,
-                             options={"ipopt": dict(ipopt or {})})
+                             options={"ipopt": dict(ipopt or {})}, polish=polish)
     done = time.perf_counter()
     build = solution.stats["build_time"]
     return {"build_s": build, "solve_s": done - start - build, "total_s": done - start,
             "objective": solution.objective, "iterations": solution.iterations,
-            "status": solution.stats["return_status"], "success": solution.success}
+            "status": solution.stats["return_status"], "success": solution.success,
+            "interior_point_iterations": solution.stats.get("interior_point_iterations",
+                                                            solution.iterations)}
 
 
 def row_key(row):
     """A result row's key: muscles, scaling, start, muscle material, barrier
-    update, added Ipopt options."""
+    update, added Ipopt options, polish."""
     return (row["muscles"], row["scaling"], row["start"], row.get("muscle", "millard"),
             row.get("barrier_update", "adaptive"),
-            tuple(sorted(row.get("ipopt_options", {}).items())))
+            tuple(sorted(row.get("ipopt_options", {}).items())), row.get("polish", "none"))
 
 
 def median_of(runs, key):
@@ -252,6 +257,8 @@ def main():
                         help="'static': static-optimization guess along the circle (no floor)")
     parser.add_argument("--ipopt", type=ipopt_option, nargs="*", default=[],
                         metavar="NAME=VALUE", help="Ipopt options added to every solve")
+    parser.add_argument("--polish", choices=POLISHES, default="none",
+                        help="solve(polish=...); 'active-set': no floor (ocp.active_set)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results",
                                                       "ocp_many_muscles.json"))
     args = parser.parse_args()
@@ -261,14 +268,14 @@ def main():
         with open(args.out) as fh:
             rows = {row_key(r): r for r in json.load(fh)["rows"]}
     floor_applies = args.start == "model" and args.muscle == "millard" and \
-        args.scaling in ("none", "nominal")
+        args.scaling in ("none", "nominal") and args.polish == "none"
     floors = args.floors if floor_applies else []
     for muscles in args.muscles:
         runs = []
         for guess in args.guesses:
             run = {"guess": guess, "ocp": time_ours(muscles, args.scaling, guess, args.start,
                                                     args.muscle, args.max_iterations,
-                                                    args.barrier_update, ipopt)}
+                                                    args.barrier_update, ipopt, args.polish)}
             for name in floors:
                 run[f"floor_{name}"] = time_floor(muscles, args.scaling, guess,
                                                   getattr(ca, name), args.barrier_update,
@@ -284,6 +291,7 @@ def main():
         row = {"muscles": muscles, "intervals": INTERVALS, "scaling": args.scaling,
                "start": args.start, "muscle": args.muscle,
                "barrier_update": args.barrier_update, "ipopt_options": ipopt,
+               "polish": args.polish,
                "load_average": os.getloadavg(),
                "median_iterations": median_of(ocp_runs, "iterations"),
                "median_total_s": median_of(ocp_runs, "total_s"),

@@ -18,7 +18,9 @@ active bound (to the optimality tolerance, in the solver's scaled objective).
 If it is not, the fixed set is corrected (the wrongly signed released, the
 violated fixed) and solved again, for at most :data:`ROUNDS` rounds.  An
 accepted point ends the solve; otherwise the interior point method goes on
-from where it was, so a failed attempt costs only its restricted iterations.
+from where it was, so a failed attempt costs only its restricted iterations,
+and after :data:`FAILED_ATTEMPTS` of them no more are made (on Millard's
+star, whose iterations do not go to the active set, every attempt failed).
 """
 from __future__ import annotations
 
@@ -36,6 +38,7 @@ SETTLED = 0.02             # largest relative change of the near-bound count ove
 NEAR_BOUND = 1e-4          # "near": within this fraction of the range (or of max(1, |bound|))
 ROUNDS = 10                # corrections of the fixed set per attempt
 RESTRICTED_ITERATIONS = 10  # Ipopt iterations allowed for one restricted solve
+FAILED_ATTEMPTS = 3        # attempts that may fail before the polish gives up on a solve
 
 
 def check_polish(polish: str) -> str:
@@ -70,7 +73,8 @@ class Bounds:
         at_upper = self.bounded & ~at_lower & (self.upper - values < self.near)
         return at_lower, at_upper
 
-    def restricted(self, at_lower: np.ndarray, at_upper: np.ndarray):
+    def restricted(self, at_lower: np.ndarray,
+                   at_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the restricted problem: fixed entries kept, the chosen
         ones fixed at their bound, every other bound dropped."""
         lower = np.where(self.fixed, self.lower, -np.inf)
@@ -79,8 +83,9 @@ class Bounds:
         lower[at_upper] = upper[at_upper] = self.upper[at_upper]
         return lower, upper
 
-    def corrections(self, values, multipliers, at_lower, at_upper, value_tolerance,
-                    multiplier_tolerance):
+    def corrections(self, values: np.ndarray, multipliers: np.ndarray, at_lower: np.ndarray,
+                    at_upper: np.ndarray, value_tolerance: float,
+                    multiplier_tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(release, fix_lower, fix_upper)`` masks: fixed entries whose
         multiplier pushes away from their bound, and free entries beyond a
         bound.  CasADi's multipliers are negative at an active lower bound and
@@ -121,7 +126,8 @@ class ActiveSetPolish:
         self.callback = _IterationCallback(self, *sizes)
         self.prepare(None, np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0))
 
-    def prepare(self, parameters, lbx, ubx, lbg, ubg) -> None:
+    def prepare(self, parameters: np.ndarray | None, lbx: np.ndarray, ubx: np.ndarray,
+                lbg: np.ndarray, ubg: np.ndarray) -> None:
         """Set this solve's numbers (in the solver's units) and forget the last one."""
         self.parameters = parameters
         self.variables, self.rows = Bounds(lbx, ubx), Bounds(lbg, ubg)
@@ -153,6 +159,8 @@ class ActiveSetPolish:
     def _due(self) -> bool:
         k = self.iteration
         if k < FIRST_ATTEMPT or len(self.near_counts) <= ATTEMPT_EVERY or self.near_counts[-1] == 0:
+            return False
+        if len(self.attempts) >= FAILED_ATTEMPTS:      # every earlier one failed
             return False
         if self.last_attempt is not None and k - self.last_attempt < ATTEMPT_EVERY:
             return False

@@ -19,6 +19,7 @@ import numpy as np
 from symmuscle import solver_blas
 
 if TYPE_CHECKING:
+    from .active_set import ActiveSetPolish
     from .settings import SolverSettings
 
 
@@ -73,7 +74,7 @@ class TranscribedNLP:
         self._polishes[key] = polish
         return solver, time.perf_counter() - start
 
-    def polish(self, settings: SolverSettings):
+    def polish(self, settings: SolverSettings) -> ActiveSetPolish | None:
         """The :class:`~ocp.active_set.ActiveSetPolish` of the solver for
         ``settings`` (built by :meth:`solver`), or None without one."""
         return self._polishes.get(settings.key())

@@ -13,7 +13,8 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "benchmarks"))
 from bench_ocp_many_muscles import fresh_problem  # noqa: E402
 
-from ocp.active_set import NEAR_BOUND, Bounds, check_polish  # noqa: E402
+from ocp.active_set import (FAILED_ATTEMPTS, NEAR_BOUND, RESTRICTED_ITERATIONS,  # noqa: E402
+                            ActiveSetPolish, Bounds, check_polish)
 from ocp.settings import SolverSettings  # noqa: E402
 
 INF = np.inf
@@ -114,3 +115,34 @@ def test_no_attempt_before_the_first_attempt_iteration_changes_nothing():
     assert polished.iterations == plain.iterations
     assert polished.objective == plain.objective
     assert polished.stats["return_status"] == plain.stats["return_status"]
+
+
+class FailingSolver:
+    """A restricted solver whose every solve fails after its cap."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, **arguments):
+        self.calls += 1
+        return {name: arguments["x0"] if name == "x" else arguments.get("lam_x0")
+                for name in ("x", "lam_x")}
+
+    def stats(self):
+        return {"success": False, "iter_count": RESTRICTED_ITERATIONS}
+
+
+def test_attempts_wait_for_a_settled_set_and_stop_after_the_failed_ones():
+    solver = FailingSolver()
+    polish = ActiveSetPolish(solver, (3, 0, 0), 1e-6, 1e-6, 50.0)
+    polish.prepare(np.zeros(0), np.zeros(3), np.ones(3), np.zeros(0), np.zeros(0))
+    def iterate(x):
+        return {"x": np.array(x), "g": np.zeros(0), "lam_x": np.zeros(3), "lam_g": np.zeros(0)}
+    # the near-bound count alternates 0, 2, 0, 2 until iteration 29, then stays
+    # at 1: settled over 5 iterations from iteration 35 on
+    for k in range(60):
+        x = [0.0, 0.5, 0.5] if k >= 30 else [[0.5, 0.5, 0.5], [0.0, 1.0, 0.5]][k % 2]
+        assert polish.consider(iterate(x)) is False
+    assert [a.iteration for a in polish.attempts] == [35, 40, 45][:FAILED_ATTEMPTS]
+    assert solver.calls == FAILED_ATTEMPTS and polish.result is None
+    assert polish.iterations == FAILED_ATTEMPTS * RESTRICTED_ITERATIONS
