@@ -97,6 +97,15 @@ class Bounds:
         fix_upper = free & (values > self.upper + value_tolerance)
         return release, fix_lower, fix_upper
 
+    def corrected(self, values: np.ndarray, multipliers: np.ndarray, at_lower: np.ndarray,
+                  at_upper: np.ndarray, value_tolerance: float,
+                  multiplier_tolerance: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The fixed sets after :meth:`corrections`, and whether they changed."""
+        release, fix_lower, fix_upper = self.corrections(
+            values, multipliers, at_lower, at_upper, value_tolerance, multiplier_tolerance)
+        changed = bool(release.any() or fix_lower.any() or fix_upper.any())
+        return (at_lower & ~release) | fix_lower, (at_upper & ~release) | fix_upper, changed
+
 
 @dataclass
 class Attempt:
@@ -119,8 +128,10 @@ class ActiveSetPolish:
     :attr:`callback` is the main solver's ``iteration_callback``."""
 
     def __init__(self, restricted_solver: ca.Function, sizes: tuple[int, int, int],
-                 tolerance: float, constraint_tolerance: float, objective_scaling: float):
+                 tolerance: float, constraint_tolerance: float, objective_scaling: float,
+                 quiet: bool = True):
         self.restricted_solver = restricted_solver
+        self.quiet = quiet
         self.multiplier_tolerance = tolerance / objective_scaling
         self.constraint_tolerance = constraint_tolerance
         self.callback = _IterationCallback(self, *sizes)
@@ -170,6 +181,15 @@ class ActiveSetPolish:
     def _attempt(self, iterate, x_lower, x_upper) -> bool:
         attempt = Attempt(self.iteration)
         self.attempts.append(attempt)
+        accepted = self._rounds(attempt, iterate, x_lower, x_upper)
+        if not self.quiet:
+            print(f"active-set polish at iteration {attempt.iteration}: "
+                  f"{attempt.fixed[0]} bounds fixed, {len(attempt.iterations)} rounds, "
+                  f"{sum(attempt.iterations)} restricted iterations: "
+                  + ("accepted" if accepted else "no KKT point found, Ipopt goes on"), flush=True)
+        return accepted
+
+    def _rounds(self, attempt, iterate, x_lower, x_upper) -> bool:
         g_lower, g_upper = self.rows.near_bounds(np.asarray(iterate["g"]).ravel())
         x = np.asarray(iterate["x"], dtype=float).ravel().copy()
         lam_x, lam_g = iterate["lam_x"], iterate["lam_g"]
@@ -186,20 +206,15 @@ class ActiveSetPolish:
                 return False
             x, lam_x, lam_g = (np.asarray(result[name]).ravel() for name in ("x", "lam_x", "lam_g"))
             g = np.asarray(result["g"]).ravel()
-            x_release, x_fix_lower, x_fix_upper = self.variables.corrections(
+            x_lower, x_upper, x_changed = self.variables.corrected(
                 x, lam_x, x_lower, x_upper, 0.0, self.multiplier_tolerance)
-            g_release, g_fix_lower, g_fix_upper = self.rows.corrections(
+            g_lower, g_upper, g_changed = self.rows.corrected(
                 g, lam_g, g_lower, g_upper, self.constraint_tolerance, self.multiplier_tolerance)
-            if not (x_release.any() or x_fix_lower.any() or x_fix_upper.any()
-                    or g_release.any() or g_fix_lower.any() or g_fix_upper.any()):
+            if not (x_changed or g_changed):
                 attempt.accepted = True
                 self.result = {"x": x, "f": float(result["f"]), "g": g,
                                "lam_x": lam_x, "lam_g": lam_g}
                 return True
-            x_lower = (x_lower & ~x_release) | x_fix_lower
-            x_upper = (x_upper & ~x_release) | x_fix_upper
-            g_lower = (g_lower & ~g_release) | g_fix_lower
-            g_upper = (g_upper & ~g_release) | g_fix_upper
         return False
 
 

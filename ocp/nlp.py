@@ -92,7 +92,8 @@ class TranscribedNLP:
                                 "show_eval_warnings": False})
         sizes = (problem["x"].numel(), problem["g"].numel(), problem["p"].numel())
         return ActiveSetPolish(restricted, sizes, settings.tolerance,
-                               settings.constraint_tolerance, settings.objective_scaling)
+                               settings.constraint_tolerance, settings.objective_scaling,
+                               quiet=settings.quiet)
 
     def _problem(self, scaling):
         """The ``nlpsol`` problem.  With ``scaling='nominal'`` its variables
