@@ -666,7 +666,8 @@ class OptimalControlProblem:
         ``polish='active-set'`` (Ipopt only; default 'none') finishes, once
         the set of variables at their bounds has settled, with those fixed
         and the other bounds dropped, and accepts that point only if it is a
-        KKT point of the full problem (:mod:`ocp.active_set`);
+        KKT point of the full problem (:mod:`ocp.active_set`; measured with
+        ``barrier_update='predictor-corrector'``, README "Many muscles");
         ``stats['polish']`` reports the attempts, and ``iterations`` counts
         Ipopt's and the restricted solves' together.
         """
