@@ -62,10 +62,10 @@ class Bounds:
         self.fixed = self.lower == self.upper
         self.bounded = ~self.fixed & (np.isfinite(self.lower) | np.isfinite(self.upper))
         width = self.upper - self.lower
-        magnitude = np.maximum(1.0, np.where(np.isfinite(self.lower), np.abs(self.lower),
-                                             np.abs(np.where(np.isfinite(self.upper),
-                                                             self.upper, 0.0))))
-        self.near = NEAR_BOUND * np.where(np.isfinite(width), width, magnitude)
+        finite_bound = np.where(np.isfinite(self.lower), self.lower,
+                                np.where(np.isfinite(self.upper), self.upper, 0.0))
+        scale = np.where(np.isfinite(width), width, np.maximum(1.0, np.abs(finite_bound)))
+        self.near = NEAR_BOUND * scale
 
     def near_bounds(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Masks of the entries near their lower and their upper bound."""

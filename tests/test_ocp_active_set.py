@@ -66,8 +66,7 @@ def kkt_residuals(problem, settings):
     polish = nlp.polish(settings)
     result = polish.result
     nlp_problem = nlp._problem(settings.scaling)
-    lam_g = ca.MX.sym("lam_g", nlp_problem["g"].numel()) if nlp.symbols is ca.MX else \
-        ca.SX.sym("lam_g", nlp_problem["g"].numel())
+    lam_g = nlp.symbols.sym("lam_g", nlp_problem["g"].numel())
     lagrangian = nlp_problem["f"] + ca.dot(lam_g, nlp_problem["g"])
     gradient = ca.Function("gradient", [nlp_problem["x"], nlp_problem["p"], lam_g],
                            [ca.gradient(lagrangian, nlp_problem["x"])])
